@@ -1,0 +1,65 @@
+//! The JSON sidecar beside a trace (`trace.json` for `trace.wav`): acquisition parameters and,
+//! for simulated traces, the ground truth. `aim process` reads it when present.
+use crate::wav::AudioError;
+use aim_dsp::geometry::{Acquisition, Window};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Everything a trace carries besides its samples.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Sidecar {
+    /// How the trace was taken.
+    pub acquisition: Acquisition,
+    /// Where it came from ("simulate", "capture", ...).
+    pub source: String,
+    /// Ground truth of a simulated trace.
+    pub truth: Option<Truth>,
+    /// Free-form extra fields (devices, stream delay, scene name, ...).
+    pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Ground truth of a simulated scene.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Truth {
+    /// The window the mask covers.
+    pub window: Option<Window>,
+    /// File name (beside the sidecar) of the float32 .npy object mask over `window`.
+    pub mask_npy: Option<String>,
+    /// Named point targets or shape centres, (x, y) in m.
+    pub points: Vec<[f64; 2]>,
+    /// True speaker (x, y, z) of every chirp, m.
+    pub positions: Vec<[f64; 3]>,
+    /// The shape names in the scene.
+    pub shapes: Vec<String>,
+    /// Number of scatterers simulated.
+    pub scatterers: usize,
+}
+
+/// The sidecar path for a trace: same stem, `.json`.
+pub fn sidecar_path(trace: &Path) -> PathBuf {
+    trace.with_extension("json")
+}
+
+impl Sidecar {
+    /// Reads the sidecar beside `trace` if there is one.
+    pub fn load_for(trace: &Path) -> Result<Option<Sidecar>, AudioError> {
+        let p = sidecar_path(trace);
+        if !p.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| AudioError(format!("{}: not a valid sidecar ({e})", p.display())))
+    }
+
+    /// Writes the sidecar beside `trace`.
+    pub fn save_for(&self, trace: &Path) -> Result<PathBuf, AudioError> {
+        let p = sidecar_path(trace);
+        let text = serde_json::to_string_pretty(self).map_err(|e| AudioError(e.to_string()))?;
+        std::fs::write(&p, text).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        Ok(p)
+    }
+}

@@ -1,0 +1,224 @@
+//! WAV files: read 16/24/32-bit integer or 32-bit float, any channel count and rate; write 16-bit or float.
+//!
+//! Every failure is an [`AudioError`] with one line a user can act on; nothing here panics.
+use std::fmt;
+use std::path::Path;
+
+/// A decoded recording: samples as f64 in [-1, 1], one Vec per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wav {
+    /// Sample rate, Hz.
+    pub sample_rate: u32,
+    /// De-interleaved channels, each the same length.
+    pub channels: Vec<Vec<f64>>,
+}
+
+impl Wav {
+    /// Frames per channel.
+    pub fn frames(&self) -> usize {
+        self.channels.first().map_or(0, |c| c.len())
+    }
+
+    /// One channel by index, with a clear error when it does not exist.
+    pub fn channel(&self, i: usize) -> Result<&[f64], AudioError> {
+        self.channels.get(i).map(|c| c.as_slice()).ok_or_else(|| {
+            AudioError(format!("channel {i} does not exist (the file has {})", self.channels.len()))
+        })
+    }
+}
+
+/// How samples are stored when writing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleFormat {
+    /// 16-bit signed integers (quantised, clipped at full scale).
+    Int16,
+    /// 32-bit IEEE floats (no quantisation).
+    Float32,
+}
+
+/// An audio error with a one-line message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AudioError(pub String);
+
+impl fmt::Display for AudioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for AudioError {}
+
+fn describe(path: &Path, e: hound::Error) -> AudioError {
+    let p = path.display();
+    AudioError(match e {
+        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::NotFound => format!("{p}: no such file"),
+        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            format!("{p}: the WAV file is truncated")
+        }
+        hound::Error::IoError(io) => format!("{p}: {io}"),
+        hound::Error::FormatError(m) => format!("{p}: not a valid WAV file ({m})"),
+        hound::Error::TooWide => format!("{p}: sample width not supported"),
+        hound::Error::UnfinishedSample => format!("{p}: the WAV file is truncated mid-sample"),
+        hound::Error::Unsupported => format!("{p}: this WAV encoding is not supported"),
+        hound::Error::InvalidSampleFormat => format!("{p}: invalid sample format"),
+    })
+}
+
+/// Reads a whole WAV file. Empty, truncated, non-WAV and non-finite files are errors.
+pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => AudioError(format!("{}: no such file", path.display())),
+        _ => AudioError(format!("{}: {e}", path.display())),
+    })?;
+    if meta.len() == 0 {
+        return Err(AudioError(format!("{}: the file is empty", path.display())));
+    }
+    let mut reader = hound::WavReader::open(path).map_err(|e| describe(path, e))?;
+    let spec = reader.spec();
+    let nch = spec.channels as usize;
+    if nch == 0 {
+        return Err(AudioError(format!("{}: the WAV file declares no channels", path.display())));
+    }
+    let declared = reader.len() as usize; // samples over all channels, from the header
+    let mut inter: Vec<f64> = Vec::with_capacity(declared.min(1 << 28));
+    match spec.sample_format {
+        hound::SampleFormat::Float => {
+            for s in reader.samples::<f32>() {
+                inter.push(s.map_err(|e| describe(path, e))? as f64);
+            }
+        }
+        hound::SampleFormat::Int => {
+            let scale = 1.0 / (1u64 << (spec.bits_per_sample - 1)) as f64;
+            for s in reader.samples::<i32>() {
+                inter.push(s.map_err(|e| describe(path, e))? as f64 * scale);
+            }
+        }
+    }
+    if inter.len() < declared {
+        return Err(AudioError(format!(
+            "{}: the WAV file is truncated ({} of {} samples present)",
+            path.display(),
+            inter.len(),
+            declared
+        )));
+    }
+    if inter.is_empty() {
+        return Err(AudioError(format!("{}: the WAV file holds no samples", path.display())));
+    }
+    if let Some(i) = inter.iter().position(|v| !v.is_finite()) {
+        return Err(AudioError(format!(
+            "{}: sample {} (frame {}) is not a finite number",
+            path.display(),
+            i,
+            i / nch
+        )));
+    }
+    let frames = inter.len() / nch;
+    let channels = (0..nch).map(|c| (0..frames).map(|f| inter[f * nch + c]).collect()).collect();
+    Ok(Wav { sample_rate: spec.sample_rate, channels })
+}
+
+/// Writes channels (all the same length) as a WAV file in the given format.
+pub fn write_wav(path: &Path, wav: &Wav, format: SampleFormat) -> Result<(), AudioError> {
+    let nch = wav.channels.len();
+    if nch == 0 || nch > u16::MAX as usize {
+        return Err(AudioError("cannot write a WAV without channels".into()));
+    }
+    let frames = wav.frames();
+    if wav.channels.iter().any(|c| c.len() != frames) {
+        return Err(AudioError("all channels must have the same length".into()));
+    }
+    let spec = hound::WavSpec {
+        channels: nch as u16,
+        sample_rate: wav.sample_rate,
+        bits_per_sample: match format {
+            SampleFormat::Int16 => 16,
+            SampleFormat::Float32 => 32,
+        },
+        sample_format: match format {
+            SampleFormat::Int16 => hound::SampleFormat::Int,
+            SampleFormat::Float32 => hound::SampleFormat::Float,
+        },
+    };
+    let mut w = hound::WavWriter::create(path, spec).map_err(|e| describe(path, e))?;
+    for f in 0..frames {
+        for c in &wav.channels {
+            let v = c[f];
+            match format {
+                SampleFormat::Int16 => {
+                    let q = (v * 32768.0).round().clamp(-32768.0, 32767.0) as i16;
+                    w.write_sample(q).map_err(|e| describe(path, e))?;
+                }
+                SampleFormat::Float32 => w.write_sample(v as f32).map_err(|e| describe(path, e))?,
+            }
+        }
+    }
+    w.finalize().map_err(|e| describe(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("aim-audio-test-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d.join(name)
+    }
+
+    #[test]
+    fn round_trips_16_bit_and_float_multichannel() {
+        let wav = Wav {
+            sample_rate: 44_100,
+            channels: vec![vec![0.0, 0.5, -0.5, 0.999], vec![0.1, -0.2, 0.3, -1.0]],
+        };
+        for (fmt, tol) in [(SampleFormat::Int16, 1.0 / 32768.0), (SampleFormat::Float32, 1e-7)] {
+            let p = tmp(&format!("rt-{fmt:?}.wav"));
+            write_wav(&p, &wav, fmt).unwrap();
+            let back = read_wav(&p).unwrap();
+            assert_eq!(back.sample_rate, 44_100);
+            assert_eq!(back.channels.len(), 2);
+            for (a, b) in wav.channels.iter().flatten().zip(back.channels.iter().flatten()) {
+                assert!((a - b).abs() <= tol, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn reads_24_bit() {
+        let p = tmp("24.wav");
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: 48_000,
+            bits_per_sample: 24,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(&p, spec).unwrap();
+        w.write_sample(1 << 22).unwrap();
+        w.write_sample(-(1 << 23)).unwrap();
+        w.finalize().unwrap();
+        let back = read_wav(&p).unwrap();
+        assert_eq!(back.channels[0], vec![0.5, -1.0]);
+    }
+
+    #[test]
+    fn bad_files_give_clear_errors() {
+        let empty = tmp("empty.wav");
+        std::fs::write(&empty, b"").unwrap();
+        assert!(read_wav(&empty).unwrap_err().0.contains("empty"));
+        let text = tmp("text.wav");
+        std::fs::write(&text, b"this is not a wav file at all, just text").unwrap();
+        assert!(read_wav(&text).unwrap_err().0.contains("not a valid WAV"));
+        assert!(read_wav(&tmp("missing.wav")).unwrap_err().0.contains("no such file"));
+        let good = tmp("good.wav");
+        write_wav(&good, &Wav { sample_rate: 48_000, channels: vec![vec![0.25; 1000]] }, SampleFormat::Int16).unwrap();
+        let bytes = std::fs::read(&good).unwrap();
+        let cut = tmp("cut.wav");
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(read_wav(&cut).unwrap_err().0.contains("truncated"));
+        let nan = tmp("nan.wav");
+        write_wav(&nan, &Wav { sample_rate: 48_000, channels: vec![vec![0.0, f64::NAN]] }, SampleFormat::Float32)
+            .unwrap();
+        assert!(read_wav(&nan).unwrap_err().0.contains("not a finite"));
+    }
+}

@@ -1,0 +1,232 @@
+//! FFTs behind one small type: rustfft with `std`, an in-crate radix-2 + Bluestein FFT without it.
+//!
+//! Both are unnormalised: `inverse(forward(x)) = n x`.
+use crate::C64;
+use alloc::vec::Vec;
+
+/// A reusable FFT engine; caches plans (rustfft) or twiddles (fallback) per length.
+pub struct Fft {
+    #[cfg(feature = "std")]
+    planner: rustfft::FftPlanner<f64>,
+    #[cfg(feature = "std")]
+    scratch: Vec<C64>,
+}
+
+impl Default for Fft {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Fft {
+    /// A new engine with empty caches.
+    pub fn new() -> Self {
+        Fft {
+            #[cfg(feature = "std")]
+            planner: rustfft::FftPlanner::new(),
+            #[cfg(feature = "std")]
+            scratch: Vec::new(),
+        }
+    }
+
+    /// In-place forward transform, X[k] = sum_n x[n] e^{-2 pi i n k / N}.
+    pub fn forward(&mut self, buf: &mut [C64]) {
+        self.run(buf, false)
+    }
+
+    /// In-place inverse transform without the 1/N factor.
+    pub fn inverse(&mut self, buf: &mut [C64]) {
+        self.run(buf, true)
+    }
+
+    #[cfg(feature = "std")]
+    fn run(&mut self, buf: &mut [C64], inverse: bool) {
+        if buf.len() <= 1 {
+            return;
+        }
+        let plan = if inverse {
+            self.planner.plan_fft_inverse(buf.len())
+        } else {
+            self.planner.plan_fft_forward(buf.len())
+        };
+        let need = plan.get_inplace_scratch_len();
+        if self.scratch.len() < need {
+            self.scratch.resize(need, C64::new(0.0, 0.0));
+        }
+        plan.process_with_scratch(buf, &mut self.scratch[..need]);
+    }
+
+    #[cfg(not(feature = "std"))]
+    fn run(&mut self, buf: &mut [C64], inverse: bool) {
+        fallback::fft(buf, inverse)
+    }
+}
+
+/// The portable FFT used without `std` (and tested against the naive DFT with it).
+pub mod fallback {
+    use crate::m;
+    use crate::C64;
+    use alloc::vec;
+    use alloc::vec::Vec;
+    use core::f64::consts::PI;
+
+    /// In-place FFT of any length: radix-2 for powers of two, Bluestein's chirp-z otherwise.
+    pub fn fft(buf: &mut [C64], inverse: bool) {
+        let n = buf.len();
+        if n <= 1 {
+            return;
+        }
+        if n.is_power_of_two() {
+            radix2(buf, inverse);
+        } else {
+            bluestein(buf, inverse);
+        }
+    }
+
+    fn radix2(a: &mut [C64], inverse: bool) {
+        let n = a.len();
+        let mut j = 0usize;
+        for i in 1..n {
+            let mut bit = n >> 1;
+            while j & bit != 0 {
+                j ^= bit;
+                bit >>= 1;
+            }
+            j |= bit;
+            if i < j {
+                a.swap(i, j);
+            }
+        }
+        let sign = if inverse { 1.0 } else { -1.0 };
+        let mut len = 2;
+        while len <= n {
+            let ang = sign * 2.0 * PI / len as f64;
+            let half = len / 2;
+            // Twiddles computed directly (not by recurrence) to keep the error at O(eps log n).
+            let tw: Vec<C64> = (0..half)
+                .map(|k| C64::new(m::cos(ang * k as f64), m::sin(ang * k as f64)))
+                .collect();
+            for start in (0..n).step_by(len) {
+                for k in 0..half {
+                    let u = a[start + k];
+                    let v = a[start + k + half] * tw[k];
+                    a[start + k] = u + v;
+                    a[start + k + half] = u - v;
+                }
+            }
+            len <<= 1;
+        }
+    }
+
+    fn bluestein(a: &mut [C64], inverse: bool) {
+        let n = a.len();
+        let m2 = (2 * n - 1).next_power_of_two();
+        let sign = if inverse { 1.0 } else { -1.0 };
+        // w[k] = exp(sign * i pi k^2 / n), with k^2 reduced mod 2n for accuracy.
+        let w: Vec<C64> = (0..n)
+            .map(|k| {
+                let kk = ((k as u128 * k as u128) % (2 * n as u128)) as f64;
+                let ang = sign * PI * kk / n as f64;
+                C64::new(m::cos(ang), m::sin(ang))
+            })
+            .collect();
+        let mut x = vec![C64::new(0.0, 0.0); m2];
+        for k in 0..n {
+            x[k] = a[k] * w[k];
+        }
+        let mut y = vec![C64::new(0.0, 0.0); m2];
+        y[0] = w[0].conj();
+        for k in 1..n {
+            y[k] = w[k].conj();
+            y[m2 - k] = w[k].conj();
+        }
+        radix2(&mut x, false);
+        radix2(&mut y, false);
+        for (xi, yi) in x.iter_mut().zip(&y) {
+            *xi *= *yi;
+        }
+        radix2(&mut x, true);
+        let scale = 1.0 / m2 as f64;
+        for k in 0..n {
+            a[k] = x[k] * scale * w[k];
+        }
+    }
+}
+
+/// The textbook O(N^2) DFT, the reference that the FFTs are tested against.
+pub fn naive_dft(x: &[C64], inverse: bool) -> Vec<C64> {
+    let n = x.len();
+    let sign = if inverse { 1.0 } else { -1.0 };
+    (0..n)
+        .map(|k| {
+            let mut acc = C64::new(0.0, 0.0);
+            for (j, v) in x.iter().enumerate() {
+                let kj = ((k as u128 * j as u128) % n as u128) as f64;
+                let ang = sign * 2.0 * core::f64::consts::PI * kj / n as f64;
+                acc += *v * C64::new(crate::m::cos(ang), crate::m::sin(ang));
+            }
+            acc
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+    fn random(n: usize, seed: u64) -> Vec<C64> {
+        let mut r = SmallRng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| C64::new(r.gen_range(-1.0..1.0), r.gen_range(-1.0..1.0)))
+            .collect()
+    }
+
+    fn max_err(a: &[C64], b: &[C64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn engine_matches_naive_dft_on_seeded_random_input() {
+        let mut fft = Fft::new();
+        for (i, &n) in [1usize, 2, 3, 5, 8, 12, 17, 64, 100, 480, 509, 1024].iter().enumerate() {
+            for inverse in [false, true] {
+                let x = random(n, 7 + i as u64);
+                let want = naive_dft(&x, inverse);
+                let mut got = x.clone();
+                if inverse {
+                    fft.inverse(&mut got);
+                } else {
+                    fft.forward(&mut got);
+                }
+                let tol = 1e-10 * (n as f64).max(1.0);
+                assert!(max_err(&got, &want) < tol, "n={n} inverse={inverse}");
+            }
+        }
+    }
+
+    #[test]
+    fn fallback_matches_naive_dft_on_seeded_random_input() {
+        for (i, &n) in [2usize, 4, 6, 7, 16, 30, 128, 250, 480, 1000].iter().enumerate() {
+            for inverse in [false, true] {
+                let x = random(n, 100 + i as u64);
+                let want = naive_dft(&x, inverse);
+                let mut got = x.clone();
+                fallback::fft(&mut got, inverse);
+                assert!(max_err(&got, &want) < 1e-10 * n as f64, "n={n}");
+            }
+        }
+    }
+
+    #[test]
+    fn round_trip_scales_by_n() {
+        let mut fft = Fft::new();
+        let x = random(300, 3);
+        let mut y = x.clone();
+        fft.forward(&mut y);
+        fft.inverse(&mut y);
+        for (a, b) in x.iter().zip(&y) {
+            assert!((a * 300.0 - b).norm() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! Acquisition geometry and the image window, with the axis conventions of DESIGN.md section 3.
+//!
+//! The device moves along x from -L/2 (first chirp) to +L/2 (last chirp) at y = 0; y is range.
+use crate::chirp::Chirp;
+use crate::DspError;
+use alloc::format;
+use alloc::vec::Vec;
+
+/// Everything about how a trace was taken, apart from the samples themselves.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct Acquisition {
+    /// Sample rate, Hz (comes from the WAV).
+    pub sample_rate: f64,
+    /// The transmitted chirp.
+    pub chirp: Chirp,
+    /// Time between chirp starts, s.
+    pub period_s: f64,
+    /// Number of chirps over the swipe.
+    pub n_chirps: usize,
+    /// Swipe length L, m.
+    pub aperture_m: f64,
+    /// Object centre range r0, m.
+    pub range_m: f64,
+    /// Speed of sound, m/s.
+    pub sound_speed: f64,
+    /// Emission time of the first chirp in the recording, s; None when it must be found.
+    pub start_s: Option<f64>,
+    /// Microphone position relative to the speaker (x, y), m; (0, 0) is monostatic.
+    pub mic_offset_m: [f64; 2],
+}
+
+impl Default for Acquisition {
+    fn default() -> Self {
+        Acquisition {
+            sample_rate: 48_000.0,
+            chirp: Chirp::default(),
+            period_s: 0.1,
+            n_chirps: 50,
+            aperture_m: 0.25,
+            range_m: 0.40,
+            sound_speed: 343.0,
+            start_s: None,
+            mic_offset_m: [0.0, 0.0],
+        }
+    }
+}
+
+impl Acquisition {
+    /// Checks every field; the message names the one at fault.
+    pub fn validate(&self) -> Result<(), DspError> {
+        self.chirp.validate(self.sample_rate)?;
+        let bad = |what: &str| Err(DspError::InvalidParameter(format!("{what}")));
+        if !(self.period_s.is_finite() && self.period_s > self.chirp.duration_s) {
+            return bad("the chirp period must be longer than the chirp");
+        }
+        if self.n_chirps < 2 {
+            return bad("at least 2 chirps are needed for an aperture");
+        }
+        if !(self.aperture_m.is_finite() && self.aperture_m > 0.0) {
+            return bad("the aperture must be positive");
+        }
+        if !(self.range_m.is_finite() && self.range_m > 0.0) {
+            return bad("the object range must be positive");
+        }
+        if !(self.sound_speed.is_finite() && self.sound_speed > 0.0) {
+            return bad("the sound speed must be positive");
+        }
+        Ok(())
+    }
+
+    /// Nominal speaker x position of chirp n: evenly spaced from -L/2 to +L/2.
+    pub fn nominal_x(&self, n: usize) -> f64 {
+        let l = self.aperture_m;
+        -0.5 * l + l * n as f64 / (self.n_chirps.max(2) - 1) as f64
+    }
+
+    /// Nominal (x, y) speaker positions of every chirp.
+    pub fn nominal_positions(&self) -> Vec<[f64; 2]> {
+        (0..self.n_chirps).map(|n| [self.nominal_x(n), 0.0]).collect()
+    }
+
+    /// Spacing of the chirps along the aperture, m.
+    pub fn spacing_m(&self) -> f64 {
+        self.aperture_m / (self.n_chirps.max(2) - 1) as f64
+    }
+
+    /// Theoretical range resolution c / (2B), m.
+    pub fn range_resolution(&self) -> f64 {
+        self.sound_speed / (2.0 * self.chirp.bandwidth())
+    }
+
+    /// Theoretical cross-range resolution lambda_c r0 / (2L), m.
+    pub fn cross_range_resolution(&self) -> f64 {
+        self.sound_speed / self.chirp.centre() * self.range_m / (2.0 * self.aperture_m)
+    }
+}
+
+/// The image window: pixel centres from `x_m[0]` to `x_m[1]` (cols) and `y_m[0]` to `y_m[1]` (rows).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Window {
+    /// [min, max] x of the pixel centres, m.
+    pub x_m: [f64; 2],
+    /// [min, max] y of the pixel centres, m.
+    pub y_m: [f64; 2],
+    /// Number of columns (x).
+    pub cols: usize,
+    /// Number of rows (y).
+    pub rows: usize,
+}
+
+impl Window {
+    /// The paper's 40 x 25 cm mask around r0 at a 0.25 cm grid (161 x 101 pixels).
+    pub fn default_for(range_m: f64) -> Self {
+        Window { x_m: [-0.20, 0.20], y_m: [range_m - 0.125, range_m + 0.125], cols: 161, rows: 101 }
+    }
+
+    /// Checks for a finite, non-empty, increasing window.
+    pub fn validate(&self) -> Result<(), DspError> {
+        let ok = self.x_m.iter().chain(&self.y_m).all(|v| v.is_finite())
+            && self.x_m[1] > self.x_m[0]
+            && self.y_m[1] > self.y_m[0]
+            && self.y_m[0] > 0.0
+            && self.cols >= 2
+            && self.rows >= 2
+            && self.cols * self.rows <= 16_000_000;
+        if ok {
+            Ok(())
+        } else {
+            Err(DspError::InvalidParameter(
+                "image window must be finite, in front of the device (y > 0), at least 2x2 pixels".into(),
+            ))
+        }
+    }
+
+    /// x of column c.
+    pub fn x(&self, c: usize) -> f64 {
+        self.x_m[0] + (self.x_m[1] - self.x_m[0]) * c as f64 / (self.cols - 1) as f64
+    }
+
+    /// y of row r.
+    pub fn y(&self, r: usize) -> f64 {
+        self.y_m[0] + (self.y_m[1] - self.y_m[0]) * r as f64 / (self.rows - 1) as f64
+    }
+
+    /// Column spacing, m.
+    pub fn dx(&self) -> f64 {
+        (self.x_m[1] - self.x_m[0]) / (self.cols - 1) as f64
+    }
+
+    /// Row spacing, m.
+    pub fn dy(&self) -> f64 {
+        (self.y_m[1] - self.y_m[0]) / (self.rows - 1) as f64
+    }
+}

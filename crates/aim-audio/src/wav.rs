@@ -55,6 +55,9 @@ fn describe(path: &Path, e: hound::Error) -> AudioError {
         hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
             format!("{p}: the WAV file is truncated")
         }
+        hound::Error::IoError(io) if io.to_string().contains("enough bytes") => {
+            format!("{p}: the WAV file is truncated")
+        }
         hound::Error::IoError(io) => format!("{p}: {io}"),
         hound::Error::FormatError(m) => format!("{p}: not a valid WAV file ({m})"),
         hound::Error::TooWide => format!("{p}: sample width not supported"),
@@ -215,7 +218,8 @@ mod tests {
         let bytes = std::fs::read(&good).unwrap();
         let cut = tmp("cut.wav");
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-        assert!(read_wav(&cut).unwrap_err().0.contains("truncated"));
+        let e = read_wav(&cut).unwrap_err().0;
+        assert!(e.contains("truncated"), "{e}");
         let nan = tmp("nan.wav");
         write_wav(&nan, &Wav { sample_rate: 48_000, channels: vec![vec![0.0, f64::NAN]] }, SampleFormat::Float32)
             .unwrap();

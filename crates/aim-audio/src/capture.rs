@@ -1,0 +1,563 @@
+//! Live capture: play the chirp train on an output device while recording an input device with
+//! cpal, write the recording to a WAV as it arrives, then align it on the direct path and write the
+//! sidecar (`source: "capture"`, `start_s` = measured emission time of the first chirp).
+//!
+//! Two streams, because cpal 0.18 has no duplex stream with one clock: the input starts first, the
+//! output once audio flows, and the correlation with the chirp tells afterwards how far apart they
+//! ran. The capture stops on a frame count, never on wall-clock time (DESIGN.md section 8).
+use crate::capture_align::{align, Alignment};
+use crate::capture_stream::{input_stream, instant_diff_s, negotiate, output_stream, StreamShared};
+use crate::capture_writer::{spawn_writer, WriterState};
+use crate::devices::{device_id, device_name, find_device, CaptureError, Direction};
+use crate::sidecar::Sidecar;
+use crate::wav::read_wav;
+use aim_dsp::chirp::chirp_train;
+use aim_dsp::geometry::Acquisition;
+use cpal::traits::StreamTrait;
+use serde_json::{json, Map, Value};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The nominal swipe speed, m/s: 25 cm in 5 s, as in the paper.
+pub const NOMINAL_SPEED_M_S: f64 = 0.05;
+
+/// How to take a capture. [`CaptureConfig::new`] gives the paper's defaults.
+#[derive(Debug, Clone)]
+pub struct CaptureConfig {
+    /// Where the WAV goes (the sidecar goes beside it).
+    pub output_path: PathBuf,
+    /// Chirp, period, number of chirps, aperture, range; `sample_rate` is set by negotiation.
+    pub acquisition: Acquisition,
+    /// Silence before the first chirp, s (lets the streams settle and the recording catch it).
+    pub lead_in_s: f64,
+    /// Recording after the last chirp, s (echoes, and the unknown delay between the streams).
+    pub tail_s: f64,
+    /// Input device (id or name); None = default.
+    pub input: Option<String>,
+    /// Output device (id or name); None = default.
+    pub output: Option<String>,
+    /// Sample rate to try first; None = 48 kHz, then 44.1 kHz, ...
+    pub preferred_rate: Option<u32>,
+    /// Requested frames per callback (DESIGN.md: 1024 underruns under load, about 4800 holds).
+    pub buffer_frames: u32,
+    /// Peak amplitude of the played chirps, full scale = 1.
+    pub amplitude: f64,
+    /// How long to wait for a stream to open and for its first callback.
+    pub start_timeout: Duration,
+    /// How long the input may deliver nothing before the capture fails as stalled.
+    pub stall_timeout: Duration,
+    /// The sidecar's `source` ("capture", "calibrate-direct", ...).
+    pub source: String,
+}
+
+impl CaptureConfig {
+    /// The default capture to `path`: 50 chirps over 5 s, 0.5 s lead-in, 1 s tail.
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        CaptureConfig {
+            output_path: path.into(),
+            acquisition: Acquisition::default(),
+            lead_in_s: 0.5,
+            tail_s: 1.0,
+            input: None,
+            output: None,
+            preferred_rate: None,
+            buffer_frames: 4800,
+            amplitude: 0.5,
+            start_timeout: Duration::from_secs(5),
+            stall_timeout: Duration::from_secs(3),
+            source: "capture".into(),
+        }
+    }
+
+    /// Sets the swipe length in seconds: `seconds / period` chirps, aperture at the nominal speed.
+    pub fn with_seconds(mut self, seconds: f64) -> Result<Self, CaptureError> {
+        if !(seconds.is_finite() && seconds > 0.0 && seconds <= 600.0) {
+            return Err(CaptureError(format!(
+                "--seconds must be in (0, 600] (got {seconds})"
+            )));
+        }
+        let n = (seconds / self.acquisition.period_s).round().max(1.0) as usize;
+        self.acquisition.n_chirps = n;
+        self.acquisition.aperture_m = NOMINAL_SPEED_M_S * n as f64 * self.acquisition.period_s;
+        Ok(self)
+    }
+
+    /// Seconds of chirps (n_chirps x period).
+    pub fn swipe_s(&self) -> f64 {
+        self.acquisition.n_chirps as f64 * self.acquisition.period_s
+    }
+
+    /// Total recording length, s.
+    pub fn total_s(&self) -> f64 {
+        self.lead_in_s + self.swipe_s() + self.tail_s
+    }
+}
+
+/// The played signal: the chirp train at `fs` after `lead_in_s` of silence, `amplitude` peak.
+pub fn transmit_signal(acq: &Acquisition, fs: f64, lead_in_s: f64, amplitude: f64) -> Vec<f64> {
+    let total = lead_in_s + acq.n_chirps as f64 * acq.period_s;
+    chirp_train(&acq.chirp, fs, acq.period_s, acq.n_chirps, lead_in_s, total)
+        .into_iter()
+        .map(|v| v * amplitude)
+        .collect()
+}
+
+/// Where a running capture is, for a progress display.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Frames on disk.
+    pub frames: u64,
+    /// Frames the capture will have.
+    pub total_frames: u64,
+    /// Sample rate, Hz.
+    pub sample_rate: u32,
+    /// Seconds since the first chirp was played (negative during the lead-in).
+    pub swipe_elapsed_s: f64,
+    /// Length of the swipe (the chirps), s.
+    pub swipe_s: f64,
+}
+
+impl Progress {
+    /// Centimetres the hand should have moved by now at the nominal speed.
+    pub fn guide_cm(&self) -> f64 {
+        self.swipe_elapsed_s.clamp(0.0, self.swipe_s) * NOMINAL_SPEED_M_S * 100.0
+    }
+}
+
+/// A chosen device, for the report and the sidecar.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceChoice {
+    /// Host name (ALSA, ...).
+    pub host: String,
+    /// Full id.
+    pub id: String,
+    /// Name.
+    pub name: String,
+    /// Channels opened.
+    pub channels: u16,
+    /// Sample format opened.
+    pub format: String,
+    /// Frames per callback the stream reports.
+    pub buffer_frames: Option<u32>,
+}
+
+/// What a capture did and measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaptureReport {
+    /// The WAV written.
+    pub wav: PathBuf,
+    /// The sidecar written.
+    pub sidecar: PathBuf,
+    /// Negotiated sample rate, Hz.
+    pub sample_rate: u32,
+    /// Frames the capture asked for.
+    pub frames_requested: u64,
+    /// Frames in the WAV.
+    pub frames_written: u64,
+    /// Frames lost because the writer fell behind.
+    pub frames_dropped: u64,
+    /// Xruns reported by the input and output streams.
+    pub xruns_input: u64,
+    /// See `xruns_input`.
+    pub xruns_output: u64,
+    /// Stopped by Ctrl-C (or the stop flag) before the frame count.
+    pub interrupted: bool,
+    /// Input and output devices.
+    pub input: DeviceChoice,
+    /// See `input`.
+    pub output: DeviceChoice,
+    /// Direct-path alignment; None when no chirp was found (with the reason in `warnings`).
+    pub alignment: Option<Alignment>,
+    /// Delay between the streams predicted from cpal's timestamps, samples (for comparison).
+    pub timestamp_delay_samples: Option<f64>,
+    /// Wall time from play() to the first input callback, s.
+    pub first_input_s: f64,
+    /// Chirps the capture played (planned).
+    pub chirps_planned: usize,
+    /// Things a user should know (missing chirps, xruns, ...).
+    pub warnings: Vec<String>,
+}
+
+impl CaptureReport {
+    /// Stream delay in seconds, if measured.
+    pub fn delay_s(&self) -> Option<f64> {
+        self.alignment
+            .as_ref()
+            .map(|a| a.delay_samples / f64::from(self.sample_rate))
+    }
+}
+
+/// A capture with devices chosen, rate negotiated and both streams built (not yet started):
+/// errors about devices come out here, before a countdown.
+pub struct Capture {
+    cfg: CaptureConfig,
+    rate: u32,
+    total: u64,
+    shared: Arc<StreamShared>,
+    writer: Arc<WriterState>,
+    in_stream: Option<cpal::Stream>,
+    out_stream: Option<cpal::Stream>,
+    rx: Option<std::sync::mpsc::Receiver<Vec<f32>>>,
+    input: DeviceChoice,
+    output: DeviceChoice,
+}
+
+fn choice(
+    host: &cpal::Host,
+    d: &cpal::Device,
+    c: &crate::capture_stream::Chosen,
+    s: &cpal::Stream,
+) -> DeviceChoice {
+    DeviceChoice {
+        host: host.id().name().to_string(),
+        id: device_id(d),
+        name: device_name(d),
+        channels: c.config.channels,
+        format: c.format.to_string(),
+        buffer_frames: s.buffer_size().ok(),
+    }
+}
+
+impl Capture {
+    /// Chooses the devices, negotiates the rate and builds both streams.
+    pub fn open(cfg: CaptureConfig) -> Result<Capture, CaptureError> {
+        cfg.acquisition
+            .chirp
+            .validate(48_000.0)
+            .map_err(|e| CaptureError(e.to_string()))?;
+        if !(cfg.lead_in_s >= 0.0
+            && cfg.tail_s >= 0.0
+            && cfg.amplitude > 0.0
+            && cfg.amplitude <= 1.0)
+        {
+            return Err(CaptureError(
+                "lead-in, tail and amplitude must be non-negative (amplitude in (0, 1])".into(),
+            ));
+        }
+        let (in_host, in_dev) = find_device(cfg.input.as_deref(), Direction::Input)?;
+        let (out_host, out_dev) = find_device(cfg.output.as_deref(), Direction::Output)?;
+        let chirp = cfg.acquisition.chirp;
+        let (rate, ci, co) = negotiate(
+            &in_dev,
+            &out_dev,
+            cfg.preferred_rate,
+            cfg.buffer_frames,
+            |r| chirp.validate(f64::from(r)).is_ok(),
+        )?;
+        let fs = f64::from(rate);
+        let total = (cfg.total_s() * fs).ceil() as u64;
+        let signal: Vec<f32> = transmit_signal(&cfg.acquisition, fs, cfg.lead_in_s, cfg.amplitude)
+            .into_iter()
+            .map(|v| v as f32)
+            .collect();
+        let shared = Arc::new(StreamShared::default());
+        // About 20 s of callbacks: far more than the writer ever lags, small in memory.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(4096);
+        let in_stream = input_stream(&in_dev, &ci, shared.clone(), tx, total, cfg.start_timeout)?;
+        let out_stream = output_stream(&out_dev, &co, shared.clone(), signal, cfg.start_timeout)?;
+        let input = choice(&in_host, &in_dev, &ci, &in_stream);
+        let output = choice(&out_host, &out_dev, &co, &out_stream);
+        Ok(Capture {
+            cfg,
+            rate,
+            total,
+            shared,
+            writer: Arc::new(WriterState::default()),
+            in_stream: Some(in_stream),
+            out_stream: Some(out_stream),
+            rx: Some(rx),
+            input,
+            output,
+        })
+    }
+
+    /// The negotiated sample rate, Hz.
+    pub fn sample_rate(&self) -> u32 {
+        self.rate
+    }
+
+    /// Frames the capture will record.
+    pub fn total_frames(&self) -> u64 {
+        self.total
+    }
+
+    /// The devices opened (input, output).
+    pub fn devices(&self) -> (&DeviceChoice, &DeviceChoice) {
+        (&self.input, &self.output)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &CaptureConfig {
+        &self.cfg
+    }
+
+    /// Runs the capture until its frame count, `stop` or a stream failure. `progress` is called
+    /// about 20 times a second. An interrupted capture still finalises the WAV and writes the
+    /// sidecar, and returns `Ok` with `interrupted` set.
+    pub fn run(
+        mut self,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<CaptureReport, CaptureError> {
+        let rx = self
+            .rx
+            .take()
+            .ok_or_else(|| CaptureError("capture already run".into()))?;
+        let writer = spawn_writer(
+            &self.cfg.output_path,
+            self.rate,
+            rx,
+            self.total,
+            self.writer.clone(),
+        )?;
+        let result = self.stream_loop(stop, progress);
+        // Stop the input first: its callback holds the channel's sender, so the writer then
+        // drains what is queued and finalises.
+        drop(self.in_stream.take());
+        self.writer.stop.store(true, Ordering::SeqCst);
+        let written = writer
+            .join()
+            .map_err(|_| CaptureError("the writer thread panicked".into()))?;
+        drop(self.out_stream.take());
+        let (first_input_s, interrupted) = result?;
+        let written = written?;
+        self.finish(written, interrupted, first_input_s)
+    }
+
+    fn wait_for(
+        &self,
+        flag: &AtomicBool,
+        what: &str,
+        stop: &AtomicBool,
+    ) -> Result<bool, CaptureError> {
+        let t0 = Instant::now();
+        while !flag.load(Ordering::SeqCst) {
+            if let Some(e) = self.shared.fatal() {
+                return Err(CaptureError(e));
+            }
+            if stop.load(Ordering::SeqCst) {
+                return Ok(false);
+            }
+            if t0.elapsed() > self.cfg.start_timeout {
+                return Err(CaptureError(format!(
+                    "no audio from the {what} within {:.0} s (is the sound server running and the device free?)",
+                    self.cfg.start_timeout.as_secs_f64()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(true)
+    }
+
+    /// Starts the streams and waits for the frame count; returns (first input delay, interrupted).
+    fn stream_loop(
+        &mut self,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<(f64, bool), CaptureError> {
+        let (Some(ins), Some(outs)) = (self.in_stream.as_ref(), self.out_stream.as_ref()) else {
+            return Err(CaptureError("capture streams are gone".into()));
+        };
+        let t_play = Instant::now();
+        ins.play()
+            .map_err(|e| CaptureError(format!("cannot start the input {}: {e}", self.input.id)))?;
+        if !self.wait_for(
+            &self.shared.in_started,
+            &format!("input {}", self.input.id),
+            stop,
+        )? {
+            return Ok((t_play.elapsed().as_secs_f64(), true));
+        }
+        let first_input_s = t_play.elapsed().as_secs_f64();
+        outs.play().map_err(|e| {
+            CaptureError(format!("cannot start the output {}: {e}", self.output.id))
+        })?;
+        if !self.wait_for(
+            &self.shared.out_started,
+            &format!("output {}", self.output.id),
+            stop,
+        )? {
+            return Ok((first_input_s, true));
+        }
+        let fs = f64::from(self.rate);
+        let out_frame0 = self.shared.frames_in.load(Ordering::SeqCst) as f64;
+        let mut last = 0u64;
+        let mut last_change = Instant::now();
+        loop {
+            let frames = self.writer.frames_written.load(Ordering::SeqCst);
+            progress(&Progress {
+                frames,
+                total_frames: self.total,
+                sample_rate: self.rate,
+                swipe_elapsed_s: (frames as f64 - out_frame0) / fs - self.cfg.lead_in_s,
+                swipe_s: self.cfg.swipe_s(),
+            });
+            if frames >= self.total {
+                return Ok((first_input_s, false));
+            }
+            if let Some(e) = self.shared.fatal() {
+                return Err(CaptureError(e));
+            }
+            if stop.load(Ordering::SeqCst) {
+                return Ok((first_input_s, true));
+            }
+            if frames != last {
+                last = frames;
+                last_change = Instant::now();
+            } else if last_change.elapsed() > self.cfg.stall_timeout {
+                return Err(CaptureError(format!(
+                    "the input {} stopped delivering audio after {frames} of {} frames",
+                    self.input.id, self.total
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Aligns the WAV on the direct path and writes the sidecar.
+    fn finish(
+        self,
+        written: u64,
+        interrupted: bool,
+        first_input_s: f64,
+    ) -> Result<CaptureReport, CaptureError> {
+        let fs = f64::from(self.rate);
+        let acq0 = &self.cfg.acquisition;
+        let mut warnings = Vec::new();
+        let sh = &self.shared;
+        let (xi, xo) = (
+            sh.xruns_in.load(Ordering::SeqCst),
+            sh.xruns_out.load(Ordering::SeqCst),
+        );
+        let dropped = sh.dropped.load(Ordering::SeqCst);
+        if xi + xo > 0 {
+            warnings.push(format!(
+                "{xi} input and {xo} output xruns: samples may be missing or repeated"
+            ));
+        }
+        if dropped > 0 {
+            warnings.push(format!("{dropped} frames lost: the disk could not keep up"));
+        }
+        let alignment = if written > 0 {
+            let wav = read_wav(&self.cfg.output_path)?;
+            let rec = wav.channel(0)?;
+            match align(
+                rec,
+                fs,
+                &acq0.chirp,
+                acq0.period_s,
+                acq0.n_chirps,
+                self.cfg.lead_in_s,
+                0.3,
+            ) {
+                Ok(a) => Some(a),
+                Err(e) => {
+                    warnings.push(format!("no direct path found: {e}"));
+                    None
+                }
+            }
+        } else {
+            warnings.push("nothing was recorded".into());
+            None
+        };
+        let mut acq = acq0.clone();
+        acq.sample_rate = fs;
+        if let Some(a) = &alignment {
+            acq.start_s = Some(a.start_s);
+            let got = a.indices.last().map_or(0, |i| i + 1);
+            if got < acq0.n_chirps {
+                warnings.push(format!(
+                    "{} of {} chirps in the recording",
+                    a.chirps_found, acq0.n_chirps
+                ));
+                if interrupted && got >= 1 {
+                    // A partial swipe: the chirps it holds, over the distance they span.
+                    acq.n_chirps = got;
+                    acq.aperture_m = acq0.aperture_m * got as f64 / acq0.n_chirps as f64;
+                }
+            }
+            if a.chirps_found < got {
+                warnings.push(format!(
+                    "{} chirps missing inside the recording",
+                    got - a.chirps_found
+                ));
+            }
+        }
+        let ts_delay = match (
+            *sh.in_t0.lock().unwrap_or_else(|e| e.into_inner()),
+            *sh.out_t0.lock().unwrap_or_else(|e| e.into_inner()),
+        ) {
+            (Some(a), Some(b)) => Some(instant_diff_s(a, b) * fs),
+            _ => None,
+        };
+        let mut extra = Map::new();
+        let dev = |d: &DeviceChoice| {
+            json!({"host": d.host, "id": d.id, "name": d.name, "channels": d.channels,
+                   "format": d.format, "buffer_frames": d.buffer_frames})
+        };
+        extra.insert(
+            "devices".into(),
+            json!({"input": dev(&self.input), "output": dev(&self.output)}),
+        );
+        extra.insert(
+            "stream_delay".into(),
+            match &alignment {
+                Some(a) => json!({"samples": a.delay_samples, "seconds": a.delay_samples / fs,
+                                  "timestamp_samples": ts_delay}),
+                None => Value::Null,
+            },
+        );
+        if let Some(a) = &alignment {
+            extra.insert(
+                "direct_path".into(),
+                json!({"chirps_found": a.chirps_found, "spacing_error_max_samples": a.spacing_error_max,
+                       "spacing_error_max_fine_samples": a.spacing_error_max_fine, "ncc_min": a.ncc_min}),
+            );
+        }
+        extra.insert("xruns".into(), json!({"input": xi, "output": xo}));
+        extra.insert("frames_requested".into(), json!(self.total));
+        extra.insert("frames_written".into(), json!(written));
+        extra.insert("frames_dropped".into(), json!(dropped));
+        extra.insert("interrupted".into(), json!(interrupted));
+        extra.insert("lead_in_s".into(), json!(self.cfg.lead_in_s));
+        extra.insert("amplitude".into(), json!(self.cfg.amplitude));
+        extra.insert("chirps_planned".into(), json!(acq0.n_chirps));
+        extra.insert("warnings".into(), json!(warnings));
+        let side = Sidecar {
+            acquisition: acq,
+            source: self.cfg.source.clone(),
+            truth: None,
+            extra,
+        };
+        let sidecar = side.save_for(&self.cfg.output_path)?;
+        Ok(CaptureReport {
+            wav: self.cfg.output_path.clone(),
+            sidecar,
+            sample_rate: self.rate,
+            frames_requested: self.total,
+            frames_written: written,
+            frames_dropped: dropped,
+            xruns_input: xi,
+            xruns_output: xo,
+            interrupted,
+            input: self.input.clone(),
+            output: self.output.clone(),
+            alignment,
+            timestamp_delay_samples: ts_delay,
+            first_input_s,
+            chirps_planned: acq0.n_chirps,
+            warnings,
+        })
+    }
+}
+
+/// Opens and runs a capture in one call (no countdown), with a stop flag and a progress callback.
+pub fn capture(
+    cfg: CaptureConfig,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<CaptureReport, CaptureError> {
+    Capture::open(cfg)?.run(stop, progress)
+}

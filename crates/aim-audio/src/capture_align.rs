@@ -1,0 +1,185 @@
+//! Aligning a capture on its direct path: the speaker-to-mic arrival of every chirp is the
+//! strongest peak of the recording's correlation with the chirp. Play and record are two streams
+//! with no common clock start, so this is how the emission time of the first chirp (the sidecar's
+//! `start_s`) and the stream delay are found.
+use crate::devices::CaptureError;
+use aim_dsp::chirp::Chirp;
+use aim_dsp::fft::Fft;
+use aim_dsp::C64;
+
+/// What the direct path says about a recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alignment {
+    /// Chirp peaks found (each at least `threshold` of the strongest).
+    pub chirps_found: usize,
+    /// Chirp number of each peak counted from the first found (0, 1, 2, ... without gaps).
+    pub indices: Vec<usize>,
+    /// Sub-sample peak positions in the recording, samples.
+    pub positions: Vec<f64>,
+    /// Largest |spacing - nominal period| between consecutive integer peaks, samples.
+    pub spacing_error_max: f64,
+    /// Largest |spacing - nominal period| between consecutive sub-sample peaks, samples.
+    pub spacing_error_max_fine: f64,
+    /// Emission time of the first found chirp in the recording, s (sub-sample).
+    pub start_s: f64,
+    /// Recording position of the first chirp minus its position in the played signal, samples.
+    pub delay_samples: f64,
+    /// Smallest normalised correlation of a found peak with the chirp (1 = exact copy).
+    pub ncc_min: f64,
+}
+
+/// Correlation of `x` with `t` at every lag 0..=x.len()-t.len(), by FFT.
+fn correlate(x: &[f64], t: &[f64]) -> Vec<f64> {
+    let n = (x.len() + t.len()).next_power_of_two();
+    let mut a: Vec<C64> = x.iter().map(|&v| C64::new(v, 0.0)).collect();
+    a.resize(n, C64::new(0.0, 0.0));
+    let mut b: Vec<C64> = t.iter().map(|&v| C64::new(v, 0.0)).collect();
+    b.resize(n, C64::new(0.0, 0.0));
+    let mut fft = Fft::new();
+    fft.forward(&mut a);
+    fft.forward(&mut b);
+    for (p, q) in a.iter_mut().zip(&b) {
+        *p *= q.conj();
+    }
+    fft.inverse(&mut a);
+    let lags = x.len() + 1 - t.len();
+    a.iter().take(lags).map(|c| c.re / n as f64).collect()
+}
+
+/// Finds every chirp of a train with period `period_s` in `rec` (rate `fs`), the first chirp
+/// having been played `lead_in_s` after the start of the played signal. Peaks below `threshold`
+/// times the strongest are taken as missing.
+pub fn align(
+    rec: &[f64],
+    fs: f64,
+    chirp: &Chirp,
+    period_s: f64,
+    max_chirps: usize,
+    lead_in_s: f64,
+    threshold: f64,
+) -> Result<Alignment, CaptureError> {
+    let t = chirp.samples(fs);
+    if rec.len() < t.len() + 1 {
+        return Err(CaptureError(
+            "the recording is shorter than one chirp".into(),
+        ));
+    }
+    let c = correlate(rec, &t);
+    let (g, &peak) = c
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| CaptureError("empty correlation".into()))?;
+    if peak.is_nan() || peak <= 0.0 || !peak.is_finite() {
+        return Err(CaptureError("no chirp in the recording (silence?)".into()));
+    }
+    let period = period_s * fs;
+    let half = (period * 0.1).max(2.0);
+    let mut peaks: Vec<(i64, usize)> = Vec::new(); // (m relative to the strongest, lag)
+    let span = max_chirps as i64;
+    for m in -span..=span {
+        let centre = g as f64 + m as f64 * period;
+        let lo = (centre - half).round();
+        let hi = (centre + half).round();
+        if hi < 0.0 || lo >= c.len() as f64 {
+            continue;
+        }
+        let (lo, hi) = (lo.max(0.0) as usize, (hi as usize).min(c.len() - 1));
+        let (k, &v) = c[lo..=hi]
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((0, &0.0));
+        if v >= threshold * peak {
+            peaks.push((m, lo + k));
+        }
+    }
+    // Keep at most `max_chirps`, the strongest-anchored run starting at the first found.
+    let m0 = peaks.first().map_or(0, |p| p.0);
+    peaks.retain(|p| p.0 - m0 < max_chirps as i64);
+    // Energy of each window, for the normalised correlation.
+    let mut pre = vec![0.0; rec.len() + 1];
+    for (i, v) in rec.iter().enumerate() {
+        pre[i + 1] = pre[i] + v * v;
+    }
+    let et: f64 = t.iter().map(|v| v * v).sum();
+    let mut positions = Vec::with_capacity(peaks.len());
+    let mut ncc_min = f64::INFINITY;
+    for &(_, k) in &peaks {
+        let fine = if k > 0 && k + 1 < c.len() {
+            let (a, b, d) = (c[k - 1], c[k], c[k + 1]);
+            let den = a - 2.0 * b + d;
+            if den.abs() > 0.0 {
+                k as f64 + (0.5 * (a - d) / den).clamp(-0.5, 0.5)
+            } else {
+                k as f64
+            }
+        } else {
+            k as f64
+        };
+        positions.push(fine);
+        let e = pre[k + t.len()] - pre[k];
+        ncc_min = ncc_min.min(c[k] / (e * et).sqrt().max(f64::MIN_POSITIVE));
+    }
+    let mut err = 0.0f64;
+    let mut err_fine = 0.0f64;
+    for w in 0..peaks.len().saturating_sub(1) {
+        let dm = (peaks[w + 1].0 - peaks[w].0) as f64;
+        err = err.max(((peaks[w + 1].1 as f64 - peaks[w].1 as f64) - dm * period).abs());
+        err_fine = err_fine.max(((positions[w + 1] - positions[w]) - dm * period).abs());
+    }
+    let first = positions[0];
+    Ok(Alignment {
+        chirps_found: peaks.len(),
+        indices: peaks.iter().map(|p| (p.0 - m0) as usize).collect(),
+        spacing_error_max: err,
+        spacing_error_max_fine: err_fine,
+        start_s: first / fs,
+        delay_samples: first - lead_in_s * fs,
+        ncc_min,
+        positions,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aim_dsp::chirp::chirp_train;
+
+    #[test]
+    fn finds_a_delayed_train_exactly() {
+        let fs = 44_100.0;
+        let ch = Chirp::default();
+        // A train whose first chirp is at 0.5 s + 1234 samples, plus a weak echo 2 ms later.
+        let start = 0.5 + 1234.0 / fs;
+        let mut x = chirp_train(&ch, fs, 0.1, 20, start, 3.0);
+        let echo = chirp_train(&ch, fs, 0.1, 20, start + 0.002, 3.0);
+        for (a, b) in x.iter_mut().zip(&echo) {
+            *a += 0.01 * b;
+        }
+        let al = align(&x, fs, &ch, 0.1, 20, 0.5, 0.3).unwrap();
+        assert_eq!(al.chirps_found, 20);
+        assert_eq!(al.indices, (0..20).collect::<Vec<_>>());
+        assert!(
+            (al.delay_samples - 1234.0).abs() < 0.05,
+            "{}",
+            al.delay_samples
+        );
+        assert_eq!(al.spacing_error_max, 0.0);
+        assert!(al.ncc_min > 0.99);
+    }
+
+    #[test]
+    fn reports_a_missing_chirp_and_silence() {
+        let fs = 48_000.0;
+        let ch = Chirp::default();
+        let mut x = chirp_train(&ch, fs, 0.1, 10, 0.3, 1.5);
+        // Blank chirp 4.
+        let i0 = ((0.3 + 0.4) * fs) as usize;
+        x[i0 - 10..i0 + 600].iter_mut().for_each(|v| *v = 0.0);
+        let al = align(&x, fs, &ch, 0.1, 10, 0.3, 0.3).unwrap();
+        assert_eq!(al.chirps_found, 9);
+        assert!(!al.indices.contains(&4));
+        assert!(align(&vec![0.0; 10_000], fs, &ch, 0.1, 10, 0.3, 0.3).is_err());
+    }
+}

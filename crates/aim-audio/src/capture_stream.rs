@@ -1,0 +1,324 @@
+//! cpal stream setup for a capture: choosing a rate both devices support (48 kHz preferred),
+//! a configuration per device (mono and float preferred), a fixed buffer that holds under load,
+//! and the input/output callbacks for whatever sample format the device speaks.
+use crate::devices::{device_id, device_name, CaptureError};
+use cpal::traits::DeviceTrait;
+use cpal::{
+    BufferSize, Device, FromSample, InputCallbackInfo, OutputCallbackInfo, SampleFormat,
+    SizedSample, StreamConfig, StreamInstant, SupportedBufferSize, SupportedStreamConfigRange,
+};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::SyncSender;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Rates tried when the caller has no preference: 48 kHz first (the paper's), then 44.1 kHz.
+pub const RATE_PREFERENCE: [u32; 4] = [48_000, 44_100, 96_000, 88_200];
+
+/// What the callbacks and error handlers report back to the capture loop.
+#[derive(Debug, Default)]
+pub struct StreamShared {
+    /// Frames the input callback has received in total (including those past the end).
+    pub frames_in: AtomicU64,
+    /// Frames the output callback has produced.
+    pub frames_out: AtomicU64,
+    /// Frames received but lost because the writer fell behind (channel full).
+    pub dropped: AtomicU64,
+    /// `ErrorKind::Xrun` reports from the input stream.
+    pub xruns_in: AtomicU64,
+    /// `ErrorKind::Xrun` reports from the output stream.
+    pub xruns_out: AtomicU64,
+    /// Set on the first input callback.
+    pub in_started: AtomicBool,
+    /// Set on the first output callback.
+    pub out_started: AtomicBool,
+    /// Capture instant of the first input frame.
+    pub in_t0: Mutex<Option<StreamInstant>>,
+    /// Playback instant of the first output frame.
+    pub out_t0: Mutex<Option<StreamInstant>>,
+    /// The first fatal stream error, if any.
+    pub fatal: Mutex<Option<String>>,
+}
+
+impl StreamShared {
+    /// The first fatal error a stream reported.
+    pub fn fatal(&self) -> Option<String> {
+        self.fatal.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+}
+
+/// One negotiated direction.
+#[derive(Debug, Clone)]
+pub struct Chosen {
+    /// The stream configuration (rate, channels, buffer).
+    pub config: StreamConfig,
+    /// Its sample format.
+    pub format: SampleFormat,
+}
+
+fn format_rank(f: SampleFormat) -> u32 {
+    match f {
+        SampleFormat::F32 => 0,
+        SampleFormat::I32 => 1,
+        SampleFormat::F64 => 2,
+        SampleFormat::I16 => 3,
+        SampleFormat::U16 => 4,
+        SampleFormat::I8 => 5,
+        SampleFormat::U8 => 6,
+        _ => 100,
+    }
+}
+
+fn supported(ranges: &[SupportedStreamConfigRange], rate: u32) -> Vec<&SupportedStreamConfigRange> {
+    ranges
+        .iter()
+        .filter(|r| r.contains_rate(rate) && format_rank(r.sample_format()) < 100)
+        .collect()
+}
+
+/// The best configuration of one direction at `rate`: fewest channels, then the best format.
+fn pick(ranges: &[SupportedStreamConfigRange], rate: u32, buffer_frames: u32) -> Option<Chosen> {
+    let best = supported(ranges, rate)
+        .into_iter()
+        .min_by_key(|r| (r.channels(), format_rank(r.sample_format())))?;
+    let frames = match best.buffer_size() {
+        SupportedBufferSize::Range { min, max } => buffer_frames.clamp(*min, (*max).max(*min)),
+        SupportedBufferSize::Unknown => buffer_frames,
+    };
+    Some(Chosen {
+        config: StreamConfig {
+            channels: best.channels(),
+            sample_rate: rate,
+            buffer_size: BufferSize::Fixed(frames),
+        },
+        format: best.sample_format(),
+    })
+}
+
+/// Picks a rate both devices support (the preferred one first, then [`RATE_PREFERENCE`]) for
+/// which `ok(rate)` holds (e.g. the chirp fits under Nyquist), and a configuration for each.
+pub fn negotiate(
+    input: &Device,
+    output: &Device,
+    preferred: Option<u32>,
+    buffer_frames: u32,
+    ok: impl Fn(u32) -> bool,
+) -> Result<(u32, Chosen, Chosen), CaptureError> {
+    let ins: Vec<_> = input
+        .supported_input_configs()
+        .map_err(|e| {
+            CaptureError(format!(
+                "input {}: cannot query its formats: {e}",
+                device_id(input)
+            ))
+        })?
+        .collect();
+    let outs: Vec<_> = output
+        .supported_output_configs()
+        .map_err(|e| {
+            CaptureError(format!(
+                "output {}: cannot query its formats: {e}",
+                device_id(output)
+            ))
+        })?
+        .collect();
+    let mut order: Vec<u32> = preferred.into_iter().collect();
+    order.extend(
+        RATE_PREFERENCE
+            .iter()
+            .copied()
+            .filter(|r| Some(*r) != preferred),
+    );
+    for rate in order {
+        if !ok(rate) {
+            continue;
+        }
+        if let (Some(i), Some(o)) = (
+            pick(&ins, rate, buffer_frames),
+            pick(&outs, rate, buffer_frames),
+        ) {
+            return Ok((rate, i, o));
+        }
+    }
+    Err(CaptureError(format!(
+        "no common sample rate: input {} ({}) and output {} ({}) share none of {:?} Hz that the chirp fits in",
+        device_id(input),
+        device_name(input),
+        device_id(output),
+        device_name(output),
+        preferred.into_iter().chain(RATE_PREFERENCE).collect::<Vec<_>>()
+    )))
+}
+
+fn on_error(shared: Arc<StreamShared>, input: bool) -> impl FnMut(cpal::Error) + Send + 'static {
+    move |e: cpal::Error| match e.kind() {
+        cpal::ErrorKind::Xrun => {
+            let c = if input {
+                &shared.xruns_in
+            } else {
+                &shared.xruns_out
+            };
+            c.fetch_add(1, Ordering::SeqCst);
+        }
+        cpal::ErrorKind::RealtimeDenied | cpal::ErrorKind::DeviceChanged => {}
+        _ => {
+            let mut f = shared.fatal.lock().unwrap_or_else(|e| e.into_inner());
+            if f.is_none() {
+                *f = Some(format!(
+                    "{} stream failed: {e}",
+                    if input { "input" } else { "output" }
+                ));
+            }
+        }
+    }
+}
+
+fn build_in<T>(
+    dev: &Device,
+    cfg: StreamConfig,
+    shared: Arc<StreamShared>,
+    tx: SyncSender<Vec<f32>>,
+    total: u64,
+    timeout: Duration,
+) -> Result<cpal::Stream, cpal::Error>
+where
+    T: SizedSample,
+    f32: FromSample<T>,
+{
+    let ch = usize::from(cfg.channels.max(1));
+    let mut sent = 0u64;
+    let s2 = shared.clone();
+    dev.build_input_stream::<T, _, _>(
+        cfg,
+        move |data: &[T], info: &InputCallbackInfo| {
+            if !s2.in_started.load(Ordering::Relaxed) {
+                if let Ok(mut t) = s2.in_t0.try_lock() {
+                    *t = Some(info.timestamp().capture);
+                }
+                s2.in_started.store(true, Ordering::SeqCst);
+            }
+            let frames = data.len() / ch;
+            s2.frames_in.fetch_add(frames as u64, Ordering::Relaxed);
+            let n = (frames as u64).min(total - sent) as usize;
+            if n == 0 {
+                return;
+            }
+            // Channel 0 only: the imaging is mono, and a stereo mic's channels are not one aperture.
+            let block: Vec<f32> = data
+                .chunks_exact(ch)
+                .take(n)
+                .map(|f| f[0].to_sample::<f32>())
+                .collect();
+            sent += n as u64;
+            if tx.try_send(block).is_err() {
+                s2.dropped.fetch_add(n as u64, Ordering::SeqCst);
+            }
+        },
+        on_error(shared, true),
+        Some(timeout),
+    )
+}
+
+fn build_out<T>(
+    dev: &Device,
+    cfg: StreamConfig,
+    shared: Arc<StreamShared>,
+    signal: Vec<f32>,
+    timeout: Duration,
+) -> Result<cpal::Stream, cpal::Error>
+where
+    T: SizedSample + FromSample<f32>,
+{
+    let ch = usize::from(cfg.channels.max(1));
+    let mut pos = 0usize;
+    let s2 = shared.clone();
+    dev.build_output_stream::<T, _, _>(
+        cfg,
+        move |data: &mut [T], info: &OutputCallbackInfo| {
+            if !s2.out_started.load(Ordering::Relaxed) {
+                if let Ok(mut t) = s2.out_t0.try_lock() {
+                    *t = Some(info.timestamp().playback);
+                }
+                s2.out_started.store(true, Ordering::SeqCst);
+            }
+            for frame in data.chunks_exact_mut(ch) {
+                let v = signal.get(pos).copied().unwrap_or(0.0);
+                frame.iter_mut().for_each(|s| *s = T::from_sample(v));
+                pos += 1;
+            }
+            s2.frames_out
+                .fetch_add((data.len() / ch) as u64, Ordering::Relaxed);
+        },
+        on_error(shared, false),
+        Some(timeout),
+    )
+}
+
+fn build_error(dir: &str, dev: &Device, e: cpal::Error) -> CaptureError {
+    CaptureError(format!(
+        "cannot open {dir} {} ({}): {e}",
+        device_id(dev),
+        device_name(dev)
+    ))
+}
+
+/// Builds the (stopped) input stream: channel 0 of the first `total` frames goes to `tx`.
+pub fn input_stream(
+    dev: &Device,
+    c: &Chosen,
+    shared: Arc<StreamShared>,
+    tx: SyncSender<Vec<f32>>,
+    total: u64,
+    timeout: Duration,
+) -> Result<cpal::Stream, CaptureError> {
+    let cfg = c.config;
+    let r = match c.format {
+        SampleFormat::F32 => build_in::<f32>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::I32 => build_in::<i32>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::F64 => build_in::<f64>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::I16 => build_in::<i16>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::U16 => build_in::<u16>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::I8 => build_in::<i8>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::U8 => build_in::<u8>(dev, cfg, shared, tx, total, timeout),
+        f => {
+            return Err(CaptureError(format!(
+                "input sample format {f} is not supported"
+            )))
+        }
+    };
+    r.map_err(|e| build_error("input", dev, e))
+}
+
+/// Builds the (stopped) output stream playing `signal` on every channel, then silence.
+pub fn output_stream(
+    dev: &Device,
+    c: &Chosen,
+    shared: Arc<StreamShared>,
+    signal: Vec<f32>,
+    timeout: Duration,
+) -> Result<cpal::Stream, CaptureError> {
+    let cfg = c.config;
+    let r = match c.format {
+        SampleFormat::F32 => build_out::<f32>(dev, cfg, shared, signal, timeout),
+        SampleFormat::I32 => build_out::<i32>(dev, cfg, shared, signal, timeout),
+        SampleFormat::F64 => build_out::<f64>(dev, cfg, shared, signal, timeout),
+        SampleFormat::I16 => build_out::<i16>(dev, cfg, shared, signal, timeout),
+        SampleFormat::U16 => build_out::<u16>(dev, cfg, shared, signal, timeout),
+        SampleFormat::I8 => build_out::<i8>(dev, cfg, shared, signal, timeout),
+        SampleFormat::U8 => build_out::<u8>(dev, cfg, shared, signal, timeout),
+        f => {
+            return Err(CaptureError(format!(
+                "output sample format {f} is not supported"
+            )))
+        }
+    };
+    r.map_err(|e| build_error("output", dev, e))
+}
+
+/// Signed difference b - a between two stream instants, s.
+pub fn instant_diff_s(a: StreamInstant, b: StreamInstant) -> f64 {
+    match b.checked_duration_since(a) {
+        Some(d) => d.as_secs_f64(),
+        None => -a.checked_duration_since(b).map_or(0.0, |d| d.as_secs_f64()),
+    }
+}

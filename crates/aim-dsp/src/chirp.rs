@@ -26,7 +26,12 @@ pub struct Chirp {
 
 impl Default for Chirp {
     fn default() -> Self {
-        Chirp { f0: 10_000.0, f1: 22_000.0, duration_s: 0.010, taper_s: 0.0005 }
+        Chirp {
+            f0: 10_000.0,
+            f1: 22_000.0,
+            duration_s: 0.010,
+            taper_s: 0.0005,
+        }
     }
 }
 
@@ -49,7 +54,9 @@ impl Chirp {
     /// Checks the design against a sample rate: positive, increasing, below Nyquist.
     pub fn validate(&self, fs: f64) -> Result<(), DspError> {
         if !(self.f0.is_finite() && self.f1.is_finite() && self.duration_s.is_finite()) {
-            return Err(DspError::InvalidParameter("chirp parameters must be finite".into()));
+            return Err(DspError::InvalidParameter(
+                "chirp parameters must be finite".into(),
+            ));
         }
         if !(self.f0 > 0.0 && self.f1 > self.f0) {
             return Err(DspError::InvalidParameter(format!(
@@ -57,8 +64,13 @@ impl Chirp {
                 self.f0, self.f1
             )));
         }
-        if !(self.duration_s > 0.0) || !(self.taper_s >= 0.0) || 2.0 * self.taper_s > self.duration_s {
-            return Err(DspError::InvalidParameter("chirp duration and taper are inconsistent".into()));
+        if !(self.duration_s > 0.0)
+            || !(self.taper_s >= 0.0)
+            || 2.0 * self.taper_s > self.duration_s
+        {
+            return Err(DspError::InvalidParameter(
+                "chirp duration and taper are inconsistent".into(),
+            ));
         }
         if !(fs > 0.0) || self.f1 >= fs / 2.0 {
             return Err(DspError::InvalidParameter(format!(
@@ -111,12 +123,21 @@ impl Chirp {
 
     /// The chirp sampled at fs from t = 0.
     pub fn samples(&self, fs: f64) -> Vec<f64> {
-        (0..self.len_samples(fs)).map(|i| self.value(i as f64 / fs)).collect()
+        (0..self.len_samples(fs))
+            .map(|i| self.value(i as f64 / fs))
+            .collect()
     }
 }
 
 /// A chirp repeated every `period_s`, the first starting at `start_s`, over `total_s` of signal.
-pub fn chirp_train(chirp: &Chirp, fs: f64, period_s: f64, n_chirps: usize, start_s: f64, total_s: f64) -> Vec<f64> {
+pub fn chirp_train(
+    chirp: &Chirp,
+    fs: f64,
+    period_s: f64,
+    n_chirps: usize,
+    start_s: f64,
+    total_s: f64,
+) -> Vec<f64> {
     let len = m::ceil(total_s * fs).max(0.0) as usize;
     let mut out = vec![0.0; len];
     for n in 0..n_chirps {

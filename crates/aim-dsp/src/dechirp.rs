@@ -1,1 +1,212 @@
-//! (in progress)
+//! Dechirp as the paper does it: shift each period by 2R_a/c rounded to whole samples, mix with the
+//! transmitted chirp, low-pass. The result is the IF matrix s(n, k) that autofocus works on.
+//!
+//! Mixing gives s(u) = e^{-j 2 pi (f0 + K u) tau + j pi K tau^2} on u in [tau, T + tau] for a residual
+//! delay tau; the classic deskew filter H(f) = e^{-j pi f^2 / K} (applied in the same FFT as the
+//! low-pass) removes the residual video phase and aligns every echo to u in [0, T], so that IF
+//! sample k is the echo at frequency f_k = f0 + K k / fs.
+use crate::fft::Fft;
+use crate::geometry::{Acquisition, Window};
+use crate::spectra::RangeSpectra;
+use crate::{m, DspError, C64};
+use alloc::format;
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// The IF matrix s(n, k): deskewed dechirped samples, one row per chirp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IfMatrix {
+    /// s(n, k) with f_k = f_start + k df; phase relative to the applied shift.
+    pub spectra: RangeSpectra,
+    /// Applied shift of each chirp, s: a whole number of samples after the emission time.
+    pub shift_s: Vec<f64>,
+    /// The unquantised 2R_a/c of each chirp, s (the shift the paper rounds).
+    pub nominal_delay_s: Vec<f64>,
+    /// Low-pass cut-off used, Hz.
+    pub lpf_hz: f64,
+}
+
+impl IfMatrix {
+    /// Removes the applied shift: S(n, f) = s(n, f) e^{-j 2 pi f tau_a(n)}, phase referenced to zero
+    /// delay. Using the applied (rounded) shift leaves no quantisation error.
+    pub fn to_spectra(&self) -> RangeSpectra {
+        let mut s = self.spectra.clone();
+        for n in 0..s.n_chirps {
+            let ta = self.shift_s[n];
+            let (f0, df) = (s.f_start, s.df);
+            for (k, v) in s.row_mut(n).iter_mut().enumerate() {
+                let ph = -2.0 * PI * (f0 + df * k as f64) * ta;
+                *v *= C64::new(m::cos(ph), m::sin(ph));
+            }
+        }
+        s
+    }
+}
+
+/// The analytic signal x + j H{x} of a real recording (one FFT each way over the whole of it).
+pub fn analytic_signal(rec: &[f64], fft: &mut Fft) -> Vec<C64> {
+    let n = rec.len();
+    let mut z: Vec<C64> = rec.iter().map(|&v| C64::new(v, 0.0)).collect();
+    if n < 2 {
+        return z;
+    }
+    fft.forward(&mut z);
+    let half = n / 2;
+    for (b, v) in z.iter_mut().enumerate() {
+        let w = if b == 0 || (n % 2 == 0 && b == half) {
+            1.0
+        } else if b < n.div_ceil(2) {
+            2.0
+        } else {
+            0.0
+        };
+        *v *= w / n as f64;
+    }
+    fft.inverse(&mut z);
+    z
+}
+
+/// Two-way path from a speaker at `spk` via point `p` to a mic at `spk + off`, m.
+pub fn two_way(spk: [f64; 2], off: [f64; 2], p: [f64; 2]) -> f64 {
+    let d = |a: [f64; 2], b: [f64; 2]| {
+        m::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]))
+    };
+    d(spk, p) + d([spk[0] + off[0], spk[1] + off[1]], p)
+}
+
+/// Largest |delay - reference delay| over the window corners and edges for these positions, s.
+pub fn residual_span_s(acq: &Acquisition, positions: &[[f64; 2]], window: &Window) -> f64 {
+    let c = acq.sound_speed;
+    let centre = [0.0, acq.range_m];
+    let mut span: f64 = 0.0;
+    for &p in positions {
+        let r_ref = two_way(p, acq.mic_offset_m, centre);
+        for i in 0..=8 {
+            for j in 0..=8 {
+                let q = [
+                    window.x_m[0] + (window.x_m[1] - window.x_m[0]) * i as f64 / 8.0,
+                    window.y_m[0] + (window.y_m[1] - window.y_m[0]) * j as f64 / 8.0,
+                ];
+                span = span.max(m::fabs(two_way(p, acq.mic_offset_m, q) - r_ref) / c);
+            }
+        }
+    }
+    span
+}
+
+/// Dechirps every chirp of a recording whose first chirp was emitted at `start_s`.
+///
+/// `positions` are the nominal speaker positions (one per chirp); the window sets how far from the
+/// scene centre echoes are kept (the low-pass cut-off follows from it).
+pub fn dechirp(
+    rec: &[f64],
+    acq: &Acquisition,
+    start_s: f64,
+    positions: &[[f64; 2]],
+    window: &Window,
+    fft: &mut Fft,
+) -> Result<IfMatrix, DspError> {
+    acq.validate()?;
+    window.validate()?;
+    crate::error::check_finite(rec)?;
+    if positions.len() != acq.n_chirps {
+        return Err(DspError::InvalidParameter(format!(
+            "{} positions for {} chirps",
+            positions.len(),
+            acq.n_chirps
+        )));
+    }
+    let fs = acq.sample_rate;
+    let ch = &acq.chirp;
+    let k_rate = ch.rate();
+    let span = residual_span_s(acq, positions, window);
+    let lpf = k_rate * span * 1.05 + 4.0 * fs / 1024.0;
+    if lpf > 0.25 * fs {
+        return Err(DspError::InvalidParameter(format!(
+            "the image window spans {:.1} ms of delay, too much for one dechirp (low-pass {:.0} Hz)",
+            span * 1e3,
+            lpf
+        )));
+    }
+    let margin = m::ceil(span * fs) as usize + 2;
+    let n_t = m::floor(ch.duration_s * fs) as usize + 1;
+    let n_w = n_t + 2 * margin;
+    let n_fft = (n_w + 2 * margin).next_power_of_two();
+    let last_needed = start_s + (acq.n_chirps - 1) as f64 * acq.period_s + ch.duration_s;
+    if (rec.len() as f64) < last_needed * fs || rec.is_empty() {
+        return Err(DspError::TooShort(format!(
+            "the recording lasts {:.2} s but {} chirps from {:.2} s need {:.2} s",
+            rec.len() as f64 / fs,
+            acq.n_chirps,
+            start_s,
+            last_needed
+        )));
+    }
+    // Reference phase on the window u = (i - margin) / fs, shared by every chirp.
+    let lo: Vec<C64> = (0..n_w)
+        .map(|i| {
+            let u = (i as f64 - margin as f64) / fs;
+            let ph = -ch.phase(u);
+            C64::new(m::cos(ph), m::sin(ph))
+        })
+        .collect();
+    // Low-pass and deskew in one frequency-domain filter.
+    let filt: Vec<C64> = (0..n_fft)
+        .map(|b| {
+            let f = if b <= n_fft / 2 {
+                b as f64
+            } else {
+                b as f64 - n_fft as f64
+            } * fs
+                / n_fft as f64;
+            if m::fabs(f) > lpf {
+                C64::new(0.0, 0.0)
+            } else {
+                let ph = -PI * f * f / k_rate;
+                C64::new(m::cos(ph), m::sin(ph)) / n_fft as f64
+            }
+        })
+        .collect();
+    // The analytic signal of the whole recording: mixing it leaves no sum-frequency term, which
+    // at 44.1 kHz would alias into the IF band.
+    let z = analytic_signal(rec, fft);
+    let centre = [0.0, acq.range_m];
+    let mut data = Vec::with_capacity(acq.n_chirps * n_t);
+    let mut shift_s = Vec::with_capacity(acq.n_chirps);
+    let mut nominal = Vec::with_capacity(acq.n_chirps);
+    let mut buf = vec![C64::new(0.0, 0.0); n_fft];
+    for (n, &p) in positions.iter().enumerate() {
+        let t_emit = start_s + n as f64 * acq.period_s;
+        let tau_nom = two_way(p, acq.mic_offset_m, centre) / acq.sound_speed;
+        let i_a = m::round((t_emit + tau_nom) * fs) as i64;
+        shift_s.push(i_a as f64 / fs - t_emit);
+        nominal.push(tau_nom);
+        buf.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for (i, l) in lo.iter().enumerate() {
+            let j = i_a + i as i64 - margin as i64;
+            if j >= 0 && (j as usize) < rec.len() {
+                buf[i] = *l * z[j as usize];
+            }
+        }
+        fft.forward(&mut buf);
+        for (v, h) in buf.iter_mut().zip(&filt) {
+            *v *= *h;
+        }
+        fft.inverse(&mut buf);
+        data.extend_from_slice(&buf[margin..margin + n_t]);
+    }
+    let spectra = RangeSpectra {
+        n_chirps: acq.n_chirps,
+        n_freq: n_t,
+        f_start: ch.f0,
+        df: k_rate / fs,
+        data,
+    };
+    Ok(IfMatrix {
+        spectra,
+        shift_s,
+        nominal_delay_s: nominal,
+        lpf_hz: lpf,
+    })
+}

@@ -183,13 +183,19 @@ mod tests {
     }
 
     fn max_err(a: &[C64], b: &[C64]) -> f64 {
-        a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max)
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max)
     }
 
     #[test]
     fn engine_matches_naive_dft_on_seeded_random_input() {
         let mut fft = Fft::new();
-        for (i, &n) in [1usize, 2, 3, 5, 8, 12, 17, 64, 100, 480, 509, 1024].iter().enumerate() {
+        for (i, &n) in [1usize, 2, 3, 5, 8, 12, 17, 64, 100, 480, 509, 1024]
+            .iter()
+            .enumerate()
+        {
             for inverse in [false, true] {
                 let x = random(n, 7 + i as u64);
                 let want = naive_dft(&x, inverse);
@@ -207,7 +213,10 @@ mod tests {
 
     #[test]
     fn fallback_matches_naive_dft_on_seeded_random_input() {
-        for (i, &n) in [2usize, 4, 6, 7, 16, 30, 128, 250, 480, 1000].iter().enumerate() {
+        for (i, &n) in [2usize, 4, 6, 7, 16, 30, 128, 250, 480, 1000]
+            .iter()
+            .enumerate()
+        {
             for inverse in [false, true] {
                 let x = random(n, 100 + i as u64);
                 let want = naive_dft(&x, inverse);

@@ -78,7 +78,9 @@ impl Acquisition {
 
     /// Nominal (x, y) speaker positions of every chirp.
     pub fn nominal_positions(&self) -> Vec<[f64; 2]> {
-        (0..self.n_chirps).map(|n| [self.nominal_x(n), 0.0]).collect()
+        (0..self.n_chirps)
+            .map(|n| [self.nominal_x(n), 0.0])
+            .collect()
     }
 
     /// Spacing of the chirps along the aperture, m.
@@ -114,7 +116,12 @@ pub struct Window {
 impl Window {
     /// The paper's 40 x 25 cm mask around r0 at a 0.25 cm grid (161 x 101 pixels).
     pub fn default_for(range_m: f64) -> Self {
-        Window { x_m: [-0.20, 0.20], y_m: [range_m - 0.125, range_m + 0.125], cols: 161, rows: 101 }
+        Window {
+            x_m: [-0.20, 0.20],
+            y_m: [range_m - 0.125, range_m + 0.125],
+            cols: 161,
+            rows: 101,
+        }
     }
 
     /// Checks for a finite, non-empty, increasing window.
@@ -130,7 +137,8 @@ impl Window {
             Ok(())
         } else {
             Err(DspError::InvalidParameter(
-                "image window must be finite, in front of the device (y > 0), at least 2x2 pixels".into(),
+                "image window must be finite, in front of the device (y > 0), at least 2x2 pixels"
+                    .into(),
             ))
         }
     }

@@ -24,12 +24,14 @@ pub mod multilook;
 pub mod pipeline;
 pub mod response;
 pub mod rma;
+pub mod spectra;
 pub mod sync;
 
 pub use error::DspError;
 pub use num_complex::Complex64 as C64;
 
 /// Maths for no_std and std alike.
+#[allow(unused_imports)]
 pub(crate) mod m {
     pub use libm::{atan2, ceil, cos, exp, fabs, floor, log10, round, sin, sqrt};
 }

@@ -1,1 +1,202 @@
-//! (in progress)
+//! The paper's image metrics (section 8.2) and point-response measures.
+//!
+//! Shape metrics work on the 160 x 120 grid over the 40 x 25 cm window: the image is resampled
+//! (bilinear) onto it, a pixel is object where it is at least 0.3 of the maximum.
+use crate::geometry::Window;
+use crate::image::Image;
+use crate::m;
+use alloc::vec::Vec;
+
+/// The paper's metric grid: 160 x 120 pixels over x in [-0.2, 0.2], y in r0 +- 0.125.
+pub fn metric_window(range_m: f64) -> Window {
+    Window {
+        x_m: [-0.20, 0.20],
+        y_m: [range_m - 0.125, range_m + 0.125],
+        cols: 160,
+        rows: 120,
+    }
+}
+
+/// Similarity and size errors of an image against a ground-truth mask.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ShapeScore {
+    /// Szymkiewicz-Simpson similarity S_c / sqrt(S_i S_g).
+    pub similarity: f64,
+    /// |h_i - h_g| / h_g, extents along y.
+    pub height_error: f64,
+    /// |w_i - w_g| / w_g, extents along x.
+    pub width_error: f64,
+    /// |r_i - r_g| / r_g with r = h / w.
+    pub ratio_error: f64,
+}
+
+/// Extent (max - min + one pixel) along rows and cols of the set pixels, in pixels.
+fn extents(set: &[bool], rows: usize, cols: usize) -> (f64, f64) {
+    let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
+    for r in 0..rows {
+        for c in 0..cols {
+            if set[r * cols + c] {
+                r0 = r0.min(r);
+                r1 = r1.max(r);
+                c0 = c0.min(c);
+                c1 = c1.max(c);
+            }
+        }
+    }
+    if r0 == usize::MAX {
+        (0.0, 0.0)
+    } else {
+        ((r1 - r0 + 1) as f64, (c1 - c0 + 1) as f64)
+    }
+}
+
+/// Scores `image` against `mask` (values > 0.5 are object) on the mask's `window`.
+pub fn shape_score(image: &Image, mask: &[f32], window: &Window, threshold: f64) -> ShapeScore {
+    let mut im = image.resample(window);
+    im.normalise();
+    let obj: Vec<bool> = im.data.iter().map(|&v| v >= threshold).collect();
+    let gt: Vec<bool> = mask.iter().map(|&v| v > 0.5).collect();
+    let si = obj.iter().filter(|&&b| b).count() as f64;
+    let sg = gt.iter().filter(|&&b| b).count() as f64;
+    let sc = obj.iter().zip(&gt).filter(|(a, b)| **a && **b).count() as f64;
+    let similarity = if si > 0.0 && sg > 0.0 {
+        sc / m::sqrt(si * sg)
+    } else {
+        0.0
+    };
+    let (hi, wi) = extents(&obj, window.rows, window.cols);
+    let (hg, wg) = extents(&gt, window.rows, window.cols);
+    let rel = |a: f64, b: f64| if b > 0.0 { m::fabs(a - b) / b } else { 0.0 };
+    let (ri, rg) = (
+        if wi > 0.0 { hi / wi } else { 0.0 },
+        if wg > 0.0 { hg / wg } else { 0.0 },
+    );
+    ShapeScore {
+        similarity,
+        height_error: rel(hi, hg),
+        width_error: rel(wi, wg),
+        ratio_error: rel(ri, rg),
+    }
+}
+
+/// Share of pixels at or above `level` outside the mask (the paper's artefact measure, Figure 24).
+pub fn outside_fraction(image: &Image, mask: &[f32], window: &Window, level: f64) -> f64 {
+    let mut im = image.resample(window);
+    im.normalise();
+    let outside: Vec<f64> = im
+        .data
+        .iter()
+        .zip(mask)
+        .filter(|(_, &g)| g <= 0.5)
+        .map(|(&v, _)| v)
+        .collect();
+    if outside.is_empty() {
+        return 0.0;
+    }
+    outside.iter().filter(|&&v| v >= level).count() as f64 / outside.len() as f64
+}
+
+/// Full width where a sampled profile stays above `level` of its peak, in samples, with linear
+/// interpolation of the crossings (the -3 dB width of a magnitude profile uses level = 1/sqrt(2)).
+pub fn width_at(profile: &[f64], peak: usize, level: f64) -> f64 {
+    let p = profile[peak];
+    if !(p > 0.0) {
+        return 0.0;
+    }
+    let t = level * p;
+    let mut left = 0.0;
+    let mut i = peak;
+    while i > 0 && profile[i - 1] >= t {
+        i -= 1;
+    }
+    if i > 0 {
+        left = i as f64 - (profile[i] - t) / (profile[i] - profile[i - 1]);
+    }
+    let mut j = peak;
+    let mut right = (profile.len() - 1) as f64;
+    while j + 1 < profile.len() && profile[j + 1] >= t {
+        j += 1;
+    }
+    if j + 1 < profile.len() {
+        right = j as f64 + (profile[j] - t) / (profile[j] - profile[j + 1]);
+    }
+    right - left
+}
+
+/// A point's image measured: -3 dB widths, peak position, peak sidelobe ratio.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PointScore {
+    /// -3 dB full width along x, m.
+    pub width_x_m: f64,
+    /// -3 dB full width along y, m.
+    pub width_y_m: f64,
+    /// Sub-pixel peak position (x, y), m.
+    pub peak_m: [f64; 2],
+    /// Highest sidelobe along the x and y cuts relative to the peak, dB (negative).
+    pub pslr_db: f64,
+    /// Energy beyond the main lobe over energy in it along the y cut, dB (integrated sidelobe ratio).
+    pub islr_y_db: f64,
+}
+
+/// Highest local maximum of a cut outside the main lobe around `peak`, relative to the peak.
+fn sidelobe(profile: &[f64], peak: usize) -> f64 {
+    let mut l = peak;
+    while l > 0 && profile[l - 1] <= profile[l] {
+        l -= 1;
+    }
+    let mut r = peak;
+    while r + 1 < profile.len() && profile[r + 1] <= profile[r] {
+        r += 1;
+    }
+    let best = profile[..l]
+        .iter()
+        .chain(&profile[r + 1..])
+        .cloned()
+        .fold(0.0, f64::max);
+    best / profile[peak]
+}
+
+/// Main lobe bounds (first minima on each side) of a cut.
+fn main_lobe(profile: &[f64], peak: usize) -> (usize, usize) {
+    let mut l = peak;
+    while l > 0 && profile[l - 1] <= profile[l] {
+        l -= 1;
+    }
+    let mut r = peak;
+    while r + 1 < profile.len() && profile[r + 1] <= profile[r] {
+        r += 1;
+    }
+    (l, r)
+}
+
+/// Measures the image of a single point (magnitude image).
+pub fn point_score(image: &Image) -> PointScore {
+    let w = &image.window;
+    let (r, c) = image.argmax();
+    let row: Vec<f64> = (0..w.cols).map(|j| image.at(r, j)).collect();
+    let col: Vec<f64> = (0..w.rows).map(|i| image.at(i, c)).collect();
+    let s = 1.0 / m::sqrt(2.0);
+    let pslr = sidelobe(&row, c).max(sidelobe(&col, r));
+    let (l, rr) = main_lobe(&col, r);
+    let e_main: f64 = col[l..=rr].iter().map(|v| v * v).sum();
+    let e_all: f64 = col.iter().map(|v| v * v).sum();
+    PointScore {
+        width_x_m: width_at(&row, c, s) * w.dx(),
+        width_y_m: width_at(&col, r, s) * w.dy(),
+        peak_m: image.peak_position(),
+        pslr_db: 20.0 * m::log10(pslr.max(1e-12)),
+        islr_y_db: 10.0 * m::log10(((e_all - e_main) / e_main.max(1e-300)).max(1e-12)),
+    }
+}
+
+/// Normalised correlation of two magnitude images on the same grid (1 = identical up to scale).
+pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let ab: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let aa: f64 = a.iter().map(|x| x * x).sum();
+    let bb: f64 = b.iter().map(|x| x * x).sum();
+    if aa > 0.0 && bb > 0.0 {
+        ab / m::sqrt(aa * bb)
+    } else {
+        0.0
+    }
+}

@@ -1,1 +1,101 @@
-//! (in progress)
+//! Multi-look speckle reduction: split the band into overlapping sub-bands, image each, and average
+//! the intensities. A rough object's image is speckle (random phases of many scatterers in one
+//! cell); L independent looks cut its contrast by about sqrt(L), at the cost of range resolution
+//! (each look has a fraction of the bandwidth).
+use crate::spectra::RangeSpectra;
+use alloc::vec::Vec;
+
+/// `looks` sub-bands of equal width covering the band, neighbours overlapping by `overlap` (0..1) of
+/// a sub-band. One look returns the whole band.
+pub fn sub_bands(s: &RangeSpectra, looks: usize, overlap: f64) -> Vec<RangeSpectra> {
+    let looks = looks.max(1);
+    if looks == 1 {
+        return alloc::vec![s.clone()];
+    }
+    let ov = overlap.clamp(0.0, 0.9);
+    let f_lo = s.freq(0);
+    let f_hi = s.freq(s.n_freq.saturating_sub(1));
+    let band = f_hi - f_lo;
+    // looks * w - (looks - 1) * ov * w = band
+    let w = band / (looks as f64 - (looks as f64 - 1.0) * ov);
+    (0..looks)
+        .map(|i| {
+            let lo = f_lo + i as f64 * w * (1.0 - ov);
+            s.sub_band(lo, lo + w)
+        })
+        .collect()
+}
+
+/// Incoherent sum: sqrt of the mean intensity of the looks, pixel by pixel.
+pub fn combine(looks: &[Vec<f64>]) -> Vec<f64> {
+    let n = looks.first().map_or(0, |l| l.len());
+    let k = looks.len().max(1) as f64;
+    (0..n)
+        .map(|i| libm::sqrt(looks.iter().map(|l| l[i] * l[i]).sum::<f64>() / k))
+        .collect()
+}
+
+/// `looks` sub-apertures of equal length, overlapping by `overlap`, as (first chirp, chirp count).
+pub fn sub_apertures(n_chirps: usize, looks: usize, overlap: f64) -> Vec<(usize, usize)> {
+    let looks = looks.max(1).min(n_chirps / 2).max(1);
+    if looks == 1 {
+        return alloc::vec![(0, n_chirps)];
+    }
+    let ov = overlap.clamp(0.0, 0.9);
+    let len = (n_chirps as f64 / (looks as f64 - (looks as f64 - 1.0) * ov)).round() as usize;
+    let len = len.clamp(2, n_chirps);
+    (0..looks)
+        .map(|i| {
+            let start = ((n_chirps - len) as f64 * i as f64 / (looks - 1) as f64).round() as usize;
+            (start, len)
+        })
+        .collect()
+}
+
+/// Separable Gaussian smoothing of an intensity grid (row-major), sigma in pixels per axis.
+pub fn smooth(grid: &[f64], rows: usize, cols: usize, sigma_r: f64, sigma_c: f64) -> Vec<f64> {
+    let kernel = |s: f64| -> Vec<f64> {
+        if !(s > 0.0) {
+            return alloc::vec![1.0];
+        }
+        let h = libm::ceil(3.0 * s) as i64;
+        let k: Vec<f64> = (-h..=h)
+            .map(|i| libm::exp(-0.5 * (i as f64 / s) * (i as f64 / s)))
+            .collect();
+        let sum: f64 = k.iter().sum();
+        k.into_iter().map(|v| v / sum).collect()
+    };
+    let (kr, kc) = (kernel(sigma_r), kernel(sigma_c));
+    let (hr, hc) = ((kr.len() / 2) as i64, (kc.len() / 2) as i64);
+    let mut tmp = alloc::vec![0.0; rows * cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            let mut acc = 0.0;
+            let mut wsum = 0.0;
+            for (j, w) in kc.iter().enumerate() {
+                let cc = c as i64 + j as i64 - hc;
+                if cc >= 0 && (cc as usize) < cols {
+                    acc += w * grid[r * cols + cc as usize];
+                    wsum += w;
+                }
+            }
+            tmp[r * cols + c] = acc / wsum;
+        }
+    }
+    let mut out = alloc::vec![0.0; rows * cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            let mut acc = 0.0;
+            let mut wsum = 0.0;
+            for (i, w) in kr.iter().enumerate() {
+                let rr = r as i64 + i as i64 - hr;
+                if rr >= 0 && (rr as usize) < rows {
+                    acc += w * tmp[rr as usize * cols + c];
+                    wsum += w;
+                }
+            }
+            out[r * cols + c] = acc / wsum;
+        }
+    }
+    out
+}

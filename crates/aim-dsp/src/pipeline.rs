@@ -1,1 +1,229 @@
-//! (in progress)
+//! The whole chain from one `Config`: sync, dechirp, image formation (per look), multi-look.
+//! The CLI, benchmarks and tests all go through [`run`]; each stage's time and figures come back
+//! in the [`Report`].
+use crate::backprojection::{backproject, BpMode};
+use crate::dechirp::dechirp;
+use crate::fft::Fft;
+use crate::geometry::{Acquisition, Window};
+use crate::image::{ComplexImage, Image};
+use crate::multilook::{combine, smooth, sub_apertures, sub_bands};
+use crate::rma::{rma, RmaOptions};
+use crate::sync::find_start;
+use crate::DspError;
+use std::string::String;
+use std::time::Instant;
+use std::vec::Vec;
+
+/// Which image former to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Former {
+    /// Range Migration Algorithm (fast, the default).
+    Rma,
+    /// Back-projection (exact reference, slower).
+    Bp,
+}
+
+/// Everything the pipeline needs besides the samples.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Acquisition; `start_s: None` means find it with sync.
+    pub acq: Acquisition,
+    /// Output window and grid.
+    pub window: Window,
+    /// Image former.
+    pub former: Former,
+    /// Sub-band looks for speckle reduction (1 = single look, full resolution).
+    pub looks: usize,
+    /// Sub-aperture looks (1 = whole aperture); the looks are every sub-band x sub-aperture pair.
+    pub aperture_looks: usize,
+    /// Overlap of neighbouring sub-bands and sub-apertures (0..0.9).
+    pub look_overlap: f64,
+    /// Gaussian smoothing of the intensity, sigma in m (0 = none).
+    pub smooth_m: f64,
+}
+
+impl Config {
+    /// Defaults for an acquisition: the paper's window, RMA, 3 looks at 50 % overlap.
+    pub fn new(acq: Acquisition) -> Self {
+        let window = Window::default_for(acq.range_m);
+        Config {
+            acq,
+            window,
+            former: Former::Rma,
+            looks: 3,
+            aperture_looks: 1,
+            look_overlap: 0.5,
+            smooth_m: 0.0,
+        }
+    }
+}
+
+/// What the run measured.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    /// (stage, milliseconds) in order.
+    pub timings_ms: Vec<(String, f64)>,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+    /// Chirps used.
+    pub chirps: usize,
+    /// Emission time of the first chirp, s, and where it came from ("given" or "sync").
+    pub start_s: f64,
+    /// "given" or "sync".
+    pub start_source: String,
+    /// Folded correlation peak over median, when sync ran.
+    pub sync_peak_ratio: Option<f64>,
+    /// Dechirp low-pass cut-off, Hz.
+    pub lpf_hz: f64,
+    /// Looks averaged.
+    pub looks: usize,
+}
+
+/// The image (normalised magnitude), the full-band complex image, and the report.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// Final magnitude image, max 1.
+    pub image: Image,
+    /// Full-band single-look complex image (for autofocus and focus stages).
+    pub complex: ComplexImage,
+    /// Timings and figures.
+    pub report: Report,
+}
+
+fn lap(t: &mut Instant, report: &mut Report, name: &str) {
+    let now = Instant::now();
+    report
+        .timings_ms
+        .push((name.into(), (now - *t).as_secs_f64() * 1e3));
+    *t = now;
+}
+
+/// Runs the chain on one channel of samples.
+pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
+    let mut report = Report {
+        looks: cfg.looks.max(1),
+        ..Default::default()
+    };
+    let mut fft = Fft::new();
+    let acq = &cfg.acq;
+    acq.validate()?;
+    cfg.window.validate()?;
+    crate::error::check_finite(rec)?;
+    if rec.iter().all(|&v| v == 0.0) {
+        return Err(DspError::NoSignal("the recording is silent".into()));
+    }
+    let mut t = Instant::now();
+    let start = match acq.start_s {
+        Some(s) => {
+            report.start_source = "given".into();
+            s
+        }
+        None => {
+            let off = acq.mic_offset_m;
+            let direct = (off[0] * off[0] + off[1] * off[1]).sqrt() / acq.sound_speed;
+            let r = find_start(rec, acq, direct, &mut fft)?;
+            report.start_source = "sync".into();
+            report.sync_peak_ratio = Some(r.peak_ratio);
+            report.warnings.push(
+                "start of the chirp train found from the strongest arrival, taken as the direct path".into(),
+            );
+            lap(&mut t, &mut report, "sync");
+            r.start_s
+        }
+    };
+    report.start_s = start;
+    let positions = acq.nominal_positions();
+    let ifm = dechirp(rec, acq, start, &positions, &cfg.window, &mut fft)?;
+    report.lpf_hz = ifm.lpf_hz;
+    report.chirps = acq.n_chirps;
+    let spectra = ifm.to_spectra();
+    lap(&mut t, &mut report, "dechirp");
+    if !(spectra.energy() > 0.0) {
+        return Err(DspError::NoSignal(
+            "no echo energy inside the image window".into(),
+        ));
+    }
+    let form = |s: &crate::spectra::RangeSpectra,
+                n0: usize,
+                fft: &mut Fft|
+     -> Result<ComplexImage, DspError> {
+        let n = s.n_chirps;
+        let sub = Acquisition {
+            n_chirps: n,
+            aperture_m: acq.spacing_m() * (n - 1) as f64,
+            ..acq.clone()
+        };
+        let x_offset_m = positions[n0][0] + 0.5 * sub.aperture_m;
+        match cfg.former {
+            Former::Rma => rma(
+                s,
+                &sub,
+                &cfg.window,
+                &RmaOptions {
+                    x_offset_m,
+                    ..RmaOptions::default()
+                },
+                fft,
+            ),
+            Former::Bp => backproject(
+                s,
+                &positions[n0..n0 + n],
+                acq.mic_offset_m,
+                acq.sound_speed,
+                &cfg.window,
+                BpMode::Oversampled(16),
+                fft,
+            ),
+        }
+    };
+    let complex = form(&spectra, 0, &mut fft)?;
+    let mut image = if cfg.looks > 1 || cfg.aperture_looks > 1 {
+        let mut mags = Vec::new();
+        for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+            let sa = spectra.sub_aperture(n0, n0 + len);
+            for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+                let im = form(&sb, n0, &mut fft)?;
+                mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
+            }
+        }
+        report.looks = mags.len();
+        Image {
+            window: cfg.window,
+            data: combine(&mags),
+        }
+    } else {
+        Image {
+            window: cfg.window,
+            data: complex.data.iter().map(|v| v.norm()).collect(),
+        }
+    };
+    if cfg.smooth_m > 0.0 {
+        let w = &cfg.window;
+        let inten: Vec<f64> = image.data.iter().map(|v| v * v).collect();
+        let sm = smooth(
+            &inten,
+            w.rows,
+            w.cols,
+            cfg.smooth_m / w.dy(),
+            cfg.smooth_m / w.dx(),
+        );
+        image.data = sm.into_iter().map(|v| v.max(0.0).sqrt()).collect();
+    }
+    image.normalise();
+    lap(
+        &mut t,
+        &mut report,
+        match cfg.former {
+            Former::Rma => "rma",
+            Former::Bp => "backprojection",
+        },
+    );
+    if image.data.iter().any(|v| !v.is_finite()) {
+        return Err(DspError::NonFinite);
+    }
+    Ok(Output {
+        image,
+        complex,
+        report,
+    })
+}

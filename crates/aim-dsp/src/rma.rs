@@ -1,1 +1,163 @@
-//! (in progress)
+//! The Range Migration Algorithm (omega-k) for a straight, evenly sampled aperture.
+//!
+//! From range spectra S(n, f) (phase -2kR): azimuth FFT to S(kx, f); matched filter e^{j ky r0} with
+//! ky = sqrt(4k^2 - kx^2) (evanescent part dropped); Stolt interpolation onto a uniform ky grid; and a
+//! 2-D inverse transform, evaluated directly on the requested window's pixel centres (a separable DFT,
+//! so the output needs no further interpolation).
+use crate::fft::Fft;
+use crate::geometry::{Acquisition, Window};
+use crate::image::ComplexImage;
+use crate::interp::linear_c;
+use crate::spectra::RangeSpectra;
+use crate::{m, DspError, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// Knobs of the RMA; the defaults suit the paper's geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RmaOptions {
+    /// Azimuth FFT length as a multiple of the aperture-plus-window extent (zero padding).
+    pub azimuth_pad: f64,
+    /// Unambiguous range extent of the Stolt grid, m (must exceed the span the low-pass keeps).
+    pub range_extent_m: f64,
+    /// Offset of the aperture centre along x, m (non-zero for a sub-aperture).
+    pub x_offset_m: f64,
+}
+
+impl Default for RmaOptions {
+    fn default() -> Self {
+        RmaOptions {
+            azimuth_pad: 1.5,
+            range_extent_m: 1.2,
+            x_offset_m: 0.0,
+        }
+    }
+}
+
+/// Forms the image of `s` (chirps evenly spaced from -L/2 to +L/2) on `window`.
+pub fn rma(
+    s: &RangeSpectra,
+    acq: &Acquisition,
+    window: &Window,
+    opts: &RmaOptions,
+    fft: &mut Fft,
+) -> Result<ComplexImage, DspError> {
+    window.validate()?;
+    acq.validate()?;
+    if s.n_chirps < 2 || s.n_freq < 2 || s.n_chirps != acq.n_chirps {
+        return Err(DspError::TooShort(
+            "RMA needs at least 2 chirps and 2 frequencies".into(),
+        ));
+    }
+    let c = acq.sound_speed;
+    let dxa = acq.spacing_m();
+    // Equivalent monostatic phase centre: halfway between speaker and mic.
+    let x_first = acq.nominal_x(0) + 0.5 * acq.mic_offset_m[0] + opts.x_offset_m;
+    let extent = (window.x_m[1] - window.x_m[0])
+        + acq.aperture_m
+        + 2.0 * m::fabs(window.x_m[0] + window.x_m[1]);
+    let nx = ((m::ceil(extent * opts.azimuth_pad / dxa)) as usize)
+        .max(s.n_chirps)
+        .next_power_of_two();
+    let kx: Vec<f64> = (0..nx)
+        .map(|p| {
+            let ps = if p <= nx / 2 {
+                p as f64
+            } else {
+                p as f64 - nx as f64
+            };
+            2.0 * PI * ps / (nx as f64 * dxa)
+        })
+        .collect();
+    // 1. Azimuth FFT of each frequency column, referenced to the true first position.
+    let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
+    let mut col = vec![C64::new(0.0, 0.0); nx];
+    for k in 0..s.n_freq {
+        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for n in 0..s.n_chirps {
+            col[n] = s.data[n * s.n_freq + k];
+        }
+        fft.forward(&mut col);
+        for p in 0..nx {
+            let ph = -kx[p] * x_first;
+            a[p * s.n_freq + k] = col[p] * C64::new(m::cos(ph), m::sin(ph));
+        }
+    }
+    // 2 + 3. Matched filter and Stolt interpolation onto a uniform ky grid.
+    let kk = |f: f64| 4.0 * PI * f / c;
+    let f_lo = s.freq(0);
+    let f_hi = s.freq(s.n_freq - 1);
+    let r0 = acq.range_m;
+    // Lowest ky that carries signal: the widest angle from the aperture to the window.
+    let dxmax = (window.x_m[1] - x_first).max(x_first + acq.aperture_m - window.x_m[0]);
+    let cos_min = window.y_m[0] / m::sqrt(dxmax * dxmax + window.y_m[0] * window.y_m[0]);
+    let ky_lo = kk(f_lo) * cos_min * 0.98;
+    let ky_hi = kk(f_hi);
+    let dky_max = 2.0 * PI / opts.range_extent_m;
+    let nky = (m::ceil((ky_hi - ky_lo) / dky_max) as usize + 1).max(8);
+    let dky = (ky_hi - ky_lo) / (nky - 1) as f64;
+    let mut st = vec![C64::new(0.0, 0.0); nx * nky]; // st[p * nky + q]
+    let kk0 = kk(f_lo);
+    let dkk = kk(s.df);
+    for p in 0..nx {
+        let kx2 = kx[p] * kx[p];
+        let row = &a[p * s.n_freq..(p + 1) * s.n_freq];
+        for q in 0..nky {
+            let ky = ky_lo + dky * q as f64;
+            let kkq = m::sqrt(ky * ky + kx2);
+            let v = linear_c(row, kk0, dkk, kkq);
+            if v.re != 0.0 || v.im != 0.0 {
+                let ph = ky * r0;
+                st[p * nky + q] = v * C64::new(m::cos(ph), m::sin(ph));
+            }
+        }
+    }
+    // 4. Inverse 2-D transform straight onto the window: image(x, y) = sum_p sum_q F e^{j(kx x + ky (y - r0))}.
+    let rows = window.rows;
+    let cols = window.cols;
+    let ey: Vec<C64> = (0..nky)
+        .flat_map(|q| {
+            let ky = ky_lo + dky * q as f64;
+            (0..rows).map(move |r| {
+                let ph = ky * (window.y(r) - r0);
+                C64::new(m::cos(ph), m::sin(ph))
+            })
+        })
+        .collect();
+    let mut t = vec![C64::new(0.0, 0.0); nx * rows]; // t[p * rows + r]
+    for p in 0..nx {
+        let srow = &st[p * nky..(p + 1) * nky];
+        let trow = &mut t[p * rows..(p + 1) * rows];
+        for (q, &v) in srow.iter().enumerate() {
+            if v.re == 0.0 && v.im == 0.0 {
+                continue;
+            }
+            let e = &ey[q * rows..(q + 1) * rows];
+            for (o, &w) in trow.iter_mut().zip(e) {
+                *o += v * w;
+            }
+        }
+    }
+    let mut data = vec![C64::new(0.0, 0.0); rows * cols];
+    let mut ex = vec![C64::new(0.0, 0.0); cols];
+    for p in 0..nx {
+        for (cc, e) in ex.iter_mut().enumerate() {
+            let ph = kx[p] * window.x(cc);
+            *e = C64::new(m::cos(ph), m::sin(ph));
+        }
+        let trow = &t[p * rows..(p + 1) * rows];
+        for (r, &v) in trow.iter().enumerate() {
+            let out = &mut data[r * cols..(r + 1) * cols];
+            for (o, &w) in out.iter_mut().zip(&ex) {
+                *o += v * w;
+            }
+        }
+    }
+    let norm = 1.0 / (nx * nky) as f64;
+    data.iter_mut().for_each(|v| *v *= norm);
+    Ok(ComplexImage {
+        window: *window,
+        data,
+    })
+}

@@ -1,0 +1,150 @@
+//! Rendering a scene to a microphone signal with exact delays, plus its ground truth.
+use crate::scene::Scene;
+use crate::shapes::{parse_kind, Placed};
+use aim_dsp::geometry::{Acquisition, Window};
+use aim_dsp::metrics::metric_window;
+use rand::rngs::SmallRng;
+use rand::SeedableRng;
+
+/// A rendered trace and everything known about how it was made.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    /// The microphone signal, scaled so its peak is the scene's output peak.
+    pub samples: Vec<f64>,
+    /// Acquisition with `start_s` set.
+    pub acq: Acquisition,
+    /// Every scatterer: (x, y, amplitude).
+    pub scatterers: Vec<[f64; 3]>,
+    /// Point targets and shape centres, (x, y).
+    pub points: Vec<[f64; 2]>,
+    /// Shape names.
+    pub shapes: Vec<String>,
+    /// True speaker position (x, y, z) of every chirp.
+    pub positions: Vec<[f64; 3]>,
+    /// Object mask over `mask_window` (1 inside a shape), when the scene has shapes.
+    pub mask: Option<Vec<f32>>,
+    /// The window of the mask: the paper's 160 x 120 metric grid.
+    pub mask_window: Window,
+}
+
+/// Renders the scene. Fails with one line when the scene is inconsistent.
+pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
+    let acq = scene.acquisition();
+    acq.validate().map_err(|e| e.to_string())?;
+    let mut rng = SmallRng::seed_from_u64(scene.seed);
+    let mut scat: Vec<[f64; 3]> = Vec::new();
+    let mut points = Vec::new();
+    let mut shapes = Vec::new();
+    let mut placed = Vec::new();
+    for p in &scene.points {
+        if !(p.x.is_finite() && p.y.is_finite() && p.y > 0.0 && p.reflectivity.is_finite()) {
+            return Err(format!(
+                "point ({}, {}) must be finite and in front of the device (y > 0)",
+                p.x, p.y
+            ));
+        }
+        scat.push([p.x, p.y, p.reflectivity]);
+        points.push([p.x, p.y]);
+    }
+    for s in &scene.shapes {
+        let (shape, w0, h0) = parse_kind(&s.kind, s.thickness)?;
+        let pl = Placed {
+            shape,
+            center: s.center.unwrap_or([0.0, acq.range_m]),
+            width: s.width.unwrap_or(w0),
+            height: s.height.unwrap_or(h0),
+        };
+        if !(pl.width > 0.0 && pl.height > 0.0 && pl.center[1] - 0.5 * pl.height > 0.0) {
+            return Err(format!(
+                "shape '{}' must have positive size and lie in front of the device",
+                s.kind
+            ));
+        }
+        let density = s.density_per_cm2.unwrap_or(1.0);
+        if !(density.is_finite() && density > 0.0) {
+            return Err("density_per_cm2 must be positive".into());
+        }
+        let count = ((pl.area() * 1e4 * density).round() as usize).max(1);
+        let each = s.reflectivity.map_or(1.0, |r| r / count as f64);
+        for q in pl.sample(count, &mut rng) {
+            scat.push([q[0], q[1], each]);
+        }
+        points.push(pl.center);
+        shapes.push(s.kind.clone());
+        placed.push(pl);
+    }
+    if scat.is_empty() {
+        return Err("the scene has no targets (add [[point]] or [[shape]])".into());
+    }
+    let positions: Vec<[f64; 3]> = (0..acq.n_chirps)
+        .map(|n| [acq.nominal_x(n), 0.0, 0.0])
+        .collect();
+    let tail = scene.acquisition.tail_s.unwrap_or(0.1);
+    let start = acq.start_s.unwrap_or(0.2);
+    let total_s = start + acq.n_chirps as f64 * acq.period_s + tail;
+    let mut samples = vec![0.0; (total_s * acq.sample_rate).ceil() as usize];
+    render_echoes(&mut samples, &acq, start, &positions, &scat);
+    let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if peak > 0.0 {
+        let g = scene.output.peak / peak;
+        samples.iter_mut().for_each(|v| *v *= g);
+    }
+    let mask_window = metric_window(acq.range_m);
+    let mask = (!placed.is_empty()).then(|| {
+        let mut m = Vec::with_capacity(mask_window.rows * mask_window.cols);
+        for r in 0..mask_window.rows {
+            for c in 0..mask_window.cols {
+                let (x, y) = (mask_window.x(c), mask_window.y(r));
+                m.push(if placed.iter().any(|p| p.contains(x, y)) {
+                    1.0
+                } else {
+                    0.0
+                });
+            }
+        }
+        m
+    });
+    Ok(Simulated {
+        samples,
+        acq,
+        scatterers: scat,
+        points,
+        shapes,
+        positions,
+        mask,
+        mask_window,
+    })
+}
+
+/// Adds every scatterer's echo of every chirp, each delayed exactly by its two-way path / c and
+/// scaled by reflectivity / (R_tx R_rx).
+pub fn render_echoes(
+    out: &mut [f64],
+    acq: &Acquisition,
+    start_s: f64,
+    positions: &[[f64; 3]],
+    scat: &[[f64; 3]],
+) {
+    let fs = acq.sample_rate;
+    let ch = acq.chirp;
+    let len = out.len();
+    let dist = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    for (n, &p) in positions.iter().enumerate() {
+        let t_emit = start_s + n as f64 * acq.period_s;
+        let mic = [p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1], p[2]];
+        for s in scat {
+            let q = [s[0], s[1], 0.0];
+            let (rt, rr) = (dist(p, q), dist(mic, q));
+            let tau = (rt + rr) / acq.sound_speed;
+            let amp = s[2] / (rt * rr).max(1e-6);
+            let t0 = t_emit + tau;
+            let i0 = (t0 * fs).ceil().max(0.0) as usize;
+            let i1 = (((t0 + ch.duration_s) * fs).floor() as usize + 1).min(len);
+            for (i, o) in out.iter_mut().enumerate().take(i1).skip(i0) {
+                *o += amp * ch.value(i as f64 / fs - t0);
+            }
+        }
+    }
+}

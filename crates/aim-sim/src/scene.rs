@@ -1,0 +1,136 @@
+//! The scene file: acquisition overrides, targets, output format. Unknown keys are an error, so a
+//! typo never silently drops an effect.
+use aim_dsp::chirp::Chirp;
+use aim_dsp::geometry::Acquisition;
+use serde::Deserialize;
+
+/// A whole scene.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scene {
+    /// A name for reports.
+    pub name: String,
+    /// Seed for every random choice (scatterer positions, later effects).
+    pub seed: u64,
+    /// Acquisition parameters; anything left out takes the paper's default.
+    pub acquisition: AcqSpec,
+    /// Point scatterers.
+    #[serde(rename = "point")]
+    pub points: Vec<PointSpec>,
+    /// Extended objects as rough surfaces.
+    #[serde(rename = "shape")]
+    pub shapes: Vec<ShapeSpec>,
+    /// How the WAV is written.
+    pub output: OutputSpec,
+}
+
+/// Acquisition overrides (SI units; chirp length in ms as on the CLI).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct AcqSpec {
+    pub sample_rate: Option<f64>,
+    pub f0: Option<f64>,
+    pub f1: Option<f64>,
+    pub chirp_ms: Option<f64>,
+    pub taper_ms: Option<f64>,
+    pub period_ms: Option<f64>,
+    pub n_chirps: Option<usize>,
+    pub aperture_m: Option<f64>,
+    pub range_m: Option<f64>,
+    pub sound_speed: Option<f64>,
+    /// Emission time of the first chirp in the recording, s (default 0.2).
+    pub start_s: Option<f64>,
+    /// Recording after the last chirp's period, s (default 0.1).
+    pub tail_s: Option<f64>,
+    /// Mic position relative to the speaker, m (default monostatic).
+    pub mic_offset_m: Option<[f64; 2]>,
+}
+
+/// One point scatterer.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    pub x: f64,
+    pub y: f64,
+    #[serde(default = "one")]
+    pub reflectivity: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// An extended object: random scatterers inside a shape (a rough surface, which gives speckle).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeSpec {
+    /// rectangle, triangle, diamond, circle, hollow_rectangle or bar.
+    pub kind: String,
+    /// Centre (x, y), m; default (0, range).
+    pub center: Option<[f64; 2]>,
+    /// Extent along x, m; default the paper's for the kind.
+    pub width: Option<f64>,
+    /// Extent along y (range), m; default the paper's for the kind.
+    pub height: Option<f64>,
+    /// Border width of a hollow rectangle, m (default 0.05).
+    pub thickness: Option<f64>,
+    /// Scatterers per square centimetre (default 1.0).
+    pub density_per_cm2: Option<f64>,
+    /// Total reflectivity spread evenly over the scatterers (default 1 per scatterer).
+    pub reflectivity: Option<f64>,
+}
+
+/// Output format.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// "int16" (default) or "float32".
+    pub format: String,
+    /// Peak level of the written trace relative to full scale (default 0.5).
+    pub peak: f64,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            format: "int16".into(),
+            peak: 0.5,
+        }
+    }
+}
+
+impl Scene {
+    /// The acquisition this scene describes (start_s filled in).
+    pub fn acquisition(&self) -> Acquisition {
+        let d = Acquisition::default();
+        let a = &self.acquisition;
+        let dc = Chirp::default();
+        Acquisition {
+            sample_rate: a.sample_rate.unwrap_or(d.sample_rate),
+            chirp: Chirp {
+                f0: a.f0.unwrap_or(dc.f0),
+                f1: a.f1.unwrap_or(dc.f1),
+                duration_s: a.chirp_ms.map_or(dc.duration_s, |v| v * 1e-3),
+                taper_s: a.taper_ms.map_or(dc.taper_s, |v| v * 1e-3),
+            },
+            period_s: a.period_ms.map_or(d.period_s, |v| v * 1e-3),
+            n_chirps: a.n_chirps.unwrap_or(d.n_chirps),
+            aperture_m: a.aperture_m.unwrap_or(d.aperture_m),
+            range_m: a.range_m.unwrap_or(d.range_m),
+            sound_speed: a.sound_speed.unwrap_or(d.sound_speed),
+            start_s: Some(a.start_s.unwrap_or(0.2)),
+            mic_offset_m: a.mic_offset_m.unwrap_or([0.0, 0.0]),
+        }
+    }
+}
+
+/// Parses a scene from TOML text; the error names the line and key.
+pub fn parse_scene(text: &str) -> Result<Scene, String> {
+    toml::from_str(text).map_err(|e| format!("invalid scene: {}", e.to_string().replace('\n', " ")))
+}
+
+/// The built-in default: the paper's rectangle (25 x 18 cm) at 0.40 m, seed 1.
+pub fn default_scene() -> Scene {
+    parse_scene(include_str!("../../../fixtures/scenes/rectangle.toml"))
+        .expect("built-in scene parses")
+}

@@ -6,7 +6,9 @@
 //! output once audio flows, and the correlation with the chirp tells afterwards how far apart they
 //! ran. The capture stops on a frame count, never on wall-clock time (DESIGN.md section 8).
 use crate::capture_align::{align, Alignment};
-use crate::capture_stream::{input_stream, instant_diff_s, negotiate, output_stream, StreamShared};
+use crate::capture_stream::{
+    input_stream, instant_diff_s, negotiate, output_stream, Chosen, StreamShared,
+};
 use crate::capture_writer::{spawn_writer, WriterState};
 use crate::devices::{device_id, device_name, find_device, CaptureError, Direction};
 use crate::sidecar::Sidecar;
@@ -197,9 +199,11 @@ pub struct Capture {
     total: u64,
     shared: Arc<StreamShared>,
     writer: Arc<WriterState>,
-    in_stream: Option<cpal::Stream>,
-    out_stream: Option<cpal::Stream>,
-    rx: Option<std::sync::mpsc::Receiver<Vec<f32>>>,
+    in_dev: cpal::Device,
+    out_dev: cpal::Device,
+    ci: Chosen,
+    co: Chosen,
+    signal: Vec<f32>,
     input: DeviceChoice,
     output: DeviceChoice,
 }
@@ -252,22 +256,28 @@ impl Capture {
             .into_iter()
             .map(|v| v as f32)
             .collect();
-        let shared = Arc::new(StreamShared::default());
-        // About 20 s of callbacks: far more than the writer ever lags, small in memory.
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(4096);
-        let in_stream = input_stream(&in_dev, &ci, shared.clone(), tx, total, cfg.start_timeout)?;
-        let out_stream = output_stream(&out_dev, &co, shared.clone(), signal, cfg.start_timeout)?;
-        let input = choice(&in_host, &in_dev, &ci, &in_stream);
-        let output = choice(&out_host, &out_dev, &co, &out_stream);
+        // Build both streams once and drop them: device errors come out here, before a countdown.
+        // They are built again in `run`, because an open capture stream (PulseAudio's ALSA plugin)
+        // records from the moment it is built, and seconds of stale audio would shift the swipe.
+        let probe = Arc::new(StreamShared::default());
+        let (tx, _rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(1);
+        let ins = input_stream(&in_dev, &ci, probe.clone(), tx, 0, cfg.start_timeout)?;
+        let outs = output_stream(&out_dev, &co, probe, Vec::new(), cfg.start_timeout)?;
+        let input = choice(&in_host, &in_dev, &ci, &ins);
+        let output = choice(&out_host, &out_dev, &co, &outs);
+        drop(ins);
+        drop(outs);
         Ok(Capture {
             cfg,
             rate,
             total,
-            shared,
+            shared: Arc::new(StreamShared::default()),
             writer: Arc::new(WriterState::default()),
-            in_stream: Some(in_stream),
-            out_stream: Some(out_stream),
-            rx: Some(rx),
+            in_dev,
+            out_dev,
+            ci,
+            co,
+            signal,
             input,
             output,
         })
@@ -301,10 +311,19 @@ impl Capture {
         stop: &AtomicBool,
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<CaptureReport, CaptureError> {
-        let rx = self
-            .rx
-            .take()
-            .ok_or_else(|| CaptureError("capture already run".into()))?;
+        // About 20 s of callbacks: far more than the writer ever lags, small in memory.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(4096);
+        let t = self.cfg.start_timeout;
+        let ins = input_stream(
+            &self.in_dev,
+            &self.ci,
+            self.shared.clone(),
+            tx,
+            self.total,
+            t,
+        )?;
+        let signal = std::mem::take(&mut self.signal);
+        let outs = output_stream(&self.out_dev, &self.co, self.shared.clone(), signal, t)?;
         let writer = spawn_writer(
             &self.cfg.output_path,
             self.rate,
@@ -312,15 +331,15 @@ impl Capture {
             self.total,
             self.writer.clone(),
         )?;
-        let result = self.stream_loop(stop, progress);
+        let result = self.stream_loop(&ins, &outs, stop, progress);
         // Stop the input first: its callback holds the channel's sender, so the writer then
         // drains what is queued and finalises.
-        drop(self.in_stream.take());
+        drop(ins);
         self.writer.stop.store(true, Ordering::SeqCst);
         let written = writer
             .join()
             .map_err(|_| CaptureError("the writer thread panicked".into()))?;
-        drop(self.out_stream.take());
+        drop(outs);
         let (first_input_s, interrupted) = result?;
         let written = written?;
         self.finish(written, interrupted, first_input_s)
@@ -353,13 +372,12 @@ impl Capture {
 
     /// Starts the streams and waits for the frame count; returns (first input delay, interrupted).
     fn stream_loop(
-        &mut self,
+        &self,
+        ins: &cpal::Stream,
+        outs: &cpal::Stream,
         stop: &AtomicBool,
         progress: &mut dyn FnMut(&Progress),
     ) -> Result<(f64, bool), CaptureError> {
-        let (Some(ins), Some(outs)) = (self.in_stream.as_ref(), self.out_stream.as_ref()) else {
-            return Err(CaptureError("capture streams are gone".into()));
-        };
         let t_play = Instant::now();
         ins.play()
             .map_err(|e| CaptureError(format!("cannot start the input {}: {e}", self.input.id)))?;

@@ -1,7 +1,7 @@
 //! cpal stream setup for a capture: choosing a rate both devices support (48 kHz preferred),
 //! a configuration per device (mono and float preferred), a fixed buffer that holds under load,
 //! and the input/output callbacks for whatever sample format the device speaks.
-use crate::devices::{device_id, device_name, CaptureError};
+use crate::devices::{clean, device_id, device_name, hint, CaptureError};
 use cpal::traits::DeviceTrait;
 use cpal::{
     BufferSize, Device, FromSample, InputCallbackInfo, OutputCallbackInfo, SampleFormat,
@@ -108,8 +108,10 @@ pub fn negotiate(
         .supported_input_configs()
         .map_err(|e| {
             CaptureError(format!(
-                "input {}: cannot query its formats: {e}",
-                device_id(input)
+                "input {}: cannot query its formats: {}{}",
+                device_id(input),
+                clean(&e),
+                hint()
             ))
         })?
         .collect();
@@ -117,8 +119,10 @@ pub fn negotiate(
         .supported_output_configs()
         .map_err(|e| {
             CaptureError(format!(
-                "output {}: cannot query its formats: {e}",
-                device_id(output)
+                "output {}: cannot query its formats: {}{}",
+                device_id(output),
+                clean(&e),
+                hint()
             ))
         })?
         .collect();
@@ -256,9 +260,11 @@ where
 
 fn build_error(dir: &str, dev: &Device, e: cpal::Error) -> CaptureError {
     CaptureError(format!(
-        "cannot open {dir} {} ({}): {e}",
+        "cannot open {dir} {} ({}): {}{}",
         device_id(dev),
-        device_name(dev)
+        device_name(dev),
+        clean(&e),
+        hint()
     ))
 }
 

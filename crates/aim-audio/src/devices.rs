@@ -29,6 +29,51 @@ impl From<crate::wav::AudioError> for CaptureError {
     }
 }
 
+#[cfg(target_os = "linux")]
+thread_local! {
+    static ALSA_LOG: std::cell::OnceCell<Option<std::rc::Rc<std::cell::RefCell<alsa::Output>>>> =
+        const { std::cell::OnceCell::new() };
+}
+
+/// Routes alsa-lib's messages on this thread into a buffer instead of stderr (once per thread),
+/// so a missing server gives one clear line, not a page of `ALSA lib ...`.
+pub fn quiet_alsa() {
+    #[cfg(target_os = "linux")]
+    ALSA_LOG.with(|c| {
+        c.get_or_init(|| alsa::Output::local_error_handler().ok());
+    });
+}
+
+/// The last message alsa-lib gave on this thread since [`quiet_alsa`], if any.
+pub fn alsa_last_message() -> Option<String> {
+    #[cfg(target_os = "linux")]
+    {
+        ALSA_LOG.with(|c| {
+            let out = c.get()?.as_ref()?;
+            let text = out.borrow().to_string();
+            text.lines()
+                .rev()
+                .find(|l| !l.trim().is_empty())
+                .map(|l| l.trim().to_string())
+        })
+    }
+    #[cfg(not(target_os = "linux"))]
+    None
+}
+
+/// A cpal error as a clause: its message without the final full stop.
+pub fn clean(e: &cpal::Error) -> String {
+    e.to_string().trim_end().trim_end_matches('.').to_string()
+}
+
+/// A hint appended to device errors: what alsa-lib said, and where to look.
+pub fn hint() -> String {
+    let alsa = alsa_last_message()
+        .map(|m| format!("; ALSA: {m}"))
+        .unwrap_or_default();
+    format!("{alsa}; is a sound server running? (`aim devices` lists what there is)")
+}
+
 /// Input or output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
@@ -133,6 +178,13 @@ pub fn device_name(d: &Device) -> String {
         .unwrap_or_else(|_| d.to_string())
 }
 
+/// Devices not probed for formats: ALSA's JACK plugin contacts the JACK server, and libjack
+/// prints a page to stderr when there is none (use cpal's JACK host for JACK instead).
+fn skip_probe(d: &Device) -> bool {
+    d.id()
+        .is_ok_and(|i| i.host().name() == "ALSA" && i.id() == "jack")
+}
+
 fn host_devices(host: &Host) -> Result<Vec<Device>, CaptureError> {
     host.devices()
         .map(|it| it.collect())
@@ -141,6 +193,7 @@ fn host_devices(host: &Host) -> Result<Vec<Device>, CaptureError> {
 
 /// Lists every available host with its devices, default markers and supported rates.
 pub fn list_devices() -> Vec<HostInfo> {
+    quiet_alsa();
     let mut out = Vec::new();
     for hid in cpal::available_hosts() {
         let mut info = HostInfo {
@@ -160,7 +213,7 @@ pub fn list_devices() -> Vec<HostInfo> {
         let dout = host.default_output_device().map(|d| device_id(&d));
         match host_devices(&host) {
             Ok(devs) => {
-                for d in devs {
+                for d in devs.into_iter().filter(|d| !skip_probe(d)) {
                     let input: Vec<_> = d
                         .supported_input_configs()
                         .map(|i| i.collect())
@@ -188,6 +241,9 @@ pub fn list_devices() -> Vec<HostInfo> {
 }
 
 fn supports(d: &Device, dir: Direction) -> bool {
+    if skip_probe(d) {
+        return false;
+    }
     match dir {
         Direction::Input => d.supports_input(),
         Direction::Output => d.supports_output(),
@@ -202,16 +258,14 @@ fn default_for(host: &Host, dir: Direction) -> Option<Device> {
 }
 
 fn no_default(dir: Direction) -> CaptureError {
-    CaptureError(format!(
-        "no default {} device (is a sound server running? `aim devices` lists what there is)",
-        dir.word()
-    ))
+    CaptureError(format!("no default {} device{}", dir.word(), hint()))
 }
 
 /// Finds a device for `dir`: `None` or `"default"` gives the default host's default device;
 /// otherwise a full id (`alsa:hw:1,0`), a bare id (`hw:1,0`), an exact name, or a unique
 /// case-insensitive part of a name. Errors say what was looked for and what exists.
 pub fn find_device(spec: Option<&str>, dir: Direction) -> Result<(Host, Device), CaptureError> {
+    quiet_alsa();
     let spec = spec.map(str::trim).filter(|s| !s.is_empty());
     let Some(spec) = spec.filter(|s| *s != "default") else {
         let host = cpal::default_host();
@@ -288,6 +342,25 @@ pub fn find_device(spec: Option<&str>, dir: Direction) -> Result<(Host, Device),
     }
 }
 
+/// Channel counts as runs: 1/2/4-8.
+fn runs(v: &[u16]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < v.len() {
+        let mut j = i;
+        while j + 1 < v.len() && v[j + 1] == v[j] + 1 {
+            j += 1;
+        }
+        if j > i + 1 {
+            out.push(format!("{}-{}", v[i], v[j]));
+        } else {
+            out.extend(v[i..=j].iter().map(|c| c.to_string()));
+        }
+        i = j + 1;
+    }
+    out.join("/")
+}
+
 /// Formats the listing as `aim devices` prints it.
 pub fn format_listing(hosts: &[HostInfo]) -> String {
     use std::fmt::Write;
@@ -305,11 +378,7 @@ pub fn format_listing(hosts: &[HostInfo]) -> String {
         format!(
             "{} Hz, {} ch, {}",
             r.join(" "),
-            x.channels
-                .iter()
-                .map(|c| c.to_string())
-                .collect::<Vec<_>>()
-                .join("/"),
+            runs(&x.channels),
             x.formats.join("/")
         )
     };

@@ -1,0 +1,379 @@
+//! The CLI side of live audio: `aim capture`, `aim devices`, `aim chirp`, and the recording that
+//! `aim calibrate direct` makes. Parses, calls `aim_audio`, and tells the person what is going on
+//! (countdown, a progress bar with a swipe guide, what was written and measured) on stderr.
+use aim_audio::capture::{transmit_signal, Capture, CaptureConfig, CaptureReport, Progress};
+use aim_audio::devices::{format_listing, list_devices};
+use aim_audio::{interrupt_flag, write_wav, SampleFormat, Sidecar, Wav};
+use aim_dsp::geometry::Acquisition;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// `aim capture`: play the chirps, record the echoes, write a WAV and its sidecar.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CaptureArgs {
+    /// The WAV to write (its sidecar goes beside it, same name with .json).
+    #[arg(short = 'o', long = "output", value_name = "WAV")]
+    pub output: PathBuf,
+    /// Length of the swipe in seconds (one chirp every 100 ms; 5 s = 50 chirps over 25 cm).
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Input (microphone) device: an id or part of a name from `aim devices`; default device if absent.
+    #[arg(long = "input", value_name = "ID")]
+    pub input: Option<String>,
+    /// Output (speaker) device: an id or part of a name from `aim devices`; default device if absent.
+    #[arg(long = "output-device", value_name = "ID")]
+    pub output_device: Option<String>,
+    /// Seconds of countdown before the chirps start.
+    #[arg(long, default_value_t = 3)]
+    pub countdown: u32,
+    /// Image the trace at once and write the PNG beside it.
+    #[arg(long)]
+    pub process: bool,
+    /// Sample rate to try first, Hz (default: 48000, then 44100).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<u32>,
+    /// Frames per audio callback requested from the devices (about 4800 holds under load).
+    #[arg(long, default_value_t = 4800, value_name = "FRAMES")]
+    pub buffer_frames: u32,
+    /// Peak level of the played chirps, 0 to 1 of full scale.
+    #[arg(long, default_value_t = 0.5)]
+    pub volume: f64,
+    /// Distance to the object's centre, m (written to the sidecar for `aim process`).
+    #[arg(long, default_value_t = 0.40, value_name = "M")]
+    pub range_m: f64,
+}
+
+/// `aim devices`: list audio hosts and devices with the rates they support.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct DevicesArgs {}
+
+/// `aim chirp`: write the chirp train as a 16-bit WAV, so any phone player can play it.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ChirpArgs {
+    /// The WAV to write (its sidecar goes beside it).
+    #[arg(short = 'o', long = "output", value_name = "WAV")]
+    pub output: PathBuf,
+    /// Length of the swipe in seconds (one chirp every 100 ms).
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Sample rate of the file, Hz.
+    #[arg(long, default_value_t = 48_000, value_name = "HZ")]
+    pub rate: u32,
+    /// Silence before the first chirp, s (time to start the recorder and the swipe).
+    #[arg(long, default_value_t = 0.5, value_name = "S")]
+    pub lead_in: f64,
+    /// Peak level of the chirps, 0 to 1 of full scale.
+    #[arg(long, default_value_t = 0.5)]
+    pub volume: f64,
+}
+
+/// Draws the progress of a capture on stderr: a bar redrawn in place on a terminal, a line a
+/// second otherwise (logs, CI).
+struct ProgressLine {
+    tty: bool,
+    guide: bool,
+    last: Option<Instant>,
+    last_s: f64,
+}
+
+impl ProgressLine {
+    fn new(guide: bool) -> Self {
+        ProgressLine {
+            tty: std::io::stderr().is_terminal(),
+            guide,
+            last: None,
+            last_s: -1.0,
+        }
+    }
+
+    fn draw(&mut self, p: &Progress) {
+        let now = Instant::now();
+        let fs = f64::from(p.sample_rate.max(1));
+        let t = p.frames as f64 / fs;
+        let total = p.total_frames as f64 / fs;
+        let due = match self.last {
+            None => true,
+            Some(l) if self.tty => now.duration_since(l) >= Duration::from_millis(100),
+            Some(_) => t - self.last_s >= 1.0 || p.frames >= p.total_frames,
+        };
+        if !due {
+            return;
+        }
+        self.last = Some(now);
+        self.last_s = t;
+        let width = 30usize;
+        let filled = ((t / total.max(1e-9)) * width as f64)
+            .round()
+            .clamp(0.0, width as f64) as usize;
+        let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
+        let what = if !self.guide {
+            "recording, keep the space in front clear".to_string()
+        } else if p.swipe_elapsed_s < 0.0 {
+            "hold still at the start".to_string()
+        } else if p.swipe_elapsed_s <= p.swipe_s {
+            format!(
+                "swipe: {:4.1} of {:.0} cm",
+                p.guide_cm(),
+                p.swipe_s * aim_audio::capture::NOMINAL_SPEED_M_S * 100.0
+            )
+        } else {
+            "stop: recording the last echoes".to_string()
+        };
+        let line = format!("[{bar}] {t:4.1}/{total:.1} s  {what}");
+        let mut e = std::io::stderr();
+        if self.tty {
+            let _ = write!(e, "\r{line:<80}");
+        } else {
+            let _ = writeln!(e, "{line}");
+        }
+        let _ = e.flush();
+    }
+
+    fn end(&self) {
+        if self.tty && self.last.is_some() {
+            eprintln!();
+        }
+    }
+}
+
+/// Counts down on stderr; false when interrupted meanwhile.
+fn countdown(n: u32, stop: &AtomicBool) -> bool {
+    for i in (1..=n).rev() {
+        eprintln!("starting in {i}...");
+        for _ in 0..20 {
+            if stop.load(Ordering::SeqCst) {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+    !stop.load(Ordering::SeqCst)
+}
+
+/// Prints what a capture wrote and measured.
+fn summary(r: &CaptureReport) {
+    let fs = f64::from(r.sample_rate);
+    eprintln!(
+        "wrote {} ({} frames, {:.2} s at {} Hz) and {}",
+        r.wav.display(),
+        r.frames_written,
+        r.frames_written as f64 / fs,
+        r.sample_rate,
+        r.sidecar.display()
+    );
+    match &r.alignment {
+        Some(a) => eprintln!(
+            "direct path: {}/{} chirps, stream delay {:.1} samples ({:.2} ms), spacing error {} samples",
+            a.chirps_found,
+            r.chirps_planned,
+            a.delay_samples,
+            1e3 * a.delay_samples / fs,
+            a.spacing_error_max
+        ),
+        None => eprintln!("direct path: not found"),
+    }
+    // An interrupted capture is short on purpose; only frames that arrived and were not kept count.
+    let short = if r.interrupted {
+        0
+    } else {
+        r.frames_requested.saturating_sub(r.frames_written)
+    };
+    let lost = short + r.frames_dropped;
+    eprintln!(
+        "xruns: {} input, {} output; frames lost: {}",
+        r.xruns_input, r.xruns_output, lost
+    );
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// Opens the devices (errors before any countdown), counts down, runs the capture with a progress
+/// line, prints a summary. An interrupted capture keeps its WAV and sidecar and is an error.
+fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport, String> {
+    let stop = interrupt_flag().map_err(|e| e.0)?;
+    stop.store(false, Ordering::SeqCst);
+    let cap = Capture::open(cfg).map_err(|e| e.0)?;
+    let (i, o) = cap.devices();
+    eprintln!(
+        "input {} ({}), output {} ({}), {} Hz, {} chirps over {:.1} s",
+        i.id,
+        i.name,
+        o.id,
+        o.name,
+        cap.sample_rate(),
+        cap.config().acquisition.n_chirps,
+        cap.config().swipe_s()
+    );
+    if !countdown(count, &stop) {
+        return Err("interrupted before recording: nothing written".into());
+    }
+    if guide {
+        eprintln!(
+            "go: hold still for {:.1} s, then swipe {:.0} cm at an even pace while the bar runs",
+            cap.config().lead_in_s,
+            cap.config().acquisition.aperture_m * 100.0
+        );
+    }
+    let mut line = ProgressLine::new(guide);
+    let r = cap.run(&stop, &mut |p| line.draw(p));
+    line.end();
+    let r = r.map_err(|e| e.0)?;
+    summary(&r);
+    if r.interrupted {
+        return Err(format!(
+            "interrupted: kept {:.2} s of audio in {} (a valid WAV, sidecar written)",
+            r.frames_written as f64 / f64::from(r.sample_rate),
+            r.wav.display()
+        ));
+    }
+    Ok(r)
+}
+
+fn check_out(path: &Path) -> Result<(), String> {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(format!(
+            "{}: the folder {} does not exist",
+            path.display(),
+            d.display()
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn config(
+    out: &Path,
+    seconds: f64,
+    input: Option<&str>,
+    output: Option<&str>,
+) -> Result<CaptureConfig, String> {
+    check_out(out)?;
+    let mut c = CaptureConfig::new(out)
+        .with_seconds(seconds)
+        .map_err(|e| e.0)?;
+    c.input = input.map(str::to_string);
+    c.output = output.map(str::to_string);
+    Ok(c)
+}
+
+/// `aim capture`: returns the WAV written (the caller images it when `--process` is given).
+pub fn run_capture(a: &CaptureArgs) -> Result<PathBuf, String> {
+    let mut c = config(
+        &a.output,
+        a.seconds,
+        a.input.as_deref(),
+        a.output_device.as_deref(),
+    )?;
+    if !(a.volume > 0.0 && a.volume <= 1.0) {
+        return Err(format!("--volume must be in (0, 1] (got {})", a.volume));
+    }
+    if !(a.range_m.is_finite() && a.range_m > 0.0) {
+        return Err(format!("--range-m must be positive (got {})", a.range_m));
+    }
+    if a.countdown > 60 {
+        return Err(format!("--countdown is at most 60 s (got {})", a.countdown));
+    }
+    if !(256..=96_000).contains(&a.buffer_frames) {
+        return Err(format!(
+            "--buffer-frames must be in 256..=96000 (got {})",
+            a.buffer_frames
+        ));
+    }
+    c.preferred_rate = a.rate;
+    c.buffer_frames = a.buffer_frames;
+    c.amplitude = a.volume;
+    c.acquisition.range_m = a.range_m;
+    run_live(c, a.countdown, true).map(|r| r.wav)
+}
+
+/// A clean-space recording of the direct path (speaker to mic, nothing in front) for
+/// `aim calibrate direct`: the same machinery as a capture, sidecar source "calibrate-direct".
+pub fn record_direct(
+    out: &Path,
+    seconds: f64,
+    input: Option<&str>,
+    output: Option<&str>,
+) -> Result<PathBuf, String> {
+    let mut c = config(out, seconds, input, output)?;
+    c.source = "calibrate-direct".into();
+    eprintln!("recording the direct path: keep the device still with nothing within a metre in front of it");
+    run_live(c, 0, false).map(|r| r.wav)
+}
+
+/// `aim devices`.
+pub fn run_devices(_a: &DevicesArgs) -> Result<(), String> {
+    let hosts = list_devices();
+    print!("{}", format_listing(&hosts));
+    if hosts.iter().all(|h| h.devices.is_empty()) {
+        eprintln!("no audio devices found: is a sound server running, or a sound card present?");
+    }
+    Ok(())
+}
+
+/// `aim chirp`: writes the train (16-bit, `lead_in` of silence first and 0.5 s after) and a sidecar.
+pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
+    check_out(&a.output)?;
+    if !(a.volume > 0.0 && a.volume <= 1.0) {
+        return Err(format!("--volume must be in (0, 1] (got {})", a.volume));
+    }
+    if !(a.lead_in.is_finite() && (0.0..=60.0).contains(&a.lead_in)) {
+        return Err(format!(
+            "--lead-in must be in [0, 60] s (got {})",
+            a.lead_in
+        ));
+    }
+    let c = CaptureConfig::new(&a.output)
+        .with_seconds(a.seconds)
+        .map_err(|e| e.0)?;
+    let fs = f64::from(a.rate);
+    c.acquisition
+        .chirp
+        .validate(fs)
+        .map_err(|e| format!("--rate {}: {e}", a.rate))?;
+    let mut s = transmit_signal(&c.acquisition, fs, a.lead_in, a.volume);
+    s.resize(s.len() + (0.5 * fs) as usize, 0.0);
+    let n = s.len();
+    write_wav(
+        &a.output,
+        &Wav {
+            sample_rate: a.rate,
+            channels: vec![s],
+        },
+        SampleFormat::Int16,
+    )
+    .map_err(|e| e.0)?;
+    let acq = Acquisition {
+        sample_rate: fs,
+        start_s: Some(a.lead_in),
+        ..c.acquisition.clone()
+    };
+    let mut extra = serde_json::Map::new();
+    extra.insert("lead_in_s".into(), serde_json::json!(a.lead_in));
+    extra.insert("amplitude".into(), serde_json::json!(a.volume));
+    extra.insert(
+        "note".into(),
+        serde_json::json!("the transmitted train; start_s is the first chirp's time in this file, not in a recording of it"),
+    );
+    let side = Sidecar {
+        acquisition: acq,
+        source: "chirp".into(),
+        truth: None,
+        extra,
+    };
+    let sp = side.save_for(&a.output).map_err(|e| e.0)?;
+    eprintln!(
+        "wrote {} ({} chirps over {:.1} s, {:.2} s in all at {} Hz, 16-bit) and {}",
+        a.output.display(),
+        c.acquisition.n_chirps,
+        c.swipe_s(),
+        n as f64 / fs,
+        a.rate,
+        sp.display()
+    );
+    eprintln!(
+        "play it on the phone while recording, swipe as it plays, then `aim process` the recording"
+    );
+    Ok(a.output.clone())
+}

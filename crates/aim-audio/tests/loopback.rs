@@ -1,0 +1,314 @@
+//! Live capture through a real sound server: cpal's ALSA `default` device plays into a PulseAudio
+//! null sink and records its monitor (`.ci/pulse-setup.sh` starts it). No mocks.
+//!
+//! Without a reachable server these tests print "skipped: no sound server" and pass, unless
+//! `AIM_REQUIRE_LOOPBACK=1` is set (CI), in which case they fail. The error-path tests (no server,
+//! no such device) need no server and always run.
+use aim_audio::capture::{Capture, CaptureConfig, CaptureReport};
+use aim_audio::{read_wav, Sidecar};
+use aim_dsp::chirp::Chirp;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Captures share one null sink: run them one at a time.
+static SINK: Mutex<()> = Mutex::new(());
+
+const BIN: &str = env!("CARGO_BIN_EXE_aim-loopback");
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("aim-loopback-test-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// True when a loopback capture can be opened; panics instead when AIM_REQUIRE_LOOPBACK=1.
+fn server_or_skip() -> bool {
+    match Capture::open(CaptureConfig::new(tmp("probe.wav"))) {
+        Ok(_) => true,
+        Err(e) => {
+            if std::env::var("AIM_REQUIRE_LOOPBACK").is_ok_and(|v| v == "1") {
+                panic!("AIM_REQUIRE_LOOPBACK=1 but no loopback capture can be opened: {e}");
+            }
+            eprintln!("skipped: no sound server ({e})");
+            false
+        }
+    }
+}
+
+fn run(cfg: CaptureConfig, stop: &AtomicBool) -> CaptureReport {
+    Capture::open(cfg)
+        .and_then(|c| c.run(stop, &mut |_| {}))
+        .unwrap_or_else(|e| panic!("capture failed: {e}"))
+}
+
+/// Normalised correlation of the recording with the chirp at an integer lag, computed directly
+/// (independent of the FFT correlation the capture uses).
+fn ncc_at(rec: &[f64], t: &[f64], lag: usize) -> f64 {
+    let seg = &rec[lag..lag + t.len()];
+    let dot: f64 = seg.iter().zip(t).map(|(a, b)| a * b).sum();
+    let e1: f64 = seg.iter().map(|v| v * v).sum();
+    let e2: f64 = t.iter().map(|v| v * v).sum();
+    dot / (e1 * e2).sqrt().max(1e-300)
+}
+
+/// Every check a complete capture must pass, from the report, the WAV and the sidecar.
+/// `ncc` is the least normalised correlation accepted: 0.99 at 48 kHz (the sink's own rate); at
+/// 44.1 kHz PulseAudio resamples to the 48 kHz sink and back, and its low-pass eats the top of a
+/// chirp that reaches 22 kHz, 50 Hz under Nyquist, so less of it survives.
+fn check_complete(r: &CaptureReport, n: usize, rate: u32, ncc: f64) {
+    assert_eq!(r.sample_rate, rate);
+    assert!(!r.interrupted);
+    assert_eq!(
+        r.frames_written, r.frames_requested,
+        "frames written must equal frames requested"
+    );
+    assert_eq!(r.frames_dropped, 0, "frames dropped by the writer");
+    assert_eq!(
+        (r.xruns_input, r.xruns_output),
+        (0, 0),
+        "xruns: samples lost or repeated"
+    );
+    let a = r.alignment.as_ref().expect("direct path found");
+    assert_eq!(a.chirps_found, n, "every chirp present: {:?}", a.indices);
+    assert_eq!(a.indices, (0..n).collect::<Vec<_>>());
+    assert!(
+        a.spacing_error_max <= 1.0,
+        "chirp spacing off by {} samples",
+        a.spacing_error_max
+    );
+    assert!(a.ncc_min > ncc, "direct path correlation {}", a.ncc_min);
+    // The stream delay: positive (output starts after input) and below the 1 s tail.
+    let fs = f64::from(rate);
+    assert!(
+        a.delay_samples > 0.0 && a.delay_samples < fs,
+        "delay {}",
+        a.delay_samples
+    );
+
+    // The WAV on disk holds exactly the requested frames, and the chirps sit where the sidecar
+    // says: start_s + n * period, checked by direct correlation at those lags.
+    let wav = read_wav(&r.wav).unwrap();
+    assert_eq!(wav.sample_rate, rate);
+    assert_eq!(wav.frames() as u64, r.frames_requested);
+    let side = Sidecar::load_for(&r.wav).unwrap().expect("sidecar written");
+    assert_eq!(side.source, "capture");
+    assert_eq!(side.acquisition.sample_rate, fs);
+    assert_eq!(side.acquisition.n_chirps, n);
+    let start = side.acquisition.start_s.expect("start_s measured");
+    let rec = wav.channel(0).unwrap();
+    let t = Chirp::default().samples(fs);
+    let period = side.acquisition.period_s * fs;
+    for k in 0..n {
+        let lag = (start * fs + k as f64 * period).round() as usize;
+        let c = ncc_at(rec, &t, lag);
+        assert!(c > ncc, "chirp {k} at sample {lag}: correlation {c}");
+        // And it is the peak: one sample either side correlates less.
+        assert!(ncc_at(rec, &t, lag - 1) < c && ncc_at(rec, &t, lag + 1) < c);
+    }
+    let ex = &side.extra;
+    assert_eq!(ex["interrupted"], false);
+    assert_eq!(ex["frames_written"], r.frames_written);
+    assert_eq!(ex["stream_delay"]["samples"], a.delay_samples);
+    assert!(ex["devices"]["input"]["id"].is_string());
+    assert_eq!(ex["xruns"]["input"], 0);
+}
+
+#[test]
+fn loopback_48k_every_chirp_exact_spacing_delay_found_no_frame_lost() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    let cfg = CaptureConfig::new(tmp("full48.wav"));
+    let r = run(cfg, &AtomicBool::new(false));
+    check_complete(&r, 50, 48_000, 0.99);
+}
+
+#[test]
+fn loopback_44k1_generates_the_chirp_for_the_rate() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    let mut cfg = CaptureConfig::new(tmp("full44.wav"))
+        .with_seconds(1.5)
+        .unwrap();
+    cfg.preferred_rate = Some(44_100);
+    let r = run(cfg, &AtomicBool::new(false));
+    check_complete(&r, 15, 44_100, 0.5);
+}
+
+#[test]
+fn stop_flag_mid_capture_leaves_a_valid_wav_and_sidecar() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    let path = tmp("stopped.wav");
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    let t = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(2000));
+        s2.store(true, Ordering::SeqCst);
+    });
+    let r = run(CaptureConfig::new(&path), &stop);
+    t.join().unwrap();
+    assert!(r.interrupted);
+    assert!(r.frames_written > 0 && r.frames_written < r.frames_requested);
+    let wav = read_wav(&path).unwrap();
+    assert_eq!(wav.frames() as u64, r.frames_written);
+    let side = Sidecar::load_for(&path).unwrap().unwrap();
+    assert_eq!(side.extra["interrupted"], true);
+    // The chirps that made it in are all there and the sidecar describes just those.
+    let a = r.alignment.expect("some chirps recorded in 2 s");
+    assert!(a.chirps_found >= 5, "{}", a.chirps_found);
+    assert_eq!(side.acquisition.n_chirps, a.chirps_found);
+}
+
+/// Waits for a child with a deadline; kills it and fails if it hangs.
+fn wait_deadline(child: &mut std::process::Child, limit: Duration) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            panic!("child still running after {limit:?}: a hang");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn output_of(mut child: std::process::Child) -> (String, String) {
+    use std::io::Read;
+    let (mut o, mut e) = (String::new(), String::new());
+    child.stdout.take().unwrap().read_to_string(&mut o).unwrap();
+    child.stderr.take().unwrap().read_to_string(&mut e).unwrap();
+    (o, e)
+}
+
+fn wav_has_data(p: &Path) -> bool {
+    std::fs::metadata(p).is_ok_and(|m| m.len() > 44 + 4 * 48_000)
+}
+
+#[test]
+fn sigint_to_a_capturing_process_leaves_a_valid_wav_and_sidecar() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    let path = tmp("sigint.wav");
+    let _ = std::fs::remove_file(&path);
+    let mut child = Command::new(BIN)
+        .args(["capture", path.to_str().unwrap(), "--seconds", "5"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until at least a second of audio is on disk (the writer flushes every 1/4 s).
+    let t0 = Instant::now();
+    while !wav_has_data(&path) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "no audio written within 10 s"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "capture exited early");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The file is already a valid WAV while recording (header flushed).
+    let during = read_wav(&path).expect("valid WAV mid-capture");
+    assert!(during.frames() > 0);
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let status = wait_deadline(&mut child, Duration::from_secs(10));
+    let (out, err) = output_of(child);
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "interrupted capture exits 130; stderr: {err}"
+    );
+    assert!(err.contains("interrupted"), "{err}");
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(report["interrupted"], true);
+    let wav = read_wav(&path).expect("valid WAV after SIGINT");
+    assert_eq!(
+        wav.frames() as u64,
+        report["frames_written"].as_u64().unwrap()
+    );
+    assert!(wav.frames() >= during.frames() && (wav.frames() as u64) < 6 * 48_000 + 24_000);
+    let side = Sidecar::load_for(&path)
+        .unwrap()
+        .expect("sidecar after SIGINT");
+    assert_eq!(side.extra["interrupted"], true);
+}
+
+fn has_sound_card() -> bool {
+    std::fs::read_to_string("/proc/asound/cards").is_ok_and(|s| s.contains('['))
+}
+
+#[test]
+fn no_sound_server_is_one_clear_error_within_seconds() {
+    if has_sound_card() {
+        eprintln!("skipped: a sound card is present, ALSA would not need the server");
+        return;
+    }
+    let path = tmp("noserver.wav");
+    let t0 = Instant::now();
+    let mut child = Command::new(BIN)
+        .args(["capture", path.to_str().unwrap(), "--seconds", "1"])
+        .env("PULSE_SERVER", "unix:/nonexistent/aim-no-server")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = wait_deadline(&mut child, Duration::from_secs(10));
+    let (_, err) = output_of(child);
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "took {:?}",
+        t0.elapsed()
+    );
+    assert_eq!(status.code(), Some(1), "stderr: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(lines[0].contains("sound server"), "{err}");
+    assert!(!err.contains("panicked"));
+    assert!(
+        !path.exists(),
+        "no WAV is left behind by a capture that never started"
+    );
+}
+
+#[test]
+fn missing_device_is_one_clear_error() {
+    let path = tmp("nodevice.wav");
+    let mut child = Command::new(BIN)
+        .args([
+            "capture",
+            path.to_str().unwrap(),
+            "--input",
+            "no-such-mic-3141",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = wait_deadline(&mut child, Duration::from_secs(10));
+    let (_, err) = output_of(child);
+    assert_eq!(status.code(), Some(1), "stderr: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
+    assert!(
+        lines[0].contains("no-such-mic-3141") || lines[0].contains("sound server"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+}

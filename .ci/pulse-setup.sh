@@ -25,8 +25,10 @@ die() {
 }
 
 # 1. Packages (skip apt entirely when all are present: no network needed on a second run).
+# libasound2-dev and pkg-config are what cpal's ALSA backend needs to build at all.
+PKGS=(pulseaudio pulseaudio-utils libasound2-plugins libasound2-dev pkg-config)
 need=()
-for p in pulseaudio pulseaudio-utils libasound2-plugins; do
+for p in "${PKGS[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || need+=("$p")
 done
 if ((${#need[@]})); then
@@ -36,7 +38,7 @@ if ((${#need[@]})); then
     apt-get update -qq || die "apt-get update failed"
     apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null || die "apt-get install ${need[*]} failed"
 else
-    say "packages present: pulseaudio pulseaudio-utils libasound2-plugins"
+    say "packages present: ${PKGS[*]}"
 fi
 
 # 2. Client configuration: where the server is, and never autospawn a second daemon.

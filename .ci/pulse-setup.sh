@@ -42,7 +42,7 @@ else
 fi
 
 # 2. Client configuration: where the server is, and never autospawn a second daemon.
-mkdir -p /etc/pulse/client.conf.d "$AIM_PULSE_DIR"
+mkdir -p /etc/pulse/client.conf.d "$AIM_PULSE_DIR" || die "cannot create $AIM_PULSE_DIR"
 cat >/etc/pulse/client.conf.d/50-aim.conf <<EOF
 # Written by aim's .ci/pulse-setup.sh: the loopback server for the capture tests.
 default-server = unix:$SOCKET

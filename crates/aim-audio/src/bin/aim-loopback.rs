@@ -2,8 +2,8 @@
 //! measuring captures through a sound server.
 //!
 //! ```text
-//! aim-loopback capture OUT.wav [--seconds S] [--rate HZ] [--input ID] [--output ID]
-//! aim-loopback bench [--runs 10] [--seconds 5] [--rate HZ] [--dir DIR]
+//! aim-loopback capture OUT.wav [--seconds S] [--rate HZ] [--input ID] [--output ID] [--buffer FRAMES]
+//! aim-loopback bench [--runs 10] [--seconds 5] [--rate HZ] [--buffer FRAMES] [--dir DIR]
 //! ```
 //! `capture` prints one JSON line with the report; Ctrl-C stops it cleanly (valid WAV and
 //! sidecar kept) and it then exits with status 130. `bench` runs several captures and prints a
@@ -23,6 +23,7 @@ struct Opts {
     output: Option<String>,
     runs: usize,
     dir: Option<PathBuf>,
+    buffer: Option<u32>,
 }
 
 fn parse(args: &[String]) -> Result<Opts, String> {
@@ -34,6 +35,7 @@ fn parse(args: &[String]) -> Result<Opts, String> {
         output: None,
         runs: 10,
         dir: None,
+        buffer: None,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -48,6 +50,7 @@ fn parse(args: &[String]) -> Result<Opts, String> {
             "--input" => o.input = Some(val(a)?),
             "--output" => o.output = Some(val(a)?),
             "--runs" => o.runs = val(a)?.parse().map_err(|_| "--runs: not an integer")?,
+            "--buffer" => o.buffer = Some(val(a)?.parse().map_err(|_| "--buffer: not an integer")?),
             "--dir" => o.dir = Some(PathBuf::from(val(a)?)),
             s if s.starts_with("--") => return Err(format!("unknown option {s}")),
             s => o.positional.push(s.to_string()),
@@ -71,6 +74,9 @@ fn config(o: &Opts, path: PathBuf) -> Result<CaptureConfig, String> {
         .with_seconds(o.seconds)
         .map_err(|e| e.0)?;
     c.preferred_rate = o.rate;
+    if let Some(b) = o.buffer {
+        c.buffer_frames = b;
+    }
     c.input = o.input.clone();
     c.output = o.output.clone();
     Ok(c)
@@ -138,9 +144,10 @@ fn run_bench(o: &Opts) -> Result<ExitCode, String> {
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let stop = interrupt_flag().map_err(|e| e.0)?;
     println!(
-        "{:>3} {:>6} {:>7} {:>9} {:>9} {:>12} {:>10} {:>6} {:>8} {:>7}",
+        "{:>3} {:>6} {:>5} {:>7} {:>9} {:>9} {:>12} {:>10} {:>6} {:>8} {:>7}",
         "run",
         "rate",
+        "buf",
         "chirps",
         "space_err",
         "fine_err",
@@ -151,6 +158,7 @@ fn run_bench(o: &Opts) -> Result<ExitCode, String> {
         "cpu/s"
     );
     let (mut delays, mut cpus, mut all_ok) = (Vec::new(), Vec::new(), true);
+    let mut rate = 48_000.0;
     for i in 0..o.runs {
         let path = dir.join(format!("run{i:02}.wav"));
         let c0 = cpu_s();
@@ -158,6 +166,7 @@ fn run_bench(o: &Opts) -> Result<ExitCode, String> {
             .and_then(|c| c.run(&stop, &mut |_| {}))
             .map_err(|e| e.0)?;
         let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
+        rate = f64::from(r.sample_rate);
         let audio_s = r.frames_written as f64 / f64::from(r.sample_rate);
         let cps = cpu.map(|c| c / audio_s);
         let a = r.alignment.as_ref();
@@ -170,9 +179,10 @@ fn run_bench(o: &Opts) -> Result<ExitCode, String> {
         }
         cpus.extend(cps);
         println!(
-            "{:>3} {:>6} {:>3}/{:<3} {:>9.0} {:>9.3} {:>12.2} {:>10.1} {:>3}/{:<2} {:>8} {:>7.4}",
+            "{:>3} {:>6} {:>5} {:>3}/{:<3} {:>9.0} {:>9.3} {:>12.2} {:>10.1} {:>3}/{:<2} {:>8} {:>7.4}",
             i,
             r.sample_rate,
+            r.input.buffer_frames.unwrap_or(0),
             found,
             r.chirps_planned,
             a.map_or(f64::NAN, |a| a.spacing_error_max),
@@ -189,7 +199,7 @@ fn run_bench(o: &Opts) -> Result<ExitCode, String> {
         }
     }
     let (m, sd, lo, hi) = stats(&delays);
-    println!("stream delay over {} runs: mean {m:.1} samples, sd {sd:.1}, min {lo:.1}, max {hi:.1}, spread (max-min) {:.1} samples = {:.2} ms", delays.len(), hi - lo, (hi - lo) / 48.0);
+    println!("stream delay over {} runs: mean {m:.1} samples, sd {sd:.1}, min {lo:.1}, max {hi:.1}, spread (max-min) {:.1} samples = {:.2} ms", delays.len(), hi - lo, 1e3 * (hi - lo) / rate);
     let (cm, _, _, chi) = stats(&cpus);
     println!("cpu (user+sys) per second of audio: mean {cm:.4} s/s, max {chi:.4} s/s");
     println!(

@@ -2,8 +2,9 @@
 //! `aim calibrate direct` makes. Parses, calls `aim_audio`, and tells the person what is going on
 //! (countdown, a progress bar with a swipe guide, what was written and measured) on stderr.
 use aim_audio::capture::{transmit_signal, Capture, CaptureConfig, CaptureReport, Progress};
+use aim_audio::capture_signal::InterruptGuard;
 use aim_audio::devices::{format_listing, list_devices};
-use aim_audio::{interrupt_flag, write_wav, SampleFormat, Sidecar, Wav};
+use aim_audio::{write_wav, SampleFormat, Sidecar, Wav};
 use aim_dsp::geometry::Acquisition;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -193,9 +194,10 @@ fn summary(r: &CaptureReport) {
 /// Opens the devices (errors before any countdown), counts down, runs the capture with a progress
 /// line, prints a summary. An interrupted capture keeps its WAV and sidecar and is an error.
 fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport, String> {
-    let stop = interrupt_flag().map_err(|e| e.0)?;
-    stop.store(false, Ordering::SeqCst);
     let cap = Capture::open(cfg).map_err(|e| e.0)?;
+    // Ctrl-C stops the capture cleanly while the guard lives; afterwards it simply exits.
+    let guard = InterruptGuard::new().map_err(|e| e.0)?;
+    let stop = guard.flag();
     let (i, o) = cap.devices();
     eprintln!(
         "input {} ({}), output {} ({}), {} Hz, {} chirps over {:.1} s",
@@ -207,7 +209,7 @@ fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport
         cap.config().acquisition.n_chirps,
         cap.config().swipe_s()
     );
-    if !countdown(count, &stop) {
+    if !countdown(count, stop) {
         return Err("interrupted before recording: nothing written".into());
     }
     if guide {
@@ -218,7 +220,8 @@ fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport
         );
     }
     let mut line = ProgressLine::new(guide);
-    let r = cap.run(&stop, &mut |p| line.draw(p));
+    let r = cap.run(stop, &mut |p| line.draw(p));
+    drop(guard);
     line.end();
     let r = r.map_err(|e| e.0)?;
     summary(&r);

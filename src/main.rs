@@ -1,1 +1,55 @@
-fn main() {}
+//! `aim`: acoustic imaging with a phone or laptop. A thin command line over the aim crates.
+#![forbid(unsafe_code)]
+
+mod bench_cmd;
+mod demo_cmd;
+mod picture;
+mod process_cmd;
+mod simulate_cmd;
+
+use clap::{Parser, Subcommand};
+
+/// Acoustic imaging with nothing but a phone or a laptop (synthetic-aperture sonar, after the AIM
+/// paper, MobiSys 2018).
+#[derive(Parser)]
+#[command(name = "aim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Simulate the built-in scene (a rectangle at 0.40 m), image it, write DIR/aim-demo.png.
+    Demo(demo_cmd::DemoArgs),
+    /// Render a scene file to a trace WAV with its sidecar and ground truth.
+    Simulate(simulate_cmd::SimulateArgs),
+    /// Image a recording: PNG, npy and a JSON report.
+    Process(process_cmd::ProcessArgs),
+    /// Speed figures: whole `aim process`, each stage, the simulator.
+    Bench(bench_cmd::BenchArgs),
+}
+
+fn main() {
+    // A bug must still end in one line, not a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        eprintln!("error: internal error ({msg}); please report it");
+    }));
+    let cli = Cli::parse();
+    let res = match &cli.cmd {
+        Cmd::Demo(a) => demo_cmd::run_demo(a),
+        Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
+        Cmd::Process(a) => process_cmd::process(a).map(|_| ()),
+        Cmd::Bench(a) => bench_cmd::run_bench(a),
+    };
+    if let Err(e) = res {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}

@@ -7,6 +7,7 @@ pub mod capture_signal;
 pub mod capture_stream;
 pub mod capture_writer;
 pub mod devices;
+pub mod npy;
 pub mod sidecar;
 pub mod wav;
 

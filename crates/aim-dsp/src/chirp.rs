@@ -116,6 +116,38 @@ impl Chirp {
         }
     }
 
+    /// Adds `amp` times the chirp starting at time `t0` (s, any real value) to `out` sampled at fs.
+    ///
+    /// The phase advances by an exact second-order phasor recurrence (the phase is quadratic in the
+    /// sample index), so each sample costs a complex multiply instead of a cosine; the drift over a
+    /// chirp is below 1e-12.
+    pub fn add_delayed(&self, out: &mut [f64], fs: f64, t0: f64, amp: f64) {
+        let i0 = m::ceil(t0 * fs).max(0.0) as usize;
+        let i1 =
+            ((m::floor((t0 + self.duration_s) * fs) as i64 + 1).max(0) as usize).min(out.len());
+        if i0 >= i1 {
+            return;
+        }
+        let k = self.rate();
+        let ts = i0 as f64 / fs - t0;
+        let cis = |ph: f64| crate::C64::new(m::cos(ph), m::sin(ph));
+        let mut z = cis(self.phase(ts));
+        let mut w = cis(2.0 * PI * (self.f0 / fs + k * ts / fs + 0.5 * k / (fs * fs)));
+        let u = cis(2.0 * PI * k / (fs * fs));
+        let tp = self.taper_s;
+        for (j, o) in out[i0..i1].iter_mut().enumerate() {
+            let t = ts + j as f64 / fs;
+            let e = if t < tp || t > self.duration_s - tp {
+                self.envelope(t)
+            } else {
+                1.0
+            };
+            *o += amp * e * z.re;
+            z *= w;
+            w *= u;
+        }
+    }
+
     /// Number of samples the chirp spans at rate fs.
     pub fn len_samples(&self, fs: f64) -> usize {
         m::ceil(self.duration_s * fs) as usize + 1
@@ -165,6 +197,19 @@ mod tests {
         assert_eq!(c.value(-1e-6), 0.0);
         assert_eq!(c.value(0.0101), 0.0);
         assert!((c.value(0.005).abs()) <= 1.0);
+    }
+
+    #[test]
+    fn recurrence_matches_direct_evaluation() {
+        let c = Chirp::default();
+        let fs = 48_000.0;
+        let t0 = 0.012_345_678;
+        let mut a = vec![0.0; 2000];
+        c.add_delayed(&mut a, fs, t0, 0.7);
+        for (i, v) in a.iter().enumerate() {
+            let want = 0.7 * c.value(i as f64 / fs - t0);
+            assert!((v - want).abs() < 1e-10, "sample {i}: {v} vs {want}");
+        }
     }
 
     #[test]

@@ -46,12 +46,18 @@ impl IfMatrix {
 
 /// The analytic signal x + j H{x} of a real recording (one FFT each way over the whole of it).
 pub fn analytic_signal(rec: &[f64], fft: &mut Fft) -> Vec<C64> {
-    let n = rec.len();
     let mut z: Vec<C64> = rec.iter().map(|&v| C64::new(v, 0.0)).collect();
+    analytic_in_place(&mut z, fft);
+    z
+}
+
+/// Replaces a real signal (held in the real parts) by its analytic signal.
+pub fn analytic_in_place(z: &mut [C64], fft: &mut Fft) {
+    let n = z.len();
     if n < 2 {
-        return z;
+        return;
     }
-    fft.forward(&mut z);
+    fft.forward(z);
     let half = n / 2;
     for (b, v) in z.iter_mut().enumerate() {
         let w = if b == 0 || (n % 2 == 0 && b == half) {
@@ -63,8 +69,7 @@ pub fn analytic_signal(rec: &[f64], fft: &mut Fft) -> Vec<C64> {
         };
         *v *= w / n as f64;
     }
-    fft.inverse(&mut z);
-    z
+    fft.inverse(z);
 }
 
 /// Two-way path from a speaker at `spk` via point `p` to a mic at `spk + off`, m.
@@ -168,26 +173,47 @@ pub fn dechirp(
             }
         })
         .collect();
-    // The analytic signal of the whole recording: mixing it leaves no sum-frequency term, which
-    // at 44.1 kHz would alias into the IF band.
-    let z = analytic_signal(rec, fft);
     let centre = [0.0, acq.range_m];
     let mut data = Vec::with_capacity(acq.n_chirps * n_t);
     let mut shift_s = Vec::with_capacity(acq.n_chirps);
     let mut nominal = Vec::with_capacity(acq.n_chirps);
     let mut buf = vec![C64::new(0.0, 0.0); n_fft];
+    // The analytic signal is taken per chirp over the window plus a tapered guard of `pad` samples
+    // each side: mixing it leaves no sum-frequency term (which at 44.1 kHz would alias into the IF
+    // band), and the taper keeps the segment's edges from leaking into it.
+    let pad = 256usize;
+    let n_seg = (n_w + 2 * pad).next_power_of_two();
+    let taper: Vec<f64> = (0..pad)
+        .map(|i| 0.5 * (1.0 - m::cos(PI * (i as f64 + 0.5) / pad as f64)))
+        .collect();
+    let mut seg = vec![C64::new(0.0, 0.0); n_seg];
     for (n, &p) in positions.iter().enumerate() {
         let t_emit = start_s + n as f64 * acq.period_s;
         let tau_nom = two_way(p, acq.mic_offset_m, centre) / acq.sound_speed;
         let i_a = m::round((t_emit + tau_nom) * fs) as i64;
         shift_s.push(i_a as f64 / fs - t_emit);
         nominal.push(tau_nom);
+        let first = i_a - margin as i64 - pad as i64;
+        for (i, v) in seg.iter_mut().enumerate() {
+            let j = first + i as i64;
+            let x = if j >= 0 && (j as usize) < rec.len() && i < n_w + 2 * pad {
+                rec[j as usize]
+            } else {
+                0.0
+            };
+            let w = if i < pad {
+                taper[i]
+            } else if i >= n_w + pad && i < n_w + 2 * pad {
+                taper[n_w + 2 * pad - 1 - i]
+            } else {
+                1.0
+            };
+            *v = C64::new(x * w, 0.0);
+        }
+        analytic_in_place(&mut seg, fft);
         buf.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
         for (i, l) in lo.iter().enumerate() {
-            let j = i_a + i as i64 - margin as i64;
-            if j >= 0 && (j as usize) < rec.len() {
-                buf[i] = *l * z[j as usize];
-            }
+            buf[i] = *l * seg[pad + i];
         }
         fft.forward(&mut buf);
         for (v, h) in buf.iter_mut().zip(&filt) {

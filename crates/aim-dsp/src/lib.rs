@@ -10,6 +10,7 @@ extern crate alloc;
 
 pub mod backprojection;
 pub mod chirp;
+pub mod czt;
 pub mod dechirp;
 pub mod error;
 pub mod fft;
@@ -30,8 +31,29 @@ pub mod sync;
 pub use error::DspError;
 pub use num_complex::Complex64 as C64;
 
-/// Maths for no_std and std alike.
-#[allow(unused_imports)]
+/// Maths for no_std and std alike: the platform's libm with `std` (faster), the `libm` crate without.
+#[allow(unused_imports, dead_code)]
 pub(crate) mod m {
+    #[cfg(not(feature = "std"))]
     pub use libm::{atan2, ceil, cos, exp, fabs, floor, log10, round, sin, sqrt};
+
+    #[cfg(feature = "std")]
+    mod fast {
+        macro_rules! f1 {
+            ($($name:ident => $method:ident),*) => {$(
+                #[inline]
+                pub fn $name(x: f64) -> f64 {
+                    x.$method()
+                }
+            )*};
+        }
+        f1!(ceil => ceil, cos => cos, exp => exp, fabs => abs, floor => floor, log10 => log10,
+            round => round, sin => sin, sqrt => sqrt);
+        #[inline]
+        pub fn atan2(y: f64, x: f64) -> f64 {
+            y.atan2(x)
+        }
+    }
+    #[cfg(feature = "std")]
+    pub use fast::*;
 }

@@ -2,6 +2,7 @@
 //! the intensities. A rough object's image is speckle (random phases of many scatterers in one
 //! cell); L independent looks cut its contrast by about sqrt(L), at the cost of range resolution
 //! (each look has a fraction of the bandwidth).
+use crate::m;
 use crate::spectra::RangeSpectra;
 use alloc::vec::Vec;
 
@@ -31,7 +32,7 @@ pub fn combine(looks: &[Vec<f64>]) -> Vec<f64> {
     let n = looks.first().map_or(0, |l| l.len());
     let k = looks.len().max(1) as f64;
     (0..n)
-        .map(|i| libm::sqrt(looks.iter().map(|l| l[i] * l[i]).sum::<f64>() / k))
+        .map(|i| m::sqrt(looks.iter().map(|l| l[i] * l[i]).sum::<f64>() / k))
         .collect()
 }
 
@@ -58,9 +59,9 @@ pub fn smooth(grid: &[f64], rows: usize, cols: usize, sigma_r: f64, sigma_c: f64
         if !(s > 0.0) {
             return alloc::vec![1.0];
         }
-        let h = libm::ceil(3.0 * s) as i64;
+        let h = m::ceil(3.0 * s) as i64;
         let k: Vec<f64> = (-h..=h)
-            .map(|i| libm::exp(-0.5 * (i as f64 / s) * (i as f64 / s)))
+            .map(|i| m::exp(-0.5 * (i as f64 / s) * (i as f64 / s)))
             .collect();
         let sum: f64 = k.iter().sum();
         k.into_iter().map(|v| v / sum).collect()

@@ -40,10 +40,13 @@ pub struct Config {
     pub look_overlap: f64,
     /// Gaussian smoothing of the intensity, sigma in m (0 = none).
     pub smooth_m: f64,
+    /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
+    /// object show at their reflectivity.
+    pub range_gain: bool,
 }
 
 impl Config {
-    /// Defaults for an acquisition: the paper's window, RMA, 3 looks at 50 % overlap.
+    /// Defaults for an acquisition: the paper's window, RMA, 3 x 3 looks at 50 % overlap, range gain.
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);
         Config {
@@ -51,9 +54,10 @@ impl Config {
             window,
             former: Former::Rma,
             looks: 3,
-            aperture_looks: 1,
+            aperture_looks: 3,
             look_overlap: 0.5,
             smooth_m: 0.0,
+            range_gain: true,
         }
     }
 }
@@ -197,6 +201,15 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             data: complex.data.iter().map(|v| v.norm()).collect(),
         }
     };
+    if cfg.range_gain {
+        let w = cfg.window;
+        for r in 0..w.rows {
+            for c in 0..w.cols {
+                let (x, y) = (w.x(c), w.y(r));
+                image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
+            }
+        }
+    }
     if cfg.smooth_m > 0.0 {
         let w = &cfg.window;
         let inten: Vec<f64> = image.data.iter().map(|v| v * v).collect();

@@ -4,6 +4,7 @@
 //! ky = sqrt(4k^2 - kx^2) (evanescent part dropped); Stolt interpolation onto a uniform ky grid; and a
 //! 2-D inverse transform, evaluated directly on the requested window's pixel centres (a separable DFT,
 //! so the output needs no further interpolation).
+use crate::czt::Czt;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
@@ -33,6 +34,10 @@ impl Default for RmaOptions {
             x_offset_m: 0.0,
         }
     }
+}
+
+fn cis(ph: f64) -> C64 {
+    C64::new(m::cos(ph), m::sin(ph))
 }
 
 /// Forms the image of `s` (chirps evenly spaced from -L/2 to +L/2) on `window`.
@@ -70,6 +75,7 @@ pub fn rma(
             2.0 * PI * ps / (nx as f64 * dxa)
         })
         .collect();
+    let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
     // 1. Azimuth FFT of each frequency column, referenced to the true first position.
     let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
     let mut col = vec![C64::new(0.0, 0.0); nx];
@@ -80,8 +86,7 @@ pub fn rma(
         }
         fft.forward(&mut col);
         for p in 0..nx {
-            let ph = -kx[p] * x_first;
-            a[p * s.n_freq + k] = col[p] * C64::new(m::cos(ph), m::sin(ph));
+            a[p * s.n_freq + k] = col[p] * shift_x[p];
         }
     }
     // 2 + 3. Matched filter and Stolt interpolation onto a uniform ky grid.
@@ -98,6 +103,9 @@ pub fn rma(
     let nky = (m::ceil((ky_hi - ky_lo) / dky_max) as usize + 1).max(8);
     let dky = (ky_hi - ky_lo) / (nky - 1) as f64;
     let mut st = vec![C64::new(0.0, 0.0); nx * nky]; // st[p * nky + q]
+    let mf: Vec<C64> = (0..nky)
+        .map(|q| cis((ky_lo + dky * q as f64) * r0))
+        .collect();
     let kk0 = kk(f_lo);
     let dkk = kk(s.df);
     for p in 0..nx {
@@ -108,50 +116,45 @@ pub fn rma(
             let kkq = m::sqrt(ky * ky + kx2);
             let v = linear_c(row, kk0, dkk, kkq);
             if v.re != 0.0 || v.im != 0.0 {
-                let ph = ky * r0;
-                st[p * nky + q] = v * C64::new(m::cos(ph), m::sin(ph));
+                st[p * nky + q] = v * mf[q];
             }
         }
     }
-    // 4. Inverse 2-D transform straight onto the window: image(x, y) = sum_p sum_q F e^{j(kx x + ky (y - r0))}.
+    // 4. Inverse 2-D transform straight onto the window's pixel centres,
+    // image(x, y) = sum_p sum_q F e^{j(kx x + ky (y - r0))}, as two zoom DFTs.
     let rows = window.rows;
     let cols = window.cols;
-    let ey: Vec<C64> = (0..nky)
-        .flat_map(|q| {
-            let ky = ky_lo + dky * q as f64;
-            (0..rows).map(move |r| {
-                let ph = ky * (window.y(r) - r0);
-                C64::new(m::cos(ph), m::sin(ph))
-            })
-        })
+    let (y0, dy) = (window.y(0) - r0, window.dy());
+    let czt_y = Czt::new(nky, rows, dky * y0, dky * dy, fft);
+    let post_y: Vec<C64> = (0..rows)
+        .map(|r| cis(ky_lo * (y0 + dy * r as f64)))
         .collect();
-    let mut t = vec![C64::new(0.0, 0.0); nx * rows]; // t[p * rows + r]
+    let mut work = Vec::new();
+    // t[r * nx + p'] with p' = p_signed + nx/2, so kx = (p' - nx/2) dkx.
+    let half = nx / 2;
+    let mut t = vec![C64::new(0.0, 0.0); rows * nx];
     for p in 0..nx {
         let srow = &st[p * nky..(p + 1) * nky];
-        let trow = &mut t[p * rows..(p + 1) * rows];
-        for (q, &v) in srow.iter().enumerate() {
-            if v.re == 0.0 && v.im == 0.0 {
-                continue;
-            }
-            let e = &ey[q * rows..(q + 1) * rows];
-            for (o, &w) in trow.iter_mut().zip(e) {
-                *o += v * w;
-            }
+        if srow.iter().all(|v| v.re == 0.0 && v.im == 0.0) {
+            continue;
+        }
+        let out = czt_y.run(srow, fft, &mut work);
+        let pp = (p + half) % nx;
+        for (r, v) in out.into_iter().enumerate() {
+            t[r * nx + pp] = v * post_y[r];
         }
     }
+    let dkx = 2.0 * PI / (nx as f64 * dxa);
+    let (x0, dxw) = (window.x(0), window.dx());
+    let czt_x = Czt::new(nx, cols, dkx * x0, dkx * dxw, fft);
+    let post_x: Vec<C64> = (0..cols)
+        .map(|c| cis(-(half as f64) * dkx * (x0 + dxw * c as f64)))
+        .collect();
     let mut data = vec![C64::new(0.0, 0.0); rows * cols];
-    let mut ex = vec![C64::new(0.0, 0.0); cols];
-    for p in 0..nx {
-        for (cc, e) in ex.iter_mut().enumerate() {
-            let ph = kx[p] * window.x(cc);
-            *e = C64::new(m::cos(ph), m::sin(ph));
-        }
-        let trow = &t[p * rows..(p + 1) * rows];
-        for (r, &v) in trow.iter().enumerate() {
-            let out = &mut data[r * cols..(r + 1) * cols];
-            for (o, &w) in out.iter_mut().zip(&ex) {
-                *o += v * w;
-            }
+    for r in 0..rows {
+        let out = czt_x.run(&t[r * nx..(r + 1) * nx], fft, &mut work);
+        for (c, v) in out.into_iter().enumerate() {
+            data[r * cols + c] = v * post_x[c];
         }
     }
     let norm = 1.0 / (nx * nky) as f64;

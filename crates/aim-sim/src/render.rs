@@ -127,7 +127,6 @@ pub fn render_echoes(
 ) {
     let fs = acq.sample_rate;
     let ch = acq.chirp;
-    let len = out.len();
     let dist = |a: [f64; 3], b: [f64; 3]| {
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
@@ -139,12 +138,7 @@ pub fn render_echoes(
             let (rt, rr) = (dist(p, q), dist(mic, q));
             let tau = (rt + rr) / acq.sound_speed;
             let amp = s[2] / (rt * rr).max(1e-6);
-            let t0 = t_emit + tau;
-            let i0 = (t0 * fs).ceil().max(0.0) as usize;
-            let i1 = (((t0 + ch.duration_s) * fs).floor() as usize + 1).min(len);
-            for (i, o) in out.iter_mut().enumerate().take(i1).skip(i0) {
-                *o += amp * ch.value(i as f64 / fs - t0);
-            }
+            ch.add_delayed(out, fs, t_emit + tau, amp);
         }
     }
 }

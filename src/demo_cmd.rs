@@ -1,0 +1,61 @@
+//! `aim demo`: simulate the built-in scene (the paper's rectangle at 0.40 m), image it, write a PNG,
+//! print the similarity and each stage's time. Nothing to set up.
+use crate::process_cmd::{process, ProcessArgs};
+use crate::simulate_cmd::{load_scene, write_trace};
+use std::path::PathBuf;
+
+/// Flags of `aim demo`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DemoArgs {
+    /// Directory for aim-demo.wav, its sidecar and aim-demo.png.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Another scene instead of the built-in rectangle.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Speckle looks, as for `aim process`.
+    #[arg(long, default_value = "3x3")]
+    pub looks: String,
+}
+
+/// Runs the demo.
+pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    let scene = match &a.scene {
+        Some(p) => load_scene(p)?,
+        None => aim_sim::default_scene(),
+    };
+    let wav = a.out.join("aim-demo.wav");
+    let t = std::time::Instant::now();
+    write_trace(&scene, &wav, false)?;
+    let t_sim = t.elapsed().as_secs_f64() * 1e3;
+    let png = a.out.join("aim-demo.png");
+    let mut pa = ProcessArgs::defaults(wav.clone());
+    pa.png = Some(png.clone());
+    pa.report = Some(a.out.join("aim-demo.report.json"));
+    pa.looks = a.looks.clone();
+    pa.no_cancel = true;
+    pa.no_autofocus = true;
+    pa.no_focus = true;
+    pa.quiet = true;
+    let p = process(&pa)?;
+    println!("scene: {} (simulated in {:.0} ms)", scene.name, t_sim);
+    if let Some(s) = p.report["truth"]["similarity"].as_f64() {
+        println!(
+            "similarity {:.3}  height error {:.3}  width error {:.3}  ratio error {:.3}",
+            s,
+            p.report["truth"]["height_error"].as_f64().unwrap_or(0.0),
+            p.report["truth"]["width_error"].as_f64().unwrap_or(0.0),
+            p.report["truth"]["ratio_error"].as_f64().unwrap_or(0.0)
+        );
+    }
+    if let Some(t) = p.report["timings_ms"].as_object() {
+        let parts: Vec<String> = t
+            .iter()
+            .map(|(k, v)| format!("{k} {:.1} ms", v.as_f64().unwrap_or(0.0)))
+            .collect();
+        println!("stages: {}", parts.join(", "));
+    }
+    println!("image: {}", png.display());
+    Ok(())
+}

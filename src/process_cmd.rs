@@ -1,0 +1,355 @@
+//! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (DESIGN.md section 4).
+use crate::picture::write_png;
+use aim_audio::npy::{read_npy_f32, write_npy_f32};
+use aim_audio::{read_wav, Sidecar};
+use aim_dsp::geometry::Acquisition;
+use aim_dsp::metrics::{metric_window, point_score, shape_score};
+use aim_dsp::pipeline::{run, Config, Former};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Image former names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormerArg {
+    /// Range Migration Algorithm.
+    Rma,
+    /// Back-projection (exact reference).
+    Bp,
+}
+
+/// Interference cancellation methods (the interference issue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CancelArg {
+    Sub,
+    Ce,
+    S1,
+    S1s2,
+}
+
+/// Autofocus methods (the motion-error issue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AutofocusArg {
+    Pga,
+    Mpga,
+}
+
+/// Acquisition flags: override the sidecar, which overrides the paper's defaults.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct AcqArgs {
+    /// Chirp start frequency, Hz [default 10000].
+    #[arg(long)]
+    pub f0: Option<f64>,
+    /// Chirp end frequency, Hz [default 22000].
+    #[arg(long)]
+    pub f1: Option<f64>,
+    /// Chirp length, ms [default 10].
+    #[arg(long)]
+    pub chirp_ms: Option<f64>,
+    /// Chirp period, ms [default 100].
+    #[arg(long)]
+    pub period_ms: Option<f64>,
+    /// Number of chirps in the swipe [default 50].
+    #[arg(long)]
+    pub chirps: Option<usize>,
+    /// Swipe length, m [default 0.25].
+    #[arg(long)]
+    pub aperture_m: Option<f64>,
+    /// Object centre range, m [default 0.40].
+    #[arg(long)]
+    pub range_m: Option<f64>,
+    /// Emission time of the first chirp in the recording, s [default: from the sidecar, else found].
+    #[arg(long)]
+    pub start_s: Option<f64>,
+    /// Speed of sound, m/s [default 343].
+    #[arg(long)]
+    pub sound_speed: Option<f64>,
+}
+
+impl AcqArgs {
+    /// Applies the flags on top of `a`.
+    pub fn apply(&self, mut a: Acquisition) -> Acquisition {
+        if let Some(v) = self.f0 {
+            a.chirp.f0 = v;
+        }
+        if let Some(v) = self.f1 {
+            a.chirp.f1 = v;
+        }
+        if let Some(v) = self.chirp_ms {
+            a.chirp.duration_s = v * 1e-3;
+        }
+        if let Some(v) = self.period_ms {
+            a.period_s = v * 1e-3;
+        }
+        if let Some(v) = self.chirps {
+            a.n_chirps = v;
+        }
+        if let Some(v) = self.aperture_m {
+            a.aperture_m = v;
+        }
+        if let Some(v) = self.range_m {
+            a.range_m = v;
+        }
+        if let Some(v) = self.start_s {
+            a.start_s = Some(v);
+        }
+        if let Some(v) = self.sound_speed {
+            a.sound_speed = v;
+        }
+        a
+    }
+}
+
+/// Flags of `aim process`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProcessArgs {
+    /// The recording (WAV: 16/24/32-bit integer or 32-bit float, any rate).
+    pub trace: PathBuf,
+    /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
+    #[arg(long)]
+    pub npy: Option<PathBuf>,
+    /// Write the image as a PNG [default: TRACE.png when no output is named].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Write a JSON report (window, timings, warnings, each stage's figures).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    #[command(flatten)]
+    pub acq: AcqArgs,
+    /// Channel of a multi-channel recording.
+    #[arg(long, default_value_t = 0)]
+    pub channel: usize,
+    /// Image former.
+    #[arg(long, value_enum, default_value_t = FormerArg::Rma)]
+    pub former: FormerArg,
+    /// Speckle looks: sub-bands x sub-apertures, e.g. "3x3" (default), "3", or "1" for full resolution.
+    #[arg(long, default_value = "3x3")]
+    pub looks: String,
+    /// Image window as x0,x1,y0,y1 in m [default: x -0.20..0.20, y range +- 0.125].
+    #[arg(long, value_delimiter = ',', num_args = 4, allow_hyphen_values = true)]
+    pub window: Option<Vec<f64>>,
+    /// Pixel grid as COLSxROWS [default 161x101, 0.25 cm].
+    #[arg(long)]
+    pub grid: Option<String>,
+    /// Grayscale PNG (as the paper shows images) instead of a perceptual colour map.
+    #[arg(long)]
+    pub gray: bool,
+    /// Interference cancellation method.
+    #[arg(long, value_enum)]
+    pub cancel: Option<CancelArg>,
+    /// Turn interference cancellation off.
+    #[arg(long)]
+    pub no_cancel: bool,
+    /// Pre-recorded direct path (from `aim calibrate direct`).
+    #[arg(long)]
+    pub direct: Option<PathBuf>,
+    /// Autofocus method.
+    #[arg(long, value_enum)]
+    pub autofocus: Option<AutofocusArg>,
+    /// Turn autofocus off.
+    #[arg(long)]
+    pub no_autofocus: bool,
+    /// Speaker+mic frequency response CSV for focus and denoise.
+    #[arg(long)]
+    pub response: Option<PathBuf>,
+    /// Turn focus and denoise off.
+    #[arg(long)]
+    pub no_focus: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl ProcessArgs {
+    /// The defaults of the command line for one trace.
+    pub fn defaults(trace: PathBuf) -> Self {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Wrap {
+            #[command(flatten)]
+            a: ProcessArgs,
+        }
+        let mut w = Wrap::parse_from(["process", "trace.wav"]).a;
+        w.trace = trace;
+        w
+    }
+}
+
+/// Parses "3x3", "3" or "1" into (sub-bands, sub-apertures).
+pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--looks must look like 3x3, 3 or 1 (got '{s}')");
+    let parts: Vec<&str> = s.split('x').collect();
+    let n = |p: &str| {
+        p.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&v| (1..=16).contains(&v))
+            .ok_or_else(bad)
+    };
+    match parts.as_slice() {
+        [a] => Ok((n(a)?, 1)),
+        [a, b] => Ok((n(a)?, n(b)?)),
+        _ => Err(bad()),
+    }
+}
+
+fn parse_grid(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--grid must be COLSxROWS, e.g. 161x101 (got '{s}')");
+    let (c, r) = s.split_once('x').ok_or_else(bad)?;
+    Ok((
+        c.trim().parse().map_err(|_| bad())?,
+        r.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// What a run produced, for the demo and for tests.
+pub struct Processed {
+    pub report: Value,
+}
+
+/// Images a recording with the given arguments; writes the requested files.
+pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
+    let t_all = Instant::now();
+    let wav = read_wav(&a.trace).map_err(|e| e.to_string())?;
+    let samples = wav
+        .channel(a.channel)
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?
+        .to_vec();
+    let t_read = t_all.elapsed().as_secs_f64() * 1e3;
+    let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+    let mut acq = sidecar
+        .as_ref()
+        .map(|s| s.acquisition.clone())
+        .unwrap_or_default();
+    acq.sample_rate = wav.sample_rate as f64;
+    let acq = a.acq.apply(acq);
+    acq.validate()
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let mut cfg = Config::new(acq.clone());
+    if let Some(w) = &a.window {
+        cfg.window.x_m = [w[0], w[1]];
+        cfg.window.y_m = [w[2], w[3]];
+    }
+    if let Some(g) = &a.grid {
+        let (c, r) = parse_grid(g)?;
+        cfg.window.cols = c;
+        cfg.window.rows = r;
+    }
+    cfg.window.validate().map_err(|e| e.to_string())?;
+    let (lb, la) = parse_looks(&a.looks)?;
+    cfg.looks = lb;
+    cfg.aperture_looks = la;
+    cfg.former = match a.former {
+        FormerArg::Rma => Former::Rma,
+        FormerArg::Bp => Former::Bp,
+    };
+    let mut warnings: Vec<String> = Vec::new();
+    if !a.no_cancel {
+        let what = if a.direct.is_some() || a.cancel.is_some() {
+            "was asked for but "
+        } else {
+            ""
+        };
+        warnings.push(format!(
+            "interference cancellation {what}is not implemented yet: stage skipped"
+        ));
+    }
+    if !a.no_autofocus {
+        warnings.push("autofocus (MPGA) is not implemented yet: stage skipped".into());
+    }
+    if !a.no_focus {
+        warnings.push(match &a.response {
+            Some(_) => "focus and denoise was asked for but is not wired into the pipeline yet: stage skipped".into(),
+            None => "no --response given: focus and denoise skipped".into(),
+        });
+    }
+    if sidecar.is_none() && a.acq.start_s.is_none() {
+        warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
+    }
+    let out = run(&samples, &cfg).map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    warnings.extend(out.report.warnings.iter().cloned());
+    let t0 = Instant::now();
+    let w = &out.image.window;
+    let mut wrote = Vec::new();
+    if let Some(p) = &a.npy {
+        let data: Vec<f32> = out.image.data.iter().map(|&v| v as f32).collect();
+        write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())?;
+        wrote.push(p.clone());
+    }
+    let png = a
+        .png
+        .clone()
+        .or_else(|| (a.npy.is_none() && a.report.is_none()).then(|| a.trace.with_extension("png")));
+    if let Some(p) = &png {
+        write_png(p, &out.image, a.gray)?;
+        wrote.push(p.clone());
+    }
+    let t_write = t0.elapsed().as_secs_f64() * 1e3;
+    // Scores against the ground truth of a simulated trace.
+    let mut truth = Value::Null;
+    if let Some(sc) = &sidecar {
+        if let Some(tr) = &sc.truth {
+            if let Some(mask_name) = &tr.mask_npy {
+                let mp = a.trace.parent().unwrap_or(Path::new(".")).join(mask_name);
+                if let Ok((r, c, mask)) = read_npy_f32(&mp) {
+                    let mw = tr.window.unwrap_or_else(|| metric_window(acq.range_m));
+                    if r == mw.rows && c == mw.cols {
+                        let s = shape_score(&out.image, &mask, &mw, 0.3);
+                        truth = json!({"similarity": s.similarity, "height_error": s.height_error,
+                            "width_error": s.width_error, "ratio_error": s.ratio_error});
+                    }
+                }
+            } else if tr.points.len() == 1 {
+                let p = point_score(&out.image);
+                let e = ((p.peak_m[0] - tr.points[0][0]).powi(2)
+                    + (p.peak_m[1] - tr.points[0][1]).powi(2))
+                .sqrt();
+                truth = json!({"width_x_m": p.width_x_m, "width_y_m": p.width_y_m, "peak_m": p.peak_m,
+                    "peak_error_m": e, "pslr_db": p.pslr_db, "islr_y_db": p.islr_y_db});
+            }
+        }
+    }
+    let mut timings = serde_json::Map::new();
+    timings.insert("read".into(), json!(t_read));
+    for (k, v) in &out.report.timings_ms {
+        timings.insert(k.clone(), json!(v));
+    }
+    timings.insert("write".into(), json!(t_write));
+    timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
+    let r = &out.report;
+    let report = json!({
+        "trace": a.trace.display().to_string(),
+        "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols,
+                   "former": format!("{:?}", a.former).to_lowercase(),
+                   "looks": {"sub_bands": lb, "sub_apertures": la, "total": r.looks, "overlap": cfg.look_overlap}},
+        "chirps": r.chirps,
+        "sample_rate": acq.sample_rate,
+        "acquisition": acq,
+        "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio},
+        "dechirp": {"lpf_hz": r.lpf_hz},
+        "cancel": {"applied": false},
+        "autofocus": {"applied": false},
+        "focus": {"applied": false},
+        "truth": truth,
+        "timings_ms": timings,
+        "warnings": warnings,
+    });
+    if let Some(p) = &a.report {
+        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        wrote.push(p.clone());
+    }
+    if !a.quiet {
+        for wmsg in &warnings {
+            eprintln!("warning: {wmsg}");
+        }
+        let names: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
+        eprintln!(
+            "imaged {} chirps in {:.0} ms; wrote {}",
+            r.chirps,
+            t_all.elapsed().as_secs_f64() * 1e3,
+            names.join(", ")
+        );
+    }
+    Ok(Processed { report })
+}

@@ -1,0 +1,89 @@
+//! The `aim` program end to end: simulate a scene, process the trace, read the report.
+use crate::util::{aim, fixture, scratch};
+use serde_json::Value;
+
+fn simulate_and_process(scene: &str, extra: &[&str]) -> Value {
+    let d = scratch(&format!("e2e-{scene}-{}", extra.join("")));
+    let wav = d.join("t.wav");
+    let sc = fixture(&format!("scenes/{scene}.toml"));
+    let o = aim(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (npy, png, rep) = (d.join("i.npy"), d.join("i.png"), d.join("r.json"));
+    let mut args = vec![
+        "process",
+        wav.to_str().unwrap(),
+        "--npy",
+        npy.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = aim(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    // The npy holds exactly the reported grid.
+    let (r, c, data) = aim_audio::npy::read_npy_f32(&npy).unwrap();
+    assert_eq!(r as u64, report["image"]["rows"].as_u64().unwrap());
+    assert_eq!(c as u64, report["image"]["cols"].as_u64().unwrap());
+    let mx = data.iter().cloned().fold(0.0f32, f32::max);
+    assert!((mx - 1.0).abs() < 1e-6, "image max {mx}");
+    report
+}
+
+#[test]
+fn point_end_to_end_report() {
+    let r = simulate_and_process("point", &["--looks", "1"]);
+    assert_eq!(r["chirps"], 50);
+    assert_eq!(r["image"]["x_m"][0].as_f64().unwrap(), -0.2);
+    assert!(r["timings_ms"]["dechirp"].as_f64().is_some());
+    assert!(r["timings_ms"]["rma"].as_f64().is_some());
+    assert!(r["warnings"].is_array());
+    let t = &r["truth"];
+    assert!(t["peak_error_m"].as_f64().unwrap() <= 0.003, "{t}");
+    assert!(t["width_x_m"].as_f64().unwrap() <= 0.017, "{t}");
+    assert!(t["width_y_m"].as_f64().unwrap() <= 0.0145, "{t}");
+}
+
+#[test]
+fn point_end_to_end_with_backprojection() {
+    let r = simulate_and_process("point", &["--looks", "1", "--former", "bp"]);
+    assert!(r["timings_ms"]["backprojection"].as_f64().is_some());
+    assert!(r["truth"]["peak_error_m"].as_f64().unwrap() <= 0.003);
+}
+
+#[test]
+fn five_shapes_end_to_end() {
+    let mut sims = Vec::new();
+    for s in [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ] {
+        let r = simulate_and_process(s, &[]);
+        let sim = r["truth"]["similarity"].as_f64().unwrap();
+        assert!(sim >= 0.6, "{s}: similarity {sim}");
+        sims.push(sim);
+    }
+    let mean = sims.iter().sum::<f64>() / sims.len() as f64;
+    assert!(mean >= 0.75, "mean similarity {mean}: {sims:?}");
+}
+
+#[test]
+fn demo_writes_a_picture() {
+    let d = scratch("demo");
+    let o = aim(&["demo", "--out", d.to_str().unwrap()]);
+    let so = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(so.contains("similarity"), "{so}");
+    assert!(d.join("aim-demo.png").exists());
+}

@@ -1,0 +1,43 @@
+//! Helpers shared by the integration tests.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("aim-it-{}-{}", std::process::id(), name));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the built `aim` binary.
+pub fn aim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_aim"))
+        .args(args)
+        .output()
+        .expect("aim runs")
+}
+
+/// The repository's fixtures directory.
+pub fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(rel)
+}
+
+/// Asserts a failed run: non-zero exit, exactly one line on stderr starting with "error:", no panic.
+pub fn assert_clean_failure(out: &Output, expect: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "should fail: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "panic: {err}"
+    );
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(
+        lines[0].to_lowercase().contains(&expect.to_lowercase()),
+        "'{expect}' not in: {err}"
+    );
+}

@@ -483,7 +483,9 @@ impl Capture {
         let mut acq = acq0.clone();
         acq.sample_rate = fs;
         if let Some(a) = &alignment {
-            acq.start_s = Some(a.start_s);
+            // The direct path arrives |mic offset| / c after the emission (0 when monostatic).
+            let [ox, oy] = acq0.mic_offset_m;
+            acq.start_s = Some(a.start_s - ox.hypot(oy) / acq0.sound_speed);
             let got = a.indices.last().map_or(0, |i| i + 1);
             if got < acq0.n_chirps {
                 warnings.push(format!(

@@ -227,9 +227,10 @@ fn choice(
 impl Capture {
     /// Chooses the devices, negotiates the rate and builds both streams.
     pub fn open(cfg: CaptureConfig) -> Result<Capture, CaptureError> {
+        // The chirp itself must be sound; whether it fits a rate is checked per rate below.
         cfg.acquisition
             .chirp
-            .validate(48_000.0)
+            .validate(f64::from(u32::MAX))
             .map_err(|e| CaptureError(e.to_string()))?;
         if !(cfg.lead_in_s >= 0.0
             && cfg.tail_s >= 0.0

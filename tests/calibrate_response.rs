@@ -37,23 +37,44 @@ fn nexus_6p_dip_near_16_1_khz_end_to_end() {
         .arg(&csv)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let line = String::from_utf8_lossy(&out.stdout);
-    assert!(line.contains("spread") && line.contains("deepest dip"), "{line}");
+    assert!(
+        line.contains("spread") && line.contains("deepest dip"),
+        "{line}"
+    );
     assert!(d.join("resp.png").exists());
     let rows = read_csv(&csv);
-    let band = |lo: f64, hi: f64| rows.iter().filter(move |(f, _)| *f >= lo && *f <= hi).map(|(_, g)| *g);
+    let band = |lo: f64, hi: f64| {
+        rows.iter()
+            .filter(move |(f, _)| *f >= lo && *f <= hi)
+            .map(|(_, g)| *g)
+    };
     let dip = band(15_600.0, 16_600.0).fold(f64::MAX, f64::min);
     let left = band(14_600.0, 15_400.0).fold(f64::MIN, f64::max);
     let right = band(16_800.0, 17_600.0).fold(f64::MIN, f64::max);
-    assert!(left - dip >= 3.0 && right - dip >= 3.0, "dip {dip}, sides {left} {right}");
+    assert!(
+        left - dip >= 3.0 && right - dip >= 3.0,
+        "dip {dip}, sides {left} {right}"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
 #[test]
 fn bad_input_is_one_line_and_nonzero() {
     let out = Command::new(env!("CARGO_BIN_EXE_aim"))
-        .args(["calibrate", "response", "--played", "/nonexistent/p.wav", "--recorded", "/nonexistent/r.wav"])
+        .args([
+            "calibrate",
+            "response",
+            "--played",
+            "/nonexistent/p.wav",
+            "--recorded",
+            "/nonexistent/r.wav",
+        ])
         .output()
         .unwrap();
     assert!(!out.status.success());

@@ -19,7 +19,7 @@
 //! but only from below, which can make ISTA diverge).
 //!
 //! Stopping: the relative change of the objective between two iterations, `|F_k - F_{k-1}| /
-//! F_{k-1} < tol`, or `max_iter`. FISTA restarts its momentum when the objective rises (adaptive
+//! F_{k-1} < tol`, on 10 consecutive iterations, or `max_iter`. FISTA restarts its momentum when the objective rises (adaptive
 //! restart, O'Donoghue and Candes 2015), which keeps it monotone after the restart and avoids its
 //! ripples stopping or slowing it.
 use crate::fft::Fft;
@@ -48,7 +48,7 @@ pub struct LassoOptions {
     pub lambda_rel: f64,
     /// Iteration cap.
     pub max_iter: usize,
-    /// Stop when the objective changes by less than this fraction between iterations.
+    /// Stop when the objective changes by less than this fraction on 10 iterations in a row.
     pub tol: f64,
     /// FISTA or ISTA.
     pub method: Method,
@@ -346,6 +346,10 @@ pub fn focus(
     Ok(iterate(&mut op, image, lambda, lip, opts))
 }
 
+/// Consecutive iterations the relative change must stay below `tol`: FISTA's momentum makes single
+/// iterations (a restart, the turn of a ripple) change the objective very little long before the end.
+const PATIENCE: usize = 10;
+
 /// Buffers of one proximal-gradient run.
 struct State {
     x: Vec<C64>,
@@ -388,6 +392,7 @@ fn iterate(
     let mut f_prev: f64 = image.iter().map(|v| v.norm_sqr()).sum();
     let mut converged = false;
     let mut iterations = 0;
+    let mut calm = 0;
     while iterations < opts.max_iter {
         iterations += 1;
         // Gradient step at Y: Z = Y - step * 2 R^H (R Y - I), then the prox of step * lambda |.|.
@@ -418,7 +423,8 @@ fn iterate(
         extrapolate(&mut s, beta);
         let change = (f - f_prev).abs() / f_prev.max(f64::MIN_POSITIVE);
         f_prev = f;
-        if change < opts.tol {
+        calm = if change < opts.tol { calm + 1 } else { 0 };
+        if calm >= PATIENCE {
             converged = true;
             break;
         }

@@ -1,0 +1,125 @@
+//! Lasso focus timings: FISTA against ISTA to a relative objective change of 1e-6 on a realistic
+//! problem (161 x 101 image, 31-tap point response), complex (the paper-like response) and real
+//! (the problem `scripts/lasso_sklearn.py` gives scikit-learn).
+//!
+//! `cargo bench --bench lasso` prints, once per problem and method, the iterations, the objective
+//! and whether the stop rule fired, then criterion's timings.
+use aim_dsp::lasso::{focus, LassoOptions, Method, PointOperator};
+use aim_dsp::response::{range_kernel, Parametric};
+use aim_dsp::C64;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+const ROWS: usize = 161;
+const COLS: usize = 101;
+
+/// The 64-bit LCG that `scripts/lasso_sklearn.py` also implements, for the very same problem.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The real test kernel: a smeared, ringing point response of 31 taps (centre 15).
+pub fn real_kernel() -> Vec<C64> {
+    (0..31)
+        .map(|t| {
+            let m = t as f64 - 15.0;
+            C64::new(
+                (-(m / 6.0) * (m / 6.0)).exp() * (2.0 * std::f64::consts::PI * m / 9.0).cos(),
+                0.0,
+            )
+        })
+        .collect()
+}
+
+/// The complex kernel of a paper-like response (12 dB dip at 16 kHz) on 1.5625 mm rows.
+fn paper_kernel() -> Vec<C64> {
+    let resp = Parametric::default()
+        .to_response(9_000.0, 23_000.0, 50.0)
+        .unwrap();
+    range_kernel(&resp, 10_000.0, 22_000.0, 0.25 / 160.0, 31, 343.0)
+        .unwrap()
+        .0
+}
+
+/// Sparse X (5 % of pixels, values in [-1, 1]), image = R X + uniform noise of 0.01.
+fn problem(kernel: &[C64], complex: bool) -> Vec<C64> {
+    let mut g = Lcg(2018);
+    let mut x = vec![C64::new(0.0, 0.0); ROWS * COLS];
+    for v in x.iter_mut() {
+        if g.next() < 0.05 {
+            let re = 2.0 * g.next() - 1.0;
+            let im = if complex { 2.0 * g.next() - 1.0 } else { 0.0 };
+            *v = C64::new(re, im);
+        }
+    }
+    let mut img = vec![C64::new(0.0, 0.0); x.len()];
+    PointOperator::new(ROWS, COLS, kernel, 15)
+        .unwrap()
+        .apply(&x, &mut img);
+    for v in img.iter_mut() {
+        v.re += 0.01 * (2.0 * g.next() - 1.0);
+        if complex {
+            v.im += 0.01 * (2.0 * g.next() - 1.0);
+        }
+    }
+    img
+}
+
+fn bench(c: &mut Criterion) {
+    let cases = [
+        ("real", real_kernel(), false),
+        ("paper-complex", paper_kernel(), true),
+    ];
+    for (name, kernel, complex) in cases {
+        let img = problem(&kernel, complex);
+        let sum: f64 = img.iter().map(|v| v.re + v.im).sum();
+        let best = focus(
+            &img,
+            ROWS,
+            COLS,
+            &kernel,
+            15,
+            &LassoOptions {
+                max_iter: 100_000,
+                tol: 1e-14,
+                ..Default::default()
+            },
+        );
+        let best = best.unwrap().1.objective;
+        eprintln!("{name}: sum of image {sum:.9}, best objective {best:.9}");
+        for method in [Method::Fista, Method::Ista] {
+            let opts = LassoOptions {
+                method,
+                max_iter: 100_000,
+                tol: 1e-6,
+                ..Default::default()
+            };
+            let st = focus(&img, ROWS, COLS, &kernel, 15, &opts).unwrap().1;
+            eprintln!(
+                "{name} {method:?}: {} iterations, objective {:.9} ({:.2e} above best), converged {}",
+                st.iterations,
+                st.objective,
+                (st.objective - best) / best,
+                st.converged
+            );
+            c.bench_function(&format!("lasso {name} {method:?} 161x101 tol 1e-6"), |b| {
+                b.iter(|| focus(black_box(&img), ROWS, COLS, &kernel, 15, &opts).unwrap())
+            });
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = bench
+}
+criterion_main!(benches);

@@ -2,6 +2,8 @@
 use crate::picture::write_png;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::{read_wav, Sidecar};
+use aim_dsp::autofocus::AutofocusMethod;
+use aim_dsp::cancel::CancelMethod;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::metrics::{metric_window, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Former};
@@ -244,19 +246,40 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         FormerArg::Bp => Former::Bp,
     };
     let mut warnings: Vec<String> = Vec::new();
-    if !a.no_cancel {
-        let what = if a.direct.is_some() || a.cancel.is_some() {
-            "was asked for but "
-        } else {
-            ""
-        };
-        warnings.push(format!(
-            "interference cancellation {what}is not implemented yet: stage skipped"
-        ));
+    cfg.cancel = if a.no_cancel {
+        None
+    } else {
+        Some(match a.cancel.unwrap_or(CancelArg::S1s2) {
+            CancelArg::Sub => CancelMethod::Sub,
+            CancelArg::Ce => CancelMethod::Ce,
+            CancelArg::S1 => CancelMethod::S1,
+            CancelArg::S1s2 => CancelMethod::S1S2,
+        })
+    };
+    if let Some(d) = &a.direct {
+        let dw = read_wav(d).map_err(|e| e.to_string())?;
+        if dw.sample_rate != wav.sample_rate {
+            return Err(format!(
+                "{}: the direct-path recording is at {} Hz but the trace at {} Hz",
+                d.display(),
+                dw.sample_rate,
+                wav.sample_rate
+            ));
+        }
+        cfg.direct = Some(
+            dw.channel(a.channel)
+                .map_err(|e| format!("{}: {e}", d.display()))?
+                .to_vec(),
+        );
     }
-    if !a.no_autofocus {
-        warnings.push("autofocus (MPGA) is not implemented yet: stage skipped".into());
-    }
+    cfg.autofocus = if a.no_autofocus {
+        None
+    } else {
+        Some(match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
+            AutofocusArg::Pga => AutofocusMethod::Pga,
+            AutofocusArg::Mpga => AutofocusMethod::Mpga,
+        })
+    };
     if !a.no_focus {
         warnings.push(match &a.response {
             Some(_) => "focus and denoise was asked for but is not wired into the pipeline yet: stage skipped".into(),
@@ -327,8 +350,8 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "acquisition": acq,
         "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio},
         "dechirp": {"lpf_hz": r.lpf_hz},
-        "cancel": {"applied": false},
-        "autofocus": {"applied": false},
+        "cancel": serde_json::to_value(&r.cancel).unwrap_or(Value::Null),
+        "autofocus": serde_json::to_value(&r.autofocus).unwrap_or(Value::Null),
         "focus": {"applied": false},
         "truth": truth,
         "timings_ms": timings,

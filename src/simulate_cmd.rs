@@ -51,6 +51,18 @@ pub fn write_trace(scene: &Scene, out: &Path, force_float: bool) -> Result<Sidec
         None => None,
     };
     let mut extra = serde_json::Map::new();
+    if let Some(cal) = &sim.calibration {
+        let p = out.with_extension("direct.wav");
+        let w = Wav {
+            sample_rate: wav.sample_rate,
+            channels: vec![cal.clone()],
+        };
+        write_wav(&p, &w, format).map_err(|e| e.to_string())?;
+        extra.insert(
+            "direct_wav".into(),
+            serde_json::json!(p.file_name().map(|n| n.to_string_lossy())),
+        );
+    }
     extra.insert("scene".into(), serde_json::json!(scene.name));
     extra.insert("seed".into(), serde_json::json!(scene.seed));
     extra.insert("format".into(), serde_json::json!(format!("{format:?}")));

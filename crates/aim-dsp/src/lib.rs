@@ -8,7 +8,9 @@
 
 extern crate alloc;
 
+pub mod autofocus;
 pub mod backprojection;
+pub mod cancel;
 pub mod chirp;
 pub mod czt;
 pub mod dechirp;

@@ -1,7 +1,9 @@
 //! The whole chain from one `Config`: sync, dechirp, image formation (per look), multi-look.
 //! The CLI, benchmarks and tests all go through [`run`]; each stage's time and figures come back
 //! in the [`Report`].
+use crate::autofocus::{autofocus, AutofocusMethod, AutofocusReport};
 use crate::backprojection::{backproject, BpMode};
+use crate::cancel::{cancel, CancelMethod, CancelReport};
 use crate::dechirp::dechirp;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
@@ -40,6 +42,12 @@ pub struct Config {
     pub look_overlap: f64,
     /// Gaussian smoothing of the intensity, sigma in m (0 = none).
     pub smooth_m: f64,
+    /// Interference cancellation (None = off).
+    pub cancel: Option<CancelMethod>,
+    /// Clean-space recording of the direct path, for stage 1 and SUB.
+    pub direct: Option<Vec<f64>>,
+    /// Autofocus (None = off).
+    pub autofocus: Option<AutofocusMethod>,
     /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
     /// object show at their reflectivity.
     pub range_gain: bool,
@@ -58,6 +66,9 @@ impl Config {
             look_overlap: 0.5,
             smooth_m: 0.0,
             range_gain: true,
+            cancel: Some(CancelMethod::S1S2),
+            direct: None,
+            autofocus: Some(AutofocusMethod::Mpga),
         }
     }
 }
@@ -81,6 +92,10 @@ pub struct Report {
     pub lpf_hz: f64,
     /// Looks averaged.
     pub looks: usize,
+    /// The cancellation stage's figures, when it ran.
+    pub cancel: Option<CancelReport>,
+    /// The autofocus stage's figures, when it ran.
+    pub autofocus: Option<AutofocusReport>,
 }
 
 /// The image (normalised magnitude), the full-band complex image, and the report.
@@ -136,12 +151,38 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         }
     };
     report.start_s = start;
+    let cleaned;
+    let rec = match cfg.cancel {
+        Some(method) => {
+            let (clean, cr) = cancel(
+                rec,
+                cfg.direct.as_deref(),
+                acq,
+                start,
+                &cfg.window,
+                method,
+                &mut fft,
+            )?;
+            report.warnings.extend(cr.warnings.iter().cloned());
+            report.cancel = Some(cr);
+            cleaned = clean;
+            lap(&mut t, &mut report, "cancel");
+            &cleaned[..]
+        }
+        None => rec,
+    };
     let positions = acq.nominal_positions();
-    let ifm = dechirp(rec, acq, start, &positions, &cfg.window, &mut fft)?;
+    let mut ifm = dechirp(rec, acq, start, &positions, &cfg.window, &mut fft)?;
     report.lpf_hz = ifm.lpf_hz;
     report.chirps = acq.n_chirps;
-    let spectra = ifm.to_spectra();
     lap(&mut t, &mut report, "dechirp");
+    if let Some(method) = cfg.autofocus {
+        let ar = autofocus(&mut ifm, acq, &cfg.window, method, &mut fft)?;
+        report.warnings.extend(ar.warnings.iter().cloned());
+        report.autofocus = Some(ar);
+        lap(&mut t, &mut report, "autofocus");
+    }
+    let spectra = ifm.to_spectra();
     if !(spectra.energy() > 0.0) {
         return Err(DspError::NoSignal(
             "no echo energy inside the image window".into(),

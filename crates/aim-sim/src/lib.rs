@@ -6,6 +6,8 @@
 //! is opt-in: a scene that does not name one does not get it.
 #![forbid(unsafe_code)]
 
+pub mod interference;
+pub mod motion;
 pub mod render;
 pub mod scene;
 pub mod shapes;

@@ -25,6 +25,8 @@ pub struct Simulated {
     pub mask: Option<Vec<f32>>,
     /// The window of the mask: the paper's 160 x 120 metric grid.
     pub mask_window: Window,
+    /// The clean-space direct-path recording, when the scene describes one (same gain as samples).
+    pub calibration: Option<Vec<f64>>,
 }
 
 /// Renders the scene. Fails with one line when the scene is inconsistent.
@@ -84,11 +86,29 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     let total_s = start + acq.n_chirps as f64 * acq.period_s + tail;
     let mut samples = vec![0.0; (total_s * acq.sample_rate).ceil() as usize];
     render_echoes(&mut samples, &acq, start, &positions, &scat);
+    crate::interference::add(
+        &scene.interference,
+        &acq,
+        &positions,
+        &mut samples,
+        &mut rng,
+    );
+    let calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
     let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if peak > 0.0 {
         let g = scene.output.peak / peak;
         samples.iter_mut().for_each(|v| *v *= g);
     }
+    // The calibration recording keeps the trace's gain so that levels compare.
+    let calibration = calibration.map(|mut c| {
+        let g = if peak > 0.0 {
+            scene.output.peak / peak
+        } else {
+            1.0
+        };
+        c.iter_mut().for_each(|v| *v *= g);
+        c
+    });
     let mask_window = metric_window(acq.range_m);
     let mask = (!placed.is_empty()).then(|| {
         let mut m = Vec::with_capacity(mask_window.rows * mask_window.cols);
@@ -113,6 +133,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         positions,
         mask,
         mask_window,
+        calibration,
     })
 }
 

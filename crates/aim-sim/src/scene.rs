@@ -22,6 +22,10 @@ pub struct Scene {
     pub shapes: Vec<ShapeSpec>,
     /// How the WAV is written.
     pub output: OutputSpec,
+    /// Interference effects: direct path, AGC, reflectors, noise, clock (see `interference`).
+    pub interference: crate::interference::InterferenceSpec,
+    /// Motion effects: hand jitter, swipe speed (see `motion`).
+    pub motion: crate::motion::MotionSpec,
 }
 
 /// Acquisition overrides (SI units; chirp length in ms as on the CLI).

@@ -2,9 +2,11 @@
 #![forbid(unsafe_code)]
 
 mod bench_cmd;
+mod capture_cmd;
 mod demo_cmd;
 mod picture;
 mod process_cmd;
+mod response_cmd;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +30,33 @@ enum Cmd {
     Process(process_cmd::ProcessArgs),
     /// Speed figures: whole `aim process`, each stage, the simulator.
     Bench(bench_cmd::BenchArgs),
+    /// Play the chirp train and record the echoes while you swipe (live, with cpal).
+    Capture(capture_cmd::CaptureArgs),
+    /// List audio hosts and devices with their supported sample rates.
+    Devices(capture_cmd::DevicesArgs),
+    /// Write the chirp train as a WAV, to play from any player while recording with any recorder.
+    Chirp(capture_cmd::ChirpArgs),
+    /// Calibrations: the speaker+mic frequency response, the clean-space direct path.
+    #[command(subcommand)]
+    Calibrate(CalibrateCmd),
+}
+
+#[derive(Subcommand)]
+enum CalibrateCmd {
+    /// Measure the combined speaker+mic frequency response; write a CSV and a PNG plot.
+    Response(response_cmd::ResponseArgs),
+}
+
+/// `aim capture`, then `aim process` on the result when --process is given.
+fn capture_then_process(a: &capture_cmd::CaptureArgs) -> Result<(), String> {
+    let wav = capture_cmd::run_capture(a)?;
+    if a.process {
+        let mut pa = process_cmd::ProcessArgs::defaults(wav.clone());
+        pa.png = Some(wav.with_extension("png"));
+        pa.report = Some(wav.with_extension("report.json"));
+        process_cmd::process(&pa)?;
+    }
+    Ok(())
 }
 
 fn main() {
@@ -47,6 +76,10 @@ fn main() {
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
         Cmd::Process(a) => process_cmd::process(a).map(|_| ()),
         Cmd::Bench(a) => bench_cmd::run_bench(a),
+        Cmd::Capture(a) => capture_then_process(a),
+        Cmd::Devices(a) => capture_cmd::run_devices(a),
+        Cmd::Chirp(a) => capture_cmd::run_chirp(a).map(|_| ()),
+        Cmd::Calibrate(CalibrateCmd::Response(a)) => response_cmd::run_calibrate_response(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e}");

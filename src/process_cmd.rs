@@ -218,6 +218,15 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         .map_err(|e| format!("{}: {e}", a.trace.display()))?
         .to_vec();
     let t_read = t_all.elapsed().as_secs_f64() * 1e3;
+    let side = aim_audio::sidecar::sidecar_path(&a.trace);
+    for out in [&a.npy, &a.png, &a.report].into_iter().flatten() {
+        if out == &side || out == &a.trace {
+            return Err(format!(
+                "{}: writing there would overwrite the trace or its sidecar",
+                out.display()
+            ));
+        }
+    }
     let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
     let mut acq = sidecar
         .as_ref()

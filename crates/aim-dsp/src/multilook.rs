@@ -43,11 +43,11 @@ pub fn sub_apertures(n_chirps: usize, looks: usize, overlap: f64) -> Vec<(usize,
         return alloc::vec![(0, n_chirps)];
     }
     let ov = overlap.clamp(0.0, 0.9);
-    let len = (n_chirps as f64 / (looks as f64 - (looks as f64 - 1.0) * ov)).round() as usize;
+    let len = m::round(n_chirps as f64 / (looks as f64 - (looks as f64 - 1.0) * ov)) as usize;
     let len = len.clamp(2, n_chirps);
     (0..looks)
         .map(|i| {
-            let start = ((n_chirps - len) as f64 * i as f64 / (looks - 1) as f64).round() as usize;
+            let start = m::round((n_chirps - len) as f64 * i as f64 / (looks - 1) as f64) as usize;
             (start, len)
         })
         .collect()

@@ -78,9 +78,9 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     if scat.is_empty() {
         return Err("the scene has no targets (add [[point]] or [[shape]])".into());
     }
-    let positions: Vec<[f64; 3]> = (0..acq.n_chirps)
-        .map(|n| [acq.nominal_x(n), 0.0, 0.0])
-        .collect();
+    // Motion has its own random stream, so jitter does not move the scatterers.
+    let mut motion_rng = SmallRng::seed_from_u64(scene.seed ^ 0x6d6f_7469_6f6e);
+    let positions = crate::motion::trajectory(&scene.motion, &acq, &mut motion_rng);
     let tail = scene.acquisition.tail_s.unwrap_or(0.1);
     let start = acq.start_s.unwrap_or(0.2);
     let total_s = start + acq.n_chirps as f64 * acq.period_s + tail;
@@ -93,7 +93,12 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &mut samples,
         &mut rng,
     );
-    let calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
+    let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
+    // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
+    crate::response_fx::apply(&scene.response, &acq, &mut samples)?;
+    if let Some(c) = calibration.as_mut() {
+        crate::response_fx::apply(&scene.response, &acq, c)?;
+    }
     let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if peak > 0.0 {
         let g = scene.output.peak / peak;

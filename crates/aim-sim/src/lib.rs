@@ -9,6 +9,7 @@
 pub mod interference;
 pub mod motion;
 pub mod render;
+pub mod response_fx;
 pub mod scene;
 pub mod shapes;
 

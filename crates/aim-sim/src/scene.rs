@@ -26,6 +26,8 @@ pub struct Scene {
     pub interference: crate::interference::InterferenceSpec,
     /// Motion effects: hand jitter, swipe speed (see `motion`).
     pub motion: crate::motion::MotionSpec,
+    /// Speaker+mic frequency response (see `response_fx`).
+    pub response: crate::response_fx::ResponseSpec,
 }
 
 /// Acquisition overrides (SI units; chirp length in ms as on the CLI).

@@ -28,8 +28,8 @@ impl Czt {
     pub fn new(n: usize, m_out: usize, theta0: f64, dtheta: f64, fft: &mut Fft) -> Self {
         let l = (n + m_out).next_power_of_two();
         let mut b = vec![C64::new(0.0, 0.0); l];
-        for k in 0..m_out {
-            b[k] = cis(-0.5 * dtheta * (k as f64) * (k as f64));
+        for (k, v) in b.iter_mut().enumerate().take(m_out) {
+            *v = cis(-0.5 * dtheta * (k as f64) * (k as f64));
         }
         for k in 1..n {
             b[l - k] = cis(-0.5 * dtheta * (k as f64) * (k as f64));
@@ -85,13 +85,14 @@ mod tests {
         let czt = Czt::new(x.len(), mo, th0, dth, &mut fft);
         let mut work = Vec::new();
         let got = czt.run(&x, &mut fft, &mut work);
-        for c in 0..mo {
+        assert_eq!(got.len(), mo);
+        for (c, g) in got.iter().enumerate() {
             let want: C64 = x
                 .iter()
                 .enumerate()
                 .map(|(p, &v)| v * cis(p as f64 * (th0 + c as f64 * dth)))
                 .sum();
-            assert!((got[c] - want).norm() < 1e-9 * (1.0 + want.norm()), "c={c}");
+            assert!((g - want).norm() < 1e-9 * (1.0 + want.norm()), "c={c}");
         }
     }
 }

@@ -14,22 +14,57 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
+/// How the reference delay 2R_a/c is applied (see [`dechirp_with`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum DechirpMode {
+    /// Whole-sample shift plus the remaining fraction of a sample as the phase ramp
+    /// e^{-j 2 pi f_k (tau_a - shift)}: the IF phase is referenced to the exact 2R_a/c, no
+    /// quantisation error is left (the default: see docs/motion.md for the measurement).
+    #[default]
+    Exact,
+    /// The paper's: whole-sample shift round(2R_a/c fs), phase taken as if referenced to the exact
+    /// 2R_a/c, so each chirp carries a quantisation phase error 2 pi f_k (shift - tau_a) that MPGA
+    /// removes from a table computed in advance.
+    Paper,
+}
+
 /// The IF matrix s(n, k): deskewed dechirped samples, one row per chirp.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IfMatrix {
-    /// s(n, k) with f_k = f_start + k df; phase relative to the applied shift.
+    /// s(n, k) with f_k = f_start + k df; phase relative to `shift_s`.
     pub spectra: RangeSpectra,
-    /// Applied shift of each chirp, s: a whole number of samples after the emission time.
+    /// The delay each row's phase is referenced to (what [`IfMatrix::to_spectra`] removes), s:
+    /// the unrounded 2R_a/c in both modes (in `Paper` mode that is what the paper assumes).
     pub shift_s: Vec<f64>,
     /// The unquantised 2R_a/c of each chirp, s (the shift the paper rounds).
     pub nominal_delay_s: Vec<f64>,
+    /// The whole-sample shift actually applied to the samples of each chirp, s.
+    pub sample_shift_s: Vec<f64>,
+    /// How the shift was applied.
+    pub mode: DechirpMode,
     /// Low-pass cut-off used, Hz.
     pub lpf_hz: f64,
 }
 
 impl IfMatrix {
-    /// Removes the applied shift: S(n, f) = s(n, f) e^{-j 2 pi f tau_a(n)}, phase referenced to zero
-    /// delay. Using the applied (rounded) shift leaves no quantisation error.
+    /// Phase error left in row n by the whole-sample shift, rad per Hz / (2 pi): the data carry
+    /// e^{+j 2 pi f_k q(n)}. Zero in `Exact` mode.
+    pub fn quantisation_s(&self) -> Vec<f64> {
+        match self.mode {
+            DechirpMode::Exact => alloc::vec![0.0; self.sample_shift_s.len()],
+            DechirpMode::Paper => self
+                .sample_shift_s
+                .iter()
+                .zip(&self.nominal_delay_s)
+                .map(|(a, b)| a - b)
+                .collect(),
+        }
+    }
+
+    /// Removes the reference shift: S(n, f) = s(n, f) e^{-j 2 pi f tau(n)}, phase referenced to zero
+    /// delay. In `Exact` mode this leaves no quantisation error; in `Paper` mode the error stays
+    /// unless autofocus removed it.
     pub fn to_spectra(&self) -> RangeSpectra {
         let mut s = self.spectra.clone();
         for n in 0..s.n_chirps {
@@ -60,7 +95,7 @@ pub fn analytic_in_place(z: &mut [C64], fft: &mut Fft) {
     fft.forward(z);
     let half = n / 2;
     for (b, v) in z.iter_mut().enumerate() {
-        let w = if b == 0 || (n % 2 == 0 && b == half) {
+        let w = if b == 0 || (n.is_multiple_of(2) && b == half) {
             1.0
         } else if b < n.div_ceil(2) {
             2.0
@@ -100,7 +135,8 @@ pub fn residual_span_s(acq: &Acquisition, positions: &[[f64; 2]], window: &Windo
     span
 }
 
-/// Dechirps every chirp of a recording whose first chirp was emitted at `start_s`.
+/// Dechirps every chirp of a recording whose first chirp was emitted at `start_s`, exactly
+/// ([`DechirpMode::Exact`]).
 ///
 /// `positions` are the nominal speaker positions (one per chirp); the window sets how far from the
 /// scene centre echoes are kept (the low-pass cut-off follows from it).
@@ -110,6 +146,22 @@ pub fn dechirp(
     start_s: f64,
     positions: &[[f64; 2]],
     window: &Window,
+    fft: &mut Fft,
+) -> Result<IfMatrix, DspError> {
+    dechirp_with(rec, acq, start_s, positions, window, DechirpMode::Exact, fft)
+}
+
+/// [`dechirp`] with the reference delay applied as `mode` says.
+///
+/// After deskew, IF sample k is the echo at f_k, so moving the reference by a fraction q of a
+/// sample is exactly the phase ramp e^{-j 2 pi f_k q}: `Exact` applies it, `Paper` does not.
+pub fn dechirp_with(
+    rec: &[f64],
+    acq: &Acquisition,
+    start_s: f64,
+    positions: &[[f64; 2]],
+    window: &Window,
+    mode: DechirpMode,
     fft: &mut Fft,
 ) -> Result<IfMatrix, DspError> {
     acq.validate()?;
@@ -175,7 +227,7 @@ pub fn dechirp(
         .collect();
     let centre = [0.0, acq.range_m];
     let mut data = Vec::with_capacity(acq.n_chirps * n_t);
-    let mut shift_s = Vec::with_capacity(acq.n_chirps);
+    let mut sample_shift = Vec::with_capacity(acq.n_chirps);
     let mut nominal = Vec::with_capacity(acq.n_chirps);
     let mut buf = vec![C64::new(0.0, 0.0); n_fft];
     // The analytic signal is taken per chirp over the window plus a tapered guard of `pad` samples
@@ -191,7 +243,8 @@ pub fn dechirp(
         let t_emit = start_s + n as f64 * acq.period_s;
         let tau_nom = two_way(p, acq.mic_offset_m, centre) / acq.sound_speed;
         let i_a = m::round((t_emit + tau_nom) * fs) as i64;
-        shift_s.push(i_a as f64 / fs - t_emit);
+        let applied = i_a as f64 / fs - t_emit;
+        sample_shift.push(applied);
         nominal.push(tau_nom);
         let first = i_a - margin as i64 - pad as i64;
         for (i, v) in seg.iter_mut().enumerate() {
@@ -220,7 +273,15 @@ pub fn dechirp(
             *v *= *h;
         }
         fft.inverse(&mut buf);
-        data.extend_from_slice(&buf[margin..margin + n_t]);
+        let row = &mut buf[margin..margin + n_t];
+        if mode == DechirpMode::Exact {
+            let q = applied - tau_nom;
+            for (k, v) in row.iter_mut().enumerate() {
+                let ph = -2.0 * PI * (ch.f0 + k_rate * k as f64 / fs) * q;
+                *v *= C64::new(m::cos(ph), m::sin(ph));
+            }
+        }
+        data.extend_from_slice(row);
     }
     let spectra = RangeSpectra {
         n_chirps: acq.n_chirps,
@@ -231,8 +292,10 @@ pub fn dechirp(
     };
     Ok(IfMatrix {
         spectra,
-        shift_s,
+        shift_s: nominal.clone(),
         nominal_delay_s: nominal,
+        sample_shift_s: sample_shift,
+        mode,
         lpf_hz: lpf,
     })
 }

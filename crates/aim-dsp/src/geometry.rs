@@ -3,7 +3,6 @@
 //! The device moves along x from -L/2 (first chirp) to +L/2 (last chirp) at y = 0; y is range.
 use crate::chirp::Chirp;
 use crate::DspError;
-use alloc::format;
 use alloc::vec::Vec;
 
 /// Everything about how a trace was taken, apart from the samples themselves.
@@ -51,7 +50,7 @@ impl Acquisition {
     /// Checks every field; the message names the one at fault.
     pub fn validate(&self) -> Result<(), DspError> {
         self.chirp.validate(self.sample_rate)?;
-        let bad = |what: &str| Err(DspError::InvalidParameter(format!("{what}")));
+        let bad = |what: &str| Err(DspError::InvalidParameter(what.into()));
         if !(self.period_s.is_finite() && self.period_s > self.chirp.duration_s) {
             return bad("the chirp period must be longer than the chirp");
         }

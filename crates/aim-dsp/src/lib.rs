@@ -5,24 +5,32 @@
 //! finite input never panics: bad input comes back as [`DspError`].
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
+// `!(x > 0.0)` is meant: it also rejects NaN, which `x <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 extern crate alloc;
 
 pub mod autofocus;
 pub mod backprojection;
 pub mod cancel;
+pub mod cancel_align;
+pub mod cancel_stage1;
+pub mod cancel_stage2;
 pub mod chirp;
 pub mod czt;
 pub mod dechirp;
 pub mod error;
 pub mod fft;
+pub mod focus;
 pub mod geometry;
 pub mod image;
 pub mod interp;
 pub mod lasso;
 pub mod matched;
 pub mod metrics;
+pub mod mpga;
 pub mod multilook;
+pub mod pga;
 #[cfg(feature = "std")]
 pub mod pipeline;
 pub mod response;

@@ -81,8 +81,8 @@ pub fn rma(
     let mut col = vec![C64::new(0.0, 0.0); nx];
     for k in 0..s.n_freq {
         col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for n in 0..s.n_chirps {
-            col[n] = s.data[n * s.n_freq + k];
+        for (n, v) in col.iter_mut().enumerate().take(s.n_chirps) {
+            *v = s.data[n * s.n_freq + k];
         }
         fft.forward(&mut col);
         for p in 0..nx {

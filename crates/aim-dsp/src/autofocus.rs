@@ -1,11 +1,15 @@
-//! Autofocus: PGA (baseline) and MPGA (the paper's section 4) on the IF matrix.
-//! Placeholder until the motion-error issue: it leaves the IF matrix as it is and says so.
+//! Autofocus on the IF matrix, before image formation: PGA (the baseline, section 4.1, in `pga`)
+//! and MPGA (section 4.3, the default, in `mpga`). Both report the motion error per chirp in the
+//! same units so that they compare.
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
+use crate::mpga::{mpga, MpgaOptions};
+use crate::pga::pga;
 use crate::DspError;
 use alloc::string::String;
 use alloc::vec::Vec;
+use core::f64::consts::PI;
 
 /// Which autofocus to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,6 +19,28 @@ pub enum AutofocusMethod {
     Pga,
     /// Modified PGA on IF signals with quantisation compensation (section 4.3, the default).
     Mpga,
+}
+
+/// Autofocus knobs beyond the method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutofocusOptions {
+    /// The method.
+    pub method: AutofocusMethod,
+    /// MPGA: remove the quantisation phase errors of a `Paper`-mode dechirp (ignored by PGA).
+    pub quantisation: bool,
+    /// Most estimate-and-correct rounds.
+    pub max_iterations: usize,
+}
+
+impl AutofocusOptions {
+    /// The defaults of a method.
+    pub fn new(method: AutofocusMethod) -> Self {
+        AutofocusOptions {
+            method,
+            quantisation: true,
+            max_iterations: 6,
+        }
+    }
 }
 
 /// What the autofocus estimated.
@@ -34,17 +60,57 @@ pub struct AutofocusReport {
     pub warnings: Vec<String>,
 }
 
-/// Estimates and removes motion phase errors from `ifm` in place.
+/// Estimates and removes motion phase errors from `ifm` in place with a method's defaults.
 pub fn autofocus(
-    _ifm: &mut IfMatrix,
-    _acq: &Acquisition,
-    _window: &Window,
+    ifm: &mut IfMatrix,
+    acq: &Acquisition,
+    window: &Window,
     method: AutofocusMethod,
-    _fft: &mut Fft,
+    fft: &mut Fft,
 ) -> Result<AutofocusReport, DspError> {
-    Ok(AutofocusReport {
-        method: alloc::format!("{method:?}").to_lowercase(),
-        warnings: alloc::vec!["autofocus is not implemented yet: stage skipped".into()],
+    autofocus_with(ifm, acq, window, &AutofocusOptions::new(method), fft)
+}
+
+/// [`autofocus`] with every option.
+pub fn autofocus_with(
+    ifm: &mut IfMatrix,
+    acq: &Acquisition,
+    _window: &Window,
+    opts: &AutofocusOptions,
+    fft: &mut Fft,
+) -> Result<AutofocusReport, DspError> {
+    acq.validate()?;
+    let c = acq.sound_speed;
+    let fc = acq.chirp.centre();
+    let mut rep = AutofocusReport {
+        method: alloc::format!("{:?}", opts.method).to_lowercase(),
         ..Default::default()
-    })
+    };
+    match opts.method {
+        AutofocusMethod::Mpga => {
+            let r = mpga(
+                ifm,
+                c,
+                &MpgaOptions {
+                    quantisation: opts.quantisation,
+                    max_iterations: opts.max_iterations,
+                    ..MpgaOptions::default()
+                },
+            )?;
+            rep.motion_m = r.motion_m;
+            rep.quantisation_phase_rad =
+                r.quantisation_s.iter().map(|q| 2.0 * PI * fc * q).collect();
+            rep.iterations = r.iterations;
+            rep.warnings = r.warnings;
+        }
+        AutofocusMethod::Pga => {
+            let r = pga(ifm, opts.max_iterations, fft)?;
+            // The data carry e^{-j K_c R_e}: a phase e at the centre frequency is R_e = -e / K_c.
+            let kc = 4.0 * PI * fc / c;
+            rep.motion_m = r.phase_rad.iter().map(|e| -e / kc).collect();
+            rep.iterations = r.iterations;
+            rep.warnings = r.warnings;
+        }
+    }
+    Ok(rep)
 }

@@ -148,7 +148,15 @@ pub fn dechirp(
     window: &Window,
     fft: &mut Fft,
 ) -> Result<IfMatrix, DspError> {
-    dechirp_with(rec, acq, start_s, positions, window, DechirpMode::Exact, fft)
+    dechirp_with(
+        rec,
+        acq,
+        start_s,
+        positions,
+        window,
+        DechirpMode::Exact,
+        fft,
+    )
 }
 
 /// [`dechirp`] with the reference delay applied as `mode` says.

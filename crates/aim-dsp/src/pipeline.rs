@@ -1,10 +1,10 @@
 //! The whole chain from one `Config`: sync, dechirp, image formation (per look), multi-look.
 //! The CLI, benchmarks and tests all go through [`run`]; each stage's time and figures come back
 //! in the [`Report`].
-use crate::autofocus::{autofocus, AutofocusMethod, AutofocusReport};
+use crate::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions, AutofocusReport};
 use crate::backprojection::{backproject, BpMode};
 use crate::cancel::{cancel, CancelMethod, CancelReport};
-use crate::dechirp::dechirp;
+use crate::dechirp::{dechirp_with, DechirpMode};
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::{ComplexImage, Image};
@@ -48,6 +48,10 @@ pub struct Config {
     pub direct: Option<Vec<f64>>,
     /// Autofocus (None = off).
     pub autofocus: Option<AutofocusMethod>,
+    /// MPGA removes the quantisation phase errors of a `Paper` dechirp (off only for comparisons).
+    pub autofocus_quantisation: bool,
+    /// How dechirp applies the reference delay (`Exact` by default: docs/motion.md).
+    pub dechirp: DechirpMode,
     /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
     /// object show at their reflectivity.
     pub range_gain: bool,
@@ -69,6 +73,8 @@ impl Config {
             cancel: Some(CancelMethod::S1S2),
             direct: None,
             autofocus: Some(AutofocusMethod::Mpga),
+            autofocus_quantisation: true,
+            dechirp: DechirpMode::Exact,
         }
     }
 }
@@ -172,12 +178,24 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         None => rec,
     };
     let positions = acq.nominal_positions();
-    let mut ifm = dechirp(rec, acq, start, &positions, &cfg.window, &mut fft)?;
+    let mut ifm = dechirp_with(
+        rec,
+        acq,
+        start,
+        &positions,
+        &cfg.window,
+        cfg.dechirp,
+        &mut fft,
+    )?;
     report.lpf_hz = ifm.lpf_hz;
     report.chirps = acq.n_chirps;
     lap(&mut t, &mut report, "dechirp");
     if let Some(method) = cfg.autofocus {
-        let ar = autofocus(&mut ifm, acq, &cfg.window, method, &mut fft)?;
+        let opts = AutofocusOptions {
+            quantisation: cfg.autofocus_quantisation,
+            ..AutofocusOptions::new(method)
+        };
+        let ar = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft)?;
         report.warnings.extend(ar.warnings.iter().cloned());
         report.autofocus = Some(ar);
         lap(&mut t, &mut report, "autofocus");

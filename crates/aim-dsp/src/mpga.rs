@@ -1,0 +1,323 @@
+//! MPGA (the paper's section 4.3): quantisation phase errors removed from a table computed once per
+//! trajectory, then the motion error estimated from the IF signals with Theorem 1,
+//!
+//! E(n) = integral of sum_k Im(s_k' s_k^* / K_R^k) / sum_k |s_k|^2,  K_R^k = 4 pi f_k / c,
+//!
+//! its second-order part (the secondary phase terms R_s(n)) removed by a quadratic fit, and the
+//! correction e^{+j K_R^k R_e(n)} applied per range index k. Repeated while it still moves.
+use crate::dechirp::{DechirpMode, IfMatrix};
+use crate::{m, DspError, C64};
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// MPGA's knobs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpgaOptions {
+    /// Remove the quantisation phase errors of a `Paper`-mode dechirp first (the paper's step 1).
+    pub quantisation: bool,
+    /// Most estimate-and-correct rounds.
+    pub max_iterations: usize,
+    /// Stop once a round changes the motion estimate by less than this (rms), m.
+    pub tolerance_m: f64,
+}
+
+impl Default for MpgaOptions {
+    fn default() -> Self {
+        MpgaOptions {
+            quantisation: true,
+            max_iterations: 6,
+            tolerance_m: 2e-6,
+        }
+    }
+}
+
+/// What MPGA found.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MpgaResult {
+    /// Motion error R_e(n), m (constant, linear and quadratic terms removed).
+    pub motion_m: Vec<f64>,
+    /// Quantisation error removed per chirp, s of delay (phase 2 pi f q); empty when none.
+    pub quantisation_s: Vec<f64>,
+    /// Rounds run.
+    pub iterations: usize,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+}
+
+/// The quantisation phase table of one trajectory: e^{+j 2 pi f_k q(n)} as the `Paper` dechirp
+/// leaves it, row-major like the IF matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuantisationTable {
+    /// Identifies the trajectory and grid the table is for.
+    pub key: u64,
+    /// q(n), s.
+    pub delay_s: Vec<f64>,
+    /// e^{+j 2 pi f_k q(n)}.
+    pub phase: Vec<C64>,
+}
+
+impl QuantisationTable {
+    /// The key of an IF matrix's trajectory: sample rate grid, shifts and nominal delays (FNV-1a).
+    pub fn key_of(ifm: &IfMatrix) -> u64 {
+        let s = &ifm.spectra;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |v: u64| {
+            for b in v.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(s.n_chirps as u64);
+        eat(s.n_freq as u64);
+        eat(s.f_start.to_bits());
+        eat(s.df.to_bits());
+        for (a, b) in ifm.sample_shift_s.iter().zip(&ifm.nominal_delay_s) {
+            eat(a.to_bits());
+            eat(b.to_bits());
+        }
+        h
+    }
+
+    /// Computes the table for `ifm`'s trajectory.
+    pub fn compute(ifm: &IfMatrix) -> Self {
+        let s = &ifm.spectra;
+        let delay_s: Vec<f64> = ifm
+            .sample_shift_s
+            .iter()
+            .zip(&ifm.nominal_delay_s)
+            .map(|(a, b)| a - b)
+            .collect();
+        let mut phase = Vec::with_capacity(s.n_chirps * s.n_freq);
+        for &q in &delay_s {
+            for k in 0..s.n_freq {
+                let ph = 2.0 * PI * s.freq(k) * q;
+                phase.push(C64::new(m::cos(ph), m::sin(ph)));
+            }
+        }
+        QuantisationTable {
+            key: Self::key_of(ifm),
+            delay_s,
+            phase,
+        }
+    }
+}
+
+/// The table for `ifm`, from a one-entry cache per process when `std` is on (a trajectory is
+/// usually processed many times: looks, re-runs, benchmarks).
+pub fn quantisation_table(ifm: &IfMatrix) -> QuantisationTable {
+    #[cfg(feature = "std")]
+    {
+        use std::sync::Mutex;
+        static CACHE: Mutex<Option<QuantisationTable>> = Mutex::new(None);
+        let key = QuantisationTable::key_of(ifm);
+        if let Ok(mut c) = CACHE.lock() {
+            if let Some(t) = c.as_ref().filter(|t| t.key == key) {
+                return t.clone();
+            }
+            let t = QuantisationTable::compute(ifm);
+            *c = Some(t.clone());
+            return t;
+        }
+    }
+    QuantisationTable::compute(ifm)
+}
+
+/// Least-squares polynomial of `order` (<= 3) over the normalised index t in [-1, 1], evaluated.
+pub fn poly_fit(y: &[f64], order: usize) -> Vec<f64> {
+    let n = y.len();
+    let p = (order + 1).min(n).min(4);
+    if p == 0 {
+        return vec![0.0; n];
+    }
+    let t: Vec<f64> = (0..n)
+        .map(|i| {
+            if n > 1 {
+                2.0 * i as f64 / (n - 1) as f64 - 1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    // Normal equations of at most 4 x 4 on [-1, 1]: well conditioned.
+    let mut a = [[0.0f64; 5]; 4];
+    for (ti, yi) in t.iter().zip(y) {
+        let mut pw = [1.0; 4];
+        for j in 1..4 {
+            pw[j] = pw[j - 1] * ti;
+        }
+        for r in 0..p {
+            for c in 0..p {
+                a[r][c] += pw[r] * pw[c];
+            }
+            a[r][4] += pw[r] * yi;
+        }
+    }
+    // Gaussian elimination with partial pivoting.
+    for col in 0..p {
+        let piv = (col..p)
+            .max_by(|&i, &j| m::fabs(a[i][col]).total_cmp(&m::fabs(a[j][col])))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        if m::fabs(a[col][col]) < 1e-12 {
+            return vec![0.0; n];
+        }
+        for r in 0..p {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                for c in col..5 {
+                    a[r][c] -= f * a[col][c];
+                }
+            }
+        }
+    }
+    let coef: Vec<f64> = (0..p).map(|r| a[r][4] / a[r][r]).collect();
+    t.iter()
+        .map(|&ti| {
+            let mut v = 0.0;
+            let mut pw = 1.0;
+            for cf in &coef {
+                v += cf * pw;
+                pw *= ti;
+            }
+            v
+        })
+        .collect()
+}
+
+/// `y` minus its least-squares polynomial of `order`.
+pub fn remove_poly(y: &[f64], order: usize) -> Vec<f64> {
+    let f = poly_fit(y, order);
+    y.iter().zip(f).map(|(a, b)| a - b).collect()
+}
+
+/// Theorem 1's E(n) for the current IF matrix, m; `None` when no row has energy.
+pub fn theorem1(ifm: &IfMatrix, sound_speed: f64) -> Option<Vec<f64>> {
+    let s = &ifm.spectra;
+    let (nc, nf) = (s.n_chirps, s.n_freq);
+    if nc == 0 || nf == 0 {
+        return None;
+    }
+    let inv_kr: Vec<f64> = (0..nf)
+        .map(|k| {
+            let f = s.freq(k);
+            if f > 0.0 {
+                sound_speed / (4.0 * PI * f)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let energy: Vec<f64> = (0..nc)
+        .map(|n| s.row(n).iter().map(|v| v.norm_sqr()).sum())
+        .collect();
+    let top = energy.iter().cloned().fold(0.0, f64::max);
+    if !(top > 0.0) || !top.is_finite() {
+        return None;
+    }
+    let floor = top * 1e-12;
+    let mut e = vec![0.0; nc];
+    for n in 0..nc - 1 {
+        let (a, b) = (s.row(n), s.row(n + 1));
+        let num: f64 = a
+            .iter()
+            .zip(b)
+            .zip(&inv_kr)
+            .map(|((x, y), w)| (y * x.conj()).im * w)
+            .sum();
+        let den = 0.5 * (energy[n] + energy[n + 1]);
+        // The IF data carry e^{-j K_R R_e}: a longer path turns the phase back.
+        let d = if den > floor { -num / den } else { 0.0 };
+        e[n + 1] = e[n] + d;
+    }
+    Some(e)
+}
+
+/// Applies the motion correction e^{+j K_R^k r(n)} to every row.
+pub fn correct(ifm: &mut IfMatrix, r: &[f64], sound_speed: f64) {
+    let s = &mut ifm.spectra;
+    let (f0, df) = (s.f_start, s.df);
+    for (n, &rn) in r.iter().enumerate().take(s.n_chirps) {
+        if rn == 0.0 {
+            continue;
+        }
+        // Rotate by a recurrence: one sin/cos per row for the start and one for the step.
+        let ph0 = 4.0 * PI * f0 * rn / sound_speed;
+        let dph = 4.0 * PI * df * rn / sound_speed;
+        let step = C64::new(m::cos(dph), m::sin(dph));
+        let mut w = C64::new(m::cos(ph0), m::sin(ph0));
+        for (k, v) in s.row_mut(n).iter_mut().enumerate() {
+            if k % 64 == 0 {
+                let ph = ph0 + dph * k as f64;
+                w = C64::new(m::cos(ph), m::sin(ph));
+            }
+            *v *= w;
+            w *= step;
+        }
+    }
+}
+
+/// Runs MPGA on `ifm` in place.
+pub fn mpga(
+    ifm: &mut IfMatrix,
+    sound_speed: f64,
+    opts: &MpgaOptions,
+) -> Result<MpgaResult, DspError> {
+    if !(sound_speed.is_finite() && sound_speed > 0.0) {
+        return Err(DspError::InvalidParameter(
+            "the sound speed must be positive".into(),
+        ));
+    }
+    let nc = ifm.spectra.n_chirps;
+    let mut out = MpgaResult {
+        motion_m: vec![0.0; nc],
+        ..Default::default()
+    };
+    if ifm
+        .spectra
+        .data
+        .iter()
+        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+    {
+        return Err(DspError::NonFinite);
+    }
+    if ifm.mode == DechirpMode::Paper {
+        if opts.quantisation && ifm.sample_shift_s.len() == nc && ifm.nominal_delay_s.len() == nc {
+            let t = quantisation_table(ifm);
+            for (v, p) in ifm.spectra.data.iter_mut().zip(&t.phase) {
+                *v *= p.conj();
+            }
+            out.quantisation_s = t.delay_s;
+        } else {
+            out.warnings
+                .push("quantisation phase errors of the whole-sample dechirp left in".into());
+        }
+    }
+    if nc < 4 {
+        out.warnings
+            .push("fewer than 4 chirps: motion error not estimated".into());
+        return Ok(out);
+    }
+    let mut total = vec![0.0; nc];
+    for it in 0..opts.max_iterations.max(1) {
+        let Some(e) = theorem1(ifm, sound_speed) else {
+            out.warnings
+                .push("no echo energy: motion error not estimated".into());
+            return Ok(out);
+        };
+        let r = remove_poly(&e, 2);
+        correct(ifm, &r, sound_speed);
+        let mut change = 0.0;
+        for (t, v) in total.iter_mut().zip(&r) {
+            *t += v;
+            change += v * v;
+        }
+        out.iterations = it + 1;
+        if m::sqrt(change / nc as f64) < opts.tolerance_m {
+            break;
+        }
+    }
+    out.motion_m = remove_poly(&total, 1);
+    Ok(out)
+}

@@ -55,6 +55,8 @@ pub struct Config {
     /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
     /// object show at their reflectivity.
     pub range_gain: bool,
+    /// Focus and denoise with a measured response (None = off; see `focus`).
+    pub focus: Option<crate::focus::FocusConfig>,
 }
 
 impl Config {
@@ -70,6 +72,7 @@ impl Config {
             look_overlap: 0.5,
             smooth_m: 0.0,
             range_gain: true,
+            focus: None,
             cancel: Some(CancelMethod::S1S2),
             direct: None,
             autofocus: Some(AutofocusMethod::Mpga),
@@ -102,6 +105,8 @@ pub struct Report {
     pub cancel: Option<CancelReport>,
     /// The autofocus stage's figures, when it ran.
     pub autofocus: Option<AutofocusReport>,
+    /// The focus stage's figures, when it ran.
+    pub focus: Option<crate::focus::FocusReport>,
 }
 
 /// The image (normalised magnitude), the full-band complex image, and the report.
@@ -260,6 +265,26 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             data: complex.data.iter().map(|v| v.norm()).collect(),
         }
     };
+    if let Some(fc) = &cfg.focus {
+        let t0 = Instant::now();
+        let looks = (cfg.looks.max(1), cfg.aperture_looks.max(1));
+        let form_look = |s: &crate::spectra::RangeSpectra, n0| form(s, n0, &mut fft);
+        let (data, fr) = crate::focus::stage(
+            &spectra,
+            acq,
+            &complex,
+            looks,
+            cfg.look_overlap,
+            fc,
+            form_look,
+        )?;
+        image.data = data;
+        report.looks = if fc.per_look { report.looks } else { 1 };
+        report.focus = Some(fr);
+        let d = t0.elapsed();
+        report.timings_ms.push(("focus".into(), d.as_secs_f64() * 1e3));
+        t += d; // the former's lap below leaves the focus out
+    }
     if cfg.range_gain {
         let w = cfg.window;
         for r in 0..w.rows {

@@ -1,0 +1,426 @@
+//! The focus and denoise stage (the paper's section 5): point response from the measured speaker+mic
+//! response, the model I = R X, and the Lasso on the complex image.
+//!
+//! Point response, the paper's way: a point is simulated through the measured response and imaged
+//! by the same former on the same window and frequency grid as the data. The point's range spectra
+//! are written analytically (what the dechirp gives for one point, see `spectra`):
+//! `S(n, f) = H(f) w(f) e^{-j 2 pi f (R_tx + R_rx) / c} / (R_tx R_rx)`, with `w` the chirp's own
+//! raised-cosine envelope at the instant it sweeps through f. The point sits on the pixel centre
+//! nearest the window centre, and the column through its brightest pixel is the kernel
+//! ([`crate::response::kernel_from_point_image`]).
+//!
+//! Output: the Lasso solution X is a set of sparse spikes (a point becomes about one pixel). Shown
+//! raw it looks like stars, so by default each column of X is *restored* with a Gaussian beam whose
+//! -3 dB width is the flat-response range resolution of the band (0.886 c / 2B), as the CLEAN
+//! algorithms the paper cites restore their components with a "clean beam": the image then shows
+//! what a flat device would have shown, without the response's smear and with the noise the Lasso
+//! removed. [`Restore::Sparse`] returns |X| as it is.
+use crate::geometry::{Acquisition, Window};
+use crate::image::ComplexImage;
+use crate::lasso::{focus as lasso, LassoOptions, LassoStats};
+use crate::response::{kernel_from_point_image, Response};
+use crate::spectra::RangeSpectra;
+use crate::{m, DspError, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// How the Lasso's sparse X becomes the output image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Restore {
+    /// Every column of X convolved with a Gaussian of the flat-response -3 dB range width.
+    #[default]
+    Beam,
+    /// X itself (spikes).
+    Sparse,
+}
+
+/// Settings of the focus stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FocusConfig {
+    /// The measured combined speaker+mic response.
+    pub response: Response,
+    /// Lasso settings (lambda relative to the image's maximum, default the paper's 0.01).
+    pub lasso: LassoOptions,
+    /// Half length of the point response, in range cells c / 2B of the imaged band (default 5).
+    pub half_cells: f64,
+    /// Output form (default: restored with the clean beam).
+    pub restore: Restore,
+    /// Focus every speckle look before the incoherent mean (true) or the full-band single look
+    /// only, which then replaces the multi-look image (false, the default: see docs/focus.md).
+    pub per_look: bool,
+}
+
+impl FocusConfig {
+    /// Defaults for a response.
+    pub fn new(response: Response) -> Self {
+        FocusConfig {
+            response,
+            lasso: LassoOptions::default(),
+            half_cells: 5.0,
+            restore: Restore::Beam,
+            per_look: false,
+        }
+    }
+}
+
+/// What the focus stage did.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct FocusReport {
+    /// Whether the stage ran.
+    pub applied: bool,
+    /// "full_band" or "per_look".
+    pub mode: &'static str,
+    /// "beam" or "sparse".
+    pub restore: &'static str,
+    /// Images focused (1, or the number of looks).
+    pub images: usize,
+    /// Point-response taps of the full-band kernel (odd; centre at taps / 2).
+    pub taps: usize,
+    /// lambda relative to each image's maximum.
+    pub lambda_rel: f64,
+    /// Iterations, summed over the images.
+    pub iterations: usize,
+    /// Whether every solve stopped on the relative-change rule (false: one hit max_iter).
+    pub converged: bool,
+    /// Energy of the output over that of the input image (full-band mode; 0 per look).
+    pub energy_kept: f64,
+    /// ISLR along y of the point response itself (energy beyond one range cell over within), dB.
+    pub kernel_islr_db: f64,
+}
+
+/// Range spectra of one unit point at `point` (x, y), on the frequency grid of `like`, seen from the
+/// nominal positions of `acq` through `resp` (the chirp's taper included).
+pub fn point_spectra(
+    resp: &Response,
+    acq: &Acquisition,
+    like: &RangeSpectra,
+    point: [f64; 2],
+) -> Result<RangeSpectra, DspError> {
+    resp.validate()?;
+    if like.n_chirps != acq.n_chirps || like.n_freq == 0 {
+        return Err(DspError::InvalidParameter(
+            "point spectra need the data's chirp count and a frequency grid".into(),
+        ));
+    }
+    let ch = acq.chirp;
+    let k_rate = ch.rate();
+    let c = acq.sound_speed;
+    let weights: Vec<C64> = (0..like.n_freq)
+        .map(|k| {
+            let f = like.freq(k);
+            resp.h(f) * ch.envelope((f - ch.f0) / k_rate)
+        })
+        .collect();
+    let pos = acq.nominal_positions();
+    let mut data = vec![C64::new(0.0, 0.0); like.n_chirps * like.n_freq];
+    for (n, p) in pos.iter().enumerate() {
+        let d = |q: [f64; 2]| m::sqrt((q[0] - point[0]).powi(2) + (q[1] - point[1]).powi(2));
+        let rt = d(*p);
+        let rr = d([p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1]]);
+        let amp = 1.0 / (rt * rr).max(1e-6);
+        let path = rt + rr;
+        for k in 0..like.n_freq {
+            let ph = -2.0 * PI * like.freq(k) * path / c;
+            data[n * like.n_freq + k] = weights[k] * C64::new(m::cos(ph), m::sin(ph)) * amp;
+        }
+    }
+    Ok(RangeSpectra {
+        data,
+        ..like.clone()
+    })
+}
+
+/// The pixel centre nearest the window centre, where the point for the point response is placed.
+pub fn centre_pixel(w: &Window) -> (usize, usize, [f64; 2]) {
+    let (r, c) = (w.rows / 2, w.cols / 2);
+    (r, c, [w.x(c), w.y(r)])
+}
+
+/// Kernel taps for a band of `band_hz` on rows `dy` apart: 2 * half + 1, half = half_cells range
+/// cells, at least 3 rows and at most rows - 1.
+pub fn taps_for(band_hz: f64, c: f64, dy: f64, half_cells: f64, rows: usize) -> usize {
+    let cell = c / (2.0 * band_hz.max(1.0));
+    let half = m::ceil(half_cells.max(0.5) * cell / dy) as usize;
+    let half = half.clamp(1, (rows.saturating_sub(1) / 2).max(1));
+    2 * half + 1
+}
+
+/// Band covered by a spectra grid, Hz.
+pub fn band_of(s: &RangeSpectra) -> f64 {
+    s.df * s.n_freq as f64
+}
+
+/// Integrated sidelobe ratio of a magnitude profile, "beyond one range cell": energy farther than
+/// `cell_px` samples from `peak` over the energy within, dB.
+pub fn islr_cell_db(profile: &[f64], peak: usize, cell_px: f64) -> f64 {
+    let (mut inside, mut outside) = (0.0, 0.0);
+    for (i, v) in profile.iter().enumerate() {
+        let d = m::fabs(i as f64 - peak as f64);
+        if d <= cell_px {
+            inside += v * v;
+        } else {
+            outside += v * v;
+        }
+    }
+    10.0 * m::log10((outside / inside.max(1e-300)).max(1e-12))
+}
+
+/// Gaussian clean beam along y whose magnitude is -3 dB (1/sqrt 2) `width_m` apart, on rows `dy`
+/// apart, peak 1, cut where it is 2^-12.5 (2.5 widths each side).
+pub fn clean_beam(width_m: f64, dy: f64) -> Vec<f64> {
+    let s = width_m / dy; // in rows
+    let half = m::ceil(2.5 * s).max(1.0) as i64;
+    (-half..=half)
+        .map(|t| {
+            let u = t as f64 / s;
+            m::exp(-2.0 * core::f64::consts::LN_2 * u * u)
+        })
+        .collect()
+}
+
+/// Convolves every column of a row-major complex image with a real, centred, odd-length kernel.
+fn convolve_columns(x: &[C64], rows: usize, cols: usize, k: &[f64]) -> Vec<C64> {
+    let half = (k.len() / 2) as i64;
+    let mut out = vec![C64::new(0.0, 0.0); x.len()];
+    for r in 0..rows {
+        for (t, &w) in k.iter().enumerate() {
+            let rr = r as i64 + t as i64 - half;
+            if rr < 0 || rr >= rows as i64 {
+                continue;
+            }
+            let src = &x[rr as usize * cols..(rr as usize + 1) * cols];
+            let dst = &mut out[r * cols..(r + 1) * cols];
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d += s * w;
+            }
+        }
+    }
+    out
+}
+
+/// The point response for one look: `point_image` is the former's image of [`point_spectra`] at
+/// [`centre_pixel`]; returns (kernel, centre) with `taps` taps.
+pub fn kernel_of(point_image: &ComplexImage, taps: usize) -> Result<(Vec<C64>, usize), DspError> {
+    let w = &point_image.window;
+    kernel_from_point_image(&point_image.data, w.rows, w.cols, taps)
+}
+
+/// Result of focusing one complex image.
+#[derive(Debug, Clone)]
+pub struct Focused {
+    /// The output (restored or sparse), same window.
+    pub image: ComplexImage,
+    /// The solver's figures.
+    pub stats: LassoStats,
+}
+
+/// Focuses one complex image with its point response and restores it (`band_hz` sets the beam).
+pub fn focus_image(
+    image: &ComplexImage,
+    kernel: &[C64],
+    centre: usize,
+    band_hz: f64,
+    c: f64,
+    cfg: &FocusConfig,
+) -> Result<Focused, DspError> {
+    let w = &image.window;
+    let (x, stats) = lasso(&image.data, w.rows, w.cols, kernel, centre, &cfg.lasso)?;
+    let data = match cfg.restore {
+        Restore::Sparse => x,
+        Restore::Beam => {
+            let fwhm = 0.886 * c / (2.0 * band_hz.max(1.0));
+            convolve_columns(&x, w.rows, w.cols, &clean_beam(fwhm, w.dy()))
+        }
+    };
+    Ok(Focused {
+        image: ComplexImage { window: *w, data },
+        stats,
+    })
+}
+
+/// ISLR (beyond one range cell) of a kernel, dB.
+pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f64) -> f64 {
+    let mag: Vec<f64> = kernel.iter().map(|v| v.norm()).collect();
+    islr_cell_db(&mag, centre, c / (2.0 * band_hz.max(1.0)) / dy)
+}
+
+/// The whole stage as the pipeline runs it. `form(spectra, first_chirp)` is the pipeline's image
+/// former (so the point goes through the same one); `complex` is the data's full-band image from
+/// `spectra`. Returns the focused magnitude (not normalised) and the report.
+///
+/// Full band (default): one kernel from the full-band point image, one Lasso, and the result replaces
+/// the multi-look image. Per look: every sub-band x sub-aperture look of `looks` (as
+/// `multilook::sub_bands` / `sub_apertures` cut them, with `overlap`) is formed again, for the data
+/// and for the point, focused with its own kernel and beam, and the magnitudes are averaged
+/// incoherently (`multilook::combine`).
+#[allow(clippy::too_many_arguments)]
+pub fn stage<F>(
+    spectra: &RangeSpectra,
+    acq: &Acquisition,
+    complex: &ComplexImage,
+    looks: (usize, usize),
+    overlap: f64,
+    cfg: &FocusConfig,
+    mut form: F,
+) -> Result<(Vec<f64>, FocusReport), DspError>
+where
+    F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
+{
+    use crate::multilook::{combine, sub_apertures, sub_bands};
+    let w = complex.window;
+    let c = acq.sound_speed;
+    let (_, _, at) = centre_pixel(&w);
+    let point = point_spectra(&cfg.response, acq, spectra, at)?;
+    let band = band_of(spectra);
+    let taps = taps_for(band, c, w.dy(), cfg.half_cells, w.rows);
+    let full_point = form(&point, 0)?;
+    let (k, centre) = kernel_of(&full_point, taps)?;
+    let mut report = FocusReport {
+        applied: true,
+        mode: if cfg.per_look {
+            "per_look"
+        } else {
+            "full_band"
+        },
+        restore: match cfg.restore {
+            Restore::Beam => "beam",
+            Restore::Sparse => "sparse",
+        },
+        taps,
+        lambda_rel: cfg.lasso.lambda_rel,
+        converged: true,
+        kernel_islr_db: kernel_islr_db(&k, centre, band, c, w.dy()),
+        ..Default::default()
+    };
+    let note = |st: &LassoStats, r: &mut FocusReport| {
+        r.images += 1;
+        r.iterations += st.iterations;
+        r.converged &= st.converged;
+    };
+    if !cfg.per_look || looks.0 * looks.1 <= 1 {
+        let full = focus_image(complex, &k, centre, band, c, cfg)?;
+        note(&full.stats, &mut report);
+        let e_in: f64 = complex.data.iter().map(|v| v.norm_sqr()).sum();
+        let e_out: f64 = full.image.data.iter().map(|v| v.norm_sqr()).sum();
+        report.energy_kept = if e_in > 0.0 { e_out / e_in } else { 0.0 };
+        return Ok((full.image.data.iter().map(|v| v.norm()).collect(), report));
+    }
+    let mut mags = Vec::new();
+    for (n0, len) in sub_apertures(spectra.n_chirps, looks.1, overlap) {
+        let (sa, pa) = (
+            spectra.sub_aperture(n0, n0 + len),
+            point.sub_aperture(n0, n0 + len),
+        );
+        for (sb, pb) in sub_bands(&sa, looks.0, overlap)
+            .iter()
+            .zip(sub_bands(&pa, looks.0, overlap).iter())
+        {
+            let b = band_of(sb);
+            let t = taps_for(b, c, w.dy(), cfg.half_cells, w.rows);
+            let (kl, cl) = kernel_of(&form(pb, n0)?, t)?;
+            let f = focus_image(&form(sb, n0)?, &kl, cl, b, c, cfg)?;
+            note(&f.stats, &mut report);
+            mags.push(f.image.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
+        }
+    }
+    Ok((combine(&mags), report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fft::Fft;
+    use crate::response::Parametric;
+    use crate::rma::{rma, RmaOptions};
+
+    fn grid(acq: &Acquisition) -> RangeSpectra {
+        let n_freq = 240;
+        RangeSpectra {
+            n_chirps: acq.n_chirps,
+            n_freq,
+            f_start: acq.chirp.f0,
+            df: acq.chirp.bandwidth() / n_freq as f64,
+            data: vec![C64::new(0.0, 0.0); acq.n_chirps * n_freq],
+        }
+    }
+
+    fn window() -> Window {
+        Window {
+            x_m: [-0.1, 0.1],
+            y_m: [0.3, 0.5],
+            cols: 41,
+            rows: 81,
+        }
+    }
+
+    fn point_image(resp: &Response, at: [f64; 2]) -> ComplexImage {
+        let acq = Acquisition::default();
+        let s = point_spectra(resp, &acq, &grid(&acq), at).unwrap();
+        rma(&s, &acq, &window(), &RmaOptions::default(), &mut Fft::new()).unwrap()
+    }
+
+    fn col_islr(im: &ComplexImage, band: f64) -> f64 {
+        let w = &im.window;
+        let (r, c) = im.magnitude().argmax();
+        let col: Vec<f64> = (0..w.rows)
+            .map(|i| im.data[i * w.cols + c].norm())
+            .collect();
+        islr_cell_db(&col, r, 343.0 / (2.0 * band) / w.dy())
+    }
+
+    #[test]
+    fn point_spectra_image_at_the_point() {
+        let (r, c, at) = centre_pixel(&window());
+        let im = point_image(&Response::flat(), at).magnitude();
+        assert_eq!(im.argmax(), (r, c));
+    }
+
+    #[test]
+    fn paper_like_response_smears_and_focus_cleans_a_point() {
+        let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+        let (_, _, at) = centre_pixel(&window());
+        let im = point_image(&resp, at);
+        let taps = taps_for(12e3, 343.0, window().dy(), 5.0, 81);
+        let (k, centre) = kernel_of(&im, taps).unwrap();
+        // A second point elsewhere, through the same response: the model is position invariant.
+        let other = point_image(&resp, [0.02, 0.37]);
+        let cfg = FocusConfig::new(resp.clone());
+        let f = focus_image(&other, &k, centre, 12e3, 343.0, &cfg).unwrap();
+        let before = col_islr(&other, 12e3);
+        let after = col_islr(&f.image, 12e3);
+        assert!(after < before - 6.0 && after < -10.0, "{before} -> {after}");
+        assert!(f
+            .image
+            .data
+            .iter()
+            .all(|v| v.re.is_finite() && v.im.is_finite()));
+    }
+
+    #[test]
+    fn islr_cell_of_a_sinc_is_near_minus_ten() {
+        // |sinc|^2 keeps 90.3 % of its energy within its first nulls: ISLR about -9.7 dB.
+        let prof: Vec<f64> = (-400..=400)
+            .map(|i| {
+                let u = i as f64 / 20.0;
+                if i == 0 {
+                    1.0
+                } else {
+                    m::fabs(m::sin(PI * u) / (PI * u))
+                }
+            })
+            .collect();
+        let v = islr_cell_db(&prof, 400, 20.0);
+        assert!((v + 9.7).abs() < 0.3, "{v}");
+    }
+
+    #[test]
+    fn clean_beam_has_its_width() {
+        let b = clean_beam(0.0127, 0.0025);
+        let c = b.len() / 2;
+        let w = crate::metrics::width_at(&b, c, 1.0 / m::sqrt(2.0));
+        assert!((w * 0.0025 - 0.0127).abs() < 0.001, "{w}");
+    }
+}

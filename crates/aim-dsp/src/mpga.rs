@@ -321,3 +321,243 @@ pub fn mpga(
     out.motion_m = remove_poly(&total, 1);
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dechirp::{dechirp_with, DechirpMode};
+    use crate::fft::Fft;
+    use crate::geometry::{Acquisition, Window};
+    use crate::spectra::RangeSpectra;
+
+    const C: f64 = 343.0;
+
+    /// A smooth, zero-trend motion error of `n` chirps (a few cycles), m.
+    fn motion(n: usize, amp: f64) -> Vec<f64> {
+        let r: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                amp * (m::sin(2.0 * PI * 3.1 * t) + 0.6 * m::cos(2.0 * PI * 5.3 * t + 0.4))
+            })
+            .collect();
+        remove_poly(&r, 2)
+    }
+
+    /// The IF matrix of point scatterers (x, y, a) with range error `re` on the default geometry:
+    /// s(n, k) = sum a e^{-j 2 pi f_k (2 (R_i(n) - R_c(n)) / c)} e^{-j K_R^k re(n)}.
+    fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
+        let acq = Acquisition::default();
+        let (nc, nf) = (acq.n_chirps, 481);
+        let (f0, df) = (10_000.0, 25.0);
+        let mut data = Vec::with_capacity(nc * nf);
+        for n in 0..nc {
+            let x = acq.nominal_x(n);
+            let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
+            for k in 0..nf {
+                let f = f0 + df * k as f64;
+                let mut v = C64::new(0.0, 0.0);
+                for &(px, py, a) in points {
+                    let r = m::sqrt((x - px) * (x - px) + py * py);
+                    let ph = -2.0 * PI * f * (2.0 * (r - rc + re[n]) / C);
+                    v += C64::new(m::cos(ph), m::sin(ph)) * a;
+                }
+                data.push(v);
+            }
+        }
+        let zeros = vec![0.0; nc];
+        IfMatrix {
+            spectra: RangeSpectra {
+                n_chirps: nc,
+                n_freq: nf,
+                f_start: f0,
+                df,
+                data,
+            },
+            shift_s: zeros.clone(),
+            nominal_delay_s: zeros.clone(),
+            sample_shift_s: zeros,
+            mode: DechirpMode::Exact,
+            lpf_hz: 0.0,
+        }
+    }
+
+    /// `count` reflectors with seeded pseudo-random places and strengths over 20 x 6 cm at 0.40 m.
+    fn patch(count: usize) -> Vec<(f64, f64, f64)> {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..count)
+            .map(|_| (-0.1 + 0.2 * next(), 0.37 + 0.06 * next(), 0.5 + next()))
+            .collect()
+    }
+
+    fn rms(a: &[f64]) -> f64 {
+        m::sqrt(a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64)
+    }
+
+    fn recovered(points: &[(f64, f64, f64)], amp: f64) -> (f64, f64) {
+        let re = motion(50, amp);
+        let mut ifm = synthetic(points, &re);
+        let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
+        let truth = remove_poly(&re, 1);
+        let err: Vec<f64> = r.motion_m.iter().zip(&truth).map(|(a, b)| a - b).collect();
+        (rms(&err), rms(&truth))
+    }
+
+    #[test]
+    fn injected_motion_of_one_bright_point_is_recovered() {
+        let (err, truth) = recovered(&[(0.03, 0.42, 1.0)], 0.002);
+        assert!(truth > 1e-3, "{truth}");
+        // 0.1 mm is 0.06 rad at 16 kHz.
+        assert!(err < 1e-4, "rms error {err} of {truth}");
+    }
+
+    #[test]
+    fn injected_motion_of_array_reflectors_is_recovered() {
+        // 200 reflectors at random (seeded) places over a 20 x 6 cm patch: the rough-surface model
+        // of the simulator, the paper's array reflectors.
+        let pts = patch(200);
+        // The scene's own term (Theorem 1's R_s beyond second order) is what MPGA cannot see; the
+        // injected motion must come out on top of it.
+        let re = motion(50, 0.002);
+        let mut moved = synthetic(&pts, &re);
+        let with = mpga(&mut moved, C, &MpgaOptions::default()).unwrap();
+        let mut still = synthetic(&pts, &[0.0; 50]);
+        let without = mpga(&mut still, C, &MpgaOptions::default()).unwrap();
+        let truth = remove_poly(&re, 1);
+        let err: Vec<f64> = (0..50)
+            .map(|n| with.motion_m[n] - without.motion_m[n] - truth[n])
+            .collect();
+        assert!(
+            rms(&err) < 0.1 * rms(&truth),
+            "{} of {}",
+            rms(&err),
+            rms(&truth)
+        );
+        // And the scene term of a dense 20 x 6 cm patch stays below 1 mm (0.6 rad at 16 kHz).
+        assert!(rms(&without.motion_m) < 1e-3, "{}", rms(&without.motion_m));
+    }
+
+    #[test]
+    fn ideal_trajectory_gives_near_zero() {
+        let re = vec![0.0; 50];
+        for (pts, bound) in [(vec![(0.03, 0.42, 1.0)], 1e-4), (patch(200), 1e-3)] {
+            let mut ifm = synthetic(&pts, &re);
+            let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
+            assert!(rms(&r.motion_m) < bound, "{}", rms(&r.motion_m));
+        }
+    }
+
+    #[test]
+    fn empty_columns_and_silence_do_not_divide_by_zero() {
+        let re = motion(50, 0.002);
+        let mut ifm = synthetic(&[(0.0, 0.40, 1.0)], &re);
+        // Half the band empty and a few silent chirps.
+        let nf = ifm.spectra.n_freq;
+        for n in 0..50 {
+            let row = ifm.spectra.row_mut(n);
+            for v in row[..nf / 2].iter_mut() {
+                *v = C64::new(0.0, 0.0);
+            }
+            if n % 10 == 3 {
+                row.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+            }
+        }
+        let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
+        assert!(r.motion_m.iter().all(|v| v.is_finite()));
+        assert!(ifm
+            .spectra
+            .data
+            .iter()
+            .all(|v| v.re.is_finite() && v.im.is_finite()));
+        // All silent: zero estimate and a warning, no NaN.
+        ifm.spectra
+            .data
+            .iter_mut()
+            .for_each(|v| *v = C64::new(0.0, 0.0));
+        let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
+        assert!(r.motion_m.iter().all(|&v| v == 0.0));
+        assert!(!r.warnings.is_empty());
+        // Non-finite input is an error.
+        ifm.spectra.data[7] = C64::new(f64::NAN, 0.0);
+        assert!(mpga(&mut ifm, C, &MpgaOptions::default()).is_err());
+    }
+
+    #[test]
+    fn quantisation_table_turns_the_paper_dechirp_into_the_exact_one() {
+        // Independent reference: the same recording dechirped both ways.
+        let acq = Acquisition {
+            start_s: Some(0.2),
+            ..Acquisition::default()
+        };
+        let fs = acq.sample_rate;
+        let mut rec = vec![0.0; ((0.2 + 5.2) * fs) as usize];
+        for n in 0..acq.n_chirps {
+            let x = acq.nominal_x(n);
+            let r = m::sqrt((x - 0.02) * (x - 0.02) + 0.43 * 0.43);
+            acq.chirp.add_delayed(
+                &mut rec,
+                fs,
+                0.2 + n as f64 * acq.period_s + 2.0 * r / C,
+                1.0,
+            );
+        }
+        let win = Window::default_for(acq.range_m);
+        let pos = acq.nominal_positions();
+        let mut fft = Fft::new();
+        let ex = dechirp_with(&rec, &acq, 0.2, &pos, &win, DechirpMode::Exact, &mut fft).unwrap();
+        let pa = dechirp_with(&rec, &acq, 0.2, &pos, &win, DechirpMode::Paper, &mut fft).unwrap();
+        let q = pa.quantisation_s();
+        assert!(
+            q.iter().any(|v| m::fabs(*v) > 0.2 / fs),
+            "shifts should be fractional"
+        );
+        assert!(q.iter().all(|v| m::fabs(*v) <= 0.5 / fs + 1e-12));
+        let mut pa2 =
+            dechirp_with(&rec, &acq, 0.2, &pos, &win, DechirpMode::Paper, &mut fft).unwrap();
+        let t = quantisation_table(&pa2);
+        assert_eq!(
+            t,
+            quantisation_table(&pa2),
+            "cached table is the computed one"
+        );
+        for (v, p) in pa2.spectra.data.iter_mut().zip(&t.phase) {
+            *v *= p.conj();
+        }
+        let num: f64 = pa2
+            .spectra
+            .data
+            .iter()
+            .zip(&ex.spectra.data)
+            .map(|(a, b)| (a - b).norm_sqr())
+            .sum();
+        let den: f64 = ex.spectra.data.iter().map(|v| v.norm_sqr()).sum();
+        assert!(num / den < 1e-20, "relative difference {}", num / den);
+        // And the paper's dechirp without the table differs visibly.
+        let raw = dechirp_with(&rec, &acq, 0.2, &pos, &win, DechirpMode::Paper, &mut fft).unwrap();
+        let num: f64 = raw
+            .spectra
+            .data
+            .iter()
+            .zip(&ex.spectra.data)
+            .map(|(a, b)| (a - b).norm_sqr())
+            .sum();
+        assert!(num / den > 1e-2, "{}", num / den);
+    }
+
+    #[test]
+    fn poly_fit_on_normalised_index_is_exact_for_a_cubic() {
+        let y: Vec<f64> = (0..500)
+            .map(|i| {
+                let t = i as f64;
+                1.0 + 2e-3 * t - 3e-6 * t * t
+            })
+            .collect();
+        let r = remove_poly(&y, 2);
+        assert!(r.iter().all(|v| m::fabs(*v) < 1e-9), "{:?}", &r[..3]);
+    }
+}

@@ -26,7 +26,10 @@ pub struct MotionSpec {
     pub speed: Option<SpeedSpec>,
 }
 
-/// Smooth zero-mean Gaussian position error, per axis.
+/// Smooth zero-mean Gaussian position error, per axis, with no constant, linear or second-order
+/// trend: the paper (section 4.3, Figure 11) observes that a hand swiping along a line has a
+/// near-zero second-order term, and MPGA relies on it (a quadratic range error is
+/// indistinguishable from the scene's own secondary phase terms).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct JitterSpec {
@@ -88,6 +91,23 @@ pub fn smooth(x: &[f64], sigma: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Removes the least-squares constant, linear and (with `quadratic`) second-order trend in place.
+pub fn detrend_order(x: &mut [f64], quadratic: bool) {
+    detrend(x);
+    let n = x.len();
+    if quadratic && n >= 3 {
+        // t^2 - mean(t^2) is orthogonal to 1 and t on the symmetric grid.
+        let t2: Vec<f64> = (0..n)
+            .map(|i| (2.0 * i as f64 / (n - 1) as f64 - 1.0).powi(2))
+            .collect();
+        let m2 = t2.iter().sum::<f64>() / n as f64;
+        let p: Vec<f64> = t2.iter().map(|v| v - m2).collect();
+        let pp: f64 = p.iter().map(|v| v * v).sum();
+        let c = x.iter().zip(&p).map(|(a, b)| a * b).sum::<f64>() / pp;
+        x.iter_mut().zip(&p).for_each(|(v, pi)| *v -= c * pi);
+    }
+}
+
 /// Removes the least-squares constant and linear trend in place.
 pub fn detrend(x: &mut [f64]) {
     let n = x.len();
@@ -106,11 +126,12 @@ pub fn detrend(x: &mut [f64]) {
     }
 }
 
-/// A smooth, detrended Gaussian sequence with exactly standard deviation `sd`.
-fn smooth_noise(n: usize, sd: f64, sigma: f64, rng: &mut SmallRng) -> Vec<f64> {
+/// A smooth, detrended Gaussian sequence with exactly standard deviation `sd`; `quadratic` also
+/// removes the second-order trend (the paper's Figure 11: a hand's error has none to speak of).
+fn smooth_noise(n: usize, sd: f64, sigma: f64, quadratic: bool, rng: &mut SmallRng) -> Vec<f64> {
     let white: Vec<f64> = (0..n).map(|_| StandardNormal.sample(rng)).collect();
     let mut x = smooth(&white, sigma);
-    detrend(&mut x);
+    detrend_order(&mut x, quadratic);
     let rms = (x.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
     if rms > 0.0 {
         x.iter_mut().for_each(|v| *v *= sd / rms);
@@ -124,7 +145,7 @@ pub fn trajectory(spec: &MotionSpec, acq: &Acquisition, rng: &mut SmallRng) -> V
     let mut pos: Vec<[f64; 3]> = (0..n).map(|i| [acq.nominal_x(i), 0.0, 0.0]).collect();
     if let Some(sp) = &spec.speed {
         // Speed per interval, positive; positions are its running sum scaled to the aperture.
-        let g = smooth_noise(n.saturating_sub(1), 1.0, sp.smooth_chirps, rng);
+        let g = smooth_noise(n.saturating_sub(1), 1.0, sp.smooth_chirps, false, rng);
         let v: Vec<f64> = g
             .iter()
             .map(|gi| (1.0 + sp.variation * gi).max(0.2))
@@ -141,7 +162,7 @@ pub fn trajectory(spec: &MotionSpec, acq: &Acquisition, rng: &mut SmallRng) -> V
     if let Some(j) = &spec.jitter {
         for (axis, &sd) in j.sd_m.iter().enumerate() {
             if sd != 0.0 {
-                let e = smooth_noise(n, sd, j.smooth_chirps, rng);
+                let e = smooth_noise(n, sd, j.smooth_chirps, true, rng);
                 for (p, ei) in pos.iter_mut().zip(e) {
                     p[axis] += ei;
                 }

@@ -1,0 +1,284 @@
+//! Measures autofocus on simulated hand jitter (issue 4): phase error of MPGA / MPGA without
+//! quantisation compensation / PGA / MPGA on the exact dechirp; image correlation and peak with and
+//! without autofocus; shape similarity; the paper's Figure 17 as PNGs in docs/img/.
+//!
+//! `cargo run --release --example motion_figures -- [traces] [part]` (parts: phase, points,
+//! shapes, fig17; all by default).
+use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
+use aim_dsp::dechirp::{dechirp_with, DechirpMode};
+use aim_dsp::fft::Fft;
+use aim_dsp::image::Image;
+use aim_dsp::metrics::{correlation, point_score, shape_score};
+use aim_dsp::pipeline::{run, Config};
+use aim_sim::motion::{detrend, range_error, JitterSpec};
+use aim_sim::{parse_scene, simulate, Scene};
+use std::f64::consts::PI;
+
+fn scene(name: &str) -> Scene {
+    let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Residual phase at 16 kHz per chirp of one variant, constant and linear removed.
+fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool) -> Vec<f64> {
+    let sim = simulate(sc).expect("sim");
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let mut fft = Fft::new();
+    let pos = acq.nominal_positions();
+    let start = acq.start_s.unwrap_or(0.2);
+    let mut ifm =
+        dechirp_with(&sim.samples, acq, start, &pos, &cfg.window, mode, &mut fft).expect("dechirp");
+    let q_present = ifm.quantisation_s();
+    let opts = AutofocusOptions {
+        quantisation: quant,
+        ..AutofocusOptions::new(method)
+    };
+    let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
+    let truth = range_error(&sim.positions, acq);
+    let f = 16_000.0;
+    let k = 4.0 * PI * f / acq.sound_speed;
+    let mut r: Vec<f64> = (0..acq.n_chirps)
+        .map(|n| {
+            let removed = if rep.quantisation_phase_rad.is_empty() {
+                0.0
+            } else {
+                rep.quantisation_phase_rad[n] * f / acq.chirp.centre()
+            };
+            k * (rep.motion_m[n] - truth[n]) + 2.0 * PI * f * q_present[n] - removed
+        })
+        .collect();
+    detrend(&mut r);
+    r
+}
+
+fn jittered(name: &str, seed: u64) -> Scene {
+    let mut sc = scene(name);
+    sc.seed = seed;
+    sc.motion.jitter = Some(JitterSpec::default());
+    sc
+}
+
+fn phase_part(traces: u64) {
+    println!(
+        "## median |phase error| at 16 kHz over {traces} traces x (rectangle, triangle, diamond)"
+    );
+    let variants: [(&str, DechirpMode, AutofocusMethod, bool); 5] = [
+        (
+            "MPGA (paper dechirp + quantisation table)",
+            DechirpMode::Paper,
+            AutofocusMethod::Mpga,
+            true,
+        ),
+        (
+            "MPGA w/o quantisation compensation",
+            DechirpMode::Paper,
+            AutofocusMethod::Mpga,
+            false,
+        ),
+        (
+            "PGA (exact dechirp)",
+            DechirpMode::Exact,
+            AutofocusMethod::Pga,
+            true,
+        ),
+        (
+            "MPGA on the exact dechirp",
+            DechirpMode::Exact,
+            AutofocusMethod::Mpga,
+            true,
+        ),
+        (
+            "no autofocus (paper dechirp: motion + quantisation)",
+            DechirpMode::Paper,
+            AutofocusMethod::Mpga,
+            false,
+        ),
+    ];
+    for (i, (label, mode, method, quant)) in variants.iter().enumerate() {
+        let mut all = Vec::new();
+        for shape in ["rectangle", "triangle", "diamond"] {
+            for seed in 1..=traces {
+                let sc = jittered(shape, seed);
+                if i == 4 {
+                    // The error with nothing removed: truth motion + quantisation.
+                    let sim = simulate(&sc).unwrap();
+                    let acq = &sim.acq;
+                    let k = 4.0 * PI * 16_000.0 / acq.sound_speed;
+                    let mut fft = Fft::new();
+                    let cfg = Config::new(acq.clone());
+                    let ifm = dechirp_with(
+                        &sim.samples,
+                        acq,
+                        acq.start_s.unwrap(),
+                        &acq.nominal_positions(),
+                        &cfg.window,
+                        *mode,
+                        &mut fft,
+                    )
+                    .unwrap();
+                    let q = ifm.quantisation_s();
+                    let t = range_error(&sim.positions, acq);
+                    let mut r: Vec<f64> = (0..acq.n_chirps)
+                        .map(|n| -k * t[n] + 2.0 * PI * 16_000.0 * q[n])
+                        .collect();
+                    detrend(&mut r);
+                    all.extend(r.iter().map(|v| v.abs()));
+                } else {
+                    all.extend(
+                        residual(&sc, *mode, *method, *quant)
+                            .iter()
+                            .map(|v| v.abs()),
+                    );
+                }
+            }
+        }
+        println!("{label:55} {:.3} rad", median(&mut all));
+    }
+}
+
+fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
+    let sim = simulate(sc).expect("sim");
+    let mut cfg = Config::new(sim.acq.clone());
+    cfg.cancel = None;
+    cfg.autofocus = autofocus;
+    let out = run(&sim.samples, &cfg).expect("run");
+    let peak = out
+        .complex
+        .data
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    (out.image, peak)
+}
+
+fn points_part(traces: u64) {
+    println!("## three points with the paper's jitter: correlation with the ideal image, peak / ideal peak");
+    for (label, af) in [
+        ("MPGA", Some(AutofocusMethod::Mpga)),
+        ("PGA", Some(AutofocusMethod::Pga)),
+        ("none", None),
+    ] {
+        let (mut cs, mut ps) = (Vec::new(), Vec::new());
+        for seed in 1..=traces {
+            let mut ideal = scene("three_points");
+            ideal.seed = seed;
+            let (im0, p0) = image_of(&ideal, af);
+            let (im1, p1) = image_of(&jittered("three_points", seed), af);
+            cs.push(correlation(&im0.data, &im1.data));
+            ps.push(p1 / p0);
+        }
+        println!(
+            "{label:6} correlation median {:.3} (min {:.3}), peak median {:.3}",
+            median(&mut cs.clone()),
+            cs.iter().cloned().fold(1.0, f64::min),
+            median(&mut ps)
+        );
+    }
+}
+
+fn shapes_part(traces: u64) {
+    println!("## five shapes, similarity (median over seeds): ideal / jitter+MPGA / jitter+none");
+    for shape in [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ] {
+        let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+        for seed in 1..=traces {
+            let mut ideal = scene(shape);
+            ideal.seed = seed;
+            let sim = simulate(&ideal).unwrap();
+            let mask = sim.mask.clone().unwrap();
+            let score = |im: &Image| shape_score(im, &mask, &sim.mask_window, 0.3).similarity;
+            a.push(score(&image_of(&ideal, Some(AutofocusMethod::Mpga)).0));
+            let j = jittered(shape, seed);
+            b.push(score(&image_of(&j, Some(AutofocusMethod::Mpga)).0));
+            c.push(score(&image_of(&j, None).0));
+        }
+        println!(
+            "{shape:17} {:.3} / {:.3} / {:.3}",
+            median(&mut a),
+            median(&mut b),
+            median(&mut c)
+        );
+    }
+}
+
+fn write_png(path: &str, im: &Image) {
+    let w = im.window;
+    let top = im.data.iter().cloned().fold(0.0, f64::max).max(1e-300);
+    let mut buf = image::GrayImage::new(w.cols as u32, w.rows as u32);
+    for r in 0..w.rows {
+        for c in 0..w.cols {
+            // Far at the top, as one looks at a scene in front.
+            let v = (im.data[r * w.cols + c] / top * 255.0)
+                .round()
+                .clamp(0.0, 255.0) as u8;
+            buf.put_pixel(c as u32, (w.rows - 1 - r) as u32, image::Luma([v]));
+        }
+    }
+    buf.save(path).expect("png");
+}
+
+fn fig17_part() {
+    println!("## Figure 17: a point against injected phase error (no autofocus)");
+    let base = scene("point");
+    let probe = |sd_y: f64| {
+        let mut sc = base.clone();
+        sc.motion.jitter = Some(JitterSpec {
+            sd_m: [0.0, sd_y, 0.0],
+            smooth_chirps: 2.0,
+        });
+        let sim = simulate(&sc).unwrap();
+        let k = 4.0 * PI * 16_000.0 / sim.acq.sound_speed;
+        let e = range_error(&sim.positions, &sim.acq);
+        (
+            sc,
+            e.iter().map(|v| (k * v).abs()).sum::<f64>() / e.len() as f64,
+        )
+    };
+    let (_, unit) = probe(1e-3);
+    for target in [0.0, 0.2, 0.4, 0.8] {
+        let (sc, mean) = probe(1e-3 * target / unit);
+        let (im, peak) = image_of(&sc, None);
+        let ps = point_score(&im);
+        let (_, p0) = image_of(&base, None);
+        let path = format!(
+            "{}/docs/img/fig17-phase-{:.1}.png",
+            env!("CARGO_MANIFEST_DIR"),
+            target
+        );
+        write_png(&path, &im);
+        println!("mean {mean:.2} rad: peak {:.3} of ideal, width x {:.2} cm, y {:.2} cm, PSLR {:.1} dB -> {path}", peak / p0, ps.width_x_m * 100.0, ps.width_y_m * 100.0, ps.pslr_db);
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let traces: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let part = args.get(2).map(|s| s.as_str()).unwrap_or("all");
+    if part == "all" || part == "phase" {
+        phase_part(traces);
+    }
+    if part == "all" || part == "points" {
+        points_part(traces);
+    }
+    if part == "all" || part == "shapes" {
+        shapes_part(traces.min(5));
+    }
+    if part == "all" || part == "fig17" {
+        fig17_part();
+    }
+}

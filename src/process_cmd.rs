@@ -290,10 +290,16 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         })
     };
     if !a.no_focus {
-        warnings.push(match &a.response {
-            Some(_) => "focus and denoise was asked for but is not wired into the pipeline yet: stage skipped".into(),
-            None => "no --response given: focus and denoise skipped".into(),
-        });
+        match &a.response {
+            Some(p) => {
+                let text =
+                    std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+                let resp = aim_dsp::response::Response::parse_csv(&text)
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                cfg.focus = Some(aim_dsp::focus::FocusConfig::new(resp));
+            }
+            None => warnings.push("no --response given: focus and denoise skipped".into()),
+        }
     }
     if sidecar.is_none() && a.acq.start_s.is_none() {
         warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
@@ -361,7 +367,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "dechirp": {"lpf_hz": r.lpf_hz},
         "cancel": serde_json::to_value(&r.cancel).unwrap_or(Value::Null),
         "autofocus": serde_json::to_value(&r.autofocus).unwrap_or(Value::Null),
-        "focus": {"applied": false},
+        "focus": r.focus.as_ref().map_or(json!({"applied": false}), |f| serde_json::to_value(f).unwrap_or(Value::Null)),
         "truth": truth,
         "timings_ms": timings,
         "warnings": warnings,

@@ -3,5 +3,6 @@
 mod bad_input;
 mod calibrate_response;
 mod cli;
+mod focus;
 mod imaging;
 mod util;

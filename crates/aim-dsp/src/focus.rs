@@ -117,7 +117,10 @@ pub fn point_spectra(
     let pos = acq.nominal_positions();
     let mut data = vec![C64::new(0.0, 0.0); like.n_chirps * like.n_freq];
     for (n, p) in pos.iter().enumerate() {
-        let d = |q: [f64; 2]| m::sqrt((q[0] - point[0]).powi(2) + (q[1] - point[1]).powi(2));
+        let d = |q: [f64; 2]| {
+            let (dx, dy) = (q[0] - point[0], q[1] - point[1]);
+            m::sqrt(dx * dx + dy * dy)
+        };
         let rt = d(*p);
         let rr = d([p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1]]);
         let amp = 1.0 / (rt * rr).max(1e-6);

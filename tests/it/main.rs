@@ -5,4 +5,5 @@ mod calibrate_response;
 mod cli;
 mod focus;
 mod imaging;
+mod motion;
 mod util;

@@ -1,0 +1,131 @@
+//! Motion errors end to end: a jittered trace's `autofocus.motion_m` follows the true range error
+//! recorded in the sidecar, and the ideal trajectory gives an estimate near zero.
+use crate::util::{aim, fixture, scratch};
+use serde_json::Value;
+
+/// One-way range error to the scene centre from the sidecar's true positions, detrended, m.
+fn truth_error(positions: &[Value], range_m: f64, aperture_m: f64) -> Vec<f64> {
+    let n = positions.len();
+    let mut e: Vec<f64> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let q: Vec<f64> = p
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let x0 = -0.5 * aperture_m + aperture_m * i as f64 / (n - 1) as f64;
+            let d = (q[0].powi(2) + (q[1] - range_m).powi(2) + q[2].powi(2)).sqrt();
+            d - (x0 * x0 + range_m * range_m).sqrt()
+        })
+        .collect();
+    let t: Vec<f64> = (0..n)
+        .map(|i| 2.0 * i as f64 / (n - 1) as f64 - 1.0)
+        .collect();
+    let mean = e.iter().sum::<f64>() / n as f64;
+    let slope =
+        e.iter().zip(&t).map(|(a, b)| a * b).sum::<f64>() / t.iter().map(|v| v * v).sum::<f64>();
+    e.iter_mut()
+        .zip(&t)
+        .for_each(|(v, ti)| *v -= mean + slope * ti);
+    e
+}
+
+fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
+    let d = scratch(name);
+    let wav = d.join("t.wav");
+    let out = aim(&[
+        "simulate",
+        fixture(scene).to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep = d.join("r.json");
+    let out = aim(&[
+        "process",
+        wav.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+        "--no-focus",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    let est: Vec<f64> = r["autofocus"]["motion_m"]
+        .as_array()
+        .expect("motion_m")
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(est.len(), r["chirps"].as_u64().unwrap() as usize);
+    let side: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("t.json")).unwrap()).unwrap();
+    let pos = side["truth"]["positions"]
+        .as_array()
+        .expect("truth positions")
+        .clone();
+    let truth = truth_error(
+        &pos,
+        r["acquisition"]["range_m"].as_f64().unwrap(),
+        r["acquisition"]["aperture_m"].as_f64().unwrap(),
+    );
+    (est, truth)
+}
+
+/// `a - b` without its second-order part, which autofocus cannot see (Theorem 1's R_s).
+fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    aim_dsp::mpga::remove_poly(&d, 2)
+}
+
+fn rms(a: &[f64]) -> f64 {
+    (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+#[test]
+fn jitter_is_recovered_from_three_points() {
+    let (est, truth) = run("scenes/three_points_jitter.toml", "mot3");
+    assert!(
+        rms(&truth) > 1e-3,
+        "the fixture should jitter: {}",
+        rms(&truth)
+    );
+    let err = diff(&est, &truth);
+    assert!(
+        rms(&err) < 0.3 * rms(&truth),
+        "error {} of {}",
+        rms(&err),
+        rms(&truth)
+    );
+}
+
+#[test]
+fn jitter_is_recovered_from_a_rough_rectangle() {
+    let (est, truth) = run("scenes/rectangle_jitter.toml", "motrect");
+    let err = diff(&est, &truth);
+    assert!(
+        rms(&err) < 0.4 * rms(&truth),
+        "error {} of {}",
+        rms(&err),
+        rms(&truth)
+    );
+}
+
+#[test]
+fn ideal_trajectory_gives_near_zero() {
+    let (est, truth) = run("scenes/three_points.toml", "mot0");
+    assert!(rms(&truth) < 1e-12);
+    // 0.2 mm is 0.12 rad at 16 kHz.
+    assert!(rms(&est) < 2e-4, "{}", rms(&est));
+}

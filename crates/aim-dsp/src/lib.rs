@@ -22,7 +22,6 @@ pub mod dechirp;
 pub mod error;
 pub mod fft;
 pub mod focus;
-pub mod focus;
 pub mod geometry;
 pub mod image;
 pub mod interp;

@@ -1,8 +1,18 @@
 //! Two-stage interference cancellation (the paper's section 3) and its baselines.
-//! Placeholder until the interference issue: it passes the recording through and says so.
+//!
+//! Stage 1 ([`crate::cancel_stage1`]) subtracts the clean-space recording of the direct path,
+//! aligned to every chirp and scaled per chirp (AGC). Stage 2 ([`crate::cancel_stage2`]) estimates
+//! the channel of every chirp by least squares and removes the taps outside the target's range span
+//! [d1, d2] (from the image window), i.e. what is left of the direct path plus the background.
+//! The cancellation is reported as the paper measures it: the energy over the echo window (where an
+//! echo from the image window can be) before over after; on a trace with no object it is the
+//! interference suppression.
+use crate::cancel_stage1::stage1;
+use crate::cancel_stage2::{ChannelFilter, GUARD, LAMBDA_REL};
+use crate::dechirp::two_way;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
-use crate::DspError;
+use crate::{m, DspError};
 use alloc::string::String;
 use alloc::vec::Vec;
 
@@ -30,27 +40,144 @@ pub struct CancelReport {
     pub cancellation_db: Option<f64>,
     /// Per-chirp AGC scale c of stage 1.
     pub agc_scale: Vec<f64>,
+    /// Clock offset of the direct-path recording relative to the trace, ppm (stage 1).
+    pub clock_offset_ppm: Option<f64>,
+    /// RMS of the direct path's per-chirp timing about its line fit, samples (stage 1).
+    pub timing_residual_rms_samples: Option<f64>,
+    /// Whether stage 1 and stage 2 ran.
+    pub stage1: bool,
+    /// Whether stage 2 ran.
+    pub stage2: bool,
     /// Things the user should know.
     pub warnings: Vec<String>,
+}
+
+/// Delay span [d1, d2] (s, two-way path / c) of the image window for a speaker at `p`.
+pub fn window_delays(acq: &Acquisition, p: [f64; 2], window: &Window) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for i in 0..=8 {
+        for j in 0..=8 {
+            let q = [
+                window.x_m[0] + (window.x_m[1] - window.x_m[0]) * i as f64 / 8.0,
+                window.y_m[0] + (window.y_m[1] - window.y_m[0]) * j as f64 / 8.0,
+            ];
+            let d = two_way(p, acq.mic_offset_m, q) / acq.sound_speed;
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+    }
+    (lo, hi)
+}
+
+/// Energy of `x` over every chirp's echo window: from the earliest echo of the image window to the
+/// end of the latest one.
+pub fn echo_window_energy(x: &[f64], acq: &Acquisition, start_s: f64, window: &Window) -> f64 {
+    let fs = acq.sample_rate;
+    let mut e = 0.0;
+    for (n, p) in acq.nominal_positions().into_iter().enumerate() {
+        let (d1, d2) = window_delays(acq, p, window);
+        let t = start_s + n as f64 * acq.period_s;
+        let i0 = m::ceil((t + d1) * fs).max(0.0) as usize;
+        let i1 = (m::floor((t + d2 + acq.chirp.duration_s) * fs).max(0.0) as usize).min(x.len());
+        e += x[i0.min(i1)..i1].iter().map(|v| v * v).sum::<f64>();
+    }
+    e
+}
+
+/// Stage 2 over every chirp of `rec` in place: keeps the taps of [d1, d2] (plus a guard of three
+/// range resolution cells) and removes all others up to the next chirp.
+pub fn stage2(
+    rec: &mut [f64],
+    acq: &Acquisition,
+    start_s: f64,
+    window: &Window,
+    fft: &mut Fft,
+) -> Result<(), DspError> {
+    let fs = acq.sample_rate;
+    let p = m::floor(acq.period_s * fs) as usize;
+    let seg_len = p
+        .saturating_sub(2 * GUARD)
+        .max(acq.chirp.len_samples(fs) + 2 * GUARD);
+    let f = ChannelFilter::new(acq, seg_len, LAMBDA_REL, fft);
+    let guard = 3.0 / acq.chirp.bandwidth() * fs;
+    let (mut buf, mut h) = (Vec::new(), Vec::new());
+    let mut seg = alloc::vec![0.0; seg_len];
+    for (n, pos) in acq.nominal_positions().into_iter().enumerate() {
+        let t = (start_s + n as f64 * acq.period_s) * fs;
+        let i0 = m::floor(t) as i64 - GUARD as i64;
+        let frac = t - m::floor(t);
+        for (j, v) in seg.iter_mut().enumerate() {
+            let k = i0 + j as i64;
+            *v = if k >= 0 && (k as usize) < rec.len() {
+                rec[k as usize]
+            } else {
+                0.0
+            };
+        }
+        let (d1, d2) = window_delays(acq, pos, window);
+        let lo = GUARD as f64 + frac + d1 * fs - guard;
+        let hi = GUARD as f64 + frac + d2 * fs + guard;
+        f.remove_outside(&mut seg, lo, hi, fft, &mut buf, &mut h);
+        for (j, v) in seg.iter().enumerate() {
+            let k = i0 + j as i64;
+            if k >= 0 && (k as usize) < rec.len() {
+                rec[k as usize] = *v;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Cancels interference in `rec` (first chirp emitted at `start_s`), using the clean-space
 /// recording `direct` when given. Returns the cleaned recording.
 pub fn cancel(
     rec: &[f64],
-    _direct: Option<&[f64]>,
-    _acq: &Acquisition,
-    _start_s: f64,
-    _window: &Window,
+    direct: Option<&[f64]>,
+    acq: &Acquisition,
+    start_s: f64,
+    window: &Window,
     method: CancelMethod,
-    _fft: &mut Fft,
+    fft: &mut Fft,
 ) -> Result<(Vec<f64>, CancelReport), DspError> {
-    let report = CancelReport {
+    acq.validate()?;
+    window.validate()?;
+    crate::error::check_finite(rec)?;
+    let mut report = CancelReport {
         method: alloc::format!("{method:?}").to_lowercase(),
-        warnings: alloc::vec![
-            "interference cancellation is not implemented yet: stage skipped".into()
-        ],
         ..Default::default()
     };
-    Ok((rec.to_vec(), report))
+    let mut out = rec.to_vec();
+    let wants_s1 = matches!(
+        method,
+        CancelMethod::Sub | CancelMethod::S1 | CancelMethod::S1S2
+    );
+    if wants_s1 {
+        match direct {
+            Some(d) => {
+                let r = stage1(&mut out, d, acq, start_s, method == CancelMethod::Sub, fft)?;
+                report.stage1 = true;
+                report.agc_scale = r.agc_scale;
+                report.clock_offset_ppm = Some(r.clock_ppm);
+                report.timing_residual_rms_samples = Some(r.residual_rms_samples);
+                report.warnings.extend(r.warnings);
+            }
+            None => report.warnings.push(
+                "no direct-path recording (--direct, from `aim calibrate direct`): stage 1 skipped"
+                    .into(),
+            ),
+        }
+    }
+    if matches!(method, CancelMethod::Ce | CancelMethod::S1S2) {
+        stage2(&mut out, acq, start_s, window, fft)?;
+        report.stage2 = true;
+    }
+    let before = echo_window_energy(rec, acq, start_s, window);
+    let after = echo_window_energy(&out, acq, start_s, window);
+    if before > 0.0 && after > 0.0 {
+        report.cancellation_db = Some(10.0 * m::log10(before / after));
+    }
+    if out.iter().any(|v| !v.is_finite()) {
+        return Err(DspError::NonFinite);
+    }
+    Ok((out, report))
 }

@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod interference;
+pub mod interference_render;
 pub mod motion;
 pub mod render;
 pub mod response_fx;

@@ -1,0 +1,59 @@
+//! Figures of the interference note: cancellation of SUB, CE, S1 and S1+S2 on the no-object scene.
+//! `cargo run --release --example interference_figures`
+use aim_dsp::cancel::{cancel, echo_window_energy, CancelMethod};
+use aim_dsp::fft::Fft;
+use aim_dsp::geometry::Window;
+use aim_sim::{parse_scene, simulate};
+
+fn q16(x: &[f64]) -> Vec<f64> {
+    x.iter()
+        .map(|v| (v * 32767.0).round().clamp(-32768.0, 32767.0) / 32767.0)
+        .collect()
+}
+
+fn main() {
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "fixtures/scenes/interference_noobject.toml".into());
+    let text = std::fs::read_to_string(path).unwrap();
+    let scene = parse_scene(&text).unwrap();
+    let sim = simulate(&scene).unwrap();
+    let rec = q16(&sim.samples);
+    let cal = q16(sim.calibration.as_ref().unwrap());
+    let acq = sim.acq.clone();
+    let start = acq.start_s.unwrap();
+    let win = Window::default_for(acq.range_m);
+    let mut fft = Fft::new();
+    // Noise floor: energy per sample in the quiet part of each period (40-90 ms after the chirp).
+    let fs = acq.sample_rate;
+    let (mut e, mut cnt) = (0.0, 0usize);
+    for n in 0..acq.n_chirps {
+        let t = start + n as f64 * acq.period_s;
+        let (a, b) = (((t + 0.04) * fs) as usize, ((t + 0.09) * fs) as usize);
+        e += rec[a..b].iter().map(|v| v * v).sum::<f64>();
+        cnt += b - a;
+    }
+    let before = echo_window_energy(&rec, &acq, start, &win);
+    let ones = vec![1.0; rec.len()];
+    let nwin = echo_window_energy(&ones, &acq, start, &win);
+    let allowed = 10.0 * (before / (e / cnt as f64 * nwin)).log10();
+    println!("noise floor allows {allowed:.1} dB of cancellation");
+    for m in [
+        CancelMethod::Sub,
+        CancelMethod::Ce,
+        CancelMethod::S1,
+        CancelMethod::S1S2,
+    ] {
+        let t = std::time::Instant::now();
+        let (_, r) = cancel(&rec, Some(&cal), &acq, start, &win, m, &mut fft).unwrap();
+        println!(
+            "{:5} {:6.1} dB  clock {:?} ppm  resid {:?}  {:.1} ms  {:?}",
+            r.method,
+            r.cancellation_db.unwrap_or(f64::NAN),
+            r.clock_offset_ppm,
+            r.timing_residual_rms_samples,
+            t.elapsed().as_secs_f64() * 1e3,
+            r.warnings
+        );
+    }
+}

@@ -37,6 +37,9 @@ fn main() {
     let ones = vec![1.0; rec.len()];
     let nwin = echo_window_energy(&ones, &acq, start, &win);
     let allowed = 10.0 * (before / (e / cnt as f64 * nwin)).log10();
+    if std::env::var("PROFILE").is_ok() {
+        profile(&rec, &cal, &acq, start);
+    }
     println!("noise floor allows {allowed:.1} dB of cancellation");
     for m in [
         CancelMethod::Sub,
@@ -56,4 +59,22 @@ fn main() {
             r.warnings
         );
     }
+}
+
+#[allow(dead_code)]
+fn profile(rec: &[f64], cal: &[f64], acq: &aim_dsp::geometry::Acquisition, start: f64) {
+    let mut fft = Fft::new();
+    let t = std::time::Instant::now();
+    let _ = aim_dsp::cancel_stage1::calibration_arrivals(cal, acq, &mut fft);
+    println!("cal arrivals {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    let _ = aim_dsp::sync::correlation_envelope(rec, acq, &mut fft);
+    println!("rec envelope {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    let mut r = rec.to_vec();
+    let _ = aim_dsp::cancel_stage1::stage1(&mut r, cal, acq, start, true, &mut fft);
+    println!("stage1 plain {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    let _ = aim_dsp::sync::find_start(rec, acq, 0.005 / 343.0, &mut fft);
+    println!("sync {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
 }

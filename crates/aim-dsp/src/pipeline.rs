@@ -97,6 +97,16 @@ pub struct Report {
     pub start_source: String,
     /// Folded correlation peak over median, when sync ran.
     pub sync_peak_ratio: Option<f64>,
+    /// Chirps sync found on the line through their arrivals, when sync ran.
+    pub sync_chirps_found: Option<usize>,
+    /// Chirps sync did not find (dropouts) or found off their slot.
+    pub sync_missing: Vec<usize>,
+    /// RMS of the chirps' arrival times about the fitted line, microseconds.
+    pub sync_residual_rms_us: Option<f64>,
+    /// Largest |arrival - line|, microseconds.
+    pub sync_residual_max_us: Option<f64>,
+    /// Fitted chirp period, s.
+    pub sync_period_s: Option<f64>,
     /// Dechirp low-pass cut-off, Hz.
     pub lpf_hz: f64,
     /// Looks averaged.
@@ -154,9 +164,15 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             let r = find_start(rec, acq, direct, &mut fft)?;
             report.start_source = "sync".into();
             report.sync_peak_ratio = Some(r.peak_ratio);
+            report.sync_chirps_found = Some(r.chirps_found);
+            report.sync_missing = r.missing.clone();
+            report.sync_residual_rms_us = Some(r.residual_rms_s * 1e6);
+            report.sync_residual_max_us = Some(r.residual_max_s * 1e6);
+            report.sync_period_s = Some(r.period_s);
             report.warnings.push(
                 "start of the chirp train found from the strongest arrival, taken as the direct path".into(),
             );
+            report.warnings.extend(r.warnings.iter().cloned());
             lap(&mut t, &mut report, "sync");
             r.start_s
         }

@@ -1,9 +1,12 @@
-//! Coarse chirp sync: where in a recording the chirp train starts, from its strongest arrival.
+//! Chirp sync from the direct path: where every chirp of a recording arrives, to a fraction of a sample.
 //!
 //! The recording is matched-filtered with the chirp, the envelope folded over the chirp period (so all
 //! chirps add up), and the folded peak taken as the direct speaker-to-mic path, which on a real device
-//! is 3 to 4 orders of magnitude above any echo. A recording without a direct path (a simulated scene
-//! of echoes only) needs its start from the sidecar or `--start-s`.
+//! is 3 to 4 orders of magnitude above any echo. Each chirp is then found near its slot and timed by
+//! the phase slope of its cross-spectrum with the chirp; a line through the arrivals gives the start
+//! and the period, and chirps that are missing (a dropout) or off the line are reported, not used.
+//! A recording without a direct path (a simulated scene of echoes only) times its strongest echo.
+use crate::cancel_align::{band_bins, phase_delay, robust_line_fit, spectrum};
 use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, DspError, C64};
@@ -11,43 +14,72 @@ use alloc::format;
 use alloc::vec;
 use alloc::vec::Vec;
 
-/// Where the train starts and how clearly it stands out.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Where the train starts, how clearly it stands out, and how well every chirp fits the line.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SyncResult {
     /// Emission time of the first chirp, s.
     pub start_s: f64,
     /// Folded peak over the folded median: how clearly the chirps stand out of the noise.
     pub peak_ratio: f64,
+    /// Chirps found and on the line.
+    pub chirps_found: usize,
+    /// Indices of the chirps not found (dropouts) or off the line.
+    pub missing: Vec<usize>,
+    /// Arrival time of every chirp's direct path, s (None when missing).
+    pub arrivals_s: Vec<Option<f64>>,
+    /// Fitted period, s.
+    pub period_s: f64,
+    /// RMS and largest |arrival - line| over the chirps found, s.
+    pub residual_rms_s: f64,
+    /// Largest |arrival - line|, s.
+    pub residual_max_s: f64,
+    /// Things the user should know (dropouts, clock drift).
+    pub warnings: Vec<String>,
 }
 
 /// Envelope of the recording's correlation with the chirp (|analytic matched-filter output|).
+///
+/// Overlap-save in blocks of 4096 (or more for a long chirp): a few small cached FFTs instead of one
+/// over the whole recording.
 pub fn correlation_envelope(rec: &[f64], acq: &Acquisition, fft: &mut Fft) -> Vec<f64> {
     let fs = acq.sample_rate;
     let tx = acq.chirp.samples(fs);
-    let n = (rec.len() + tx.len()).next_power_of_two();
-    let mut a = vec![C64::new(0.0, 0.0); n];
+    let n = (4 * tx.len()).next_power_of_two().max(4096);
+    let step = n - tx.len();
     let mut b = vec![C64::new(0.0, 0.0); n];
-    for (x, &v) in a.iter_mut().zip(rec) {
-        x.re = v;
-    }
     for (x, &v) in b.iter_mut().zip(&tx) {
         x.re = v;
     }
-    fft.forward(&mut a);
     fft.forward(&mut b);
-    // Cross-correlation, keeping positive frequencies only (analytic output, so |.| is the envelope).
-    for (i, (x, y)) in a.iter_mut().zip(&b).enumerate() {
-        *x = if i > 0 && i < n / 2 {
-            *x * y.conj() * 2.0
-        } else {
-            C64::new(0.0, 0.0)
-        };
+    // Positive frequencies only (analytic output, so |.| is the envelope), 1/n folded in.
+    let filt: Vec<C64> = b
+        .iter()
+        .enumerate()
+        .map(|(i, y)| {
+            if i > 0 && i < n / 2 {
+                y.conj() * (2.0 / n as f64)
+            } else {
+                C64::new(0.0, 0.0)
+            }
+        })
+        .collect();
+    let mut out = Vec::with_capacity(rec.len());
+    let mut a = vec![C64::new(0.0, 0.0); n];
+    let mut i = 0;
+    while i < rec.len() {
+        for (j, x) in a.iter_mut().enumerate() {
+            *x = C64::new(rec.get(i + j).copied().unwrap_or(0.0), 0.0);
+        }
+        fft.forward(&mut a);
+        for (x, f) in a.iter_mut().zip(&filt) {
+            *x *= *f;
+        }
+        fft.inverse(&mut a);
+        let take = step.min(rec.len() - i);
+        out.extend(a[..take].iter().map(|v| v.norm()));
+        i += step;
     }
-    fft.inverse(&mut a);
-    a.iter()
-        .take(rec.len())
-        .map(|v| v.norm() / n as f64)
-        .collect()
+    out
 }
 
 /// Finds the emission time of the first chirp, assuming the strongest arrival is the direct path
@@ -93,19 +125,99 @@ pub fn find_start(
             "no chirps found (the strongest folded correlation is only {ratio:.1} times its median)"
         )));
     }
-    let frac = if jmax > 0 && jmax + 1 < fold.len() {
-        let (a, b, c) = (fold[jmax - 1], fold[jmax], fold[jmax + 1]);
-        let den = a - 2.0 * b + c;
-        if den.abs() > 0.0 {
-            (0.5 * (a - c) / den).clamp(-0.5, 0.5)
-        } else {
-            0.0
-        }
-    } else {
-        0.0
-    };
-    Ok(SyncResult {
-        start_s: (jmax as f64 + frac) / fs - direct_delay_s,
-        peak_ratio: ratio,
-    })
+    let found = locate_chirps(rec, acq, &env, jmax, p, fft);
+    let mut r = fit_arrivals(&found, acq, direct_delay_s);
+    r.peak_ratio = ratio;
+    Ok(r)
+}
+
+/// Guard before the chirp in a timing segment, samples.
+const G: usize = 48;
+
+/// Every chirp near its slot jmax + n p: integer envelope peak, then the phase-slope delay against
+/// the chirp. None for a chirp that is missing (its peak under a quarter of the median peak).
+fn locate_chirps(
+    rec: &[f64],
+    acq: &Acquisition,
+    env: &[f64],
+    jmax: usize,
+    p: usize,
+    fft: &mut Fft,
+) -> Vec<Option<f64>> {
+    let fs = acq.sample_rate;
+    let lt = acq.chirp.len_samples(fs) + 2 * G;
+    let n1 = (2 * lt).next_power_of_two();
+    let band = band_bins(acq, n1);
+    let mut t = vec![0.0; lt];
+    acq.chirp.add_delayed(&mut t, fs, G as f64 / fs, 1.0);
+    let ts = spectrum(&t, n1, fft);
+    let w = 24usize;
+    let peaks: Vec<(usize, f64)> = (0..acq.n_chirps)
+        .map(|n| {
+            let c = jmax + n * p;
+            let (a, b) = (c.saturating_sub(w), (c + w + 1).min(env.len()));
+            env[a..b.max(a)]
+                .iter()
+                .enumerate()
+                .fold((c, 0.0), |m, (k, &v)| if v > m.1 { (a + k, v) } else { m })
+        })
+        .collect();
+    let mut vals: Vec<f64> = peaks.iter().map(|v| v.1).collect();
+    vals.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    let med = vals[vals.len() / 2];
+    peaks
+        .iter()
+        .map(|&(k, v)| {
+            if !(v >= 0.25 * med) || k < G || k + lt - G > rec.len() {
+                return None;
+            }
+            let (d, q) = phase_delay(&spectrum(&rec[k - G..k - G + lt], n1, fft), &ts, band);
+            (q > 0.3 && m::fabs(d) < G as f64).then_some((k - G) as f64 + G as f64 + d)
+        })
+        .collect()
+}
+
+/// Line through the arrivals (samples): start, period, residuals, what is missing.
+fn fit_arrivals(found: &[Option<f64>], acq: &Acquisition, direct_delay_s: f64) -> SyncResult {
+    let fs = acq.sample_rate;
+    let n = found.len();
+    let x: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let y: Vec<f64> = found.iter().map(|v| v.unwrap_or(0.0)).collect();
+    let ok: Vec<bool> = found.iter().map(|v| v.is_some()).collect();
+    let (a, b, kept) = robust_line_fit(&x, &y, &ok, 1.0);
+    let res: Vec<f64> = (0..n)
+        .filter(|&i| kept[i])
+        .map(|i| (y[i] - a - b * i as f64) / fs)
+        .collect();
+    let cnt = res.len().max(1) as f64;
+    let missing: Vec<usize> = (0..n).filter(|&i| !kept[i]).collect();
+    let mut warnings = Vec::new();
+    if !missing.is_empty() {
+        warnings.push(format!(
+            "sync: {} of {} chirps not found or off their slot (dropout?), chirps {:?}; the others are kept at their own times",
+            missing.len(),
+            n,
+            missing
+        ));
+    }
+    let period_s = b / fs;
+    let ppm = (period_s / acq.period_s - 1.0) * 1e6;
+    if m::fabs(ppm) > 50.0 {
+        warnings.push(format!(
+            "sync: the chirps come every {:.4} ms instead of {:.4} ms ({ppm:.0} ppm): playback and recording clocks differ",
+            period_s * 1e3,
+            acq.period_s * 1e3
+        ));
+    }
+    SyncResult {
+        start_s: a / fs - direct_delay_s,
+        peak_ratio: 0.0,
+        chirps_found: n - missing.len(),
+        missing,
+        arrivals_s: (0..n).map(|i| kept[i].then(|| y[i] / fs)).collect(),
+        period_s,
+        residual_rms_s: m::sqrt(res.iter().map(|v| v * v).sum::<f64>() / cnt),
+        residual_max_s: res.iter().fold(0.0f64, |m, v| m.max(m::fabs(*v))),
+        warnings,
+    }
 }

@@ -49,7 +49,8 @@ impl Sidecar {
         if !p.exists() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        let text =
+            std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
         serde_json::from_str(&text)
             .map(Some)
             .map_err(|e| AudioError(format!("{}: not a valid sidecar ({e})", p.display())))

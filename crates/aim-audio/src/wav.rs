@@ -22,7 +22,10 @@ impl Wav {
     /// One channel by index, with a clear error when it does not exist.
     pub fn channel(&self, i: usize) -> Result<&[f64], AudioError> {
         self.channels.get(i).map(|c| c.as_slice()).ok_or_else(|| {
-            AudioError(format!("channel {i} does not exist (the file has {})", self.channels.len()))
+            AudioError(format!(
+                "channel {i} does not exist (the file has {})",
+                self.channels.len()
+            ))
         })
     }
 }
@@ -51,7 +54,9 @@ impl std::error::Error for AudioError {}
 fn describe(path: &Path, e: hound::Error) -> AudioError {
     let p = path.display();
     AudioError(match e {
-        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::NotFound => format!("{p}: no such file"),
+        hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::NotFound => {
+            format!("{p}: no such file")
+        }
         hound::Error::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
             format!("{p}: the WAV file is truncated")
         }
@@ -80,7 +85,10 @@ pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
     let spec = reader.spec();
     let nch = spec.channels as usize;
     if nch == 0 {
-        return Err(AudioError(format!("{}: the WAV file declares no channels", path.display())));
+        return Err(AudioError(format!(
+            "{}: the WAV file declares no channels",
+            path.display()
+        )));
     }
     let declared = reader.len() as usize; // samples over all channels, from the header
     let mut inter: Vec<f64> = Vec::with_capacity(declared.min(1 << 28));
@@ -106,7 +114,10 @@ pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
         )));
     }
     if inter.is_empty() {
-        return Err(AudioError(format!("{}: the WAV file holds no samples", path.display())));
+        return Err(AudioError(format!(
+            "{}: the WAV file holds no samples",
+            path.display()
+        )));
     }
     if let Some(i) = inter.iter().position(|v| !v.is_finite()) {
         return Err(AudioError(format!(
@@ -117,8 +128,13 @@ pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
         )));
     }
     let frames = inter.len() / nch;
-    let channels = (0..nch).map(|c| (0..frames).map(|f| inter[f * nch + c]).collect()).collect();
-    Ok(Wav { sample_rate: spec.sample_rate, channels })
+    let channels = (0..nch)
+        .map(|c| (0..frames).map(|f| inter[f * nch + c]).collect())
+        .collect();
+    Ok(Wav {
+        sample_rate: spec.sample_rate,
+        channels,
+    })
 }
 
 /// Writes channels (all the same length) as a WAV file in the given format.
@@ -175,13 +191,21 @@ mod tests {
             sample_rate: 44_100,
             channels: vec![vec![0.0, 0.5, -0.5, 0.999], vec![0.1, -0.2, 0.3, -1.0]],
         };
-        for (fmt, tol) in [(SampleFormat::Int16, 1.0 / 32768.0), (SampleFormat::Float32, 1e-7)] {
+        for (fmt, tol) in [
+            (SampleFormat::Int16, 1.0 / 32768.0),
+            (SampleFormat::Float32, 1e-7),
+        ] {
             let p = tmp(&format!("rt-{fmt:?}.wav"));
             write_wav(&p, &wav, fmt).unwrap();
             let back = read_wav(&p).unwrap();
             assert_eq!(back.sample_rate, 44_100);
             assert_eq!(back.channels.len(), 2);
-            for (a, b) in wav.channels.iter().flatten().zip(back.channels.iter().flatten()) {
+            for (a, b) in wav
+                .channels
+                .iter()
+                .flatten()
+                .zip(back.channels.iter().flatten())
+            {
                 assert!((a - b).abs() <= tol, "{a} vs {b}");
             }
         }
@@ -212,17 +236,35 @@ mod tests {
         let text = tmp("text.wav");
         std::fs::write(&text, b"this is not a wav file at all, just text").unwrap();
         assert!(read_wav(&text).unwrap_err().0.contains("not a valid WAV"));
-        assert!(read_wav(&tmp("missing.wav")).unwrap_err().0.contains("no such file"));
+        assert!(read_wav(&tmp("missing.wav"))
+            .unwrap_err()
+            .0
+            .contains("no such file"));
         let good = tmp("good.wav");
-        write_wav(&good, &Wav { sample_rate: 48_000, channels: vec![vec![0.25; 1000]] }, SampleFormat::Int16).unwrap();
+        write_wav(
+            &good,
+            &Wav {
+                sample_rate: 48_000,
+                channels: vec![vec![0.25; 1000]],
+            },
+            SampleFormat::Int16,
+        )
+        .unwrap();
         let bytes = std::fs::read(&good).unwrap();
         let cut = tmp("cut.wav");
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
         let e = read_wav(&cut).unwrap_err().0;
         assert!(e.contains("truncated"), "{e}");
         let nan = tmp("nan.wav");
-        write_wav(&nan, &Wav { sample_rate: 48_000, channels: vec![vec![0.0, f64::NAN]] }, SampleFormat::Float32)
-            .unwrap();
+        write_wav(
+            &nan,
+            &Wav {
+                sample_rate: 48_000,
+                channels: vec![vec![0.0, f64::NAN]],
+            },
+            SampleFormat::Float32,
+        )
+        .unwrap();
         assert!(read_wav(&nan).unwrap_err().0.contains("not a finite"));
     }
 }

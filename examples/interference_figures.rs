@@ -1,5 +1,6 @@
 //! Figures of the interference note: cancellation of SUB, CE, S1 and S1+S2 on the no-object scene.
-//! `cargo run --release --example interference_figures`
+//! `cargo run --release --example interference_figures [SCENE.toml]`; with `shapes`: the five
+//! shapes with and without interference (similarity) and the whiteboard of Figure 24.
 use aim_dsp::cancel::{cancel, echo_window_energy, CancelMethod};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
@@ -12,6 +13,10 @@ fn q16(x: &[f64]) -> Vec<f64> {
 }
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("shapes") {
+        shapes_and_whiteboard();
+        return;
+    }
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "fixtures/scenes/interference_noobject.toml".into());
@@ -77,4 +82,56 @@ fn profile(rec: &[f64], cal: &[f64], acq: &aim_dsp::geometry::Acquisition, start
     let t = std::time::Instant::now();
     let _ = aim_dsp::sync::find_start(rec, acq, 0.005 / 343.0, &mut fft);
     println!("sync {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+}
+
+/// Images a simulated scene as `aim process` would a plain 16-bit WAV: sync from the recording
+/// (no start given) and the calibration as `--direct` when the scene has one; clean scenes get the
+/// sidecar's start. Returns (similarity, outside fraction above 0.1).
+fn image_scene(path: &str) -> (f64, f64) {
+    use aim_dsp::metrics::{outside_fraction, shape_score};
+    use aim_dsp::pipeline::{run, Config};
+    let scene = parse_scene(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let sim = simulate(&scene).unwrap();
+    let rec = q16(&sim.samples);
+    let mut acq = sim.acq.clone();
+    if sim.calibration.is_some() {
+        acq.start_s = None;
+    }
+    let mut cfg = Config::new(acq);
+    cfg.direct = sim.calibration.as_ref().map(|c| q16(c));
+    let out = run(&rec, &cfg).unwrap();
+    let mask = sim.mask.as_ref().unwrap();
+    let s = shape_score(&out.image, mask, &sim.mask_window, 0.3).similarity;
+    let o = outside_fraction(&out.image, mask, &sim.mask_window, 0.1);
+    (s, o)
+}
+
+fn shapes_and_whiteboard() {
+    let shapes = [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ];
+    let (mut a, mut b) = (0.0, 0.0);
+    println!("shape             clean   interference (sync + --direct, S1+S2)");
+    for s in shapes {
+        let (c, _) = image_scene(&format!("fixtures/scenes/{s}.toml"));
+        let (i, _) = image_scene(&format!("fixtures/scenes/{s}_interference.toml"));
+        println!("{s:17} {c:.3}   {i:.3}");
+        a += c / shapes.len() as f64;
+        b += i / shapes.len() as f64;
+    }
+    println!(
+        "mean              {a:.3}   {b:.3}   (difference {:.3})",
+        b - a
+    );
+    for w in ["whiteboard_none", "whiteboard_05", "whiteboard_06"] {
+        let (_, o) = image_scene(&format!("fixtures/scenes/{w}.toml"));
+        println!(
+            "{w:17} pixels above 0.1 outside the bar: {:.1} %",
+            o * 100.0
+        );
+    }
 }

@@ -5,5 +5,6 @@ mod calibrate_response;
 mod cli;
 mod focus;
 mod imaging;
+mod interference;
 mod motion;
 mod util;

@@ -39,10 +39,14 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
     let mut ifm =
         dechirp_with(&sim.samples, acq, start, &pos, &cfg.window, mode, &mut fft).expect("dechirp");
     let q_present = ifm.quantisation_s();
-    let opts = AutofocusOptions {
+    let mut opts = AutofocusOptions {
         quantisation: quant,
         ..AutofocusOptions::new(method)
     };
+    // AIM_MPGA_BANDS=3 measures Theorem 1 summed over azimuth sub-bands (not the default).
+    if let Some(b) = std::env::var("AIM_MPGA_BANDS").ok().and_then(|v| v.parse().ok()) {
+        opts.bands = b;
+    }
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
     let truth = range_error(&sim.positions, acq);
     let f = 16_000.0;
@@ -64,7 +68,15 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
 fn jittered(name: &str, seed: u64) -> Scene {
     let mut sc = scene(name);
     sc.seed = seed;
-    sc.motion.jitter = Some(JitterSpec::default());
+    let mut j = JitterSpec::default();
+    // AIM_JITTER_SD="x,y,z" (m) overrides the paper's jitter, to see which axis costs what.
+    if let Ok(v) = std::env::var("AIM_JITTER_SD") {
+        let p: Vec<f64> = v.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+        if p.len() == 3 {
+            j.sd_m = [p[0], p[1], p[2]];
+        }
+    }
+    sc.motion.jitter = Some(j);
     sc
 }
 

@@ -30,6 +30,10 @@ pub struct AutofocusOptions {
     pub quantisation: bool,
     /// Most estimate-and-correct rounds.
     pub max_iterations: usize,
+    /// MPGA: azimuth sub-bands of Theorem 1 (1 = the paper's single sum).
+    pub bands: usize,
+    /// MPGA: combine the sub-bands by a line in range rate read at the scene centre.
+    pub fit_slope: bool,
 }
 
 impl AutofocusOptions {
@@ -39,6 +43,10 @@ impl AutofocusOptions {
             method,
             quantisation: true,
             max_iterations: 6,
+            // Measured (docs/motion.md): 3 sub-bands take the median phase error from 0.254 to
+            // 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's single sum stays default.
+            bands: 1,
+            fit_slope: false,
         }
     }
 }
@@ -75,7 +83,7 @@ pub fn autofocus(
 pub fn autofocus_with(
     ifm: &mut IfMatrix,
     acq: &Acquisition,
-    _window: &Window,
+    window: &Window,
     opts: &AutofocusOptions,
     fft: &mut Fft,
 ) -> Result<AutofocusReport, DspError> {
@@ -94,6 +102,12 @@ pub fn autofocus_with(
                 &MpgaOptions {
                     quantisation: opts.quantisation,
                     max_iterations: opts.max_iterations,
+                    bands: opts.bands,
+                    // The window's widest x offset from its centre, as a range rate per chirp.
+                    rate_span_m: 0.5 * (window.x_m[1] - window.x_m[0]) * acq.aperture_m
+                        / (acq.n_chirps.max(2) - 1) as f64
+                        / acq.range_m,
+                    fit_slope: opts.fit_slope,
                     ..MpgaOptions::default()
                 },
             )?;
@@ -114,3 +128,4 @@ pub fn autofocus_with(
     }
     Ok(rep)
 }
+

@@ -6,6 +6,7 @@
 //! its second-order part (the secondary phase terms R_s(n)) removed by a quadratic fit, and the
 //! correction e^{+j K_R^k R_e(n)} applied per range index k. Repeated while it still moves.
 use crate::dechirp::{DechirpMode, IfMatrix};
+use crate::fft::Fft;
 use crate::{m, DspError, C64};
 use alloc::string::String;
 use alloc::vec;
@@ -21,6 +22,14 @@ pub struct MpgaOptions {
     pub max_iterations: usize,
     /// Stop once a round changes the motion estimate by less than this (rms), m.
     pub tolerance_m: f64,
+    /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see [`theorem1_bands`].
+    pub bands: usize,
+    /// Half-span of the scene's range rates the sub-bands cover, m per chirp (the image
+    /// window's half-width times the chirp spacing over the range); 0 = one band.
+    pub rate_span_m: f64,
+    /// Fit the increments of the sub-bands with a line in the range rate and keep its value at
+    /// zero rate (the scene centre) instead of their weighted mean.
+    pub fit_slope: bool,
 }
 
 impl Default for MpgaOptions {
@@ -29,6 +38,9 @@ impl Default for MpgaOptions {
             quantisation: true,
             max_iterations: 6,
             tolerance_m: 2e-6,
+            bands: 1,
+            rate_span_m: 0.0,
+            fit_slope: false,
         }
     }
 }
@@ -166,8 +178,9 @@ pub fn poly_fit(y: &[f64], order: usize) -> Vec<f64> {
         for r in 0..p {
             if r != col {
                 let f = a[r][col] / a[col][col];
-                for c in col..5 {
-                    a[r][c] -= f * a[col][c];
+                let pivot_row = a[col];
+                for (x, pv) in a[r][col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= f * pv;
                 }
             }
         }
@@ -229,6 +242,117 @@ pub fn theorem1(ifm: &IfMatrix, sound_speed: f64) -> Option<Vec<f64>> {
         let den = 0.5 * (energy[n] + energy[n + 1]);
         // The IF data carry e^{-j K_R R_e}: a longer path turns the phase back.
         let d = if den > floor { -num / den } else { 0.0 };
+        e[n + 1] = e[n] + d;
+    }
+    Some(e)
+}
+
+/// Theorem 1 with the scene split in azimuth before the sum: for every frequency k the chirp
+/// sequence s_k(n) goes through `bands` filters that partition its azimuth spectrum by range
+/// rate rho = 2 pi nu / K_R^k (m per chirp; a scatterer at x offset p from the scene centre has
+/// rho ~ -p dx / R, the same at every k), the numerator and energy of Theorem 1 are summed per
+/// band, and the per-chirp increments of the bands are combined (weighted mean, or the value at
+/// rho = 0 of a weighted line). Scatterers at different x no longer beat against each other in
+/// one sum (speckle), and with the line the along-track jitter's space-variant part (range error
+/// ~ (x_n - p) dx / R) is read at the scene centre. `None` when no band has energy.
+pub fn theorem1_bands(
+    ifm: &IfMatrix,
+    sound_speed: f64,
+    bands: usize,
+    rate_span_m: f64,
+    fit_slope: bool,
+    fft: &mut Fft,
+) -> Option<Vec<f64>> {
+    let s = &ifm.spectra;
+    let (nc, nf) = (s.n_chirps, s.n_freq);
+    if bands <= 1 || !(rate_span_m > 0.0) || nc < 2 || nf == 0 {
+        return theorem1(ifm, sound_speed);
+    }
+    let na = (2 * nc).next_power_of_two();
+    let centre = |b: usize| -rate_span_m + 2.0 * rate_span_m * b as f64 / (bands - 1) as f64;
+    let half = 2.0 * rate_span_m / (bands - 1) as f64;
+    // Triangular partition of unity over rho; the end bands stay flat beyond the span.
+    let weight = |b: usize, rho: f64| {
+        let c = centre(b);
+        if (b == 0 && rho <= c) || (b == bands - 1 && rho >= c) {
+            1.0
+        } else {
+            let d = m::fabs(rho - c) / half;
+            if d < 1.0 {
+                1.0 - d
+            } else {
+                0.0
+            }
+        }
+    };
+    let mut num = vec![0.0; bands * nc];
+    let mut den = vec![0.0; bands * nc];
+    let mut col = vec![C64::new(0.0, 0.0); na];
+    let mut sub = vec![C64::new(0.0, 0.0); na];
+    let scale = 1.0 / na as f64;
+    for k in 0..nf {
+        let f = s.freq(k);
+        if !(f > 0.0) {
+            continue;
+        }
+        let kr = 4.0 * PI * f / sound_speed;
+        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for (n, v) in col.iter_mut().take(nc).enumerate() {
+            *v = s.data[n * nf + k];
+        }
+        if col.iter().all(|v| v.norm_sqr() == 0.0) {
+            continue;
+        }
+        fft.forward(&mut col);
+        for b in 0..bands {
+            for (j, (o, i)) in sub.iter_mut().zip(&col).enumerate() {
+                let nu = if j < na / 2 {
+                    j as f64 / na as f64
+                } else {
+                    (j as f64 - na as f64) / na as f64
+                };
+                *o = *i * (weight(b, 2.0 * PI * nu / kr) * scale);
+            }
+            fft.inverse(&mut sub);
+            for n in 0..nc - 1 {
+                num[b * nc + n] += (sub[n + 1] * sub[n].conj()).im / kr;
+                den[b * nc + n] += 0.5 * (sub[n].norm_sqr() + sub[n + 1].norm_sqr());
+            }
+        }
+    }
+    let top = den.iter().cloned().fold(0.0, f64::max);
+    if !(top > 0.0) || !top.is_finite() {
+        return None;
+    }
+    let floor = top * 1e-12;
+    let mut e = vec![0.0; nc];
+    for n in 0..nc - 1 {
+        // Weighted least squares of the band increments d_b = -num_b / den_b (weights den_b)
+        // on rho_b: sum w, sum w rho, sum w rho^2, sum w d, sum w rho d.
+        let (mut sw, mut sr, mut srr, mut sd, mut srd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for b in 0..bands {
+            let w = den[b * nc + n];
+            if w <= floor {
+                continue;
+            }
+            let d = -num[b * nc + n] / w;
+            let r = centre(b);
+            sw += w;
+            sr += w * r;
+            srr += w * r * r;
+            sd += w * d;
+            srd += w * r * d;
+        }
+        let d = if sw <= floor {
+            0.0
+        } else {
+            let det = sw * srr - sr * sr;
+            if fit_slope && det > 1e-9 * sw * srr {
+                (srr * sd - sr * srd) / det
+            } else {
+                sd / sw
+            }
+        };
         e[n + 1] = e[n] + d;
     }
     Some(e)
@@ -300,8 +424,16 @@ pub fn mpga(
         return Ok(out);
     }
     let mut total = vec![0.0; nc];
+    let mut fft = Fft::new();
     for it in 0..opts.max_iterations.max(1) {
-        let Some(e) = theorem1(ifm, sound_speed) else {
+        let Some(e) = theorem1_bands(
+            ifm,
+            sound_speed,
+            opts.bands,
+            opts.rate_span_m,
+            opts.fit_slope,
+            &mut fft,
+        ) else {
             out.warnings
                 .push("no echo energy: motion error not estimated".into());
             return Ok(out);
@@ -350,7 +482,7 @@ mod tests {
         let (nc, nf) = (acq.n_chirps, 481);
         let (f0, df) = (10_000.0, 25.0);
         let mut data = Vec::with_capacity(nc * nf);
-        for n in 0..nc {
+        for (n, &ren) in re.iter().enumerate().take(nc) {
             let x = acq.nominal_x(n);
             let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
             for k in 0..nf {
@@ -358,7 +490,7 @@ mod tests {
                 let mut v = C64::new(0.0, 0.0);
                 for &(px, py, a) in points {
                     let r = m::sqrt((x - px) * (x - px) + py * py);
-                    let ph = -2.0 * PI * f * (2.0 * (r - rc + re[n]) / C);
+                    let ph = -2.0 * PI * f * (2.0 * (r - rc + ren) / C);
                     v += C64::new(m::cos(ph), m::sin(ph)) * a;
                 }
                 data.push(v);

@@ -115,8 +115,8 @@ pub fn pga(
             break;
         }
     }
-    for n in 0..nc {
-        let w = C64::new(m::cos(-total[n]), m::sin(-total[n]));
+    for (n, t) in total.iter().enumerate() {
+        let w = C64::new(m::cos(-t), m::sin(-t));
         ifm.spectra.row_mut(n).iter_mut().for_each(|v| *v *= w);
     }
     out.phase_rad = remove_poly(&total, 1);

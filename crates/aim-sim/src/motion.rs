@@ -69,7 +69,8 @@ impl Default for SpeedSpec {
 
 /// Gaussian smoothing with edge renormalisation (sigma in samples; <= 0 leaves `x` as it is).
 pub fn smooth(x: &[f64], sigma: f64) -> Vec<f64> {
-    if !(sigma > 0.0) {
+    // NaN and non-positive sigma alike leave the input as it is.
+    if sigma.is_nan() || sigma <= 0.0 {
         return x.to_vec();
     }
     let h = (3.0 * sigma).ceil() as isize;

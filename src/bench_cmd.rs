@@ -102,7 +102,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         runs, a.looks
     );
     let (m, lo, hi) = stats(whole);
-    println!("  aim process, whole process (5 s, 50 chirps, read+image+npy+png+report): {m:.1} ({lo:.1}..{hi:.1})");
+    println!(
+        "  aim process, whole process, default chain (5 s, 50 chirps, read+cancel+dechirp+MPGA+RMA+npy+png+report): {m:.1} ({lo:.1}..{hi:.1})"
+    );
     for (k, v) in stages {
         let (m, lo, hi) = stats(v);
         println!("  stage {k}: {m:.2} ({lo:.2}..{hi:.2})");

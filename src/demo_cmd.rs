@@ -34,9 +34,6 @@ pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
     pa.png = Some(png.clone());
     pa.report = Some(a.out.join("aim-demo.report.json"));
     pa.looks = a.looks.clone();
-    pa.no_cancel = true;
-    pa.no_autofocus = true;
-    pa.no_focus = true;
     pa.quiet = true;
     let p = process(&pa)?;
     println!("scene: {} (simulated in {:.0} ms)", scene.name, t_sim);
@@ -57,5 +54,8 @@ pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
         println!("stages: {}", parts.join(", "));
     }
     println!("image: {}", png.display());
+    for w in p.report["warnings"].as_array().into_iter().flatten() {
+        println!("note: {}", w.as_str().unwrap_or_default());
+    }
     Ok(())
 }

@@ -85,7 +85,7 @@ pub fn echo_window_energy(x: &[f64], acq: &Acquisition, start_s: f64, window: &W
 }
 
 /// Stage 2 over every chirp of `rec` in place: keeps the taps of [d1, d2] (plus a guard of three
-/// range resolution cells) and removes all others up to the next chirp.
+/// range resolution cells) and removes all others up to 40 ms (or the next chirp).
 pub fn stage2(
     rec: &mut [f64],
     acq: &Acquisition,
@@ -95,9 +95,13 @@ pub fn stage2(
 ) -> Result<(), DspError> {
     let fs = acq.sample_rate;
     let p = m::floor(acq.period_s * fs) as usize;
+    // The model spans 40 ms of delay (6.8 m of path: table, walls, furniture); later echoes are
+    // far outside any echo window and would only double the FFTs.
+    let lc = acq.chirp.len_samples(fs);
     let seg_len = p
         .saturating_sub(2 * GUARD)
-        .max(acq.chirp.len_samples(fs) + 2 * GUARD);
+        .min(lc + m::ceil(0.04 * fs) as usize)
+        .max(lc + 2 * GUARD);
     let f = ChannelFilter::new(acq, seg_len, LAMBDA_REL, fft);
     let guard = 3.0 / acq.chirp.bandwidth() * fs;
     let (mut buf, mut h) = (Vec::new(), Vec::new());

@@ -148,7 +148,8 @@ pub fn resample(
             fft.inverse(&mut buf);
             for (j, o) in out.iter_mut().enumerate() {
                 let e = j as f64 * (rho - 1.0);
-                *o += buf[j].re * e.powi(p as i32) / fact;
+                let ep = (0..p).fold(1.0, |a, _| a * e);
+                *o += buf[j].re * ep / fact;
             }
         }
         return out;

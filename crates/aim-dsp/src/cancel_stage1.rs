@@ -125,7 +125,9 @@ pub fn stage1(
     let (ca0, p_cal, _) = robust_line_fit(&ck, &ca, &keep, 0.5);
     rep.calibration_chirps = ca.len();
     // Trace chirps: delay of each against the calibration chirp, then a line fit.
-    let dd = m::sqrt(acq.mic_offset_m[0].powi(2) + acq.mic_offset_m[1].powi(2)) / acq.sound_speed;
+    let dd = m::sqrt(
+        acq.mic_offset_m[0] * acq.mic_offset_m[0] + acq.mic_offset_m[1] * acq.mic_offset_m[1],
+    ) / acq.sound_speed;
     let n_ch = acq.n_chirps;
     let mut b = vec![0.0; n_ch];
     let mut ok = vec![false; n_ch];
@@ -180,8 +182,8 @@ pub fn stage1(
         seg(cal, ref_i)
     } else {
         let mut acc = vec![0.0; lt];
-        for k in 0..ck.len() {
-            let u0 = ca0 + ck[k] * p_cal;
+        for &kk in &ck {
+            let u0 = ca0 + kk * p_cal;
             let i0 = m::floor(u0) as i64 - G as i64;
             let x = seg_n(cal, i0, lt + 2 * G);
             let y = resample(&x, u0 - i0 as f64, rho, lt, acq, fft);
@@ -212,8 +214,8 @@ pub fn stage1(
     let mut num_all = 0.0;
     let mut den_all = 0.0;
     let mut shifted_t: Vec<Vec<f64>> = Vec::with_capacity(n_ch);
-    for n in 0..n_ch {
-        // b is where the reference segment's start lands; the template starts shift0 later there.
+    for (n, pn) in pos.iter_mut().enumerate() {
+        // Where the template's start lands for chirp n (the line through the timed chirps).
         let start = b0 + p_tr * n as f64;
         let i0 = m::floor(start) as i64;
         shifted(&tspec, start - i0 as f64, bins, fft, &mut buf);
@@ -229,7 +231,7 @@ pub fn stage1(
         num_all += num;
         den_all += den;
         rep.agc_scale.push(if den > 0.0 { num / den } else { 0.0 });
-        pos[n] = i0;
+        *pn = i0;
         shifted_t.push(t);
     }
     let global = if den_all > 0.0 {

@@ -11,6 +11,7 @@ use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, DspError, C64};
 use alloc::format;
+use alloc::string::String;
 use alloc::vec;
 use alloc::vec::Vec;
 

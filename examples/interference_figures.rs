@@ -88,10 +88,14 @@ fn profile(rec: &[f64], cal: &[f64], acq: &aim_dsp::geometry::Acquisition, start
 /// (no start given) and the calibration as `--direct` when the scene has one; clean scenes get the
 /// sidecar's start. Returns (similarity, outside fraction above 0.1).
 fn image_scene(path: &str) -> (f64, f64) {
+    let scene = parse_scene(&std::fs::read_to_string(path).unwrap()).unwrap();
+    image(&scene)
+}
+
+fn image(scene: &aim_sim::Scene) -> (f64, f64) {
     use aim_dsp::metrics::{outside_fraction, shape_score};
     use aim_dsp::pipeline::{run, Config};
-    let scene = parse_scene(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let sim = simulate(&scene).unwrap();
+    let sim = simulate(scene).unwrap();
     let rec = q16(&sim.samples);
     let mut acq = sim.acq.clone();
     if sim.calibration.is_some() {
@@ -127,6 +131,10 @@ fn shapes_and_whiteboard() {
         "mean              {a:.3}   {b:.3}   (difference {:.3})",
         b - a
     );
+    let mut bar = parse_scene(include_str!("../fixtures/scenes/whiteboard_none.toml")).unwrap();
+    bar.interference = Default::default();
+    let (_, o) = image(&bar);
+    println!("bar, no interference pixels above 0.1 outside the bar: {:.1} %", o * 100.0);
     for w in ["whiteboard_none", "whiteboard_05", "whiteboard_06"] {
         let (_, o) = image_scene(&format!("fixtures/scenes/{w}.toml"));
         println!(

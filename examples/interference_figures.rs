@@ -134,7 +134,10 @@ fn shapes_and_whiteboard() {
     let mut bar = parse_scene(include_str!("../fixtures/scenes/whiteboard_none.toml")).unwrap();
     bar.interference = Default::default();
     let (_, o) = image(&bar);
-    println!("bar, no interference pixels above 0.1 outside the bar: {:.1} %", o * 100.0);
+    println!(
+        "bar, no interference pixels above 0.1 outside the bar: {:.1} %",
+        o * 100.0
+    );
     for w in ["whiteboard_none", "whiteboard_05", "whiteboard_06"] {
         let (_, o) = image_scene(&format!("fixtures/scenes/{w}.toml"));
         println!(

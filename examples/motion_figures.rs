@@ -44,7 +44,10 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
         ..AutofocusOptions::new(method)
     };
     // AIM_MPGA_BANDS=3 measures Theorem 1 summed over azimuth sub-bands (not the default).
-    if let Some(b) = std::env::var("AIM_MPGA_BANDS").ok().and_then(|v| v.parse().ok()) {
+    if let Some(b) = std::env::var("AIM_MPGA_BANDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
         opts.bands = b;
     }
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");

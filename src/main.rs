@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 
 mod bench_cmd;
+mod calibrate_cmd;
 mod capture_cmd;
 mod demo_cmd;
 mod picture;
@@ -45,6 +46,8 @@ enum Cmd {
 enum CalibrateCmd {
     /// Measure the combined speaker+mic frequency response; write a CSV and a PNG plot.
     Response(response_cmd::ResponseArgs),
+    /// Record (or simulate with --scene) the clean-space direct path for `aim process --direct`.
+    Direct(calibrate_cmd::DirectArgs),
 }
 
 /// `aim capture`, then `aim process` on the result when --process is given.
@@ -80,6 +83,7 @@ fn main() {
         Cmd::Devices(a) => capture_cmd::run_devices(a),
         Cmd::Chirp(a) => capture_cmd::run_chirp(a).map(|_| ()),
         Cmd::Calibrate(CalibrateCmd::Response(a)) => response_cmd::run_calibrate_response(a),
+        Cmd::Calibrate(CalibrateCmd::Direct(a)) => calibrate_cmd::run_calibrate_direct(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e}");

@@ -155,7 +155,6 @@ fn a_silent_direct_path_recording_is_a_clear_error() {
 }
 
 #[test]
-#[ignore = "enable once `aim calibrate direct` is wired into src/main.rs"]
 fn calibrate_direct_simulates_the_scene_direct_path() {
     let d = scratch("intf-calibrate");
     let o = d.join("direct.wav");

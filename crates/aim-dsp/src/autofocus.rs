@@ -128,4 +128,3 @@ pub fn autofocus_with(
     }
     Ok(rep)
 }
-

@@ -298,7 +298,9 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         report.looks = if fc.per_look { report.looks } else { 1 };
         report.focus = Some(fr);
         let d = t0.elapsed();
-        report.timings_ms.push(("focus".into(), d.as_secs_f64() * 1e3));
+        report
+            .timings_ms
+            .push(("focus".into(), d.as_secs_f64() * 1e3));
         t += d; // the former's lap below leaves the focus out
     }
     if cfg.range_gain {

@@ -33,6 +33,7 @@ pub struct Simulated {
 pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     let acq = scene.acquisition();
     acq.validate().map_err(|e| e.to_string())?;
+    crate::interference::validate(&scene.interference)?;
     let mut rng = SmallRng::seed_from_u64(scene.seed);
     let mut scat: Vec<[f64; 3]> = Vec::new();
     let mut points = Vec::new();

@@ -2,7 +2,7 @@
 //! identity pc = (p^2 + c^2 - (c - p)^2) / 2 and one FFT convolution. Evaluates a Fourier sum
 //! exactly on any uniform output grid, so RMA needs no output interpolation.
 use crate::fft::Fft;
-use crate::{m, C64};
+use crate::{cis, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -17,10 +17,6 @@ pub struct Czt {
     b_hat: Vec<C64>,
     /// e^{j dtheta c^2 / 2} for the outputs.
     post: Vec<C64>,
-}
-
-fn cis(ph: f64) -> C64 {
-    C64::new(m::cos(ph), m::sin(ph))
 }
 
 impl Czt {

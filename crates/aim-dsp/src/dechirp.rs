@@ -5,7 +5,7 @@
 //! delay tau; the classic deskew filter H(f) = e^{-j pi f^2 / K} (applied in the same FFT as the
 //! low-pass) removes the residual video phase and aligns every echo to u in [0, T], so that IF
 //! sample k is the echo at frequency f_k = f0 + K k / fs.
-use crate::fft::Fft;
+use crate::fft::{signed_bin, Fft};
 use crate::geometry::{Acquisition, Window};
 use crate::spectra::RangeSpectra;
 use crate::{m, DspError, C64};
@@ -219,12 +219,7 @@ pub fn dechirp_with(
     // Low-pass and deskew in one frequency-domain filter.
     let filt: Vec<C64> = (0..n_fft)
         .map(|b| {
-            let f = if b <= n_fft / 2 {
-                b as f64
-            } else {
-                b as f64 - n_fft as f64
-            } * fs
-                / n_fft as f64;
+            let f = signed_bin(b, n_fft) * fs / n_fft as f64;
             if m::fabs(f) > lpf {
                 C64::new(0.0, 0.0)
             } else {

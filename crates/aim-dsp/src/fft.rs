@@ -153,6 +153,15 @@ pub mod fallback {
     }
 }
 
+/// Signed index of FFT bin `b` of `n`: 0, 1, .., n/2, then -(n/2 - 1), .., -1 (as f64).
+pub fn signed_bin(b: usize, n: usize) -> f64 {
+    if b <= n / 2 {
+        b as f64
+    } else {
+        b as f64 - n as f64
+    }
+}
+
 /// The textbook O(N^2) DFT, the reference that the FFTs are tested against.
 pub fn naive_dft(x: &[C64], inverse: bool) -> Vec<C64> {
     let n = x.len();

@@ -41,6 +41,11 @@ pub mod sync;
 pub use error::DspError;
 pub use num_complex::Complex64 as C64;
 
+/// e^{j ph}: the unit phasor every stage builds its phase factors from.
+pub fn cis(ph: f64) -> C64 {
+    C64::new(m::cos(ph), m::sin(ph))
+}
+
 /// Maths for no_std and std alike: the platform's libm with `std` (faster), the `libm` crate without.
 #[allow(unused_imports, dead_code)]
 pub(crate) mod m {

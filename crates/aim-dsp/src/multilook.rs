@@ -66,32 +66,23 @@ pub fn smooth(grid: &[f64], rows: usize, cols: usize, sigma_r: f64, sigma_c: f64
         let sum: f64 = k.iter().sum();
         k.into_iter().map(|v| v / sum).collect()
     };
-    let (kr, kc) = (kernel(sigma_r), kernel(sigma_c));
-    let (hr, hc) = ((kr.len() / 2) as i64, (kc.len() / 2) as i64);
-    let mut tmp = alloc::vec![0.0; rows * cols];
-    for r in 0..rows {
-        for c in 0..cols {
-            let mut acc = 0.0;
-            let mut wsum = 0.0;
-            for (j, w) in kc.iter().enumerate() {
-                let cc = c as i64 + j as i64 - hc;
-                if cc >= 0 && (cc as usize) < cols {
-                    acc += w * grid[r * cols + cc as usize];
-                    wsum += w;
-                }
-            }
-            tmp[r * cols + c] = acc / wsum;
-        }
-    }
+    let tmp = blur_axis(grid, rows, cols, &kernel(sigma_c), false);
+    blur_axis(&tmp, rows, cols, &kernel(sigma_r), true)
+}
+
+/// One pass of a normalised 1-D kernel along rows (`down`) or columns, renormalised at the edges.
+fn blur_axis(src: &[f64], rows: usize, cols: usize, k: &[f64], down: bool) -> Vec<f64> {
+    let h = (k.len() / 2) as i64;
+    let (len, at) = if down { (rows, cols) } else { (cols, 1) };
     let mut out = alloc::vec![0.0; rows * cols];
     for r in 0..rows {
         for c in 0..cols {
-            let mut acc = 0.0;
-            let mut wsum = 0.0;
-            for (i, w) in kr.iter().enumerate() {
-                let rr = r as i64 + i as i64 - hr;
-                if rr >= 0 && (rr as usize) < rows {
-                    acc += w * tmp[rr as usize * cols + c];
+            let (pos, base) = if down { (r, c) } else { (c, r * cols) };
+            let (mut acc, mut wsum) = (0.0, 0.0);
+            for (j, w) in k.iter().enumerate() {
+                let q = pos as i64 + j as i64 - h;
+                if q >= 0 && (q as usize) < len {
+                    acc += w * src[base + q as usize * at];
                     wsum += w;
                 }
             }
@@ -99,4 +90,33 @@ pub fn smooth(grid: &[f64], rows: usize, cols: usize, sigma_r: f64, sigma_c: f64
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothing_keeps_a_constant_and_spreads_an_impulse_symmetrically() {
+        let (rows, cols) = (9, 11);
+        let flat = alloc::vec![2.0; rows * cols];
+        assert!(smooth(&flat, rows, cols, 1.5, 0.7)
+            .iter()
+            .all(|v| (v - 2.0).abs() < 1e-12));
+        let mut imp = alloc::vec![0.0; rows * cols];
+        imp[4 * cols + 5] = 1.0;
+        let s = smooth(&imp, rows, cols, 1.0, 2.0);
+        assert!((s[4 * cols + 4] - s[4 * cols + 6]).abs() < 1e-12);
+        assert!((s[3 * cols + 5] - s[5 * cols + 5]).abs() < 1e-12);
+        // Wider along columns (sigma_c = 2) than along rows (sigma_r = 1).
+        assert!(s[4 * cols + 7] > s[6 * cols + 5]);
+    }
+
+    #[test]
+    fn sub_bands_and_apertures_cover_the_data() {
+        let ap = sub_apertures(50, 3, 0.5);
+        assert_eq!(ap.first().unwrap().0, 0);
+        let (s, l) = *ap.last().unwrap();
+        assert_eq!(s + l, 50);
+    }
 }

@@ -5,12 +5,12 @@
 //! 2-D inverse transform, evaluated directly on the requested window's pixel centres (a separable DFT,
 //! so the output needs no further interpolation).
 use crate::czt::Czt;
-use crate::fft::Fft;
+use crate::fft::{signed_bin, Fft};
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
 use crate::interp::linear_c;
 use crate::spectra::RangeSpectra;
-use crate::{m, DspError, C64};
+use crate::{cis, m, DspError, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
@@ -34,10 +34,6 @@ impl Default for RmaOptions {
             x_offset_m: 0.0,
         }
     }
-}
-
-fn cis(ph: f64) -> C64 {
-    C64::new(m::cos(ph), m::sin(ph))
 }
 
 /// Forms the image of `s` (chirps evenly spaced from -L/2 to +L/2) on `window`.
@@ -66,14 +62,7 @@ pub fn rma(
         .max(s.n_chirps)
         .next_power_of_two();
     let kx: Vec<f64> = (0..nx)
-        .map(|p| {
-            let ps = if p <= nx / 2 {
-                p as f64
-            } else {
-                p as f64 - nx as f64
-            };
-            2.0 * PI * ps / (nx as f64 * dxa)
-        })
+        .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
         .collect();
     let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
     // 1. Azimuth FFT of each frequency column, referenced to the true first position.

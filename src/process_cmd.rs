@@ -4,6 +4,7 @@ use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::{read_wav, Sidecar};
 use aim_dsp::autofocus::AutofocusMethod;
 use aim_dsp::cancel::CancelMethod;
+use aim_dsp::dechirp::DechirpMode;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::metrics::{metric_window, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Former};
@@ -34,6 +35,15 @@ pub enum CancelArg {
 pub enum AutofocusArg {
     Pga,
     Mpga,
+}
+
+/// Dechirp modes on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DechirpArg {
+    /// Whole-sample shift plus the exact fractional remainder (no quantisation error; default).
+    Exact,
+    /// The paper's whole-sample shift only; MPGA then removes the quantisation phase errors.
+    Paper,
 }
 
 /// Acquisition flags: override the sidecar, which overrides the paper's defaults.
@@ -151,6 +161,12 @@ pub struct ProcessArgs {
     /// Turn autofocus off.
     #[arg(long)]
     pub no_autofocus: bool,
+    /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
+    #[arg(long, value_enum, default_value_t = DechirpArg::Exact)]
+    pub dechirp: DechirpArg,
+    /// With --dechirp paper: skip MPGA's quantisation compensation (for comparison).
+    #[arg(long)]
+    pub no_quantisation_compensation: bool,
     /// Speaker+mic frequency response CSV for focus and denoise.
     #[arg(long)]
     pub response: Option<PathBuf>,
@@ -281,6 +297,11 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                 .to_vec(),
         );
     }
+    cfg.dechirp = match a.dechirp {
+        DechirpArg::Exact => DechirpMode::Exact,
+        DechirpArg::Paper => DechirpMode::Paper,
+    };
+    cfg.autofocus_quantisation = !a.no_quantisation_compensation;
     cfg.autofocus = if a.no_autofocus {
         None
     } else {

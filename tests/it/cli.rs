@@ -87,3 +87,26 @@ fn demo_writes_a_picture() {
     assert!(so.contains("similarity"), "{so}");
     assert!(d.join("aim-demo.png").exists());
 }
+
+#[test]
+fn dechirp_modes_are_selectable_and_paper_mode_reports_quantisation() {
+    let q = |r: &Value| -> f64 {
+        let v = r["autofocus"]["quantisation_phase_rad"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        v.iter().map(|x| x.as_f64().unwrap().abs()).sum::<f64>()
+    };
+    let exact = simulate_and_process("three_points_jitter", &["--dechirp", "exact"]);
+    let paper = simulate_and_process("three_points_jitter", &["--dechirp", "paper"]);
+    assert_eq!(
+        q(&exact),
+        0.0,
+        "the exact dechirp leaves no quantisation error to remove"
+    );
+    assert!(
+        q(&paper) > 1.0,
+        "the paper's whole-sample shift has quantisation errors to remove"
+    );
+    assert_eq!(paper["autofocus"]["motion_m"].as_array().unwrap().len(), 50);
+}

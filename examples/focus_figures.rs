@@ -1,8 +1,9 @@
 //! The focus issue's figures: a point and the Figure 18 bar through the paper-like response, with
 //! and without focus and with a flat response for reference; the five shapes and the bar
 //! (similarity, noise floor outside the target); the focus stage's time; and a picture of the bar.
-//! Usage: cargo run --release --example focus_figures [-- --png docs/img]
-use aim_dsp::focus::{islr_cell_db, FocusConfig, Restore};
+//! Usage: cargo run --release --example focus_figures [-- --png docs/img] [--no-shapes]
+//! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD`.
+use aim_dsp::focus::{islr_cell_db, FocusConfig, KernelMode, Restore};
 use aim_dsp::image::Image;
 use aim_dsp::metrics::{outside_fraction, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Output};
@@ -20,6 +21,7 @@ fn scene(name: &str) -> aim_sim::Simulated {
 enum Mode {
     Plain(usize),
     Focus(Restore, bool, usize),
+    Focus2d(Restore),
 }
 
 fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
@@ -33,6 +35,12 @@ fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
             f.restore = restore;
             f.per_look = per_look;
             (l, Some(f))
+        }
+        Mode::Focus2d(restore) => {
+            let mut f = FocusConfig::new(resp.clone());
+            f.restore = restore;
+            f.kernel = KernelMode::TwoD;
+            (1, Some(f))
         }
     };
     cfg.looks = looks;
@@ -100,8 +108,18 @@ fn main() {
         ("paper-like, focus (beam)", &pr, beam),
         ("paper-like, focus (sparse X)", &pr, sparse),
         ("flat response, focus (beam)", &flat, beam),
+        (
+            "paper-like, focus 2-D kernel (beam)",
+            &pr,
+            Mode::Focus2d(Restore::Beam),
+        ),
+        (
+            "paper-like, focus 2-D kernel (sparse X)",
+            &pr,
+            Mode::Focus2d(Restore::Sparse),
+        ),
     ] {
-        let r = if matches!(mode, Mode::Focus(..)) && std::ptr::eq(sim, &flat) {
+        let r = if !matches!(mode, Mode::Plain(..)) && std::ptr::eq(sim, &flat) {
             Response::flat()
         } else {
             resp.clone()
@@ -127,6 +145,11 @@ fn main() {
         ("no focus", Mode::Plain(1)),
         ("focus (beam)", beam),
         ("focus (sparse X)", sparse),
+        ("focus 2-D kernel (beam)", Mode::Focus2d(Restore::Beam)),
+        (
+            "focus 2-D kernel (sparse X)",
+            Mode::Focus2d(Restore::Sparse),
+        ),
     ] {
         let out = run(&bar.samples, &config(&bar, mode, &resp)).unwrap();
         let mask = bar.mask.as_ref().unwrap();
@@ -138,6 +161,14 @@ fn main() {
             outside_fraction(&out.image, mask, &bar.mask_window, 0.1)
         );
         pics.push(out.image);
+    }
+    if let Some(dir) = &png_dir {
+        let path = Path::new(dir).join("focus-bar.png");
+        write_side_by_side(&path, &pics[..2]);
+        println!("\nwrote {}", path.display());
+    }
+    if args.iter().any(|a| a == "--no-shapes") {
+        return;
     }
 
     println!("\n## Shapes through the paper-like response (seed 1): similarity / share of pixels > 0.1 outside the target / focus ms");
@@ -181,12 +212,6 @@ fn main() {
         .map(|v| format!("{:.2} / {:.3} / {:.0}", v[0] / n, v[1] / n, v[2] / n))
         .collect();
     println!("| mean | {} |", mean.join(" | "));
-
-    if let Some(dir) = png_dir {
-        let path = Path::new(&dir).join("focus-bar.png");
-        write_side_by_side(&path, &pics[..2]);
-        println!("\nwrote {}", path.display());
-    }
 }
 
 /// Grayscale PNG of images side by side (white gap), each normalised to max 1, 3x upscaled.

@@ -17,7 +17,7 @@
 //! removed. [`Restore::Sparse`] returns |X| as it is.
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
-use crate::lasso::{focus as lasso, LassoOptions, LassoStats};
+use crate::lasso::{focus as lasso, focus_2d, Kernel2d, LassoOptions, LassoStats};
 use crate::response::{kernel_from_point_image, Response};
 use crate::spectra::RangeSpectra;
 use crate::{m, DspError, C64};
@@ -36,6 +36,42 @@ pub enum Restore {
     Sparse,
 }
 
+/// Which point-response model R the Lasso uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum KernelMode {
+    /// The column through the point image's peak; R a 1-D convolution along y per column (the
+    /// default: measured better than 2-D on the point and the bar, see docs/focus.md).
+    #[default]
+    Column,
+    /// The full 2-D complex point image around its peak; R a 2-D convolution by 2-D FFT.
+    TwoD,
+}
+
+/// A point response of either model, with its centre.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointKernel {
+    /// 1-D: taps along y and the centre tap.
+    Column(Vec<C64>, usize),
+    /// 2-D.
+    TwoD(Kernel2d),
+}
+
+impl PointKernel {
+    /// The column through the centre (the whole kernel in 1-D) and its centre tap.
+    pub fn centre_column(&self) -> (Vec<C64>, usize) {
+        match self {
+            PointKernel::Column(k, c) => (k.clone(), *c),
+            PointKernel::TwoD(k) => (
+                (0..k.rows)
+                    .map(|r| k.data[r * k.cols + k.centre_c])
+                    .collect(),
+                k.centre_r,
+            ),
+        }
+    }
+}
+
 /// Settings of the focus stage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FocusConfig {
@@ -43,8 +79,11 @@ pub struct FocusConfig {
     pub response: Response,
     /// Lasso settings (lambda relative to the image's maximum, default the paper's 0.01).
     pub lasso: LassoOptions,
-    /// Half length of the point response, in range cells c / 2B of the imaged band (default 5).
+    /// Half length of the point response, in range cells c / 2B of the imaged band (default 5); in
+    /// 2-D mode also its half width along x, in the same metres.
     pub half_cells: f64,
+    /// Point-response model (default the 1-D column).
+    pub kernel: KernelMode,
     /// Output form (default: restored with the clean beam).
     pub restore: Restore,
     /// Focus every speckle look before the incoherent mean (true) or the full-band single look
@@ -59,6 +98,7 @@ impl FocusConfig {
             response,
             lasso: LassoOptions::default(),
             half_cells: 5.0,
+            kernel: KernelMode::Column,
             restore: Restore::Beam,
             per_look: false,
         }
@@ -77,8 +117,12 @@ pub struct FocusReport {
     pub restore: &'static str,
     /// Images focused (1, or the number of looks).
     pub images: usize,
-    /// Point-response taps of the full-band kernel (odd; centre at taps / 2).
+    /// "2d" or "column".
+    pub kernel: &'static str,
+    /// Point-response taps along y of the full-band kernel (odd; centre at taps / 2).
     pub taps: usize,
+    /// Point-response taps along x (1 in column mode).
+    pub kernel_cols: usize,
     /// lambda relative to each image's maximum.
     pub lambda_rel: f64,
     /// Iterations, summed over the images.
@@ -211,6 +255,85 @@ pub fn kernel_of(point_image: &ComplexImage, taps: usize) -> Result<(Vec<C64>, u
     kernel_from_point_image(&point_image.data, w.rows, w.cols, taps)
 }
 
+/// The 2-D point response: `taps x taps_x` pixels of the point image centred on its brightest
+/// pixel (zero beyond the image), scaled so the centre is 1 + 0i. Both counts must be odd.
+pub fn kernel_2d_of(
+    point_image: &ComplexImage,
+    taps: usize,
+    taps_x: usize,
+) -> Result<Kernel2d, DspError> {
+    let w = &point_image.window;
+    let img = &point_image.data;
+    if w.rows == 0 || w.cols == 0 || w.rows.checked_mul(w.cols) != Some(img.len()) {
+        return Err(DspError::InvalidParameter(
+            "point image size does not match rows x cols".into(),
+        ));
+    }
+    if taps % 2 != 1 || taps_x % 2 != 1 {
+        return Err(DspError::InvalidParameter(alloc::format!(
+            "kernel taps must be odd (got {taps} x {taps_x})"
+        )));
+    }
+    if !img.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+        return Err(DspError::NonFinite);
+    }
+    let peak = (0..img.len()).fold(0, |b, i| if img[i].norm() > img[b].norm() { i } else { b });
+    let (r0, c0) = ((peak / w.cols) as isize, (peak % w.cols) as isize);
+    let c_val = img[peak];
+    if c_val.norm() == 0.0 {
+        return Err(DspError::NoSignal(
+            "the point response is zero at its centre".into(),
+        ));
+    }
+    let (hr, hc) = ((taps / 2) as isize, (taps_x / 2) as isize);
+    let mut data = Vec::with_capacity(taps * taps_x);
+    for a in 0..taps as isize {
+        for b in 0..taps_x as isize {
+            let (r, c) = (r0 + a - hr, c0 + b - hc);
+            data.push(
+                if (0..w.rows as isize).contains(&r) && (0..w.cols as isize).contains(&c) {
+                    img[r as usize * w.cols + c as usize] / c_val
+                } else {
+                    C64::new(0.0, 0.0)
+                },
+            );
+        }
+    }
+    Ok(Kernel2d {
+        data,
+        rows: taps,
+        cols: taps_x,
+        centre_r: hr as usize,
+        centre_c: hc as usize,
+    })
+}
+
+/// The point response of `cfg.kernel`'s model from a point image (`taps` along y; in 2-D the
+/// width along x covers the same metres as `taps` does along y, at most the image's width).
+pub fn point_kernel(
+    point_image: &ComplexImage,
+    taps: usize,
+    cfg: &FocusConfig,
+) -> Result<PointKernel, DspError> {
+    match cfg.kernel {
+        KernelMode::Column => {
+            let (k, c) = kernel_of(point_image, taps)?;
+            Ok(PointKernel::Column(k, c))
+        }
+        KernelMode::TwoD => {
+            let w = &point_image.window;
+            let half_m = (taps / 2) as f64 * w.dy();
+            let half = (m::ceil(half_m / w.dx().max(1e-12)) as usize)
+                .clamp(1, (w.cols.saturating_sub(1) / 2).max(1));
+            Ok(PointKernel::TwoD(kernel_2d_of(
+                point_image,
+                taps,
+                2 * half + 1,
+            )?))
+        }
+    }
+}
+
 /// Result of focusing one complex image.
 #[derive(Debug, Clone)]
 pub struct Focused {
@@ -229,8 +352,30 @@ pub fn focus_image(
     c: f64,
     cfg: &FocusConfig,
 ) -> Result<Focused, DspError> {
+    focus_image_with(
+        image,
+        &PointKernel::Column(kernel.to_vec(), centre),
+        band_hz,
+        c,
+        cfg,
+    )
+}
+
+/// [`focus_image`] with a point response of either model.
+pub fn focus_image_with(
+    image: &ComplexImage,
+    kernel: &PointKernel,
+    band_hz: f64,
+    c: f64,
+    cfg: &FocusConfig,
+) -> Result<Focused, DspError> {
     let w = &image.window;
-    let (x, stats) = lasso(&image.data, w.rows, w.cols, kernel, centre, &cfg.lasso)?;
+    let (x, stats) = match kernel {
+        PointKernel::Column(k, centre) => {
+            lasso(&image.data, w.rows, w.cols, k, *centre, &cfg.lasso)?
+        }
+        PointKernel::TwoD(k) => focus_2d(&image.data, w.rows, w.cols, k, &cfg.lasso)?,
+    };
     let data = match cfg.restore {
         Restore::Sparse => x,
         Restore::Beam => {
@@ -280,7 +425,8 @@ where
     let band = band_of(spectra);
     let taps = taps_for(band, c, w.dy(), cfg.half_cells, w.rows);
     let full_point = form(&point, 0)?;
-    let (k, centre) = kernel_of(&full_point, taps)?;
+    let pk = point_kernel(&full_point, taps, cfg)?;
+    let (k, centre) = pk.centre_column();
     let mut report = FocusReport {
         applied: true,
         mode: if cfg.per_look {
@@ -292,7 +438,15 @@ where
             Restore::Beam => "beam",
             Restore::Sparse => "sparse",
         },
+        kernel: match cfg.kernel {
+            KernelMode::TwoD => "2d",
+            KernelMode::Column => "column",
+        },
         taps,
+        kernel_cols: match &pk {
+            PointKernel::Column(..) => 1,
+            PointKernel::TwoD(k2) => k2.cols,
+        },
         lambda_rel: cfg.lasso.lambda_rel,
         converged: true,
         kernel_islr_db: kernel_islr_db(&k, centre, band, c, w.dy()),
@@ -304,7 +458,7 @@ where
         r.converged &= st.converged;
     };
     if !cfg.per_look || looks.0 * looks.1 <= 1 {
-        let full = focus_image(complex, &k, centre, band, c, cfg)?;
+        let full = focus_image_with(complex, &pk, band, c, cfg)?;
         note(&full.stats, &mut report);
         let e_in: f64 = complex.data.iter().map(|v| v.norm_sqr()).sum();
         let e_out: f64 = full.image.data.iter().map(|v| v.norm_sqr()).sum();
@@ -323,8 +477,8 @@ where
         {
             let b = band_of(sb);
             let t = taps_for(b, c, w.dy(), cfg.half_cells, w.rows);
-            let (kl, cl) = kernel_of(&form(pb, n0)?, t)?;
-            let f = focus_image(&form(sb, n0)?, &kl, cl, b, c, cfg)?;
+            let kl = point_kernel(&form(pb, n0)?, t, cfg)?;
+            let f = focus_image_with(&form(sb, n0)?, &kl, b, c, cfg)?;
             note(&f.stats, &mut report);
             mags.push(f.image.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
         }
@@ -400,6 +554,40 @@ mod tests {
             .data
             .iter()
             .all(|v| v.re.is_finite() && v.im.is_finite()));
+    }
+
+    #[test]
+    fn two_d_kernel_is_the_point_image_around_its_peak_and_focuses() {
+        let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+        let (_, _, at) = centre_pixel(&window());
+        let im = point_image(&resp, at);
+        let taps = taps_for(12e3, 343.0, window().dy(), 2.0, 81);
+        let mut cfg = FocusConfig::new(resp.clone());
+        cfg.kernel = KernelMode::TwoD;
+        cfg.lasso.max_iter = 100;
+        cfg.restore = Restore::Sparse;
+        let pk = point_kernel(&im, taps, &cfg).unwrap();
+        let PointKernel::TwoD(k2) = &pk else {
+            panic!("not 2-D")
+        };
+        assert_eq!((k2.rows, k2.centre_r), (taps, taps / 2));
+        assert!(k2.cols % 2 == 1 && k2.cols > 1);
+        assert!((k2.data[k2.centre_r * k2.cols + k2.centre_c] - C64::new(1.0, 0.0)).norm() < 1e-12);
+        // Its centre column is the 1-D kernel.
+        let (k1, c1) = kernel_of(&im, taps).unwrap();
+        let (kc, cc) = pk.centre_column();
+        assert_eq!(c1, cc);
+        assert!(k1.iter().zip(&kc).all(|(a, b)| (a - b).norm() < 1e-12));
+        let f = focus_image_with(&im, &pk, 12e3, 343.0, &cfg).unwrap();
+        assert!(f
+            .image
+            .data
+            .iter()
+            .all(|v| v.re.is_finite() && v.im.is_finite()));
+        // On the point's own image (100 iterations, a +-2-cell kernel) its column ISLR drops.
+        let (before, after) = (col_islr(&im, 12e3), col_islr(&f.image, 12e3));
+        assert!(after < before - 1.0, "{before} -> {after}");
+        assert!(kernel_2d_of(&im, taps + 1, 3).is_err());
     }
 
     #[test]

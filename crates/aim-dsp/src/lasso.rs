@@ -156,6 +156,187 @@ impl PointOperator {
     }
 }
 
+/// What the proximal-gradient loop needs of an operator R.
+trait LinOp {
+    fn apply(&mut self, x: &[C64], out: &mut [C64]);
+    fn adjoint(&mut self, y: &[C64], out: &mut [C64]);
+    fn lipschitz(&self) -> f64;
+}
+
+impl LinOp for PointOperator {
+    fn apply(&mut self, x: &[C64], out: &mut [C64]) {
+        PointOperator::apply(self, x, out)
+    }
+    fn adjoint(&mut self, y: &[C64], out: &mut [C64]) {
+        PointOperator::adjoint(self, y, out)
+    }
+    fn lipschitz(&self) -> f64 {
+        PointOperator::lipschitz(self)
+    }
+}
+
+/// A 2-D point response: `rows x cols` taps (row-major, rows = y), the point's own pixel at
+/// (`centre_r`, `centre_c`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernel2d {
+    /// Taps, row-major.
+    pub data: Vec<C64>,
+    /// Kernel rows (along y).
+    pub rows: usize,
+    /// Kernel columns (along x).
+    pub cols: usize,
+    /// Row of the point's own pixel.
+    pub centre_r: usize,
+    /// Column of the point's own pixel.
+    pub centre_c: usize,
+}
+
+/// R as a 2-D linear convolution cropped to the image:
+/// `(R X)[r, j] = sum_{a,b} K[a, b] X[r - (a - centre_r), j - (b - centre_c)]`, by 2-D FFT on a
+/// zero-padded `nr x nc` grid (nr >= rows + krows, nc >= cols + kcols, powers of two). The same
+/// norm argument as in 1-D gives `||R||^2 <= max |DFT2(K)|^2`.
+pub struct PointOperator2d {
+    rows: usize,
+    cols: usize,
+    nr: usize,
+    nc: usize,
+    spectrum: Vec<C64>,
+    fft: Fft,
+    buf: Vec<C64>,
+    col: Vec<C64>,
+}
+
+impl PointOperator2d {
+    /// Builds R for `rows x cols` images and a 2-D kernel.
+    pub fn new(rows: usize, cols: usize, k: &Kernel2d) -> Result<Self, DspError> {
+        if k.rows.checked_mul(k.cols) != Some(k.data.len()) {
+            return Err(DspError::InvalidParameter(format!(
+                "2-D kernel has {} taps, not {} x {}",
+                k.data.len(),
+                k.rows,
+                k.cols
+            )));
+        }
+        if k.centre_c >= k.cols.max(1) {
+            return Err(DspError::InvalidParameter(format!(
+                "kernel centre column {} is outside the kernel ({} columns)",
+                k.centre_c, k.cols
+            )));
+        }
+        check_shape(rows, cols, &k.data, k.centre_r * k.cols + k.centre_c)?;
+        if k.centre_r >= k.rows {
+            return Err(DspError::InvalidParameter(format!(
+                "kernel centre row {} is outside the kernel ({} rows)",
+                k.centre_r, k.rows
+            )));
+        }
+        let nr = (rows + k.rows).next_power_of_two();
+        let nc = (cols + k.cols).next_power_of_two();
+        let mut op = PointOperator2d {
+            rows,
+            cols,
+            nr,
+            nc,
+            spectrum: vec![C64::new(0.0, 0.0); nr * nc],
+            fft: Fft::new(),
+            buf: vec![C64::new(0.0, 0.0); nr * nc],
+            col: vec![C64::new(0.0, 0.0); nr],
+        };
+        let mut spec = vec![C64::new(0.0, 0.0); nr * nc];
+        for a in 0..k.rows {
+            for b in 0..k.cols {
+                let (ir, ic) = ((a + nr - k.centre_r) % nr, (b + nc - k.centre_c) % nc);
+                spec[ir * nc + ic] += k.data[a * k.cols + b];
+            }
+        }
+        op.fft2(&mut spec, false, nr);
+        op.spectrum = spec;
+        Ok(op)
+    }
+
+    /// 2-D transform of an `nr x nc` grid whose rows from `live` on are zero (skipped in the row pass).
+    fn fft2(&mut self, g: &mut [C64], inverse: bool, live: usize) {
+        let nc = self.nc;
+        if !inverse {
+            for row in g.chunks_mut(nc).take(live) {
+                self.fft.forward(row);
+            }
+        }
+        for j in 0..nc {
+            for (i, v) in self.col.iter_mut().enumerate() {
+                *v = g[i * nc + j];
+            }
+            if inverse {
+                self.fft.inverse(&mut self.col);
+            } else {
+                self.fft.forward(&mut self.col);
+            }
+            for (i, v) in self.col.iter().enumerate() {
+                g[i * nc + j] = *v;
+            }
+        }
+        if inverse {
+            for row in g.chunks_mut(nc).take(live) {
+                self.fft.inverse(row);
+            }
+        }
+    }
+
+    /// Lipschitz bound of the gradient of ||I - R X||^2: 2 max |DFT2(K)|^2.
+    pub fn lipschitz(&self) -> f64 {
+        2.0 * self
+            .spectrum
+            .iter()
+            .map(|k| k.norm_sqr())
+            .fold(0.0, f64::max)
+    }
+
+    /// out = R x (row-major images).
+    pub fn apply(&mut self, x: &[C64], out: &mut [C64]) {
+        self.filter(x, out, false)
+    }
+
+    /// out = R^H y (row-major images).
+    pub fn adjoint(&mut self, y: &[C64], out: &mut [C64]) {
+        self.filter(y, out, true)
+    }
+
+    fn filter(&mut self, x: &[C64], out: &mut [C64], conj: bool) {
+        let (rows, cols, nc) = (self.rows, self.cols, self.nc);
+        let scale = 1.0 / (self.nr * self.nc) as f64;
+        let mut g = core::mem::take(&mut self.buf);
+        for v in g.iter_mut() {
+            *v = C64::new(0.0, 0.0);
+        }
+        for r in 0..rows {
+            g[r * nc..r * nc + cols].copy_from_slice(&x[r * cols..(r + 1) * cols]);
+        }
+        self.fft2(&mut g, false, rows);
+        for (b, k) in g.iter_mut().zip(&self.spectrum) {
+            *b *= if conj { k.conj() } else { *k };
+        }
+        self.fft2(&mut g, true, rows);
+        for r in 0..rows {
+            for j in 0..cols {
+                out[r * cols + j] = g[r * nc + j] * scale;
+            }
+        }
+        self.buf = g;
+    }
+}
+
+impl LinOp for PointOperator2d {
+    fn apply(&mut self, x: &[C64], out: &mut [C64]) {
+        PointOperator2d::apply(self, x, out)
+    }
+    fn adjoint(&mut self, y: &[C64], out: &mut [C64]) {
+        PointOperator2d::adjoint(self, y, out)
+    }
+    fn lipschitz(&self) -> f64 {
+        PointOperator2d::lipschitz(self)
+    }
+}
+
 fn check_shape(rows: usize, cols: usize, kernel: &[C64], centre: usize) -> Result<(), DspError> {
     if rows == 0 || cols == 0 {
         return Err(DspError::TooShort("the image is empty".into()));
@@ -288,6 +469,10 @@ pub fn kkt_violation(
     check_image(image, rows, cols)?;
     check_image(x, rows, cols)?;
     let mut op = PointOperator::new(rows, cols, kernel, centre)?;
+    Ok(kkt_of(&mut op, image, x, lambda))
+}
+
+fn kkt_of<O: LinOp>(op: &mut O, image: &[C64], x: &[C64], lambda: f64) -> f64 {
     let mut rx = vec![C64::new(0.0, 0.0); x.len()];
     op.apply(x, &mut rx);
     let res: Vec<C64> = image.iter().zip(&rx).map(|(i, r)| i - r).collect();
@@ -306,7 +491,11 @@ pub fn kkt_violation(
             }
         })
         .fold(0.0, f64::max);
-    Ok(if lambda > 0.0 { worst / lambda } else { worst })
+    if lambda > 0.0 {
+        worst / lambda
+    } else {
+        worst
+    }
 }
 
 /// Focuses a complex image: the Lasso solution X of I = R X (row-major, row = y, col = x).
@@ -324,6 +513,61 @@ pub fn focus(
     check_image(image, rows, cols)?;
     check_options(opts)?;
     let mut op = PointOperator::new(rows, cols, kernel, centre)?;
+    solve(&mut op, image, opts)
+}
+
+/// [`focus`] with a 2-D point response ([`Kernel2d`], R a 2-D convolution): same solver, step
+/// rule (L = 2 max |DFT2(K)|^2), lambda scaling and stopping rule.
+pub fn focus_2d(
+    image: &[C64],
+    rows: usize,
+    cols: usize,
+    kernel: &Kernel2d,
+    opts: &LassoOptions,
+) -> Result<(Vec<C64>, LassoStats), DspError> {
+    check_image(image, rows, cols)?;
+    check_options(opts)?;
+    let mut op = PointOperator2d::new(rows, cols, kernel)?;
+    solve(&mut op, image, opts)
+}
+
+/// The Lasso objective of [`focus_2d`] for an absolute `lambda`.
+pub fn objective_2d(
+    image: &[C64],
+    x: &[C64],
+    rows: usize,
+    cols: usize,
+    kernel: &Kernel2d,
+    lambda: f64,
+) -> Result<f64, DspError> {
+    check_image(image, rows, cols)?;
+    check_image(x, rows, cols)?;
+    let mut op = PointOperator2d::new(rows, cols, kernel)?;
+    let mut rx = vec![C64::new(0.0, 0.0); x.len()];
+    op.apply(x, &mut rx);
+    Ok(residual_energy(image, &rx) + lambda * l1(x))
+}
+
+/// [`kkt_violation`] for the 2-D operator of [`focus_2d`].
+pub fn kkt_violation_2d(
+    image: &[C64],
+    x: &[C64],
+    rows: usize,
+    cols: usize,
+    kernel: &Kernel2d,
+    lambda: f64,
+) -> Result<f64, DspError> {
+    check_image(image, rows, cols)?;
+    check_image(x, rows, cols)?;
+    let mut op = PointOperator2d::new(rows, cols, kernel)?;
+    Ok(kkt_of(&mut op, image, x, lambda))
+}
+
+fn solve<O: LinOp>(
+    op: &mut O,
+    image: &[C64],
+    opts: &LassoOptions,
+) -> Result<(Vec<C64>, LassoStats), DspError> {
     let lambda = lambda_abs(image, opts.lambda_rel);
     let lip = op.lipschitz();
     let energy: f64 = image.iter().map(|v| v.norm_sqr()).sum();
@@ -343,7 +587,7 @@ pub fn focus(
     if 2.0 * max_abs(&g) <= lambda {
         return Ok((zero, done(0)));
     }
-    Ok(iterate(&mut op, image, lambda, lip, opts))
+    Ok(iterate(op, image, lambda, lip, opts))
 }
 
 /// Consecutive iterations the relative change must stay below `tol`: FISTA's momentum makes single
@@ -379,8 +623,8 @@ impl State {
 }
 
 /// The proximal-gradient loop: one R and one R^H per iteration (R Y follows from R X by linearity).
-fn iterate(
-    op: &mut PointOperator,
+fn iterate<O: LinOp>(
+    op: &mut O,
     image: &[C64],
     lambda: f64,
     lip: f64,
@@ -776,6 +1020,133 @@ mod tests {
             f.iterations,
             i.iterations
         );
+    }
+
+    /// Direct 2-D linear convolution cropped to the image: the reference for the 2-D R.
+    fn conv2_direct(x: &[C64], rows: usize, cols: usize, k: &Kernel2d) -> Vec<C64> {
+        let mut out = vec![c(0.0, 0.0); x.len()];
+        for r in 0..rows {
+            for j in 0..cols {
+                for a in 0..k.rows {
+                    for b in 0..k.cols {
+                        let sr = r as isize - (a as isize - k.centre_r as isize);
+                        let sc = j as isize - (b as isize - k.centre_c as isize);
+                        if (0..rows as isize).contains(&sr) && (0..cols as isize).contains(&sc) {
+                            out[r * cols + j] +=
+                                k.data[a * k.cols + b] * x[sr as usize * cols + sc as usize];
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn rand_kernel2d(
+        rng: &mut SmallRng,
+        rows: usize,
+        cols: usize,
+        cr: usize,
+        cc: usize,
+    ) -> Kernel2d {
+        Kernel2d {
+            data: (0..rows * cols).map(|_| rand_c(rng)).collect(),
+            rows,
+            cols,
+            centre_r: cr,
+            centre_c: cc,
+        }
+    }
+
+    #[test]
+    fn operator_2d_matches_direct_convolution_and_its_adjoint() {
+        let mut rng = SmallRng::seed_from_u64(11);
+        let (rows, cols) = (19, 13);
+        let x: Vec<C64> = (0..rows * cols).map(|_| rand_c(&mut rng)).collect();
+        let y: Vec<C64> = (0..rows * cols).map(|_| rand_c(&mut rng)).collect();
+        for (cr, cc) in [(0, 0), (3, 2), (6, 4)] {
+            let k = rand_kernel2d(&mut rng, 7, 5, cr, cc);
+            let mut op = PointOperator2d::new(rows, cols, &k).unwrap();
+            let mut rx = vec![c(0.0, 0.0); x.len()];
+            op.apply(&x, &mut rx);
+            let want = conv2_direct(&x, rows, cols, &k);
+            assert!(rx.iter().zip(&want).all(|(a, b)| (a - b).norm() < 1e-11));
+            let mut rhy = vec![c(0.0, 0.0); y.len()];
+            op.adjoint(&y, &mut rhy);
+            let lhs: C64 = rx.iter().zip(&y).map(|(a, b)| a * b.conj()).sum();
+            let rhs: C64 = x.iter().zip(&rhy).map(|(a, b)| a * b.conj()).sum();
+            assert!((lhs - rhs).norm() < 1e-10 * lhs.norm().max(1.0));
+            // Power iteration on R^H R stays below the bound.
+            let mut v = x.clone();
+            let (mut a, mut b) = (vec![c(0.0, 0.0); x.len()], vec![c(0.0, 0.0); x.len()]);
+            let mut est = 0.0;
+            for _ in 0..300 {
+                op.apply(&v, &mut a);
+                op.adjoint(&a, &mut b);
+                est = m::sqrt(b.iter().map(|z| z.norm_sqr()).sum::<f64>());
+                v = b.iter().map(|z| z / est).collect();
+            }
+            assert!(op.lipschitz() >= 2.0 * est * (1.0 - 1e-12));
+        }
+        // A 1-column 2-D kernel is the 1-D operator.
+        let k1: Vec<C64> = (0..7).map(|_| rand_c(&mut rng)).collect();
+        let k2 = Kernel2d {
+            data: k1.clone(),
+            rows: 7,
+            cols: 1,
+            centre_r: 3,
+            centre_c: 0,
+        };
+        let (mut a, mut b) = (vec![c(0.0, 0.0); x.len()], vec![c(0.0, 0.0); x.len()]);
+        PointOperator::new(rows, cols, &k1, 3)
+            .unwrap()
+            .apply(&x, &mut a);
+        PointOperator2d::new(rows, cols, &k2)
+            .unwrap()
+            .apply(&x, &mut b);
+        assert!(a.iter().zip(&b).all(|(p, q)| (p - q).norm() < 1e-11));
+    }
+
+    #[test]
+    fn kkt_holds_on_a_seeded_random_2d_problem() {
+        for seed in 0..3 {
+            let mut rng = SmallRng::seed_from_u64(200 + seed);
+            let (rows, cols) = (24, 17);
+            let k = rand_kernel2d(&mut rng, 7, 5, 3, 2);
+            let x_true: Vec<C64> = (0..rows * cols)
+                .map(|_| {
+                    if rng.gen_bool(0.08) {
+                        rand_c(&mut rng) * 2.0
+                    } else {
+                        c(0.0, 0.0)
+                    }
+                })
+                .collect();
+            let mut img = conv2_direct(&x_true, rows, cols, &k);
+            for v in img.iter_mut() {
+                *v += rand_c(&mut rng) * 0.05;
+            }
+            let opts = tight(0.05, Method::Fista);
+            let (x, st) = focus_2d(&img, rows, cols, &k, &opts).unwrap();
+            assert!(st.converged);
+            let v = kkt_violation_2d(&img, &x, rows, cols, &k, st.lambda).unwrap();
+            assert!(v < 1e-5, "seed {seed}: KKT violation {v} lambda");
+            assert!(x.iter().any(|z| z.norm() > 0.0) && x.iter().any(|z| z.norm() == 0.0));
+            let f = objective_2d(&img, &x, rows, cols, &k, st.lambda).unwrap();
+            assert!((f - st.objective).abs() <= 1e-9 * f);
+            assert!(kkt_violation_2d(&img, &x_true, rows, cols, &k, st.lambda).unwrap() > 0.1);
+        }
+        let zero = vec![c(0.0, 0.0); 12];
+        let k = rand_kernel2d(&mut SmallRng::seed_from_u64(1), 3, 3, 1, 1);
+        let (x, st) = focus_2d(&zero, 4, 3, &k, &LassoOptions::default()).unwrap();
+        assert!(x.iter().all(|z| *z == c(0.0, 0.0)) && st.iterations == 0);
+        let bad = Kernel2d {
+            centre_c: 3,
+            ..k.clone()
+        };
+        assert!(focus_2d(&zero, 4, 3, &bad, &LassoOptions::default()).is_err());
+        let bad = Kernel2d { rows: 2, ..k };
+        assert!(focus_2d(&zero, 4, 3, &bad, &LassoOptions::default()).is_err());
     }
 
     #[test]

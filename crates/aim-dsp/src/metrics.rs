@@ -138,24 +138,6 @@ pub struct PointScore {
     pub islr_y_db: f64,
 }
 
-/// Highest local maximum of a cut outside the main lobe around `peak`, relative to the peak.
-fn sidelobe(profile: &[f64], peak: usize) -> f64 {
-    let mut l = peak;
-    while l > 0 && profile[l - 1] <= profile[l] {
-        l -= 1;
-    }
-    let mut r = peak;
-    while r + 1 < profile.len() && profile[r + 1] <= profile[r] {
-        r += 1;
-    }
-    let best = profile[..l]
-        .iter()
-        .chain(&profile[r + 1..])
-        .cloned()
-        .fold(0.0, f64::max);
-    best / profile[peak]
-}
-
 /// Main lobe bounds (first minima on each side) of a cut.
 fn main_lobe(profile: &[f64], peak: usize) -> (usize, usize) {
     let mut l = peak;
@@ -167,6 +149,17 @@ fn main_lobe(profile: &[f64], peak: usize) -> (usize, usize) {
         r += 1;
     }
     (l, r)
+}
+
+/// Highest value of a cut outside the main lobe around `peak`, relative to the peak.
+fn sidelobe(profile: &[f64], peak: usize) -> f64 {
+    let (l, r) = main_lobe(profile, peak);
+    let best = profile[..l]
+        .iter()
+        .chain(&profile[r + 1..])
+        .cloned()
+        .fold(0.0, f64::max);
+    best / profile[peak]
 }
 
 /// Measures the image of a single point (magnitude image).

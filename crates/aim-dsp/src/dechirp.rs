@@ -79,13 +79,6 @@ impl IfMatrix {
     }
 }
 
-/// The analytic signal x + j H{x} of a real recording (one FFT each way over the whole of it).
-pub fn analytic_signal(rec: &[f64], fft: &mut Fft) -> Vec<C64> {
-    let mut z: Vec<C64> = rec.iter().map(|&v| C64::new(v, 0.0)).collect();
-    analytic_in_place(&mut z, fft);
-    z
-}
-
 /// Replaces a real signal (held in the real parts) by its analytic signal.
 pub fn analytic_in_place(z: &mut [C64], fft: &mut Fft) {
     let n = z.len();

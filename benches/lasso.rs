@@ -104,8 +104,9 @@ fn bench(c: &mut Criterion) {
             };
             let st = focus(&img, ROWS, COLS, &kernel, 15, &opts).unwrap().1;
             eprintln!(
-                "{name} {method:?}: {} iterations, objective {:.9} ({:.2e} above best), converged {}",
+                "{name} {method:?}: {} iterations (most in a column), {} column iterations, objective {:.9} ({:.2e} above best), converged {}",
                 st.iterations,
+                st.column_iterations,
                 st.objective,
                 (st.objective - best) / best,
                 st.converged

@@ -98,8 +98,8 @@ fn main() {
     let sparse = Mode::Focus(Restore::Sparse, false, 1);
 
     println!("## Point at (3, 42) cm, single look (looks 1x1), 161 x 101 pixels of 2.5 mm");
-    println!("| case | -3 dB width y | ISLR y, point_score (first minima) | ISLR y, beyond one range cell (1.43 cm) | focus ms | iterations |");
-    println!("|---|---|---|---|---|---|");
+    println!("| case | -3 dB width y | ISLR y, point_score (first minima) | ISLR y, beyond one range cell (1.43 cm) | focus ms | iterations (most in a column) | column iterations (sum) |");
+    println!("|---|---|---|---|---|---|---|");
     let flat = scene("point");
     let pr = scene("point_response");
     for (label, sim, mode) in [
@@ -127,12 +127,13 @@ fn main() {
         let out = run(&sim.samples, &config(sim, mode, &r)).unwrap();
         let p = point_score(&out.image);
         println!(
-            "| {label} | {:.2} cm | {:.1} dB | {:.1} dB | {:.0} | {} |",
+            "| {label} | {:.2} cm | {:.1} dB | {:.1} dB | {:.0} | {} | {} |",
             p.width_y_m * 100.0,
             p.islr_y_db,
             point_islr_cell(&out.image, cell),
             focus_ms(&out),
-            out.report.focus.as_ref().map_or(0, |f| f.iterations)
+            out.report.focus.as_ref().map_or(0, |f| f.iterations),
+            out.report.focus.as_ref().map_or(0, |f| f.column_iterations)
         );
     }
 

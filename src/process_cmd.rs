@@ -363,8 +363,16 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                 let e = ((p.peak_m[0] - tr.points[0][0]).powi(2)
                     + (p.peak_m[1] - tr.points[0][1]).powi(2))
                 .sqrt();
+                // The focus issue's ISLR: energy farther than one range cell c / 2B from the peak,
+                // along y through it, over the energy within.
+                let w = &out.image.window;
+                let (pr, pc) = out.image.argmax();
+                let col: Vec<f64> = (0..w.rows).map(|r| out.image.at(r, pc)).collect();
+                let cell_m = acq.sound_speed / (2.0 * acq.chirp.bandwidth());
+                let islr_cell = aim_dsp::focus::islr_cell_db(&col, pr, cell_m / w.dy());
                 truth = json!({"width_x_m": p.width_x_m, "width_y_m": p.width_y_m, "peak_m": p.peak_m,
-                    "peak_error_m": e, "pslr_db": p.pslr_db, "islr_y_db": p.islr_y_db});
+                    "peak_error_m": e, "pslr_db": p.pslr_db, "islr_y_db": p.islr_y_db,
+                    "islr_cell_y_db": islr_cell});
             }
         }
     }

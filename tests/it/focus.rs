@@ -46,15 +46,23 @@ fn focus_lowers_the_range_sidelobes_of_a_point_through_a_paper_like_response() {
     let focused = process(&wav, &["--response", resp.to_str().unwrap()]);
     assert_eq!(focused["focus"]["applied"], true);
     assert!(focused["timings_ms"]["focus"].as_f64().unwrap() > 0.0);
+    // The bar, on its own definition (energy beyond one range cell over the main lobe):
+    // with focus at least 6 dB lower than without, and at most -10 dB. Measured -6.5 -> -15.3 dB.
+    let (a, b) = (
+        plain["truth"]["islr_cell_y_db"].as_f64().unwrap(),
+        focused["truth"]["islr_cell_y_db"].as_f64().unwrap(),
+    );
+    assert!(
+        b <= a - 6.0 && b <= -10.0,
+        "ISLR beyond one cell {a} -> {b}"
+    );
     let (a, b) = (
         plain["truth"]["islr_y_db"].as_f64().unwrap(),
         focused["truth"]["islr_y_db"].as_f64().unwrap(),
     );
-    // Measured: -6.6 dB without focus, -13.8 dB with it (docs/focus.md).
-    assert!(b < a - 4.0 && b < -10.0, "ISLR {a} -> {b}");
-    // The point stays within a resolution cell (measured: 8 mm, the Lasso solves each column on its
-    // own and the brightest spike can land a few columns off: docs/focus.md).
-    assert!(focused["truth"]["peak_error_m"].as_f64().unwrap() < 0.015);
+    assert!(b < a - 6.0, "ISLR (first minima) {a} -> {b}");
+    // The focused point stays on the truth (measured 0.3 mm off with the rendered point response).
+    assert!(focused["truth"]["peak_error_m"].as_f64().unwrap() < 0.004);
     let off = process(&wav, &["--response", resp.to_str().unwrap(), "--no-focus"]);
     assert_eq!(off["focus"]["applied"], false);
 }

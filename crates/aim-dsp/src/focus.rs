@@ -125,8 +125,10 @@ pub struct FocusReport {
     pub kernel_cols: usize,
     /// lambda relative to each image's maximum.
     pub lambda_rel: f64,
-    /// Iterations, summed over the images.
+    /// Iterations, summed over the images (per image, the most any column took).
     pub iterations: usize,
+    /// Column iterations summed over columns and images: the work done.
+    pub column_iterations: usize,
     /// Whether every solve stopped on the relative-change rule (false: one hit max_iter).
     pub converged: bool,
     /// Energy of the output over that of the input image (full-band mode; 0 per look).
@@ -178,6 +180,41 @@ pub fn point_spectra(
         data,
         ..like.clone()
     })
+}
+
+/// The recording a unit point at `point` would give: each chirp's echo delayed by its exact two-way
+/// path and scaled by 1 / (R_tx R_rx), as the simulator renders an echo, then filtered through
+/// `resp` as a real device filters everything it plays and records. Dechirped and imaged like the
+/// data, it is the paper's "point simulated through the response". Unlike [`point_spectra`] (the
+/// closed form) it carries the finite chirp's spectral ripple at the band edges, which the data
+/// carry too: with it the focused point's sidelobes fall 9 dB further (docs/focus.md).
+pub fn point_recording(
+    resp: &Response,
+    acq: &Acquisition,
+    start_s: f64,
+    positions: &[[f64; 2]],
+    point: [f64; 2],
+    len: usize,
+) -> Result<Vec<f64>, DspError> {
+    resp.validate()?;
+    if !(start_s.is_finite() && point[0].is_finite() && point[1].is_finite()) {
+        return Err(DspError::NonFinite);
+    }
+    let fs = acq.sample_rate;
+    let c = acq.sound_speed;
+    let d = |a: [f64; 2]| {
+        let (dx, dy) = (a[0] - point[0], a[1] - point[1]);
+        m::sqrt(dx * dx + dy * dy)
+    };
+    let mut out = vec![0.0; len];
+    for (n, p) in positions.iter().enumerate() {
+        let rt = d(*p);
+        let rr = d([p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1]]);
+        let t = start_s + n as f64 * acq.period_s + (rt + rr) / c;
+        acq.chirp
+            .add_delayed(&mut out, fs, t, 1.0 / (rt * rr).max(1e-6));
+    }
+    crate::response::apply_response(resp, &out, fs)
 }
 
 /// The pixel centre nearest the window centre, where the point for the point response is placed.
@@ -396,7 +433,9 @@ pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f
 }
 
 /// The whole stage as the pipeline runs it. `form(spectra, first_chirp)` is the pipeline's image
-/// former (so the point goes through the same one); `complex` is the data's full-band image from
+/// former and `point(at)` the range spectra of a unit point at `at` on the data's grid (the
+/// pipeline dechirps [`point_recording`]; [`point_spectra`] is the analytic shortcut), so the point
+/// goes through the same chain as the data; `complex` is the data's full-band image from
 /// `spectra`. Returns the focused magnitude (not normalised) and the report.
 ///
 /// Full band (default): one kernel from the full-band point image, one Lasso, and the result replaces
@@ -405,7 +444,7 @@ pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f
 /// and for the point, focused with its own kernel and beam, and the magnitudes are averaged
 /// incoherently (`multilook::combine`).
 #[allow(clippy::too_many_arguments)]
-pub fn stage<F>(
+pub fn stage<F, P>(
     spectra: &RangeSpectra,
     acq: &Acquisition,
     complex: &ComplexImage,
@@ -413,15 +452,22 @@ pub fn stage<F>(
     overlap: f64,
     cfg: &FocusConfig,
     mut form: F,
+    mut point: P,
 ) -> Result<(Vec<f64>, FocusReport), DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
+    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
     use crate::multilook::{combine, sub_apertures, sub_bands};
     let w = complex.window;
     let c = acq.sound_speed;
     let (_, _, at) = centre_pixel(&w);
-    let point = point_spectra(&cfg.response, acq, spectra, at)?;
+    let point = point(at)?;
+    if point.n_chirps != spectra.n_chirps || point.n_freq != spectra.n_freq {
+        return Err(DspError::InvalidParameter(
+            "the point's spectra are not on the data's grid".into(),
+        ));
+    }
     let band = band_of(spectra);
     let taps = taps_for(band, c, w.dy(), cfg.half_cells, w.rows);
     let full_point = form(&point, 0)?;
@@ -455,6 +501,7 @@ where
     let note = |st: &LassoStats, r: &mut FocusReport| {
         r.images += 1;
         r.iterations += st.iterations;
+        r.column_iterations += st.column_iterations;
         r.converged &= st.converged;
     };
     if !cfg.per_look || looks.0 * looks.1 <= 1 {
@@ -588,6 +635,56 @@ mod tests {
         let (before, after) = (col_islr(&im, 12e3), col_islr(&f.image, 12e3));
         assert!(after < before - 1.0, "{before} -> {after}");
         assert!(kernel_2d_of(&im, taps + 1, 3).is_err());
+    }
+
+    /// Images of the rendered point (time domain, dechirped) and the analytic one.
+    fn rendered_and_analytic(resp: &Response, at: [f64; 2]) -> (ComplexImage, ComplexImage) {
+        let acq = Acquisition::default();
+        let pos = acq.nominal_positions();
+        let start = 0.05;
+        let len = ((start + acq.n_chirps as f64 * acq.period_s + 0.05) * acq.sample_rate) as usize;
+        let rec = point_recording(resp, &acq, start, &pos, at, len).unwrap();
+        let mut fft = Fft::new();
+        let s = crate::dechirp::dechirp(&rec, &acq, start, &pos, &window(), &mut fft)
+            .unwrap()
+            .to_spectra();
+        let opts = RmaOptions::default();
+        let a = point_spectra(resp, &acq, &s, at).unwrap();
+        (
+            rma(&s, &acq, &window(), &opts, &mut fft).unwrap(),
+            rma(&a, &acq, &window(), &opts, &mut fft).unwrap(),
+        )
+    }
+
+    /// Error energy of b against a, after the best complex scale, dB relative to a.
+    fn misfit_db(a: &ComplexImage, b: &ComplexImage) -> f64 {
+        let ab: C64 = a.data.iter().zip(&b.data).map(|(x, y)| x.conj() * y).sum();
+        let bb: f64 = b.data.iter().map(|v| v.norm_sqr()).sum();
+        let aa: f64 = a.data.iter().map(|v| v.norm_sqr()).sum();
+        let g = ab.conj() / bb;
+        let e: f64 = a
+            .data
+            .iter()
+            .zip(&b.data)
+            .map(|(x, y)| (x - y * g).norm_sqr())
+            .sum();
+        10.0 * m::log10(e / aa)
+    }
+
+    #[test]
+    fn rendered_point_matches_the_analytic_one_through_a_flat_response() {
+        // Two independent routes to one point's image: the recording rendered sample by sample and
+        // dechirped, and the range spectra written from the dechirp's closed form.
+        let (r, a) = rendered_and_analytic(&Response::flat(), [0.02, 0.41]);
+        // They differ by the finite chirp's spectral ripple at the band edges (measured -24 dB),
+        // which the closed form leaves out and the data carry: why the pipeline renders.
+        let v = misfit_db(&r, &a);
+        assert!(v < -20.0, "flat: rendered vs analytic {v} dB");
+        assert_eq!(r.magnitude().argmax(), a.magnitude().argmax());
+        let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+        let (r, a) = rendered_and_analytic(&resp, [0.02, 0.41]);
+        let v = misfit_db(&r, &a);
+        assert!(v < -20.0, "paper-like: rendered vs analytic {v} dB");
     }
 
     #[test]

@@ -58,7 +58,7 @@ impl Default for LassoOptions {
     fn default() -> Self {
         LassoOptions {
             lambda_rel: 0.01,
-            max_iter: 1000,
+            max_iter: 2000,
             tol: 1e-6,
             method: Method::Fista,
         }
@@ -79,6 +79,9 @@ pub struct LassoStats {
     pub converged: bool,
     /// The Lipschitz bound L used for the step 1/L.
     pub lipschitz: f64,
+    /// Work done: iterations summed over the independent problems (the columns in [`focus`], where
+    /// `iterations` is the most any column took); equal to `iterations` for one problem.
+    pub column_iterations: usize,
 }
 
 /// The operator R (and R^H) of one image shape and kernel, by zero-padded FFT convolution per column.
@@ -95,7 +98,7 @@ impl PointOperator {
     /// Builds R for `rows x cols` images and a kernel whose tap `centre` is the point's own pixel.
     pub fn new(rows: usize, cols: usize, kernel: &[C64], centre: usize) -> Result<Self, DspError> {
         check_shape(rows, cols, kernel, centre)?;
-        let n = (rows + kernel.len()).next_power_of_two();
+        let n = smooth_len(rows + kernel.len() - 1);
         let mut spectrum = vec![C64::new(0.0, 0.0); n];
         for (t, &k) in kernel.iter().enumerate() {
             // Tap t shifts by t - centre rows; negative shifts wrap to the end of the padded grid.
@@ -154,6 +157,26 @@ impl PointOperator {
             }
         }
     }
+}
+
+/// The smallest length >= `n` whose only prime factors are 2, 3 and 5: long enough for a linear
+/// (not circular) convolution, and fast for any FFT (160 for 101 rows and 59 taps, not 256).
+pub fn smooth_len(n: usize) -> usize {
+    let mut best = n.max(1).next_power_of_two();
+    let mut p5 = 1;
+    while p5 < best {
+        let mut p35 = p5;
+        while p35 < best {
+            let mut v = p35;
+            while v < n {
+                v *= 2;
+            }
+            best = best.min(v);
+            p35 *= 3;
+        }
+        p5 *= 5;
+    }
+    best
 }
 
 /// What the proximal-gradient loop needs of an operator R.
@@ -512,8 +535,36 @@ pub fn focus(
 ) -> Result<(Vec<C64>, LassoStats), DspError> {
     check_image(image, rows, cols)?;
     check_options(opts)?;
-    let mut op = PointOperator::new(rows, cols, kernel, centre)?;
-    solve(&mut op, image, opts)
+    let lambda = lambda_abs(image, opts.lambda_rel);
+    // R acts on each column alone and ||X||_1 sums over columns, so the problem splits into one
+    // Lasso per column with the same lambda: each stops on its own (a column that settles early
+    // costs no more), and a column whose KKT point is X = 0 costs nothing (exact screening).
+    let mut op = PointOperator::new(rows, 1, kernel, centre)?;
+    let lip = op.lipschitz();
+    let mut x = vec![C64::new(0.0, 0.0); image.len()];
+    let mut col = vec![C64::new(0.0, 0.0); rows];
+    let mut stats = LassoStats {
+        iterations: 0,
+        objective: 0.0,
+        lambda,
+        converged: true,
+        lipschitz: lip,
+        column_iterations: 0,
+    };
+    for j in 0..cols {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = image[r * cols + j];
+        }
+        let (xj, st) = solve_at(&mut op, &col, lambda, opts);
+        for (r, v) in xj.iter().enumerate() {
+            x[r * cols + j] = *v;
+        }
+        stats.iterations = stats.iterations.max(st.iterations);
+        stats.column_iterations += st.iterations;
+        stats.objective += st.objective;
+        stats.converged &= st.converged;
+    }
+    Ok((x, stats))
 }
 
 /// [`focus`] with a 2-D point response ([`Kernel2d`], R a 2-D convolution): same solver, step
@@ -568,7 +619,21 @@ fn solve<O: LinOp>(
     image: &[C64],
     opts: &LassoOptions,
 ) -> Result<(Vec<C64>, LassoStats), DspError> {
-    let lambda = lambda_abs(image, opts.lambda_rel);
+    Ok(solve_at(
+        op,
+        image,
+        lambda_abs(image, opts.lambda_rel),
+        opts,
+    ))
+}
+
+/// [`solve`] for an absolute lambda.
+fn solve_at<O: LinOp>(
+    op: &mut O,
+    image: &[C64],
+    lambda: f64,
+    opts: &LassoOptions,
+) -> (Vec<C64>, LassoStats) {
     let lip = op.lipschitz();
     let energy: f64 = image.iter().map(|v| v.norm_sqr()).sum();
     let zero = vec![C64::new(0.0, 0.0); image.len()];
@@ -578,16 +643,17 @@ fn solve<O: LinOp>(
         lambda,
         converged: true,
         lipschitz: lip,
+        column_iterations: 0,
     };
     if energy == 0.0 {
-        return Ok((zero, done(0)));
+        return (zero, done(0));
     }
     let mut g = zero.clone();
     op.adjoint(image, &mut g);
     if 2.0 * max_abs(&g) <= lambda {
-        return Ok((zero, done(0)));
+        return (zero, done(0));
     }
-    Ok(iterate(op, image, lambda, lip, opts))
+    iterate(op, image, lambda, lip, opts)
 }
 
 /// Consecutive iterations the relative change must stay below `tol`: FISTA's momentum makes single
@@ -679,6 +745,7 @@ fn iterate<O: LinOp>(
         lambda,
         converged,
         lipschitz: lip,
+        column_iterations: iterations,
     };
     (s.x, stats)
 }
@@ -703,6 +770,27 @@ fn extrapolate(s: &mut State, beta: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn smooth_len_is_the_next_5_smooth_length() {
+        let naive = |n: usize| {
+            (n.max(1)..)
+                .find(|&v| {
+                    let mut v = v;
+                    for p in [2, 3, 5] {
+                        while v % p == 0 {
+                            v /= p;
+                        }
+                    }
+                    v == 1
+                })
+                .unwrap()
+        };
+        for n in 0..2000 {
+            assert_eq!(smooth_len(n), naive(n), "{n}");
+        }
+        assert_eq!(smooth_len(159), 160);
+    }
     use core::f64::consts::PI;
     use rand::rngs::SmallRng;
     use rand::{Rng, SeedableRng};

@@ -285,6 +285,23 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         let t0 = Instant::now();
         let looks = (cfg.looks.max(1), cfg.aperture_looks.max(1));
         let form_look = |s: &crate::spectra::RangeSpectra, n0| form(s, n0, &mut fft);
+        // The point goes through the exact dechirp: the data's quantisation error, if any, is
+        // MPGA's to remove, and the point response should be the ideal one.
+        let mut point_fft = Fft::new();
+        let point = |at: [f64; 2]| {
+            let r =
+                crate::focus::point_recording(&fc.response, acq, start, &positions, at, rec.len())?;
+            dechirp_with(
+                &r,
+                acq,
+                start,
+                &positions,
+                &cfg.window,
+                DechirpMode::Exact,
+                &mut point_fft,
+            )
+            .map(|m| m.to_spectra())
+        };
         let (data, fr) = crate::focus::stage(
             &spectra,
             acq,
@@ -293,6 +310,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             cfg.look_overlap,
             fc,
             form_look,
+            point,
         )?;
         image.data = data;
         report.looks = if fc.per_look { report.looks } else { 1 };

@@ -3,7 +3,7 @@
 //! (similarity, noise floor outside the target); the focus stage's time; and a picture of the bar.
 //! Usage: cargo run --release --example focus_figures [-- --png docs/img] [--no-shapes]
 //! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD`.
-use aim_dsp::focus::{islr_cell_db, FocusConfig, KernelMode, Restore};
+use aim_dsp::focus::{islr_cell_db, FocusConfig, FocusMethod, KernelMode, Restore};
 use aim_dsp::image::Image;
 use aim_dsp::metrics::{outside_fraction, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Output};
@@ -22,6 +22,7 @@ enum Mode {
     Plain(usize),
     Focus(Restore, bool, usize),
     Focus2d(Restore),
+    Equalise(usize),
 }
 
 fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
@@ -34,6 +35,11 @@ fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
             let mut f = FocusConfig::new(resp.clone());
             f.restore = restore;
             f.per_look = per_look;
+            (l, Some(f))
+        }
+        Mode::Equalise(l) => {
+            let mut f = FocusConfig::new(resp.clone());
+            f.method = FocusMethod::Equalise;
             (l, Some(f))
         }
         Mode::Focus2d(restore) => {
@@ -108,6 +114,7 @@ fn main() {
         ("paper-like, focus (beam)", &pr, beam),
         ("paper-like, focus (sparse X)", &pr, sparse),
         ("flat response, focus (beam)", &flat, beam),
+        ("paper-like, equalise", &pr, Mode::Equalise(1)),
         (
             "paper-like, focus 2-D kernel (beam)",
             &pr,
@@ -146,6 +153,9 @@ fn main() {
         ("no focus", Mode::Plain(1)),
         ("focus (beam)", beam),
         ("focus (sparse X)", sparse),
+        ("equalise", Mode::Equalise(1)),
+        ("equalise, 3x3 looks", Mode::Equalise(3)),
+        ("no focus, 3x3 looks", Mode::Plain(3)),
         ("focus 2-D kernel (beam)", Mode::Focus2d(Restore::Beam)),
         (
             "focus 2-D kernel (sparse X)",
@@ -173,14 +183,15 @@ fn main() {
     }
 
     println!("\n## Shapes through the paper-like response (seed 1): similarity / share of pixels > 0.1 outside the target / focus ms");
-    println!("| shape | no focus 3x3 | no focus 1 | focus full band (beam) | focus per look 3x3 (beam) | focus full band (sparse) |");
-    println!("|---|---|---|---|---|---|");
+    println!("| shape | no focus 3x3 | no focus 1 | focus full band (beam) | focus per look 3x3 (beam) | focus full band (sparse) | equalise 3x3 |");
+    println!("|---|---|---|---|---|---|---|");
     let modes = [
         Mode::Plain(3),
         Mode::Plain(1),
         beam,
         Mode::Focus(Restore::Beam, true, 3),
         sparse,
+        Mode::Equalise(3),
     ];
     let mut sums = vec![[0.0; 3]; modes.len()];
     let names = [

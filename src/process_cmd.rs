@@ -30,6 +30,15 @@ pub enum CancelArg {
     S1s2,
 }
 
+/// Focus methods (the focus issue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FocusArg {
+    /// Lasso I = R X on the complex image (the paper's section 5).
+    Lasso,
+    /// Regularised inverse of the response on the range spectra.
+    Equalise,
+}
+
 /// Autofocus methods (the motion-error issue).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AutofocusArg {
@@ -173,6 +182,10 @@ pub struct ProcessArgs {
     /// Turn focus and denoise off.
     #[arg(long)]
     pub no_focus: bool,
+    /// With --response: the paper's Lasso (sparse targets; one full-resolution look), or ours,
+    /// dividing the response out of the spectra before imaging (extended targets; keeps --looks).
+    #[arg(long, value_enum, default_value_t = FocusArg::Lasso)]
+    pub focus: FocusArg,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -317,7 +330,12 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                     std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
                 let resp = aim_dsp::response::Response::parse_csv(&text)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
-                cfg.focus = Some(aim_dsp::focus::FocusConfig::new(resp));
+                let mut fc = aim_dsp::focus::FocusConfig::new(resp);
+                fc.method = match a.focus {
+                    FocusArg::Lasso => aim_dsp::focus::FocusMethod::Lasso,
+                    FocusArg::Equalise => aim_dsp::focus::FocusMethod::Equalise,
+                };
+                cfg.focus = Some(fc);
             }
             None => warnings.push("no --response given: focus and denoise skipped".into()),
         }

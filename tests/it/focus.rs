@@ -146,3 +146,27 @@ fn focus_is_stable_with_a_deep_notch_and_a_dead_band() {
         assert!(e < 0.01, "{}: peak error {e}", csv.display());
     }
 }
+
+#[test]
+fn equalise_brings_a_point_through_a_paper_like_response_close_to_a_flat_device() {
+    let d = scratch("focus-equalise");
+    let wav = simulate(&d, &fixture("scenes/point_response.toml"));
+    let flat_wav = simulate(
+        &scratch("focus-equalise-flat"),
+        &fixture("scenes/point.toml"),
+    );
+    let resp = fixture("responses/paper_like.csv");
+    let cell = |v: &Value| v["truth"]["islr_cell_y_db"].as_f64().unwrap();
+    let plain = process(&wav, &[]);
+    let flat = process(&flat_wav, &[]);
+    let eq = process(
+        &wav,
+        &["--response", resp.to_str().unwrap(), "--focus", "equalise"],
+    );
+    assert_eq!(eq["focus"]["mode"], "equalise");
+    assert!(eq["focus"]["equalise_max_gain_db"].as_f64().unwrap() > 6.0);
+    // Measured: -6.5 (response) -> -10.6 dB (equalised), flat device -11.2 dB.
+    let (a, b, f) = (cell(&plain), cell(&eq), cell(&flat));
+    assert!(b < a - 3.0 && (b - f).abs() < 1.5, "{a} -> {b} (flat {f})");
+    assert!(eq["truth"]["peak_error_m"].as_f64().unwrap() < 0.003);
+}

@@ -48,6 +48,18 @@ pub enum KernelMode {
     TwoD,
 }
 
+/// What the focus stage does with the response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum FocusMethod {
+    /// The paper's: the Lasso I = R X on the full-band complex image (sparse targets).
+    #[default]
+    Lasso,
+    /// Ours, for extended targets: divide the response out of the range spectra (regularised,
+    /// [`equalise`]) before image formation, so the multi-look image is kept.
+    Equalise,
+}
+
 /// A point response of either model, with its centre.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PointKernel {
@@ -89,6 +101,11 @@ pub struct FocusConfig {
     /// Focus every speckle look before the incoherent mean (true) or the full-band single look
     /// only, which then replaces the multi-look image (false, the default: see docs/focus.md).
     pub per_look: bool,
+    /// Lasso (the paper's) or spectral equalisation (ours, for extended targets).
+    pub method: FocusMethod,
+    /// Equalisation's regulariser, relative to the largest |H|^2 in the band (default 0.01: at most
+    /// 20 dB of gain where the response is weakest).
+    pub equalise_rel: f64,
 }
 
 impl FocusConfig {
@@ -101,6 +118,8 @@ impl FocusConfig {
             kernel: KernelMode::Column,
             restore: Restore::Beam,
             per_look: false,
+            method: FocusMethod::Lasso,
+            equalise_rel: 0.01,
         }
     }
 }
@@ -111,13 +130,13 @@ impl FocusConfig {
 pub struct FocusReport {
     /// Whether the stage ran.
     pub applied: bool,
-    /// "full_band" or "per_look".
+    /// "full_band", "per_look" or "equalise".
     pub mode: &'static str,
-    /// "beam" or "sparse".
+    /// "beam", "sparse" or "none" (equalise).
     pub restore: &'static str,
     /// Images focused (1, or the number of looks).
     pub images: usize,
-    /// "2d" or "column".
+    /// "2d", "column" or "none" (equalise).
     pub kernel: &'static str,
     /// Point-response taps along y of the full-band kernel (odd; centre at taps / 2).
     pub taps: usize,
@@ -135,6 +154,8 @@ pub struct FocusReport {
     pub energy_kept: f64,
     /// ISLR along y of the point response itself (energy beyond one range cell over within), dB.
     pub kernel_islr_db: f64,
+    /// Equalise mode: the largest gain applied, dB relative to the strongest frequency's.
+    pub equalise_max_gain_db: f64,
 }
 
 /// Range spectra of one unit point at `point` (x, y), on the frequency grid of `like`, seen from the
@@ -215,6 +236,39 @@ pub fn point_recording(
             .add_delayed(&mut out, fs, t, 1.0 / (rt * rr).max(1e-6));
     }
     crate::response::apply_response(resp, &out, fs)
+}
+
+/// Divides the response out of range spectra: `S(n, f) conj(H) / (|H|^2 + eps)`, eps =
+/// `rel * max |H|^2` over the grid's band (a Wiener-style inverse: exact where the response is
+/// strong, bounded at 1 / (2 sqrt(eps)) where it is weak or zero). The point response becomes that
+/// of a flat device, and every later stage (looks, autofocus, former) is unchanged. Returns the
+/// largest gain applied relative to the strongest frequency's.
+pub fn equalise(spectra: &mut RangeSpectra, resp: &Response, rel: f64) -> Result<f64, DspError> {
+    resp.validate()?;
+    if !(rel.is_finite() && rel > 0.0) {
+        return Err(DspError::InvalidParameter(alloc::format!(
+            "the equalisation regulariser must be > 0 (got {rel})"
+        )));
+    }
+    let h: Vec<C64> = (0..spectra.n_freq)
+        .map(|k| resp.h(spectra.freq(k)))
+        .collect();
+    let peak = h.iter().map(|v| v.norm_sqr()).fold(0.0, f64::max);
+    if !(peak > 0.0) {
+        return Err(DspError::NoSignal(
+            "the response is zero over the whole band".into(),
+        ));
+    }
+    let eps = rel * peak;
+    let g: Vec<C64> = h.iter().map(|v| v.conj() / (v.norm_sqr() + eps)).collect();
+    let g_ref = 1.0 / m::sqrt(peak);
+    let most = g.iter().map(|v| v.norm()).fold(0.0, f64::max) / g_ref;
+    for n in 0..spectra.n_chirps {
+        for (v, gk) in spectra.row_mut(n).iter_mut().zip(&g) {
+            *v *= gk;
+        }
+    }
+    Ok(most)
 }
 
 /// The pixel centre nearest the window centre, where the point for the point response is placed.
@@ -685,6 +739,68 @@ mod tests {
         let (r, a) = rendered_and_analytic(&resp, [0.02, 0.41]);
         let v = misfit_db(&r, &a);
         assert!(v < -20.0, "paper-like: rendered vs analytic {v} dB");
+    }
+
+    /// Dechirped spectra of a point rendered through `resp`.
+    fn rendered_spectra(resp: &Response, at: [f64; 2]) -> RangeSpectra {
+        let acq = Acquisition::default();
+        let pos = acq.nominal_positions();
+        let start = 0.05;
+        let len = ((start + acq.n_chirps as f64 * acq.period_s + 0.05) * acq.sample_rate) as usize;
+        let rec = point_recording(resp, &acq, start, &pos, at, len).unwrap();
+        crate::dechirp::dechirp(&rec, &acq, start, &pos, &window(), &mut Fft::new())
+            .unwrap()
+            .to_spectra()
+    }
+
+    #[test]
+    fn equalise_turns_a_point_through_a_dip_into_the_flat_device_point() {
+        let at = [0.02, 0.41];
+        let acq = Acquisition::default();
+        let img = |s: &RangeSpectra| {
+            rma(s, &acq, &window(), &RmaOptions::default(), &mut Fft::new()).unwrap()
+        };
+        let flat = img(&rendered_spectra(&Response::flat(), at));
+        let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+        let mut s = rendered_spectra(&resp, at);
+        let before = misfit_db(&flat, &img(&s));
+        let most = equalise(&mut s, &resp, 0.01).unwrap();
+        let after = misfit_db(&flat, &img(&s));
+        // The 12 dB dip needs about 12 dB of gain; the regulariser allows 20 dB at most.
+        assert!((10.0..20.0).contains(&(20.0 * most.log10())), "{most}");
+        assert!(before > -12.0 && after < -20.0, "{before} -> {after} dB");
+        let band = 12e3;
+        assert!(col_islr(&img(&s), band) < col_islr(&flat, band) + 1.0);
+    }
+
+    #[test]
+    fn equalise_is_bounded_where_the_response_is_zero() {
+        // A response 300 dB down over 15-17 kHz: the gain there stays at most 1 / (2 sqrt(rel)).
+        let f: Vec<f64> = (0..=150).map(|i| 8e3 + 100.0 * i as f64).collect();
+        let g: Vec<f64> = f
+            .iter()
+            .map(|&v| {
+                if (15e3..17e3).contains(&v) {
+                    -300.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let resp = Response::new(f, g, None).unwrap();
+        let mut s = rendered_spectra(&resp, [0.0, 0.4]);
+        let e0 = s.energy();
+        let most = equalise(&mut s, &resp, 0.01).unwrap();
+        assert!(most <= 1.0 / (2.0 * 0.1) + 1e-9, "{most}");
+        assert!(s.data.iter().all(|v| v.re.is_finite() && v.im.is_finite()));
+        // 0 dB outside the dead band is left as it is (gain 1/1.01), the dead band is not raised.
+        assert!(
+            s.energy() <= e0 && s.energy() > 0.5 * e0,
+            "{} of {e0}",
+            s.energy()
+        );
+        assert!(equalise(&mut s, &resp, 0.0).is_err());
+        assert!(equalise(&mut s, &resp, f64::NAN).is_err());
     }
 
     #[test]

@@ -221,7 +221,19 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         report.autofocus = Some(ar);
         lap(&mut t, &mut report, "autofocus");
     }
-    let spectra = ifm.to_spectra();
+    let mut spectra = ifm.to_spectra();
+    let mut equalised = None;
+    if let Some(fc) = cfg
+        .focus
+        .as_ref()
+        .filter(|f| f.method == crate::focus::FocusMethod::Equalise)
+    {
+        let t0 = Instant::now();
+        let most = crate::focus::equalise(&mut spectra, &fc.response, fc.equalise_rel)?;
+        let d = t0.elapsed();
+        t += d; // the former's lap leaves the focus out
+        equalised = Some((most, d.as_secs_f64() * 1e3));
+    }
     if !(spectra.energy() > 0.0) {
         return Err(DspError::NoSignal(
             "no echo energy inside the image window".into(),
@@ -281,7 +293,20 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             data: complex.data.iter().map(|v| v.norm()).collect(),
         }
     };
-    if let Some(fc) = &cfg.focus {
+    if let Some((most, ms)) = equalised {
+        report.focus = Some(crate::focus::FocusReport {
+            applied: true,
+            mode: "equalise",
+            restore: "none",
+            kernel: "none",
+            images: report.looks,
+            lambda_rel: 0.0,
+            converged: true,
+            equalise_max_gain_db: 20.0 * most.log10(),
+            ..Default::default()
+        });
+        report.timings_ms.push(("focus".into(), ms));
+    } else if let Some(fc) = &cfg.focus {
         let t0 = Instant::now();
         let looks = (cfg.looks.max(1), cfg.aperture_looks.max(1));
         let form_look = |s: &crate::spectra::RangeSpectra, n0| form(s, n0, &mut fft);

@@ -4,8 +4,9 @@
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
-use crate::mpga::{mpga, MpgaOptions};
+use crate::mpga::{mpga, remove_poly, MpgaOptions};
 use crate::pga::pga;
+use crate::reproject::{refine, Geometry, RefineOptions};
 use crate::DspError;
 use alloc::string::String;
 use alloc::vec::Vec;
@@ -34,6 +35,8 @@ pub struct AutofocusOptions {
     pub bands: usize,
     /// MPGA: combine the sub-bands by a line in range rate read at the scene centre.
     pub fit_slope: bool,
+    /// MPGA: rounds of the re-projection refinement after Theorem 1 (0 = the paper's MPGA).
+    pub refine_rounds: usize,
 }
 
 impl AutofocusOptions {
@@ -47,6 +50,9 @@ impl AutofocusOptions {
             // 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's single sum stays default.
             bands: 1,
             fit_slope: false,
+            // Measured (docs/motion.md): the re-projection refinement does not lower the median
+            // phase error on the rough-surface shapes, so the paper's MPGA stays the default.
+            refine_rounds: 0,
         }
     }
 }
@@ -111,7 +117,24 @@ pub fn autofocus_with(
                     ..MpgaOptions::default()
                 },
             )?;
-            rep.motion_m = r.motion_m;
+            let positions = acq.nominal_positions();
+            let g = Geometry {
+                positions: &positions,
+                mic_offset_m: acq.mic_offset_m,
+                window,
+                sound_speed: c,
+            };
+            let ro = RefineOptions {
+                rounds: opts.refine_rounds,
+                ..RefineOptions::default()
+            };
+            let extra = refine(ifm, &g, &ro, fft);
+            rep.motion_m = if extra.len() == r.motion_m.len() {
+                let sum: Vec<f64> = r.motion_m.iter().zip(&extra).map(|(a, b)| a + b).collect();
+                remove_poly(&sum, 1)
+            } else {
+                r.motion_m
+            };
             rep.quantisation_phase_rad =
                 r.quantisation_s.iter().map(|q| 2.0 * PI * fc * q).collect();
             rep.iterations = r.iterations;

@@ -33,6 +33,7 @@ pub mod multilook;
 pub mod pga;
 #[cfg(feature = "std")]
 pub mod pipeline;
+pub mod reproject;
 pub mod response;
 pub mod rma;
 pub mod spectra;

@@ -455,7 +455,7 @@ pub fn mpga(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::dechirp::{dechirp_with, DechirpMode};
     use crate::fft::Fft;
@@ -465,7 +465,7 @@ mod tests {
     const C: f64 = 343.0;
 
     /// A smooth, zero-trend motion error of `n` chirps (a few cycles), m.
-    fn motion(n: usize, amp: f64) -> Vec<f64> {
+    pub(crate) fn motion(n: usize, amp: f64) -> Vec<f64> {
         let r: Vec<f64> = (0..n)
             .map(|i| {
                 let t = i as f64 / n as f64;
@@ -477,7 +477,7 @@ mod tests {
 
     /// The IF matrix of point scatterers (x, y, a) with range error `re` on the default geometry:
     /// s(n, k) = sum a e^{-j 2 pi f_k (2 (R_i(n) - R_c(n)) / c)} e^{-j K_R^k re(n)}.
-    fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
+    pub(crate) fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
         let acq = Acquisition::default();
         let (nc, nf) = (acq.n_chirps, 481);
         let (f0, df) = (10_000.0, 25.0);
@@ -527,7 +527,7 @@ mod tests {
             .collect()
     }
 
-    fn rms(a: &[f64]) -> f64 {
+    pub(crate) fn rms(a: &[f64]) -> f64 {
         m::sqrt(a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64)
     }
 

@@ -3,14 +3,15 @@
 //! without autofocus; shape similarity; the paper's Figure 17 as PNGs in docs/img/.
 //!
 //! `cargo run --release --example motion_figures -- [traces] [part]` (parts: phase, points,
-//! shapes, fig17; all by default).
+//! shapes, fig17; all by default). Diagnostics of the phase part (docs/motion.md): AIM_JITTER_SD,
+//! AIM_MPGA_BANDS, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_TRUTH=echo.
 use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
 use aim_dsp::fft::Fft;
 use aim_dsp::image::Image;
 use aim_dsp::metrics::{correlation, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config};
-use aim_sim::motion::{detrend, range_error, JitterSpec};
+use aim_sim::motion::{detrend_order, range_error, JitterSpec};
 use aim_sim::{parse_scene, simulate, Scene};
 use std::f64::consts::PI;
 
@@ -50,8 +51,15 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
     {
         opts.bands = b;
     }
+    // AIM_REFINE_ROUNDS=n sets the re-projection rounds after Theorem 1 (0 = the paper's MPGA).
+    if let Some(b) = std::env::var("AIM_REFINE_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        opts.refine_rounds = b;
+    }
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
-    let truth = range_error(&sim.positions, acq);
+    let truth = truth_of(&sim);
     let f = 16_000.0;
     let k = 4.0 * PI * f / acq.sound_speed;
     let mut r: Vec<f64> = (0..acq.n_chirps)
@@ -64,8 +72,57 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
             k * (rep.motion_m[n] - truth[n]) + 2.0 * PI * f * q_present[n] - removed
         })
         .collect();
-    detrend(&mut r);
+    detrend_residual(&mut r);
     r
+}
+
+/// Constant and linear terms off the residual (the metric); with AIM_PHASE_QUADRATIC=1
+/// the second-order term too, which MPGA removes from its estimate by design (Theorem 1's R_s), so
+/// that the truth's own second-order part is not counted against it.
+fn detrend_residual(r: &mut [f64]) {
+    detrend_order(
+        r,
+        std::env::var("AIM_PHASE_QUADRATIC").is_ok_and(|v| v == "1"),
+    );
+}
+
+/// The true range error per chirp, m: by default the two-way path change to the scene centre over
+/// two (`range_error`); with AIM_TRUTH=echo the echo-energy-weighted mean of every scatterer's own
+/// path change as that chirp sees them (what one range correction per chirp can match when the
+/// along-track jitter moves scatterers at different x by different amounts).
+fn truth_of(sim: &aim_sim::Simulated) -> Vec<f64> {
+    if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "echo") {
+        let acq = &sim.acq;
+        let off = acq.mic_offset_m;
+        let d = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let mut e: Vec<f64> = sim
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(n, &p)| {
+                let nom = [acq.nominal_x(n), 0.0, 0.0];
+                let (mut num, mut den) = (0.0, 0.0);
+                for s in &sim.scatterers {
+                    let q = [s[0], s[1], 0.0];
+                    let path = |p: [f64; 3]| {
+                        let (a, b) = (d(p, q), d([p[0] + off[0], p[1] + off[1], p[2]], q));
+                        (a + b, s[2] / (a * b))
+                    };
+                    let (pt, amp) = path(p);
+                    let (pn, _) = path(nom);
+                    num += amp * amp * 0.5 * (pt - pn);
+                    den += amp * amp;
+                }
+                num / den
+            })
+            .collect();
+        aim_sim::motion::detrend(&mut e);
+        e
+    } else {
+        range_error(&sim.positions, &sim.acq)
+    }
 }
 
 fn jittered(name: &str, seed: u64) -> Scene {
@@ -142,11 +199,11 @@ fn phase_part(traces: u64) {
                     )
                     .unwrap();
                     let q = ifm.quantisation_s();
-                    let t = range_error(&sim.positions, acq);
+                    let t = truth_of(&sim);
                     let mut r: Vec<f64> = (0..acq.n_chirps)
                         .map(|n| -k * t[n] + 2.0 * PI * 16_000.0 * q[n])
                         .collect();
-                    detrend(&mut r);
+                    detrend_residual(&mut r);
                     all.extend(r.iter().map(|v| v.abs()));
                 } else {
                     all.extend(

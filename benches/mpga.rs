@@ -16,18 +16,27 @@ fn bench(c: &mut Criterion) {
     let acq = sim.acq.clone();
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
-    for (name, mode, method) in [
+    for (name, mode, method, refine_rounds) in [
         (
             "mpga_paper_dechirp",
             DechirpMode::Paper,
             AutofocusMethod::Mpga,
+            0,
         ),
         (
             "mpga_exact_dechirp",
             DechirpMode::Exact,
             AutofocusMethod::Mpga,
+            0,
         ),
-        ("pga", DechirpMode::Exact, AutofocusMethod::Pga),
+        // The opt-in re-projection refinement (not the default; docs/motion.md).
+        (
+            "mpga_exact_refine3",
+            DechirpMode::Exact,
+            AutofocusMethod::Mpga,
+            3,
+        ),
+        ("pga", DechirpMode::Exact, AutofocusMethod::Pga, 0),
     ] {
         let ifm = dechirp_with(
             &sim.samples,
@@ -39,7 +48,10 @@ fn bench(c: &mut Criterion) {
             &mut fft,
         )
         .unwrap();
-        let opts = AutofocusOptions::new(method);
+        let opts = AutofocusOptions {
+            refine_rounds,
+            ..AutofocusOptions::new(method)
+        };
         c.bench_function(name, |b| {
             b.iter(|| {
                 let mut m = ifm.clone();

@@ -1,8 +1,11 @@
 //! Criterion benchmarks of the imaging stages on the default 5 s, 50-chirp rectangle trace.
-//! The whole-process figure (read WAV, image, write npy/PNG/report) is `aim bench`.
+//! The whole-process figure (read WAV, image, write npy/PNG/report) is `aim bench`. The focus
+//! group runs the rectangle as it is (flat), so it times the stage's work, not its effect.
 use aim_dsp::dechirp::dechirp;
 use aim_dsp::fft::Fft;
+use aim_dsp::focus::{FocusConfig, FocusMethod};
 use aim_dsp::pipeline::{run, Config};
+use aim_dsp::response::Parametric;
 use aim_dsp::rma::{rma, RmaOptions};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -41,6 +44,27 @@ fn stages(c: &mut Criterion) {
     c.bench_function("pipeline single look", |b| {
         b.iter(|| run(&sim.samples, &one).unwrap())
     });
+    // Focus on the rectangle through the paper-like response, against the same single look
+    // without it: the Lasso (with its rendered point) and the spectral equalisation.
+    let resp = Parametric::default()
+        .to_response(0.0, 30_000.0, 10.0)
+        .unwrap();
+    let mut g = c.benchmark_group("focus");
+    g.sample_size(10);
+    for (name, method) in [
+        ("pipeline single look + focus lasso", FocusMethod::Lasso),
+        (
+            "pipeline single look + focus equalise",
+            FocusMethod::Equalise,
+        ),
+    ] {
+        let mut f = one.clone();
+        let mut fc = FocusConfig::new(resp.clone());
+        fc.method = method;
+        f.focus = Some(fc);
+        g.bench_function(name, |b| b.iter(|| run(&sim.samples, &f).unwrap()));
+    }
+    g.finish();
     let big = {
         let mut s = aim_sim::default_scene();
         s.shapes[0].density_per_cm2 = Some(1000.0 / 450.0);

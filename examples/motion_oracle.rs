@@ -1,0 +1,539 @@
+//! Oracle experiment for issue 4's shape bar (docs/motion.md, "Oracle: known positions"): the five
+//! shapes with the paper's jitter, imaged with MPGA as now, with the true per-chirp positions, and
+//! with only the true x positions (y left to MPGA). Every image here goes through the same chain as
+//! `pipeline::run` with cancellation off (exact dechirp, 3 x 3 looks at 50 % overlap, range gain),
+//! with the dechirp reference and the former both on the positions named by the variant.
+//!
+//! `cargo run --release --example motion_oracle -- [traces]` (default 3) for the similarity
+//! table; `-- [traces] estimate` for what MPGA finds where nothing is left to find; `-- [traces]
+//! strips [strips] [rounds] [step]` for the exploratory strip refinement (not in the library).
+use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
+use aim_dsp::backprojection::{backproject, BpMode};
+use aim_dsp::dechirp::{dechirp_with, DechirpMode};
+use aim_dsp::fft::Fft;
+use aim_dsp::geometry::Acquisition;
+use aim_dsp::image::Image;
+use aim_dsp::metrics::shape_score;
+use aim_dsp::mpga::{correct, theorem1};
+use aim_dsp::multilook::{combine, sub_apertures, sub_bands};
+use aim_dsp::pipeline::Config;
+use aim_dsp::rma::{rma, RmaOptions};
+use aim_sim::motion::JitterSpec;
+use aim_sim::{parse_scene, simulate, Scene, Simulated};
+
+fn scene(name: &str) -> Scene {
+    let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Former {
+    Rma,
+    Bp,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Af {
+    None,
+    /// The library's MPGA (quadratic in the chirp index removed from Theorem 1's E(n)).
+    Mpga,
+    /// MPGA with the quadratic removed in the chirps' x positions instead of their index: the
+    /// scene's own range history R_s is smooth in where the chirp was, not in when.
+    MpgaX,
+}
+
+/// Least-squares polynomial of `order` in `x` (normalised to [-1, 1]), evaluated at `x`.
+fn poly_in(y: &[f64], x: &[f64], order: usize) -> Vec<f64> {
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let t: Vec<f64> = x.iter().map(|v| 2.0 * (v - lo) / (hi - lo) - 1.0).collect();
+    let p = order + 1;
+    let mut a = vec![vec![0.0; p + 1]; p];
+    for (ti, yi) in t.iter().zip(y) {
+        let pw: Vec<f64> = (0..p).map(|j| ti.powi(j as i32)).collect();
+        for r in 0..p {
+            for c in 0..p {
+                a[r][c] += pw[r] * pw[c];
+            }
+            a[r][p] += pw[r] * yi;
+        }
+    }
+    for col in 0..p {
+        for r in 0..p {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                let pr = a[col].clone();
+                for (v, q) in a[r].iter_mut().zip(&pr) {
+                    *v -= f * q;
+                }
+            }
+        }
+    }
+    t.iter()
+        .map(|ti| (0..p).map(|j| a[j][p] / a[j][j] * ti.powi(j as i32)).sum())
+        .collect()
+}
+
+/// MPGA's loop (6 rounds of Theorem 1, polynomial removed, correction) with the quadratic
+/// removed in the positions `xs` rather than the chirp index.
+fn mpga_x(ifm: &mut aim_dsp::dechirp::IfMatrix, xs: &[f64], c: f64) {
+    for _ in 0..6 {
+        let Some(e) = theorem1(ifm, c) else { return };
+        let f = poly_in(&e, xs, 2);
+        let r: Vec<f64> = e.iter().zip(&f).map(|(a, b)| a - b).collect();
+        correct(ifm, &r, c);
+    }
+}
+
+/// The pipeline's image (cancellation off) with the dechirp reference and the former on
+/// `positions`; the range correction `pre` (m per chirp, `mpga::correct`) after the dechirp when
+/// given, then the autofocus `af`. RMA assumes the nominal grid.
+fn image_on(
+    sim: &Simulated,
+    positions: &[[f64; 2]],
+    pre: Option<&[f64]>,
+    af: Af,
+    former: Former,
+) -> Image {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let mut fft = Fft::new();
+    let start = acq.start_s.expect("start");
+    let mut ifm = dechirp_with(
+        &sim.samples,
+        acq,
+        start,
+        positions,
+        &cfg.window,
+        DechirpMode::Exact,
+        &mut fft,
+    )
+    .expect("dechirp");
+    if let Some(r) = pre {
+        correct(&mut ifm, r, acq.sound_speed);
+    }
+    match af {
+        Af::None => {}
+        Af::Mpga => {
+            let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+            autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
+        }
+        Af::MpgaX => {
+            let xs: Vec<f64> = positions.iter().map(|p| p[0]).collect();
+            mpga_x(&mut ifm, &xs, acq.sound_speed);
+        }
+    }
+    let spectra = ifm.to_spectra();
+    let mut mags = Vec::new();
+    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+        let sa = spectra.sub_aperture(n0, n0 + len);
+        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+            let im = match former {
+                Former::Rma => {
+                    let sub = Acquisition {
+                        n_chirps: len,
+                        aperture_m: acq.spacing_m() * (len - 1) as f64,
+                        ..acq.clone()
+                    };
+                    let x_offset_m = acq.nominal_x(n0) + 0.5 * sub.aperture_m;
+                    let o = RmaOptions {
+                        x_offset_m,
+                        ..RmaOptions::default()
+                    };
+                    rma(&sb, &sub, &cfg.window, &o, &mut fft).expect("rma")
+                }
+                Former::Bp => backproject(
+                    &sb,
+                    &positions[n0..n0 + len],
+                    acq.mic_offset_m,
+                    acq.sound_speed,
+                    &cfg.window,
+                    BpMode::Oversampled(16),
+                    &mut fft,
+                )
+                .expect("bp"),
+            };
+            mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
+        }
+    }
+    let w = cfg.window;
+    let mut image = Image {
+        window: w,
+        data: combine(&mags),
+    };
+    for r in 0..w.rows {
+        for c in 0..w.cols {
+            let (x, y) = (w.x(c), w.y(r));
+            image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
+        }
+    }
+    image.normalise();
+    image
+}
+
+/// The simulator's true speaker positions in the image plane (z, 2 mm sd, changes the path by
+/// z^2 / 2R ~ 5 um: left out).
+fn true_xy(sim: &Simulated) -> Vec<[f64; 2]> {
+    sim.positions.iter().map(|p| [p[0], p[1]]).collect()
+}
+
+/// The true range error of every chirp towards the scene centre with nothing removed, m: the one
+/// range correction per chirp that is right at the scene centre (3-D path, z included).
+fn true_range(sim: &Simulated) -> Vec<f64> {
+    let acq = &sim.acq;
+    let (c, off) = ([0.0, acq.range_m, 0.0], acq.mic_offset_m);
+    let d = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let path = |p: [f64; 3]| d(p, c) + d([p[0] + off[0], p[1] + off[1], p[2]], c);
+    sim.positions
+        .iter()
+        .enumerate()
+        .map(|(n, &p)| 0.5 * (path(p) - path([acq.nominal_x(n), 0.0, 0.0])))
+        .collect()
+}
+
+/// MPGA's estimate on data dechirped on `positions` (the true ones: nothing left to find but
+/// the z jitter's ~5 um), as the median |phase| at 16 kHz, constant and linear removed, rad.
+fn mpga_estimate_rad(sim: &Simulated, positions: &[[f64; 2]], bands: usize) -> Vec<f64> {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let mut fft = Fft::new();
+    let mut ifm = dechirp_with(
+        &sim.samples,
+        acq,
+        acq.start_s.expect("start"),
+        positions,
+        &cfg.window,
+        DechirpMode::Exact,
+        &mut fft,
+    )
+    .expect("dechirp");
+    let opts = AutofocusOptions {
+        bands,
+        ..AutofocusOptions::new(AutofocusMethod::Mpga)
+    };
+    let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
+    let k = 4.0 * std::f64::consts::PI * 16_000.0 / acq.sound_speed;
+    rep.motion_m.iter().map(|v| (k * v).abs()).collect()
+}
+
+/// `-- N estimate`: what MPGA finds where there is nothing to find (dechirped on the true
+/// positions), per shape, ideal trajectory against the jittered one.
+fn estimate_part(traces: u64) {
+    println!("## MPGA's estimate where nothing is left to find, median |phase| at 16 kHz, rad");
+    println!("shape | ideal trajectory | jitter, dechirped on the true positions | the same two with 3 azimuth sub-bands");
+    for shape in [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ] {
+        let (mut a, mut b, mut a3, mut b3) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for seed in 1..=traces {
+            let mut ideal = scene(shape);
+            ideal.seed = seed;
+            let si = simulate(&ideal).expect("sim");
+            let nom = si.acq.nominal_positions();
+            a.extend(mpga_estimate_rad(&si, &nom, 1));
+            a3.extend(mpga_estimate_rad(&si, &nom, 3));
+            let mut jit = ideal.clone();
+            jit.motion.jitter = Some(JitterSpec::default());
+            let sj = simulate(&jit).expect("sim");
+            b.extend(mpga_estimate_rad(&sj, &true_xy(&sj), 1));
+            b3.extend(mpga_estimate_rad(&sj, &true_xy(&sj), 3));
+        }
+        println!(
+            "{shape} | {:.3} | {:.3} | {:.3} | {:.3}",
+            median(&mut a),
+            median(&mut b),
+            median(&mut a3),
+            median(&mut b3)
+        );
+    }
+}
+
+/// The strip refinement (exploratory, not in the library): after MPGA, back-project the
+/// corrected data, split the complex image into `strips` equal strips in x, re-project each strip
+/// to the data (the adjoint of back-projection, every `step`-th frequency), run Theorem 1 on
+/// every strip's data and correct by the energy-weighted mean of the strips' E(n), quadratic
+/// removed: the scene's energy centroid then moves only within a strip, not across the object.
+/// Returns the estimated range error (MPGA's plus the refinement's), m, and the corrected IF matrix.
+fn strip_refine(
+    sim: &Simulated,
+    strips: usize,
+    rounds: usize,
+    step: usize,
+) -> (Vec<f64>, aim_dsp::dechirp::IfMatrix) {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let w = cfg.window;
+    let mut fft = Fft::new();
+    let pos = acq.nominal_positions();
+    let mut ifm = dechirp_with(
+        &sim.samples,
+        acq,
+        acq.start_s.expect("start"),
+        &pos,
+        &w,
+        DechirpMode::Exact,
+        &mut fft,
+    )
+    .expect("dechirp");
+    let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+    let rep = autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
+    let mut total = rep.motion_m.clone();
+    let c = acq.sound_speed;
+    let nc = acq.n_chirps;
+    for _ in 0..rounds {
+        let spectra = ifm.to_spectra();
+        let im = backproject(
+            &spectra,
+            &pos,
+            acq.mic_offset_m,
+            c,
+            &w,
+            BpMode::Oversampled(16),
+            &mut fft,
+        )
+        .expect("bp");
+        let top = im.data.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let nf = spectra.n_freq.div_ceil(step);
+        let (f0, df) = (spectra.f_start, spectra.df * step as f64);
+        let mut est = vec![0.0; nc];
+        let mut wsum = 0.0;
+        for j in 0..strips {
+            let x0 = w.x_m[0] + (w.x_m[1] - w.x_m[0]) * j as f64 / strips as f64;
+            let x1 = w.x_m[0] + (w.x_m[1] - w.x_m[0]) * (j + 1) as f64 / strips as f64;
+            let mut data = vec![aim_dsp::C64::new(0.0, 0.0); nc * nf];
+            for r in 0..w.rows {
+                for col in 0..w.cols {
+                    let x = w.x(col);
+                    if x < x0 || (x >= x1 && j + 1 < strips) {
+                        continue;
+                    }
+                    let v = im.data[r * w.cols + col];
+                    if v.norm() < 1e-3 * top {
+                        continue;
+                    }
+                    for (n, p) in pos.iter().enumerate() {
+                        let tau = aim_dsp::dechirp::two_way(*p, acq.mic_offset_m, [x, w.y(r)]) / c
+                            - ifm.shift_s[n];
+                        let ph0 = -2.0 * std::f64::consts::PI * f0 * tau;
+                        let dph = -2.0 * std::f64::consts::PI * df * tau;
+                        let st = aim_dsp::C64::new(dph.cos(), dph.sin());
+                        let mut e = v * aim_dsp::C64::new(ph0.cos(), ph0.sin());
+                        for d in &mut data[n * nf..(n + 1) * nf] {
+                            *d += e;
+                            e *= st;
+                        }
+                    }
+                }
+            }
+            let energy: f64 = data.iter().map(|v| v.norm_sqr()).sum();
+            let strip = aim_dsp::dechirp::IfMatrix {
+                spectra: aim_dsp::spectra::RangeSpectra {
+                    n_chirps: nc,
+                    n_freq: nf,
+                    f_start: f0,
+                    df,
+                    data,
+                },
+                ..ifm.clone()
+            };
+            if let Some(e) = theorem1(&strip, c) {
+                let r = aim_dsp::mpga::remove_poly(&e, 2);
+                for (a, b) in est.iter_mut().zip(&r) {
+                    *a += energy * b;
+                }
+                wsum += energy;
+            }
+        }
+        if wsum > 0.0 {
+            est.iter_mut().for_each(|v| *v /= wsum);
+        }
+        correct(&mut ifm, &est, c);
+        for (t, e) in total.iter_mut().zip(&est) {
+            *t += e;
+        }
+    }
+    (total, ifm)
+}
+
+/// The pipeline's image (RMA, 3 x 3 looks, range gain) of an already corrected IF matrix.
+fn image_of_ifm(sim: &Simulated, ifm: &aim_dsp::dechirp::IfMatrix) -> Image {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let mut fft = Fft::new();
+    let spectra = ifm.to_spectra();
+    let mut mags = Vec::new();
+    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+        let sa = spectra.sub_aperture(n0, n0 + len);
+        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+            let sub = Acquisition {
+                n_chirps: len,
+                aperture_m: acq.spacing_m() * (len - 1) as f64,
+                ..acq.clone()
+            };
+            let o = RmaOptions {
+                x_offset_m: acq.nominal_x(n0) + 0.5 * sub.aperture_m,
+                ..RmaOptions::default()
+            };
+            let im = rma(&sb, &sub, &cfg.window, &o, &mut fft).expect("rma");
+            mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
+        }
+    }
+    let w = cfg.window;
+    let mut image = Image {
+        window: w,
+        data: combine(&mags),
+    };
+    for r in 0..w.rows {
+        for c in 0..w.cols {
+            let (x, y) = (w.x(c), w.y(r));
+            image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
+        }
+    }
+    image.normalise();
+    image
+}
+
+/// `-- N strips [S] [ROUNDS] [STEP]`: the strip refinement's shape similarity (ideal trajectory
+/// and jittered, both refined) and median phase error at 16 kHz (jittered, constant and linear
+/// removed, the issue's metric) against MPGA's.
+fn strips_part(traces: u64, strips: usize, rounds: usize, step: usize) {
+    println!(
+        "## strip refinement: {strips} strips, {rounds} rounds, every {step}th frequency, {traces} seeds"
+    );
+    println!("shape | ideal+MPGA | jitter+MPGA | ideal+strips | jitter+strips | phase MPGA | phase strips (rad)");
+    let k = 4.0 * std::f64::consts::PI * 16_000.0 / 343.0;
+    for shape in [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ] {
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 6];
+        for seed in 1..=traces {
+            let mut ideal = scene(shape);
+            ideal.seed = seed;
+            let si = simulate(&ideal).expect("sim");
+            let mask = si.mask.clone().expect("mask");
+            let score = |im: &Image| shape_score(im, &mask, &si.mask_window, 0.3).similarity;
+            let mut jit = ideal.clone();
+            jit.motion.jitter = Some(JitterSpec::default());
+            let sj = simulate(&jit).expect("sim");
+            let (_, i0) = strip_refine(&si, 1, 0, step);
+            let (m0, j0) = strip_refine(&sj, 1, 0, step);
+            let (_, i1) = strip_refine(&si, strips, rounds, step);
+            let (m1, j1) = strip_refine(&sj, strips, rounds, step);
+            cols[0].push(score(&image_of_ifm(&si, &i0)));
+            cols[1].push(score(&image_of_ifm(&sj, &j0)));
+            cols[2].push(score(&image_of_ifm(&si, &i1)));
+            cols[3].push(score(&image_of_ifm(&sj, &j1)));
+            let truth = aim_sim::motion::range_error(&sj.positions, &sj.acq);
+            let kk = k * 343.0 / sj.acq.sound_speed;
+            for (col, m) in [(4, &m0), (5, &m1)] {
+                let mut r: Vec<f64> = m.iter().zip(&truth).map(|(a, b)| kk * (a - b)).collect();
+                aim_sim::motion::detrend(&mut r);
+                cols[col].extend(r.iter().map(|v| v.abs()));
+            }
+        }
+        let med: Vec<String> = cols
+            .iter_mut()
+            .map(|c| format!("{:.3}", median(c)))
+            .collect();
+        println!("{shape} | {}", med.join(" | "));
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let traces: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3);
+    if args.get(2).is_some_and(|p| p == "strips") {
+        let g = |i: usize, d: usize| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
+        strips_part(traces, g(3, 2), g(4, 1), g(5, 4));
+        return;
+    }
+    if args.get(2).is_some_and(|p| p == "estimate") {
+        estimate_part(traces);
+        return;
+    }
+    let labels = [
+        "ideal, MPGA, RMA (the pipeline)",
+        "ideal, MPGA, BP",
+        "ideal, no autofocus, BP",
+        "jitter, MPGA, RMA (the pipeline)",
+        "(a) jitter, MPGA, BP",
+        "(b) jitter, true x and y, no autofocus, BP",
+        "(b') jitter, true x and y, MPGA, BP",
+        "(c) jitter, true x only, MPGA, BP",
+        "(c0) jitter, true x only, no autofocus, BP",
+        "(d) jitter, nominal, true range error at the centre, no autofocus, RMA",
+        "(d') (d) then MPGA, RMA",
+        "ideal, MPGA-x, BP (check: = ideal MPGA BP)",
+        "(b'') jitter, true x and y, MPGA-x, BP",
+        "(c'') jitter, true x only, MPGA-x, BP",
+    ];
+    println!("## five shapes, paper's jitter, similarity (median over {traces} seeds)");
+    println!("shape | {}", labels.join(" | "));
+    for shape in [
+        "rectangle",
+        "triangle",
+        "diamond",
+        "circle",
+        "hollow_rectangle",
+    ] {
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); labels.len()];
+        for seed in 1..=traces {
+            let mut ideal = scene(shape);
+            ideal.seed = seed;
+            let si = simulate(&ideal).expect("sim");
+            let mask = si.mask.clone().expect("mask");
+            let score = |im: &Image| shape_score(im, &mask, &si.mask_window, 0.3).similarity;
+            let nom = si.acq.nominal_positions();
+            let mut jit = ideal.clone();
+            jit.motion.jitter = Some(JitterSpec::default());
+            let sj = simulate(&jit).expect("sim");
+            let tru = true_xy(&sj);
+            let x_only: Vec<[f64; 2]> = tru.iter().zip(&nom).map(|(t, n)| [t[0], n[1]]).collect();
+            let tr = true_range(&sj);
+            let v = [
+                score(&image_on(&si, &nom, None, Af::Mpga, Former::Rma)),
+                score(&image_on(&si, &nom, None, Af::Mpga, Former::Bp)),
+                score(&image_on(&si, &nom, None, Af::None, Former::Bp)),
+                score(&image_on(&sj, &nom, None, Af::Mpga, Former::Rma)),
+                score(&image_on(&sj, &nom, None, Af::Mpga, Former::Bp)),
+                score(&image_on(&sj, &tru, None, Af::None, Former::Bp)),
+                score(&image_on(&sj, &tru, None, Af::Mpga, Former::Bp)),
+                score(&image_on(&sj, &x_only, None, Af::Mpga, Former::Bp)),
+                score(&image_on(&sj, &x_only, None, Af::None, Former::Bp)),
+                score(&image_on(&sj, &nom, Some(&tr), Af::None, Former::Rma)),
+                score(&image_on(&sj, &nom, Some(&tr), Af::Mpga, Former::Rma)),
+                score(&image_on(&si, &nom, None, Af::MpgaX, Former::Bp)),
+                score(&image_on(&sj, &tru, None, Af::MpgaX, Former::Bp)),
+                score(&image_on(&sj, &x_only, None, Af::MpgaX, Former::Bp)),
+            ];
+            for (c, x) in cols.iter_mut().zip(v) {
+                c.push(x);
+            }
+        }
+        let med: Vec<String> = cols
+            .iter_mut()
+            .map(|c| format!("{:.3}", median(c)))
+            .collect();
+        println!("{shape} | {}", med.join(" | "));
+    }
+}

@@ -486,6 +486,8 @@ fn main() {
         "ideal, MPGA-x, BP (check: = ideal MPGA BP)",
         "(b'') jitter, true x and y, MPGA-x, BP",
         "(c'') jitter, true x only, MPGA-x, BP",
+        "(e) jitter, true y only, no autofocus, BP",
+        "(e') jitter, true y only, MPGA, BP",
     ];
     println!("## five shapes, paper's jitter, similarity (median over {traces} seeds)");
     println!("shape | {}", labels.join(" | "));
@@ -509,6 +511,11 @@ fn main() {
             let sj = simulate(&jit).expect("sim");
             let tru = true_xy(&sj);
             let x_only: Vec<[f64; 2]> = tru.iter().zip(&nom).map(|(t, n)| [t[0], n[1]]).collect();
+            let y_only: Vec<[f64; 2]> = tru
+                .iter()
+                .zip(&nom)
+                .map(|(t, n)| [n[0], t[1]])
+                .collect();
             let tr = true_range(&sj);
             let v = [
                 score(&image_on(&si, &nom, None, Af::Mpga, Former::Rma)),
@@ -525,6 +532,8 @@ fn main() {
                 score(&image_on(&si, &nom, None, Af::MpgaX, Former::Bp)),
                 score(&image_on(&sj, &tru, None, Af::MpgaX, Former::Bp)),
                 score(&image_on(&sj, &x_only, None, Af::MpgaX, Former::Bp)),
+                score(&image_on(&sj, &y_only, None, Af::None, Former::Bp)),
+                score(&image_on(&sj, &y_only, None, Af::Mpga, Former::Bp)),
             ];
             for (c, x) in cols.iter_mut().zip(v) {
                 c.push(x);

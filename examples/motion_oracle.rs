@@ -6,7 +6,9 @@
 //!
 //! `cargo run --release --example motion_oracle -- [traces]` (default 3) for the similarity
 //! table; `-- [traces] estimate` for what MPGA finds where nothing is left to find; `-- [traces]
-//! strips [strips] [rounds] [step]` for the exploratory strip refinement (not in the library).
+//! strips [strips] [rounds] [step]` for the exploratory strip refinement, `-- [traces] dx [rounds]
+//! [step]` for the exploratory dx estimate from two image halves (AIM_DX_GAIN, AIM_DX_PHASE_ONLY);
+//! neither is in the library.
 use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
 use aim_dsp::backprojection::{backproject, BpMode};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
@@ -46,6 +48,8 @@ enum Af {
     None,
     /// The library's MPGA (quadratic in the chirp index removed from Theorem 1's E(n)).
     Mpga,
+    /// MPGA with Theorem 1 summed over 3 azimuth sub-bands (`AutofocusOptions::bands`).
+    MpgaBands,
     /// MPGA with the quadratic removed in the chirps' x positions instead of their index: the
     /// scene's own range history R_s is smooth in where the chirp was, not in when.
     MpgaX,
@@ -126,6 +130,13 @@ fn image_on(
         Af::None => {}
         Af::Mpga => {
             let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+            autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
+        }
+        Af::MpgaBands => {
+            let opts = AutofocusOptions {
+                bands: 3,
+                ..AutofocusOptions::new(AutofocusMethod::Mpga)
+            };
             autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
         }
         Af::MpgaX => {
@@ -264,6 +275,245 @@ fn estimate_part(traces: u64) {
     }
 }
 
+/// The data of the part of the complex image `im` with x in [x_range[0], x_range[1]): the adjoint
+/// of back-projection on `pos`, every `step`-th frequency, referenced like `ifm` (its `shift_s`),
+/// with the part's energy and energy-centroid x, m.
+fn strip_data(
+    ifm: &aim_dsp::dechirp::IfMatrix,
+    im: &aim_dsp::image::ComplexImage,
+    pos: &[[f64; 2]],
+    acq: &Acquisition,
+    x_range: [f64; 2],
+    step: usize,
+) -> (aim_dsp::dechirp::IfMatrix, f64, f64) {
+    let w = im.window;
+    let c = acq.sound_speed;
+    let nc = pos.len();
+    let top = im.data.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let nf = ifm.spectra.n_freq.div_ceil(step);
+    let (f0, df) = (ifm.spectra.f_start, ifm.spectra.df * step as f64);
+    let mut data = vec![aim_dsp::C64::new(0.0, 0.0); nc * nf];
+    let (mut cx, mut ce) = (0.0, 0.0);
+    for r in 0..w.rows {
+        for col in 0..w.cols {
+            let x = w.x(col);
+            if x < x_range[0] || x >= x_range[1] {
+                continue;
+            }
+            let v = im.data[r * w.cols + col];
+            if v.norm() < 1e-3 * top {
+                continue;
+            }
+            cx += v.norm_sqr() * x;
+            ce += v.norm_sqr();
+            for (n, p) in pos.iter().enumerate() {
+                let tau = aim_dsp::dechirp::two_way(*p, acq.mic_offset_m, [x, w.y(r)]) / c
+                    - ifm.shift_s[n];
+                let ph0 = -2.0 * std::f64::consts::PI * f0 * tau;
+                let dph = -2.0 * std::f64::consts::PI * df * tau;
+                let st = aim_dsp::C64::new(dph.cos(), dph.sin());
+                let mut e = v * aim_dsp::C64::new(ph0.cos(), ph0.sin());
+                for d in &mut data[n * nf..(n + 1) * nf] {
+                    *d += e;
+                    e *= st;
+                }
+            }
+        }
+    }
+    let energy: f64 = data.iter().map(|v| v.norm_sqr()).sum();
+    let strip = aim_dsp::dechirp::IfMatrix {
+        spectra: aim_dsp::spectra::RangeSpectra {
+            n_chirps: nc,
+            n_freq: nf,
+            f_start: f0,
+            df,
+            data,
+        },
+        ..ifm.clone()
+    };
+    (strip, energy, if ce > 0.0 { cx / ce } else { 0.0 })
+}
+
+/// Estimates the along-track error dx_n from the data (exploratory): dechirp on the current x
+/// positions, MPGA, back-project on them, split the image at x = 0, re-project both halves,
+/// Theorem 1 on each (quadratic removed); the range error of a part at x = p moves with
+/// (x_n - p) dx_n / R, so dx_n = -(E_left - E_right) R / (p_left - p_right). `rounds` times,
+/// each on the positions of the last. Returns the positions (x estimated, y nominal).
+fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let w = cfg.window;
+    let mut fft = Fft::new();
+    let mut pos = acq.nominal_positions();
+    for _ in 0..rounds {
+        let mut ifm = dechirp_with(
+            &sim.samples,
+            acq,
+            acq.start_s.expect("start"),
+            &pos,
+            &w,
+            DechirpMode::Exact,
+            &mut fft,
+        )
+        .expect("dechirp");
+        let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+        autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
+        let im = backproject(
+            &ifm.to_spectra(),
+            &pos,
+            acq.mic_offset_m,
+            acq.sound_speed,
+            &w,
+            BpMode::Oversampled(16),
+            &mut fft,
+        )
+        .expect("bp");
+        let (l, _, pl) = strip_data(&ifm, &im, &pos, acq, [f64::NEG_INFINITY, 0.0], step);
+        let (r, _, pr) = strip_data(&ifm, &im, &pos, acq, [0.0, f64::INFINITY], step);
+        let (Some(el), Some(er)) = (theorem1(&l, acq.sound_speed), theorem1(&r, acq.sound_speed))
+        else {
+            break;
+        };
+        let (el, er) = (
+            aim_dsp::mpga::remove_poly(&el, 2),
+            aim_dsp::mpga::remove_poly(&er, 2),
+        );
+        // AIM_DX_GAIN scales each round's update (1 by default; < 1 damps a noisy estimate).
+        let gain: f64 = std::env::var("AIM_DX_GAIN")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1.0);
+        for (n, p) in pos.iter_mut().enumerate() {
+            p[0] -= gain * (el[n] - er[n]) * acq.range_m / (pl - pr);
+        }
+    }
+    pos
+}
+
+/// |phase| at 16 kHz of the range error at the scene centre left after dechirping on `pos` and
+/// MPGA (the positions' own centre path change plus MPGA's estimate against the truth; constant
+/// and linear removed, the metric), rad per chirp.
+fn centre_phase_error(sim: &Simulated, pos: &[[f64; 2]]) -> Vec<f64> {
+    let acq = &sim.acq;
+    let cfg = Config::new(acq.clone());
+    let mut fft = Fft::new();
+    let mut ifm = dechirp_with(
+        &sim.samples,
+        acq,
+        acq.start_s.expect("start"),
+        pos,
+        &cfg.window,
+        DechirpMode::Exact,
+        &mut fft,
+    )
+    .expect("dechirp");
+    let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+    let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
+    let truth = aim_sim::motion::range_error(&sim.positions, acq);
+    let centre = [0.0, acq.range_m];
+    let off = acq.mic_offset_m;
+    let k = 4.0 * std::f64::consts::PI * 16_000.0 / acq.sound_speed;
+    let mut r: Vec<f64> = (0..acq.n_chirps)
+        .map(|n| {
+            let nom = [acq.nominal_x(n), 0.0];
+            let moved = 0.5
+                * (aim_dsp::dechirp::two_way(pos[n], off, centre)
+                    - aim_dsp::dechirp::two_way(nom, off, centre));
+            k * (moved + rep.motion_m[n] - truth[n])
+        })
+        .collect();
+    aim_sim::motion::detrend(&mut r);
+    r.iter().map(|v| v.abs()).collect()
+}
+
+/// `-- N dx [ROUNDS] [STEP]`: the dx estimate's error against the truth (rms, constant, linear
+/// and quadratic removed from both, m) and the five shapes imaged as oracle (c) on the estimated
+/// x instead of the true x (MPGA, and MPGA with 3 sub-bands).
+fn dx_part(traces: u64, rounds: usize, step: usize) {
+    println!("## dx estimated from two halves of the image: {rounds} rounds, every {step}th frequency, {traces} seeds");
+    println!("shape | true dx rms mm | dx error rms mm | ideal MPGA RMA | jitter MPGA RMA | est. x, MPGA, BP | est. x, MPGA 3 bands, BP | true x, MPGA, BP | half the true dx, MPGA, BP | phase MPGA | phase est. x + MPGA (rad)");
+    // AIM_DX_PHASE_ONLY=1: the phase columns only, on the three shapes, pooled as well.
+    let phase_only = std::env::var("AIM_DX_PHASE_ONLY").is_ok_and(|v| v == "1");
+    let shapes: &[&str] = if phase_only {
+        &["rectangle", "triangle", "diamond"]
+    } else {
+        &[
+            "rectangle",
+            "triangle",
+            "diamond",
+            "circle",
+            "hollow_rectangle",
+        ]
+    };
+    let mut pooled: Vec<Vec<f64>> = vec![Vec::new(); 2];
+    for shape in shapes {
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 10];
+        for seed in 1..=traces {
+            let mut ideal = scene(shape);
+            ideal.seed = seed;
+            let si = simulate(&ideal).expect("sim");
+            let mask = si.mask.clone().expect("mask");
+            let score = |im: &Image| shape_score(im, &mask, &si.mask_window, 0.3).similarity;
+            let nom = si.acq.nominal_positions();
+            let mut jit = ideal.clone();
+            jit.motion.jitter = Some(JitterSpec::default());
+            let sj = simulate(&jit).expect("sim");
+            let est = estimate_x(&sj, rounds, step);
+            let mut dt: Vec<f64> = sj
+                .positions
+                .iter()
+                .zip(&nom)
+                .map(|(p, q)| p[0] - q[0])
+                .collect();
+            let mut de: Vec<f64> = est.iter().zip(&nom).map(|(p, q)| p[0] - q[0]).collect();
+            aim_sim::motion::detrend_order(&mut dt, true);
+            aim_sim::motion::detrend_order(&mut de, true);
+            let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+            let err: Vec<f64> = de.iter().zip(&dt).map(|(a, b)| a - b).collect();
+            cols[0].push(rms(&dt) * 1e3);
+            cols[1].push(rms(&err) * 1e3);
+            for (col, p) in [(8, &nom), (9, &est)] {
+                let e = centre_phase_error(&sj, p);
+                pooled[col - 8].extend(e.iter().cloned());
+                cols[col].extend(e);
+            }
+            if phase_only {
+                continue;
+            }
+            cols[2].push(score(&image_on(&si, &nom, None, Af::Mpga, Former::Rma)));
+            cols[3].push(score(&image_on(&sj, &nom, None, Af::Mpga, Former::Rma)));
+            cols[4].push(score(&image_on(&sj, &est, None, Af::Mpga, Former::Bp)));
+            cols[5].push(score(&image_on(&sj, &est, None, Af::MpgaBands, Former::Bp)));
+            let x_only: Vec<[f64; 2]> = sj
+                .positions
+                .iter()
+                .zip(&nom)
+                .map(|(t, n)| [t[0], n[1]])
+                .collect();
+            cols[6].push(score(&image_on(&sj, &x_only, None, Af::Mpga, Former::Bp)));
+            let half: Vec<[f64; 2]> = sj
+                .positions
+                .iter()
+                .zip(&nom)
+                .map(|(t, n)| [n[0] + 0.5 * (t[0] - n[0]), n[1]])
+                .collect();
+            cols[7].push(score(&image_on(&sj, &half, None, Af::Mpga, Former::Bp)));
+        }
+        let med: Vec<String> = cols
+            .iter_mut()
+            .map(|c| format!("{:.3}", median(c)))
+            .collect();
+        println!("{shape} | {}", med.join(" | "));
+    }
+    if phase_only {
+        println!(
+            "pooled (rectangle, triangle, diamond): phase MPGA {:.3}, est. x + MPGA {:.3} rad",
+            median(&mut pooled[0]),
+            median(&mut pooled[1])
+        );
+    }
+}
+
 /// The strip refinement (exploratory, not in the library): after MPGA, back-project the
 /// corrected data, split the complex image into `strips` equal strips in x, re-project each strip
 /// to the data (the adjoint of back-projection, every `step`-th frequency), run Theorem 1 on
@@ -308,50 +558,13 @@ fn strip_refine(
             &mut fft,
         )
         .expect("bp");
-        let top = im.data.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        let nf = spectra.n_freq.div_ceil(step);
-        let (f0, df) = (spectra.f_start, spectra.df * step as f64);
         let mut est = vec![0.0; nc];
         let mut wsum = 0.0;
         for j in 0..strips {
             let x0 = w.x_m[0] + (w.x_m[1] - w.x_m[0]) * j as f64 / strips as f64;
             let x1 = w.x_m[0] + (w.x_m[1] - w.x_m[0]) * (j + 1) as f64 / strips as f64;
-            let mut data = vec![aim_dsp::C64::new(0.0, 0.0); nc * nf];
-            for r in 0..w.rows {
-                for col in 0..w.cols {
-                    let x = w.x(col);
-                    if x < x0 || (x >= x1 && j + 1 < strips) {
-                        continue;
-                    }
-                    let v = im.data[r * w.cols + col];
-                    if v.norm() < 1e-3 * top {
-                        continue;
-                    }
-                    for (n, p) in pos.iter().enumerate() {
-                        let tau = aim_dsp::dechirp::two_way(*p, acq.mic_offset_m, [x, w.y(r)]) / c
-                            - ifm.shift_s[n];
-                        let ph0 = -2.0 * std::f64::consts::PI * f0 * tau;
-                        let dph = -2.0 * std::f64::consts::PI * df * tau;
-                        let st = aim_dsp::C64::new(dph.cos(), dph.sin());
-                        let mut e = v * aim_dsp::C64::new(ph0.cos(), ph0.sin());
-                        for d in &mut data[n * nf..(n + 1) * nf] {
-                            *d += e;
-                            e *= st;
-                        }
-                    }
-                }
-            }
-            let energy: f64 = data.iter().map(|v| v.norm_sqr()).sum();
-            let strip = aim_dsp::dechirp::IfMatrix {
-                spectra: aim_dsp::spectra::RangeSpectra {
-                    n_chirps: nc,
-                    n_freq: nf,
-                    f_start: f0,
-                    df,
-                    data,
-                },
-                ..ifm.clone()
-            };
+            let x1 = if j + 1 < strips { x1 } else { f64::INFINITY };
+            let (strip, energy, _) = strip_data(&ifm, &im, &pos, acq, [x0, x1], step);
             if let Some(e) = theorem1(&strip, c) {
                 let r = aim_dsp::mpga::remove_poly(&e, 2);
                 for (a, b) in est.iter_mut().zip(&r) {
@@ -467,6 +680,11 @@ fn main() {
         strips_part(traces, g(3, 2), g(4, 1), g(5, 4));
         return;
     }
+    if args.get(2).is_some_and(|p| p == "dx") {
+        let g = |i: usize, d: usize| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
+        dx_part(traces, g(3, 1), g(4, 4));
+        return;
+    }
     if args.get(2).is_some_and(|p| p == "estimate") {
         estimate_part(traces);
         return;
@@ -488,6 +706,8 @@ fn main() {
         "(c'') jitter, true x only, MPGA-x, BP",
         "(e) jitter, true y only, no autofocus, BP",
         "(e') jitter, true y only, MPGA, BP",
+        "(f) jitter, true x and y, MPGA 3 sub-bands, BP",
+        "(g) jitter, true x only, MPGA 3 sub-bands, BP",
     ];
     println!("## five shapes, paper's jitter, similarity (median over {traces} seeds)");
     println!("shape | {}", labels.join(" | "));
@@ -511,11 +731,7 @@ fn main() {
             let sj = simulate(&jit).expect("sim");
             let tru = true_xy(&sj);
             let x_only: Vec<[f64; 2]> = tru.iter().zip(&nom).map(|(t, n)| [t[0], n[1]]).collect();
-            let y_only: Vec<[f64; 2]> = tru
-                .iter()
-                .zip(&nom)
-                .map(|(t, n)| [n[0], t[1]])
-                .collect();
+            let y_only: Vec<[f64; 2]> = tru.iter().zip(&nom).map(|(t, n)| [n[0], t[1]]).collect();
             let tr = true_range(&sj);
             let v = [
                 score(&image_on(&si, &nom, None, Af::Mpga, Former::Rma)),
@@ -534,6 +750,8 @@ fn main() {
                 score(&image_on(&sj, &x_only, None, Af::MpgaX, Former::Bp)),
                 score(&image_on(&sj, &y_only, None, Af::None, Former::Bp)),
                 score(&image_on(&sj, &y_only, None, Af::Mpga, Former::Bp)),
+                score(&image_on(&sj, &tru, None, Af::MpgaBands, Former::Bp)),
+                score(&image_on(&sj, &x_only, None, Af::MpgaBands, Former::Bp)),
             ];
             for (c, x) in cols.iter_mut().zip(v) {
                 c.push(x);

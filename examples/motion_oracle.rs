@@ -446,6 +446,7 @@ fn dx_part(traces: u64, rounds: usize, step: usize) {
         ]
     };
     let mut pooled: Vec<Vec<f64>> = vec![Vec::new(); 2];
+    let mut times = Vec::new();
     for shape in shapes {
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 10];
         for seed in 1..=traces {
@@ -458,7 +459,9 @@ fn dx_part(traces: u64, rounds: usize, step: usize) {
             let mut jit = ideal.clone();
             jit.motion.jitter = Some(JitterSpec::default());
             let sj = simulate(&jit).expect("sim");
+            let t0 = std::time::Instant::now();
             let est = estimate_x(&sj, rounds, step);
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
             let mut dt: Vec<f64> = sj
                 .positions
                 .iter()
@@ -512,6 +515,10 @@ fn dx_part(traces: u64, rounds: usize, step: usize) {
             median(&mut pooled[1])
         );
     }
+    println!(
+        "estimate_x: median {:.0} ms per call (dechirp, MPGA, back-projection, two re-projections per round)",
+        median(&mut times)
+    );
 }
 
 /// The strip refinement (exploratory, not in the library): after MPGA, back-project the

@@ -70,26 +70,39 @@ pub struct QuantisationTable {
     pub phase: Vec<C64>,
 }
 
+/// FNV-1a over 64-bit words: the key of a per-trajectory cache.
+pub(crate) struct Fnv(pub(crate) u64);
+
+impl Fnv {
+    /// Started on an IF matrix's frequency grid (chirps, bins, first bin, spacing).
+    pub(crate) fn of_grid(ifm: &IfMatrix) -> Self {
+        let s = &ifm.spectra;
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        h.eat(s.n_chirps as u64);
+        h.eat(s.n_freq as u64);
+        h.eat(s.f_start.to_bits());
+        h.eat(s.df.to_bits());
+        h
+    }
+
+    /// Mixes in one word.
+    pub(crate) fn eat(&mut self, v: u64) {
+        for b in v.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
 impl QuantisationTable {
     /// The key of an IF matrix's trajectory: sample rate grid, shifts and nominal delays (FNV-1a).
     pub fn key_of(ifm: &IfMatrix) -> u64 {
-        let s = &ifm.spectra;
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        let mut eat = |v: u64| {
-            for b in v.to_le_bytes() {
-                h ^= b as u64;
-                h = h.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        };
-        eat(s.n_chirps as u64);
-        eat(s.n_freq as u64);
-        eat(s.f_start.to_bits());
-        eat(s.df.to_bits());
+        let mut h = Fnv::of_grid(ifm);
         for (a, b) in ifm.sample_shift_s.iter().zip(&ifm.nominal_delay_s) {
-            eat(a.to_bits());
-            eat(b.to_bits());
+            h.eat(a.to_bits());
+            h.eat(b.to_bits());
         }
-        h
+        h.0
     }
 
     /// Computes the table for `ifm`'s trajectory.

@@ -12,7 +12,7 @@
 use crate::dechirp::{two_way, IfMatrix};
 use crate::fft::Fft;
 use crate::geometry::Window;
-use crate::mpga::{correct, remove_poly};
+use crate::mpga::{correct, remove_poly, Fnv};
 use crate::{m, C64};
 use alloc::sync::Arc;
 use alloc::vec;
@@ -75,18 +75,8 @@ pub struct ReprojectTable {
 }
 
 fn key_of(ifm: &IfMatrix, g: &Geometry, opts: &RefineOptions) -> u64 {
-    let s = &ifm.spectra;
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: u64| {
-        for b in v.to_le_bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
-    eat(s.n_chirps as u64);
-    eat(s.n_freq as u64);
-    eat(s.f_start.to_bits());
-    eat(s.df.to_bits());
+    let mut h = Fnv::of_grid(ifm);
+    let mut eat = |v: u64| h.eat(v);
     eat(g.sound_speed.to_bits());
     eat(opts.pixel_m.to_bits());
     eat(opts.oversample as u64);
@@ -103,7 +93,7 @@ fn key_of(ifm: &IfMatrix, g: &Geometry, opts: &RefineOptions) -> u64 {
         eat(p[1].to_bits());
         eat(t.to_bits());
     }
-    h
+    h.0
 }
 
 impl ReprojectTable {

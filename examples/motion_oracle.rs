@@ -177,17 +177,16 @@ fn image_on(
             mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
         }
     }
-    let w = cfg.window;
+    looks_image(&mags, cfg.window, acq.range_m)
+}
+
+/// The pipeline's last steps on the looks' magnitudes: incoherent mean, range gain, max 1.
+fn looks_image(mags: &[Vec<f64>], window: aim_dsp::geometry::Window, range_m: f64) -> Image {
     let mut image = Image {
-        window: w,
-        data: combine(&mags),
+        window,
+        data: combine(mags),
     };
-    for r in 0..w.rows {
-        for c in 0..w.cols {
-            let (x, y) = (w.x(c), w.y(r));
-            image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
-        }
-    }
+    aim_dsp::pipeline::apply_range_gain(&mut image, range_m);
     image.normalise();
     image
 }
@@ -614,19 +613,7 @@ fn image_of_ifm(sim: &Simulated, ifm: &aim_dsp::dechirp::IfMatrix) -> Image {
             mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
         }
     }
-    let w = cfg.window;
-    let mut image = Image {
-        window: w,
-        data: combine(&mags),
-    };
-    for r in 0..w.rows {
-        for c in 0..w.cols {
-            let (x, y) = (w.x(c), w.y(r));
-            image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
-        }
-    }
-    image.normalise();
-    image
+    looks_image(&mags, cfg.window, acq.range_m)
 }
 
 /// `-- N strips [S] [ROUNDS] [STEP]`: the strip refinement's shape similarity (ideal trajectory

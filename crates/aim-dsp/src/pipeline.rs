@@ -138,6 +138,18 @@ fn lap(t: &mut Instant, report: &mut Report, name: &str) {
     *t = now;
 }
 
+/// Undoes the 1/R^2 spreading of an image's magnitudes relative to the scene's range: each pixel
+/// times (x^2 + y^2) / range^2, so near and far parts of an object show alike.
+pub fn apply_range_gain(image: &mut Image, range_m: f64) {
+    let w = image.window;
+    for r in 0..w.rows {
+        for c in 0..w.cols {
+            let (x, y) = (w.x(c), w.y(r));
+            image.data[r * w.cols + c] *= (x * x + y * y) / (range_m * range_m);
+        }
+    }
+}
+
 /// Runs the chain on one channel of samples.
 pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     let mut report = Report {
@@ -347,13 +359,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         t += d; // the former's lap below leaves the focus out
     }
     if cfg.range_gain {
-        let w = cfg.window;
-        for r in 0..w.rows {
-            for c in 0..w.cols {
-                let (x, y) = (w.x(c), w.y(r));
-                image.data[r * w.cols + c] *= (x * x + y * y) / (acq.range_m * acq.range_m);
-            }
-        }
+        apply_range_gain(&mut image, acq.range_m);
     }
     if cfg.smooth_m > 0.0 {
         let w = &cfg.window;

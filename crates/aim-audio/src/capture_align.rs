@@ -24,7 +24,8 @@ pub struct Alignment {
     pub start_s: f64,
     /// Recording position of the first chirp minus its position in the played signal, samples.
     pub delay_samples: f64,
-    /// Smallest normalised correlation of a found peak with the chirp (1 = exact copy).
+    /// Smallest normalised correlation of a found peak with the chirp delayed to that peak's
+    /// sub-sample position (1 = exact copy).
     pub ncc_min: f64,
 }
 
@@ -102,7 +103,6 @@ pub fn align(
     for (i, v) in rec.iter().enumerate() {
         pre[i + 1] = pre[i] + v * v;
     }
-    let et: f64 = t.iter().map(|v| v * v).sum();
     let mut positions = Vec::with_capacity(peaks.len());
     let mut ncc_min = f64::INFINITY;
     for &(_, k) in &peaks {
@@ -118,8 +118,18 @@ pub fn align(
             k as f64
         };
         positions.push(fine);
+        // The correlation is taken with the chirp delayed by the peak's fraction of a sample
+        // (evaluated analytically): at an integer lag a half-sample offset alone would cost a
+        // chirp reaching 22 kHz at 44.1 kHz about half its correlation.
+        let delta = fine - k as f64;
+        let (mut dot, mut et) = (0.0, 0.0);
+        for (i, v) in rec[k..k + t.len()].iter().enumerate() {
+            let ti = chirp.value((i as f64 - delta) / fs);
+            dot += v * ti;
+            et += ti * ti;
+        }
         let e = pre[k + t.len()] - pre[k];
-        ncc_min = ncc_min.min(c[k] / (e * et).sqrt().max(f64::MIN_POSITIVE));
+        ncc_min = ncc_min.min(dot / (e * et).sqrt().max(f64::MIN_POSITIVE));
     }
     let mut err = 0.0f64;
     let mut err_fine = 0.0f64;
@@ -167,6 +177,34 @@ mod tests {
         );
         assert_eq!(al.spacing_error_max, 0.0);
         assert!(al.ncc_min > 0.99);
+    }
+
+    #[test]
+    fn a_half_sample_offset_keeps_the_correlation_near_one() {
+        // At 44.1 kHz the chirp's top is 50 Hz under Nyquist: half a sample off, the integer-lag
+        // correlation is about 0.4; taken at the sub-sample peak it stays near 1.
+        let fs = 44_100.0;
+        let ch = Chirp::default();
+        let start = 0.5 + 1234.5 / fs;
+        let x = chirp_train(&ch, fs, 0.1, 20, start, 3.0);
+        let al = align(&x, fs, &ch, 0.1, 20, 0.5, 0.3).unwrap();
+        assert_eq!(al.chirps_found, 20);
+        assert!(
+            (al.delay_samples - 1234.5).abs() < 0.1,
+            "{}",
+            al.delay_samples
+        );
+        assert!(al.ncc_min > 0.95, "{}", al.ncc_min);
+        let t = ch.samples(fs);
+        let k = ((start * fs) as usize).min(x.len() - t.len());
+        let dot: f64 = x[k..k + t.len()].iter().zip(&t).map(|(a, b)| a * b).sum();
+        let e: f64 = x[k..k + t.len()].iter().map(|v| v * v).sum();
+        let et: f64 = t.iter().map(|v| v * v).sum();
+        assert!(
+            dot / (e * et).sqrt() < 0.7,
+            "integer lag {}",
+            dot / (e * et).sqrt()
+        );
     }
 
     #[test]

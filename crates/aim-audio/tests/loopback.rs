@@ -44,20 +44,29 @@ fn run(cfg: CaptureConfig, stop: &AtomicBool) -> CaptureReport {
         .unwrap_or_else(|e| panic!("capture failed: {e}"))
 }
 
-/// Normalised correlation of the recording with the chirp at an integer lag, computed directly
-/// (independent of the FFT correlation the capture uses).
-fn ncc_at(rec: &[f64], t: &[f64], lag: usize) -> f64 {
-    let seg = &rec[lag..lag + t.len()];
-    let dot: f64 = seg.iter().zip(t).map(|(a, b)| a * b).sum();
-    let e1: f64 = seg.iter().map(|v| v * v).sum();
-    let e2: f64 = t.iter().map(|v| v * v).sum();
+/// Normalised correlation of the recording with the chirp starting at sample `pos` (fractional:
+/// the chirp is evaluated analytically at the delayed times), computed directly (independent of
+/// the FFT correlation the capture uses).
+fn ncc_at(rec: &[f64], chirp: &Chirp, fs: f64, pos: f64) -> f64 {
+    let lag = pos.floor() as usize;
+    let delta = pos - lag as f64;
+    let n = chirp.len_samples(fs);
+    let (mut dot, mut e1, mut e2) = (0.0, 0.0, 0.0);
+    for (i, v) in rec[lag..lag + n].iter().enumerate() {
+        let t = chirp.value((i as f64 - delta) / fs);
+        dot += v * t;
+        e1 += v * v;
+        e2 += t * t;
+    }
     dot / (e1 * e2).sqrt().max(1e-300)
 }
 
 /// Every check a complete capture must pass, from the report, the WAV and the sidecar.
-/// `ncc` is the least normalised correlation accepted: 0.99 at 48 kHz (the sink's own rate); at
-/// 44.1 kHz PulseAudio resamples to the 48 kHz sink and back, and its low-pass eats the top of a
-/// chirp that reaches 22 kHz, 50 Hz under Nyquist, so less of it survives.
+/// `ncc` is the least normalised correlation accepted, taken at the sub-sample position: 0.99 at
+/// 48 kHz (the sink's own rate); at 44.1 kHz PulseAudio resamples to the 48 kHz sink and back, and
+/// its low-pass eats the top of a chirp that reaches 22 kHz, 50 Hz under Nyquist (measured 0.85 to
+/// 0.88 over ten captures). At the integer lag it would swing from 0.5 to 0.86 with the
+/// fraction of a sample the stream delay happens to have, which once failed a 0.5 bar.
 fn check_complete(r: &CaptureReport, n: usize, rate: u32, ncc: f64) {
     assert_eq!(r.sample_rate, rate);
     assert!(!r.interrupted);
@@ -99,14 +108,14 @@ fn check_complete(r: &CaptureReport, n: usize, rate: u32, ncc: f64) {
     assert_eq!(side.acquisition.n_chirps, n);
     let start = side.acquisition.start_s.expect("start_s measured");
     let rec = wav.channel(0).unwrap();
-    let t = Chirp::default().samples(fs);
+    let ch = Chirp::default();
     let period = side.acquisition.period_s * fs;
     for k in 0..n {
-        let lag = (start * fs + k as f64 * period).round() as usize;
-        let c = ncc_at(rec, &t, lag);
-        assert!(c > ncc, "chirp {k} at sample {lag}: correlation {c}");
-        // And it is the peak: one sample either side correlates less.
-        assert!(ncc_at(rec, &t, lag - 1) < c && ncc_at(rec, &t, lag + 1) < c);
+        let pos = start * fs + k as f64 * period;
+        let c = ncc_at(rec, &ch, fs, pos);
+        assert!(c > ncc, "chirp {k} at sample {pos:.2}: correlation {c}");
+        // And it is the peak: a sample either side correlates less.
+        assert!(ncc_at(rec, &ch, fs, pos - 1.0) < c && ncc_at(rec, &ch, fs, pos + 1.0) < c);
     }
     let ex = &side.extra;
     assert_eq!(ex["interrupted"], false);
@@ -138,7 +147,7 @@ fn loopback_44k1_generates_the_chirp_for_the_rate() {
         .unwrap();
     cfg.preferred_rate = Some(44_100);
     let r = run(cfg, &AtomicBool::new(false));
-    check_complete(&r, 15, 44_100, 0.5);
+    check_complete(&r, 15, 44_100, 0.75);
 }
 
 #[test]

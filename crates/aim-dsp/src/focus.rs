@@ -158,6 +158,18 @@ pub struct FocusReport {
     pub equalise_max_gain_db: f64,
 }
 
+/// A unit point's echo seen from a speaker at `spk`: two-way path R_tx + R_rx (speaker to point to
+/// mic, the mic offset from `acq`), m, and amplitude 1 / (R_tx R_rx), as the simulator writes it.
+fn echo_of(acq: &Acquisition, spk: [f64; 2], point: [f64; 2]) -> (f64, f64) {
+    let d = |q: [f64; 2]| {
+        let (dx, dy) = (q[0] - point[0], q[1] - point[1]);
+        m::sqrt(dx * dx + dy * dy)
+    };
+    let rt = d(spk);
+    let rr = d([spk[0] + acq.mic_offset_m[0], spk[1] + acq.mic_offset_m[1]]);
+    (rt + rr, 1.0 / (rt * rr).max(1e-6))
+}
+
 /// Range spectra of one unit point at `point` (x, y), on the frequency grid of `like`, seen from the
 /// nominal positions of `acq` through `resp` (the chirp's taper included).
 pub fn point_spectra(
@@ -184,14 +196,7 @@ pub fn point_spectra(
     let pos = acq.nominal_positions();
     let mut data = vec![C64::new(0.0, 0.0); like.n_chirps * like.n_freq];
     for (n, p) in pos.iter().enumerate() {
-        let d = |q: [f64; 2]| {
-            let (dx, dy) = (q[0] - point[0], q[1] - point[1]);
-            m::sqrt(dx * dx + dy * dy)
-        };
-        let rt = d(*p);
-        let rr = d([p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1]]);
-        let amp = 1.0 / (rt * rr).max(1e-6);
-        let path = rt + rr;
+        let (path, amp) = echo_of(acq, *p, point);
         for k in 0..like.n_freq {
             let ph = -2.0 * PI * like.freq(k) * path / c;
             data[n * like.n_freq + k] = weights[k] * C64::new(m::cos(ph), m::sin(ph)) * amp;
@@ -223,17 +228,11 @@ pub fn point_recording(
     }
     let fs = acq.sample_rate;
     let c = acq.sound_speed;
-    let d = |a: [f64; 2]| {
-        let (dx, dy) = (a[0] - point[0], a[1] - point[1]);
-        m::sqrt(dx * dx + dy * dy)
-    };
     let mut out = vec![0.0; len];
     for (n, p) in positions.iter().enumerate() {
-        let rt = d(*p);
-        let rr = d([p[0] + acq.mic_offset_m[0], p[1] + acq.mic_offset_m[1]]);
-        let t = start_s + n as f64 * acq.period_s + (rt + rr) / c;
-        acq.chirp
-            .add_delayed(&mut out, fs, t, 1.0 / (rt * rr).max(1e-6));
+        let (path, amp) = echo_of(acq, *p, point);
+        let t = start_s + n as f64 * acq.period_s + path / c;
+        acq.chirp.add_delayed(&mut out, fs, t, amp);
     }
     crate::response::apply_response(resp, &out, fs)
 }

@@ -119,11 +119,7 @@ impl PointOperator {
 
     /// Lipschitz bound of the gradient of ||I - R X||^2: 2 max |K|^2 (see the module doc).
     pub fn lipschitz(&self) -> f64 {
-        2.0 * self
-            .spectrum
-            .iter()
-            .map(|k| k.norm_sqr())
-            .fold(0.0, f64::max)
+        lipschitz_of(&self.spectrum)
     }
 
     /// out = R x (row-major images).
@@ -177,6 +173,12 @@ pub fn smooth_len(n: usize) -> usize {
         p5 *= 5;
     }
     best
+}
+
+/// 2 max |K|^2 over a padded circular convolution's spectrum: its eigenvalues, so an upper bound
+/// of the gradient's Lipschitz constant for the cropped operator too.
+fn lipschitz_of(spectrum: &[C64]) -> f64 {
+    2.0 * spectrum.iter().map(|k| k.norm_sqr()).fold(0.0, f64::max)
 }
 
 /// What the proximal-gradient loop needs of an operator R.
@@ -307,11 +309,7 @@ impl PointOperator2d {
 
     /// Lipschitz bound of the gradient of ||I - R X||^2: 2 max |DFT2(K)|^2.
     pub fn lipschitz(&self) -> f64 {
-        2.0 * self
-            .spectrum
-            .iter()
-            .map(|k| k.norm_sqr())
-            .fold(0.0, f64::max)
+        lipschitz_of(&self.spectrum)
     }
 
     /// out = R x (row-major images).

@@ -13,6 +13,7 @@ pub mod render;
 pub mod response_fx;
 pub mod scene;
 pub mod shapes;
+pub mod truth;
 
 pub use render::{simulate, Simulated};
 pub use scene::{default_scene, parse_scene, Scene};

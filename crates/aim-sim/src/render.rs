@@ -67,9 +67,36 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         if !(density.is_finite() && density > 0.0) {
             return Err("density_per_cm2 must be positive".into());
         }
-        let count = ((pl.area() * 1e4 * density).round() as usize).max(1);
-        let each = s.reflectivity.map_or(1.0, |r| r / count as f64);
-        for q in pl.sample(count, &mut rng) {
+        let qs = match s.surface.as_deref().unwrap_or("rough") {
+            "rough" => {
+                let count = ((pl.area() * 1e4 * density).round() as usize).max(1);
+                pl.sample(count, &mut rng)
+            }
+            "array" => {
+                let pitch = s.pitch_m.unwrap_or(0.0025);
+                if !(pitch.is_finite() && pitch > 0.0 && pitch <= pl.width.min(pl.height)) {
+                    return Err(format!(
+                        "pitch_m must be positive and at most the shape's size, got {pitch}"
+                    ));
+                }
+                pl.lattice(pitch)
+            }
+            other => {
+                return Err(format!(
+                    "surface must be \"rough\" or \"array\", got \"{other}\""
+                ))
+            }
+        };
+        if qs.is_empty() {
+            return Err(format!("shape '{}' holds no scatterers", s.kind));
+        }
+        // Same reflectivity per area for both surfaces unless the scene sets the total.
+        let each = match (s.reflectivity, s.surface.as_deref()) {
+            (Some(r), _) => r / qs.len() as f64,
+            (None, Some("array")) => pl.area() * 1e4 * density / qs.len() as f64,
+            (None, _) => 1.0,
+        };
+        for q in qs {
             scat.push([q[0], q[1], each]);
         }
         points.push(pl.center);
@@ -167,5 +194,44 @@ pub fn render_echoes(
             let amp = s[2] / (rt * rr).max(1e-6);
             ch.add_delayed(out, fs, t_emit + tau, amp);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse_scene;
+
+    fn shape_scene(extra: &str, seed: u64) -> Scene {
+        parse_scene(&format!(
+            "seed = {seed}\n[[shape]]\nkind = \"rectangle\"\nwidth = 0.1\nheight = 0.05\n{extra}"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn array_surface_is_a_seed_free_lattice_with_the_rough_surfaces_reflectivity() {
+        let a = simulate(&shape_scene("surface = \"array\"\npitch_m = 0.005", 1)).unwrap();
+        let b = simulate(&shape_scene("surface = \"array\"\npitch_m = 0.005", 2)).unwrap();
+        let r = simulate(&shape_scene("", 1)).unwrap();
+        // 0.1 x 0.05 m at 5 mm: 21 x 11 lattice points (the edges lie exactly on the boundary,
+        // inside or out by rounding), the same for every seed.
+        assert_eq!(a.scatterers, b.scatterers);
+        assert!((19 * 9..=21 * 11).contains(&a.scatterers.len()));
+        // Neighbours 5 mm apart along x.
+        let (p, q) = (a.scatterers[0], a.scatterers[1]);
+        assert!(((q[0] - p[0]) - 0.005).abs() < 1e-12 && q[1] == p[1]);
+        // Same reflectivity per area as the rough surface (50 cm^2 at 1 per cm^2).
+        let total = |s: &Simulated| s.scatterers.iter().map(|v| v[2]).sum::<f64>();
+        assert!((total(&a) - total(&r)).abs() < 1e-9 * total(&r));
+        assert!((total(&r) - 50.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_surface_settings_are_errors() {
+        let e = simulate(&shape_scene("surface = \"smooth\"", 1)).unwrap_err();
+        assert!(e.contains("surface must be"), "{e}");
+        let e = simulate(&shape_scene("surface = \"array\"\npitch_m = 0.0", 1)).unwrap_err();
+        assert!(e.contains("pitch_m"), "{e}");
     }
 }

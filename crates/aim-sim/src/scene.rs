@@ -66,7 +66,8 @@ fn one() -> f64 {
     1.0
 }
 
-/// An extended object: random scatterers inside a shape (a rough surface, which gives speckle).
+/// An extended object: scatterers inside a shape, either random (a rough surface, which gives
+/// speckle; the default) or on a fine regular lattice (the paper's "array reflectors", section 4.2).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSpec {
@@ -82,8 +83,15 @@ pub struct ShapeSpec {
     pub thickness: Option<f64>,
     /// Scatterers per square centimetre (default 1.0).
     pub density_per_cm2: Option<f64>,
-    /// Total reflectivity spread evenly over the scatterers (default 1 per scatterer).
+    /// Total reflectivity spread evenly over the scatterers (default 1 per scatterer for a rough
+    /// surface; for an array, the rough surface's reflectivity per area at `density_per_cm2`).
     pub reflectivity: Option<f64>,
+    /// "rough" (default: random positions, speckle) or "array" (the paper's closely spaced
+    /// homogeneous reflectors: a square lattice of equal scatterers at `pitch_m`).
+    pub surface: Option<String>,
+    /// Lattice pitch of an "array" surface, m (default 2.5 mm: under a quarter of the shortest
+    /// wavelength, so the lattice's own Bragg lobes fall outside the imaged band).
+    pub pitch_m: Option<f64>,
 }
 
 /// Output format.

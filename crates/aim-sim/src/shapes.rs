@@ -77,6 +77,26 @@ impl Placed {
         }
     }
 
+    /// Array reflectors: the points of a square lattice at `pitch`, centred on the shape, that lie
+    /// inside it (no randomness: a homogeneous surface).
+    pub fn lattice(&self, pitch: f64) -> Vec<[f64; 2]> {
+        let nx = (0.5 * self.width / pitch).floor() as i64;
+        let ny = (0.5 * self.height / pitch).floor() as i64;
+        let mut out = Vec::new();
+        for j in -ny..=ny {
+            for i in -nx..=nx {
+                let (x, y) = (
+                    self.center[0] + i as f64 * pitch,
+                    self.center[1] + j as f64 * pitch,
+                );
+                if self.contains(x, y) {
+                    out.push([x, y]);
+                }
+            }
+        }
+        out
+    }
+
     /// Rough surface: `count` scatterers uniformly at random inside the shape (rejection sampling).
     pub fn sample<R: Rng>(&self, count: usize, rng: &mut R) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(count);

@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release --example motion_figures -- [traces] [part]` (parts: phase, points,
 //! shapes, fig17; all by default). Diagnostics of the phase part (docs/motion.md): AIM_JITTER_SD,
-//! AIM_MPGA_BANDS, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_TRUTH=echo.
+//! AIM_MPGA_BANDS, AIM_MPGA_SLOPE=1, AIM_MPGA_SV=b, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_TRUTH=echo|yz|signal; AIM_SURFACE=array
+//! for the paper's array reflectors in place of rough surfaces.
 use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
 use aim_dsp::fft::Fft;
@@ -17,7 +18,14 @@ use std::f64::consts::PI;
 
 fn scene(name: &str) -> Scene {
     let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
+    let mut sc = parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene");
+    // AIM_SURFACE=array images the paper's homogeneous array reflectors instead of rough surfaces.
+    if let Ok(v) = std::env::var("AIM_SURFACE") {
+        sc.shapes
+            .iter_mut()
+            .for_each(|s| s.surface = Some(v.clone()));
+    }
+    sc
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -51,6 +59,15 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
     {
         opts.bands = b;
     }
+    // AIM_MPGA_SLOPE=1 reads the sub-bands' line in range rate at the scene centre.
+    opts.fit_slope = std::env::var("AIM_MPGA_SLOPE").is_ok_and(|v| v == "1");
+    // AIM_MPGA_SV=b adds the space-variant stage with b sub-bands.
+    if let Some(b) = std::env::var("AIM_MPGA_SV")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        opts.space_variant_bands = b;
+    }
     // AIM_REFINE_ROUNDS=n sets the re-projection rounds after Theorem 1 (0 = the paper's MPGA).
     if let Some(b) = std::env::var("AIM_REFINE_ROUNDS")
         .ok()
@@ -59,7 +76,7 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
         opts.refine_rounds = b;
     }
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
-    let truth = truth_of(&sim);
+    let truth = truth_of(sc, &sim);
     let f = 16_000.0;
     let k = 4.0 * PI * f / acq.sound_speed;
     let mut r: Vec<f64> = (0..acq.n_chirps)
@@ -90,7 +107,10 @@ fn detrend_residual(r: &mut [f64]) {
 /// two (`range_error`); with AIM_TRUTH=echo the echo-energy-weighted mean of every scatterer's own
 /// path change as that chirp sees them (what one range correction per chirp can match when the
 /// along-track jitter moves scatterers at different x by different amounts).
-fn truth_of(sim: &aim_sim::Simulated) -> Vec<f64> {
+fn truth_of(sc: &Scene, sim: &aim_sim::Simulated) -> Vec<f64> {
+    if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "signal") {
+        return aim_sim::truth::received_range_error(sc, sim).expect("truth");
+    }
     if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "echo") {
         let acq = &sim.acq;
         let off = acq.mic_offset_m;
@@ -120,6 +140,15 @@ fn truth_of(sim: &aim_sim::Simulated) -> Vec<f64> {
             .collect();
         aim_sim::motion::detrend(&mut e);
         e
+    } else if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "yz") {
+        // The cross-track (y, z) deviation alone, the along-track error left out.
+        let p: Vec<[f64; 3]> = sim
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(n, p)| [sim.acq.nominal_x(n), p[1], p[2]])
+            .collect();
+        range_error(&p, &sim.acq)
     } else {
         range_error(&sim.positions, &sim.acq)
     }
@@ -199,7 +228,7 @@ fn phase_part(traces: u64) {
                     )
                     .unwrap();
                     let q = ifm.quantisation_s();
-                    let t = truth_of(&sim);
+                    let t = truth_of(&sc, &sim);
                     let mut r: Vec<f64> = (0..acq.n_chirps)
                         .map(|n| -k * t[n] + 2.0 * PI * 16_000.0 * q[n])
                         .collect();
@@ -223,6 +252,18 @@ fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
     let mut cfg = Config::new(sim.acq.clone());
     cfg.cancel = None;
     cfg.autofocus = autofocus;
+    if let Some(b) = std::env::var("AIM_MPGA_BANDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        cfg.autofocus_bands = b;
+    }
+    if let Some(b) = std::env::var("AIM_MPGA_SV")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        cfg.autofocus_space_variant_bands = b;
+    }
     let out = run(&sim.samples, &cfg).expect("run");
     let peak = out
         .complex
@@ -348,7 +389,7 @@ fn main() {
         points_part(traces);
     }
     if part == "all" || part == "shapes" {
-        shapes_part(traces.min(5));
+        shapes_part(traces.min(10));
     }
     if part == "all" || part == "fig17" {
         fig17_part();

@@ -170,6 +170,10 @@ pub struct ProcessArgs {
     /// Turn autofocus off.
     #[arg(long)]
     pub no_autofocus: bool,
+    /// MPGA's space-variant stage: strips of the scene in x, each corrected with its own range
+    /// error (for along-track hand motion); 0 = the paper's MPGA alone.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(0..=16))]
+    pub space_variant_bands: u16,
     /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
     #[arg(long, value_enum, default_value_t = DechirpArg::Exact)]
     pub dechirp: DechirpArg,
@@ -315,6 +319,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         DechirpArg::Paper => DechirpMode::Paper,
     };
     cfg.autofocus_quantisation = !a.no_quantisation_compensation;
+    cfg.autofocus_space_variant_bands = a.space_variant_bands as usize;
     cfg.autofocus = if a.no_autofocus {
         None
     } else {

@@ -35,6 +35,11 @@ pub struct AutofocusOptions {
     pub bands: usize,
     /// MPGA: combine the sub-bands by a line in range rate read at the scene centre.
     pub fit_slope: bool,
+    /// MPGA: sub-bands of the space-variant stage after Theorem 1, each corrected with its own
+    /// range error (0 or 1 = off: the paper's MPGA alone).
+    pub space_variant_bands: usize,
+    /// MPGA: rounds of the space-variant stage.
+    pub space_variant_rounds: usize,
     /// MPGA: rounds of the re-projection refinement after Theorem 1 (0 = the paper's MPGA).
     pub refine_rounds: usize,
 }
@@ -50,6 +55,10 @@ impl AutofocusOptions {
             // 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's single sum stays default.
             bands: 1,
             fit_slope: false,
+            // Measured (docs/motion.md): 3 strips corrected on their own take the hollow
+            // rectangle under jitter from 0.744 to 0.821 similarity (ideal 0.837) in ~3 ms.
+            space_variant_bands: 3,
+            space_variant_rounds: 4,
             // Measured (docs/motion.md): the re-projection refinement does not lower the median
             // phase error on the rough-surface shapes, so the paper's MPGA stays the default.
             refine_rounds: 0,
@@ -70,6 +79,15 @@ pub struct AutofocusReport {
     pub quantisation_phase_rad: Vec<f64>,
     /// Iterations run.
     pub iterations: usize,
+    /// MPGA's space-variant stage: the range rate at each sub-band's centre, m per chirp (a
+    /// scatterer at x offset p from the scene centre has about p x chirp spacing / range); empty
+    /// when the stage did not run.
+    pub space_variant_rate_m: Vec<f64>,
+    /// The stage's correction per sub-band (rows) and chirp, m, on top of `motion_m`: the echo
+    /// of a scatterer in band b was corrected by `motion_m` + `space_variant_m[b]`.
+    pub space_variant_m: Vec<Vec<f64>>,
+    /// Rounds of the space-variant stage.
+    pub space_variant_rounds: usize,
     /// Things the user should know.
     pub warnings: Vec<String>,
 }
@@ -114,6 +132,8 @@ pub fn autofocus_with(
                         / (acq.n_chirps.max(2) - 1) as f64
                         / acq.range_m,
                     fit_slope: opts.fit_slope,
+                    space_variant_bands: opts.space_variant_bands,
+                    space_variant_rounds: opts.space_variant_rounds,
                     ..MpgaOptions::default()
                 },
             )?;
@@ -139,6 +159,12 @@ pub fn autofocus_with(
                 r.quantisation_s.iter().map(|q| 2.0 * PI * fc * q).collect();
             rep.iterations = r.iterations;
             rep.warnings = r.warnings;
+            if let Some(sv) = r.space_variant {
+                let nc = sv.centre_m.len();
+                rep.space_variant_m = sv.band_m.chunks(nc.max(1)).map(|c| c.to_vec()).collect();
+                rep.space_variant_rate_m = sv.rate_m;
+                rep.space_variant_rounds = sv.rounds;
+            }
         }
         AutofocusMethod::Pga => {
             let r = pga(ifm, opts.max_iterations, fft)?;

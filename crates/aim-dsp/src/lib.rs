@@ -36,6 +36,7 @@ pub mod pipeline;
 pub mod reproject;
 pub mod response;
 pub mod rma;
+pub mod space_variant;
 pub mod spectra;
 pub mod sync;
 

@@ -30,6 +30,12 @@ pub struct MpgaOptions {
     /// Fit the increments of the sub-bands with a line in the range rate and keep its value at
     /// zero rate (the scene centre) instead of their weighted mean.
     pub fit_slope: bool,
+    /// After the rounds above, this many azimuth sub-bands each corrected with its own range
+    /// error (a space-variant correction for the along-track error, [`crate::space_variant`]);
+    /// 0 or 1 = off (the paper's MPGA alone).
+    pub space_variant_bands: usize,
+    /// Rounds of that stage.
+    pub space_variant_rounds: usize,
 }
 
 impl Default for MpgaOptions {
@@ -41,6 +47,8 @@ impl Default for MpgaOptions {
             bands: 1,
             rate_span_m: 0.0,
             fit_slope: false,
+            space_variant_bands: 0,
+            space_variant_rounds: 4,
         }
     }
 }
@@ -56,6 +64,8 @@ pub struct MpgaResult {
     pub iterations: usize,
     /// Things the user should know.
     pub warnings: Vec<String>,
+    /// What the space-variant stage added on top of `motion_m`, when it ran.
+    pub space_variant: Option<crate::space_variant::SpaceVariantResult>,
 }
 
 /// The quantisation phase table of one trajectory: e^{+j 2 pi f_k q(n)} as the `Paper` dechirp
@@ -276,68 +286,13 @@ pub fn theorem1_bands(
     fit_slope: bool,
     fft: &mut Fft,
 ) -> Option<Vec<f64>> {
-    let s = &ifm.spectra;
-    let (nc, nf) = (s.n_chirps, s.n_freq);
-    if bands <= 1 || !(rate_span_m > 0.0) || nc < 2 || nf == 0 {
+    let nc = ifm.spectra.n_chirps;
+    if bands <= 1 || !(rate_span_m > 0.0) || nc < 2 || ifm.spectra.n_freq == 0 {
         return theorem1(ifm, sound_speed);
     }
-    let na = (2 * nc).next_power_of_two();
-    let centre = |b: usize| -rate_span_m + 2.0 * rate_span_m * b as f64 / (bands - 1) as f64;
-    let half = 2.0 * rate_span_m / (bands - 1) as f64;
-    // Triangular partition of unity over rho; the end bands stay flat beyond the span.
-    let weight = |b: usize, rho: f64| {
-        let c = centre(b);
-        if (b == 0 && rho <= c) || (b == bands - 1 && rho >= c) {
-            1.0
-        } else {
-            let d = m::fabs(rho - c) / half;
-            if d < 1.0 {
-                1.0 - d
-            } else {
-                0.0
-            }
-        }
-    };
-    let mut num = vec![0.0; bands * nc];
-    let mut den = vec![0.0; bands * nc];
-    let mut col = vec![C64::new(0.0, 0.0); na];
-    let mut sub = vec![C64::new(0.0, 0.0); na];
-    let scale = 1.0 / na as f64;
-    for k in 0..nf {
-        let f = s.freq(k);
-        if !(f > 0.0) {
-            continue;
-        }
-        let kr = 4.0 * PI * f / sound_speed;
-        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for (n, v) in col.iter_mut().take(nc).enumerate() {
-            *v = s.data[n * nf + k];
-        }
-        if col.iter().all(|v| v.norm_sqr() == 0.0) {
-            continue;
-        }
-        fft.forward(&mut col);
-        for b in 0..bands {
-            for (j, (o, i)) in sub.iter_mut().zip(&col).enumerate() {
-                let nu = if j < na / 2 {
-                    j as f64 / na as f64
-                } else {
-                    (j as f64 - na as f64) / na as f64
-                };
-                *o = *i * (weight(b, 2.0 * PI * nu / kr) * scale);
-            }
-            fft.inverse(&mut sub);
-            for n in 0..nc - 1 {
-                num[b * nc + n] += (sub[n + 1] * sub[n].conj()).im / kr;
-                den[b * nc + n] += 0.5 * (sub[n].norm_sqr() + sub[n + 1].norm_sqr());
-            }
-        }
-    }
-    let top = den.iter().cloned().fold(0.0, f64::max);
-    if !(top > 0.0) || !top.is_finite() {
-        return None;
-    }
-    let floor = top * 1e-12;
+    let part = Partition::new(bands, rate_span_m);
+    let (num, den) = band_sums(ifm, sound_speed, &part, fft)?;
+    let floor = den.iter().cloned().fold(0.0, f64::max) * 1e-12;
     let mut e = vec![0.0; nc];
     for n in 0..nc - 1 {
         // Weighted least squares of the band increments d_b = -num_b / den_b (weights den_b)
@@ -349,7 +304,7 @@ pub fn theorem1_bands(
                 continue;
             }
             let d = -num[b * nc + n] / w;
-            let r = centre(b);
+            let r = part.centre(b);
             sw += w;
             sr += w * r;
             srr += w * r * r;
@@ -369,6 +324,185 @@ pub fn theorem1_bands(
         e[n + 1] = e[n] + d;
     }
     Some(e)
+}
+
+/// A triangular partition of unity over range rate rho (m per chirp): `bands` bands centred
+/// evenly on [-span, span], the end bands flat beyond it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Partition {
+    /// Number of bands (at least 2).
+    pub bands: usize,
+    /// Half-span of the band centres, m per chirp.
+    pub span_m: f64,
+}
+
+impl Partition {
+    /// `bands` bands over +-`span_m`.
+    pub fn new(bands: usize, span_m: f64) -> Self {
+        Partition {
+            bands: bands.max(2),
+            span_m,
+        }
+    }
+
+    /// Centre of band b, m per chirp.
+    pub fn centre(&self, b: usize) -> f64 {
+        -self.span_m + 2.0 * self.span_m * b as f64 / (self.bands - 1) as f64
+    }
+
+    /// The two bands that share range rate rho: (b, t) with weight 1 - t on band b and t on
+    /// band b + 1 (t = 0 at and beyond the ends); the same weights as [`Partition::weight`].
+    pub fn pair(&self, rho: f64) -> (usize, f64) {
+        let half = 2.0 * self.span_m / (self.bands - 1) as f64;
+        let u = (rho + self.span_m) / half;
+        if !(u > 0.0) {
+            (0, 0.0)
+        } else if u >= (self.bands - 1) as f64 {
+            (self.bands - 1, 0.0)
+        } else {
+            let b = (u as usize).min(self.bands - 2);
+            (b, u - b as f64)
+        }
+    }
+
+    /// Weight of band b at range rate rho; the weights of all bands sum to one.
+    pub fn weight(&self, b: usize, rho: f64) -> f64 {
+        let c = self.centre(b);
+        let half = 2.0 * self.span_m / (self.bands - 1) as f64;
+        if (b == 0 && rho <= c) || (b == self.bands - 1 && rho >= c) {
+            1.0
+        } else {
+            let d = m::fabs(rho - c) / half;
+            if d < 1.0 {
+                1.0 - d
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+/// The data split into azimuth sub-bands: every frequency column's chirp sequence (zero-padded to
+/// twice the chirps) filtered by each band of `part` in range rate rho = 2 pi nu / K_R^k. Each
+/// band is an IF matrix like the input, and the bands sum to the input exactly (the weights are
+/// a partition of unity).
+pub fn split_bands(
+    ifm: &IfMatrix,
+    sound_speed: f64,
+    part: &Partition,
+    fft: &mut Fft,
+) -> Vec<IfMatrix> {
+    let s = &ifm.spectra;
+    let (nc, nf) = (s.n_chirps, s.n_freq);
+    let mut out: Vec<IfMatrix> = (0..part.bands)
+        .map(|_| {
+            let mut b = ifm.clone();
+            b.spectra
+                .data
+                .iter_mut()
+                .for_each(|v| *v = C64::new(0.0, 0.0));
+            b
+        })
+        .collect();
+    let na = (2 * nc).next_power_of_two();
+    let mut col = vec![C64::new(0.0, 0.0); na];
+    let mut subs = vec![vec![C64::new(0.0, 0.0); na]; part.bands];
+    let scale = 1.0 / na as f64;
+    for k in 0..nf {
+        let f = s.freq(k);
+        if !(f > 0.0) {
+            // No range rate to split by: the column stays whole in the first band.
+            for n in 0..nc {
+                out[0].spectra.data[n * nf + k] = s.data[n * nf + k];
+            }
+            continue;
+        }
+        let kr = 4.0 * PI * f / sound_speed;
+        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for (n, v) in col.iter_mut().take(nc).enumerate() {
+            *v = s.data[n * nf + k];
+        }
+        if col.iter().all(|v| v.norm_sqr() == 0.0) {
+            continue;
+        }
+        fft.forward(&mut col);
+        subs.iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|x| *x = C64::new(0.0, 0.0)));
+        for (j, i) in col.iter().enumerate() {
+            let nu = if j < na / 2 {
+                j as f64 / na as f64
+            } else {
+                (j as f64 - na as f64) / na as f64
+            };
+            let (b, t) = part.pair(2.0 * PI * nu / kr);
+            subs[b][j] = *i * ((1.0 - t) * scale);
+            if t > 0.0 {
+                subs[b + 1][j] = *i * (t * scale);
+            }
+        }
+        for (band, sub) in out.iter_mut().zip(subs.iter_mut()) {
+            fft.inverse(sub);
+            for (n, v) in sub.iter().take(nc).enumerate() {
+                band.spectra.data[n * nf + k] = *v;
+            }
+        }
+    }
+    out
+}
+
+/// Theorem 1's numerator sum_k Im(s_{n+1} s_n^*) / K_R^k and energy per band and chirp pair
+/// (band-major), `inv_kr` holding 1 / K_R^k.
+fn sums_of(bands: &[IfMatrix], inv_kr: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let nc = bands.first().map_or(0, |b| b.spectra.n_chirps);
+    let mut num = vec![0.0; bands.len() * nc];
+    let mut den = vec![0.0; bands.len() * nc];
+    for (b, band) in bands.iter().enumerate() {
+        let d = &band.spectra;
+        for n in 0..nc.saturating_sub(1) {
+            let (x, y) = (d.row(n), d.row(n + 1));
+            for ((p, q), w) in x.iter().zip(y).zip(inv_kr) {
+                num[b * nc + n] += (q * p.conj()).im * w;
+                den[b * nc + n] += 0.5 * (p.norm_sqr() + q.norm_sqr());
+            }
+        }
+    }
+    (num, den)
+}
+
+/// 1 / K_R^k per column (0 where the frequency is not positive).
+fn inverse_wavenumbers(s: &crate::spectra::RangeSpectra, sound_speed: f64) -> Vec<f64> {
+    (0..s.n_freq)
+        .map(|k| {
+            let f = s.freq(k);
+            if f > 0.0 {
+                sound_speed / (4.0 * PI * f)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// Theorem 1's numerator and energy per band and chirp pair (band-major); `None` if all zero.
+fn band_sums(
+    ifm: &IfMatrix,
+    sound_speed: f64,
+    part: &Partition,
+    fft: &mut Fft,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let s = &ifm.spectra;
+    let nc = s.n_chirps;
+    if nc < 2 {
+        return None;
+    }
+    let inv_kr = inverse_wavenumbers(s, sound_speed);
+    let bands = split_bands(ifm, sound_speed, part, fft);
+    let (num, den) = sums_of(&bands, &inv_kr);
+    let top = den.iter().cloned().fold(0.0, f64::max);
+    if !(top > 0.0) || !top.is_finite() {
+        return None;
+    }
+    Some((num, den))
 }
 
 /// Applies the motion correction e^{+j K_R^k r(n)} to every row.
@@ -462,6 +596,17 @@ pub fn mpga(
         if m::sqrt(change / nc as f64) < opts.tolerance_m {
             break;
         }
+    }
+    if opts.space_variant_bands >= 2 && opts.rate_span_m > 0.0 {
+        let part = Partition::new(opts.space_variant_bands, opts.rate_span_m);
+        out.space_variant = Some(crate::space_variant::space_variant(
+            ifm,
+            sound_speed,
+            &part,
+            opts.space_variant_rounds,
+            opts.tolerance_m,
+            &mut fft,
+        ));
     }
     out.motion_m = remove_poly(&total, 1);
     Ok(out)

@@ -50,6 +50,10 @@ pub struct Config {
     pub autofocus: Option<AutofocusMethod>,
     /// MPGA removes the quantisation phase errors of a `Paper` dechirp (off only for comparisons).
     pub autofocus_quantisation: bool,
+    /// MPGA's azimuth sub-bands of Theorem 1 (1 = the paper's single sum).
+    pub autofocus_bands: usize,
+    /// Sub-bands of MPGA's space-variant stage (0 = off: the paper's MPGA alone; default 3).
+    pub autofocus_space_variant_bands: usize,
     /// How dechirp applies the reference delay (`Exact` by default: docs/motion.md).
     pub dechirp: DechirpMode,
     /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
@@ -77,6 +81,8 @@ impl Config {
             direct: None,
             autofocus: Some(AutofocusMethod::Mpga),
             autofocus_quantisation: true,
+            autofocus_bands: 1,
+            autofocus_space_variant_bands: 3,
             dechirp: DechirpMode::Exact,
         }
     }
@@ -226,6 +232,8 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     if let Some(method) = cfg.autofocus {
         let opts = AutofocusOptions {
             quantisation: cfg.autofocus_quantisation,
+            bands: cfg.autofocus_bands,
+            space_variant_bands: cfg.autofocus_space_variant_bands,
             ..AutofocusOptions::new(method)
         };
         let ar = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft)?;

@@ -1,0 +1,412 @@
+//! The space-variant stage after MPGA: a range error per strip of the scene instead of one per
+//! chirp, for the along-track part of hand motion (our addition; the paper's MPGA has one).
+//!
+//! An along-track error dx_n changes the path to a scatterer at x offset p by about
+//! (x_n - p) dx_n / R: a different range error for every p, which one correction per chirp cannot
+//! remove. Because the dechirp references the scene centre's range, such a scatterer's chirp
+//! sequence has a nearly constant range rate rho ~ p dx / R (dx the chirp spacing), so filtering
+//! every frequency column by range rate (a partition of unity, [`Partition`]) cuts the scene into
+//! strips in x. Each round splits the current data, runs Theorem 1 in every band, fits each chirp
+//! pair's band increments with a line in rho at the bands' energy centroids (the range error is
+//! linear in p; a ridge keeps the slope at zero where the energy is bunched), gives every band the
+//! line at its centre (the weights interpolate it back), takes the quadratic off (MPGA's R_s),
+//! turns each band by its own e^{+j K_R^k r_b(n)} and sums the bands back.
+//!
+//! It is a fixed number of rounds, not a converged fit: a correction that differs between bands
+//! also reaches the truncation sidelobes of a point that fall in another band, so many rounds
+//! drift: a lone point with no error at all (at x = 10 cm) keeps 0.990 / 0.987 / 0.980 / 0.916 of
+//! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
+//! rounds (docs/motion.md). The default is 4.
+use crate::dechirp::IfMatrix;
+use crate::fft::Fft;
+use crate::mpga::{remove_poly, Partition};
+use crate::{m, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// Ridge on the slope across bands, in units of the band span squared: a slope needs energy
+/// spread over the strips to be trusted (measured on the shapes and points, docs/motion.md: 0.3
+/// keeps the shapes' gain and the three points' peak; without it a lone point drifts).
+const RIDGE: f64 = 0.3;
+
+/// What the stage did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SpaceVariantResult {
+    /// The correction of every band, m per chirp, band-major (bands x n_chirps).
+    pub band_m: Vec<f64>,
+    /// The correction at rho = 0 (the scene centre), m per chirp.
+    pub centre_m: Vec<f64>,
+    /// Range rate at each band's centre, m per chirp.
+    pub rate_m: Vec<f64>,
+    /// Rounds run.
+    pub rounds: usize,
+}
+
+/// Runs up to `rounds` rounds on `ifm` in place (stops once a round moves the energy-weighted
+/// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps or no
+/// energy leave the data untouched.
+pub fn space_variant(
+    ifm: &mut IfMatrix,
+    sound_speed: f64,
+    part: &Partition,
+    rounds: usize,
+    tolerance_m: f64,
+    fft: &mut Fft,
+) -> SpaceVariantResult {
+    let s = &mut ifm.spectra;
+    let (nc, nf, nb) = (s.n_chirps, s.n_freq, part.bands);
+    let mut out = SpaceVariantResult {
+        band_m: vec![0.0; nb * nc],
+        centre_m: vec![0.0; nc],
+        rate_m: (0..nb).map(|b| part.centre(b)).collect(),
+        rounds: 0,
+    };
+    if nc < 4 || nf == 0 || !(sound_speed > 0.0) {
+        return out;
+    }
+    let kr: Vec<f64> = (0..nf)
+        .map(|k| 4.0 * PI * s.freq(k) / sound_speed)
+        .collect();
+    // Work column by column (frequency-major), so that a column is contiguous.
+    let mut x = vec![C64::new(0.0, 0.0); nf * nc];
+    for n in 0..nc {
+        for k in 0..nf {
+            x[k * nc + n] = s.data[n * nf + k];
+        }
+    }
+    let mut y = vec![C64::new(0.0, 0.0); nb * nf * nc];
+    // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
+    // impulse responses are short (measured: the same images as padding to twice the chirps).
+    let na = (nc + nc / 4 + 1).next_power_of_two();
+    let scale = 1.0 / na as f64;
+    let mut col = vec![C64::new(0.0, 0.0); na];
+    let mut subs = vec![vec![C64::new(0.0, 0.0); na]; nb];
+    // Which bands share each (column, azimuth bin), fixed for the whole stage.
+    let pairs: Vec<(usize, f64)> = (0..nf)
+        .flat_map(|k| {
+            let kr = kr[k];
+            (0..na).map(move |j| {
+                let nu = if j < na / 2 {
+                    j as f64 / na as f64
+                } else {
+                    (j as f64 - na as f64) / na as f64
+                };
+                if kr > 0.0 {
+                    part.pair(2.0 * PI * nu / kr)
+                } else {
+                    (0, 0.0)
+                }
+            })
+        })
+        .collect();
+    let mut num = vec![0.0; nb * nc];
+    let mut den = vec![0.0; nb * nc];
+    for _ in 0..rounds.max(1) {
+        num.iter_mut().for_each(|v| *v = 0.0);
+        den.iter_mut().for_each(|v| *v = 0.0);
+        // Energy and energy x range rate of every band: its centroid.
+        let mut moment = vec![(0.0, 0.0); nb];
+        for k in 0..nf {
+            let xc = &x[k * nc..(k + 1) * nc];
+            if kr[k] <= 0.0 || xc.iter().all(|v| v.norm_sqr() == 0.0) {
+                for b in 0..nb {
+                    let yc = &mut y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
+                    if b == 0 {
+                        yc.copy_from_slice(xc);
+                    } else {
+                        yc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+                    }
+                }
+                continue;
+            }
+            col[..nc].copy_from_slice(xc);
+            col[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+            fft.forward(&mut col);
+            subs.iter_mut()
+                .for_each(|v| v.iter_mut().for_each(|z| *z = C64::new(0.0, 0.0)));
+            for (j, (v, &(b, t))) in col.iter().zip(&pairs[k * na..(k + 1) * na]).enumerate() {
+                let nu = if j < na / 2 {
+                    j as f64 / na as f64
+                } else {
+                    (j as f64 - na as f64) / na as f64
+                };
+                let (e, rho) = (v.norm_sqr(), 2.0 * PI * nu / kr[k]);
+                subs[b][j] = *v * ((1.0 - t) * scale);
+                moment[b].0 += (1.0 - t) * (1.0 - t) * e;
+                moment[b].1 += (1.0 - t) * (1.0 - t) * e * rho;
+                if t > 0.0 {
+                    subs[b + 1][j] = *v * (t * scale);
+                    moment[b + 1].0 += t * t * e;
+                    moment[b + 1].1 += t * t * e * rho;
+                }
+            }
+            let inv = 1.0 / kr[k];
+            for (b, sub) in subs.iter_mut().enumerate() {
+                fft.inverse(sub);
+                let yc = &mut y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
+                yc.copy_from_slice(&sub[..nc]);
+                for n in 0..nc - 1 {
+                    num[b * nc + n] += (yc[n + 1] * yc[n].conj()).im * inv;
+                    den[b * nc + n] += 0.5 * (yc[n].norm_sqr() + yc[n + 1].norm_sqr());
+                }
+            }
+        }
+        let top = den.iter().cloned().fold(0.0, f64::max);
+        if !(top > 0.0) || !top.is_finite() {
+            break;
+        }
+        let floor = top * 1e-12;
+        let centroid: Vec<f64> = moment
+            .iter()
+            .enumerate()
+            .map(|(b, &(e, er))| if e > 0.0 { er / e } else { part.centre(b) })
+            .collect();
+        // Theorem 1 per band gives each band's increment, which belongs to the band's energy
+        // centroid. The range error of a scatterer at offset p is linear in p (hence in rho):
+        // fit the increments of each chirp pair with a line in rho and give every band the
+        // line at its centre, which the bands' weights interpolate back. The line leaves no
+        // band free to drift against its neighbours (with a value per band, the middle band of
+        // two points is free: measured to wander off over rounds).
+        let mut e = vec![0.0; nb * nc];
+        let mut energy = vec![0.0; nb];
+        for n in 0..nc - 1 {
+            let (mut sw, mut sr, mut srr, mut sd, mut srd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for b in 0..nb {
+                let w = den[b * nc + n];
+                energy[b] += w;
+                if w <= floor {
+                    continue;
+                }
+                // The IF data carry e^{-j K_R R_e}: a longer path turns the phase back.
+                let (d, x) = (-num[b * nc + n] / w, centroid[b]);
+                sw += w;
+                sr += w * x;
+                srr += w * x * x;
+                sd += w * d;
+                srd += w * x * d;
+            }
+            // Ridge on the slope: energy bunched in rho (one bright point, say) does not fix a
+            // slope, which would then follow noise out to the far bands.
+            for b in 0..nb {
+                let d = if sw <= floor {
+                    0.0
+                } else {
+                    let (mr, md) = (sr / sw, sd / sw);
+                    let var = (srr / sw - mr * mr).max(0.0);
+                    let cov = srd / sw - mr * md;
+                    let slope = cov / (var + RIDGE * part.span_m * part.span_m);
+                    md + slope * (part.centre(b) - mr)
+                };
+                e[b * nc + n + 1] = e[b * nc + n] + d;
+            }
+        }
+        // MPGA's R_s: the quadratic comes off every band.
+        let mut r = vec![0.0; nb * nc];
+        for b in 0..nb {
+            r[b * nc..(b + 1) * nc].copy_from_slice(&remove_poly(&e[b * nc..(b + 1) * nc], 2));
+        }
+        // Turn every band by its own correction and sum the bands back. K_R^k is linear in k,
+        // so each (band, chirp) phasor steps by a fixed rotation, renewed every 64 columns.
+        let sum: f64 = energy.iter().sum();
+        let dkr = 4.0 * PI * s.df / sound_speed;
+        let step: Vec<C64> = r
+            .iter()
+            .map(|v| C64::new(m::cos(dkr * v), m::sin(dkr * v)))
+            .collect();
+        let mut rot = vec![C64::new(1.0, 0.0); nb * nc];
+        for k in 0..nf {
+            if k % 64 == 0 {
+                for (w, v) in rot.iter_mut().zip(&r) {
+                    let ph = kr[k] * v;
+                    *w = C64::new(m::cos(ph), m::sin(ph));
+                }
+            }
+            let xc = &mut x[k * nc..(k + 1) * nc];
+            xc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+            for b in 0..nb {
+                let yc = &y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
+                let (wb, sb) = (&mut rot[b * nc..(b + 1) * nc], &step[b * nc..(b + 1) * nc]);
+                for n in 0..nc {
+                    xc[n] += yc[n] * wb[n];
+                    wb[n] *= sb[n];
+                }
+            }
+        }
+        let mut change = 0.0;
+        for b in 0..nb {
+            let w0 = part.weight(b, 0.0);
+            for n in 0..nc {
+                let v = r[b * nc + n];
+                out.band_m[b * nc + n] += v;
+                out.centre_m[n] += w0 * v;
+                change += energy[b] / sum * v * v;
+            }
+        }
+        out.rounds += 1;
+        if m::sqrt(change / nc as f64) < tolerance_m {
+            break;
+        }
+    }
+    for n in 0..nc {
+        for k in 0..nf {
+            s.data[n * nf + k] = x[k * nc + n];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpga::tests::{motion, synthetic};
+    use crate::mpga::{mpga, split_bands, MpgaOptions};
+
+    const C: f64 = 343.0;
+    /// The default acquisition's chirp spacing times the window half-width over the range.
+    const SPAN: f64 = 0.2 * (0.25 / 49.0) / 0.4;
+
+    /// IF data of points (x, y) seen from x_n + dx_n (dechirped on the nominal positions).
+    fn along_track(points: &[(f64, f64)], dx: &[f64]) -> IfMatrix {
+        let mut ifm = synthetic(&[], &[0.0; 50]);
+        let acq = crate::geometry::Acquisition::default();
+        let s = &mut ifm.spectra;
+        for n in 0..s.n_chirps {
+            let x = acq.nominal_x(n);
+            let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
+            for k in 0..s.n_freq {
+                let f = s.f_start + s.df * k as f64;
+                let mut v = C64::new(0.0, 0.0);
+                for &(px, py) in points {
+                    let r = m::sqrt((x + dx[n] - px).powi(2) + py * py);
+                    let ph = -2.0 * PI * f * (2.0 * (r - rc) / C);
+                    v += C64::new(m::cos(ph), m::sin(ph));
+                }
+                s.data[n * s.n_freq + k] = v;
+            }
+        }
+        ifm
+    }
+
+    /// How well the data focus on a point: |sum_n c_n| / sum_n |c_n|, c_n the chirp's match with
+    /// the point's ideal echo (1 when every chirp's echo is in phase with the ideal one).
+    fn focus_on(ifm: &IfMatrix, p: (f64, f64)) -> f64 {
+        let ideal = along_track(&[p], &[0.0; 50]);
+        let (mut sum, mut mag) = (C64::new(0.0, 0.0), 0.0);
+        for n in 0..50 {
+            let c: C64 = ideal
+                .spectra
+                .row(n)
+                .iter()
+                .zip(ifm.spectra.row(n))
+                .map(|(a, b)| a.conj() * b)
+                .sum();
+            sum += c;
+            mag += c.norm();
+        }
+        sum.norm() / mag
+    }
+
+    #[test]
+    fn partition_pairs_are_its_weights_and_sum_to_one() {
+        for bands in [2, 3, 5] {
+            let part = Partition::new(bands, 2e-3);
+            for i in -60..=60 {
+                let rho = i as f64 * 1e-4;
+                let (b, t) = part.pair(rho);
+                let total: f64 = (0..bands).map(|q| part.weight(q, rho)).sum();
+                assert!((total - 1.0).abs() < 1e-12, "{bands} {rho} {total}");
+                assert!((part.weight(b, rho) - (1.0 - t)).abs() < 1e-12);
+                if t > 0.0 {
+                    assert!((part.weight(b + 1, rho) - t).abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_bands_sum_to_the_data() {
+        let ifm = synthetic(&[(-0.08, 0.37, 1.0), (0.05, 0.43, 0.7)], &motion(50, 0.002));
+        let mut fft = Fft::new();
+        let bands = split_bands(&ifm, C, &Partition::new(3, SPAN), &mut fft);
+        let top = ifm
+            .spectra
+            .data
+            .iter()
+            .map(|v| v.norm())
+            .fold(0.0, f64::max);
+        for (i, v) in ifm.spectra.data.iter().enumerate() {
+            let sum: C64 = bands.iter().map(|b| b.spectra.data[i]).sum();
+            assert!((sum - v).norm() < 1e-12 * top, "{i}");
+        }
+        // A round that corrects nothing gives the data back too.
+        let mut still = synthetic(&[], &[0.0; 50]);
+        let r = space_variant(&mut still, C, &Partition::new(3, SPAN), 4, 2e-6, &mut fft);
+        assert!(still.spectra.data.iter().all(|v| v.norm() == 0.0));
+        assert!(r.band_m.iter().chain(&r.centre_m).all(|v| *v == 0.0));
+    }
+
+    /// Focus on each point after the paper's MPGA and after MPGA with the space-variant stage.
+    fn both(pts: &[(f64, f64)], dx: &[f64]) -> Vec<(f64, f64)> {
+        let opts = MpgaOptions {
+            rate_span_m: SPAN,
+            ..MpgaOptions::default()
+        };
+        let mut paper = along_track(pts, dx);
+        mpga(&mut paper, C, &opts).unwrap();
+        let mut ours = along_track(pts, dx);
+        let r = mpga(
+            &mut ours,
+            C,
+            &MpgaOptions {
+                space_variant_bands: 3,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert!(r.space_variant.expect("the stage ran").rounds >= 1);
+        pts.iter()
+            .map(|&p| (focus_on(&paper, p), focus_on(&ours, p)))
+            .collect()
+    }
+
+    #[test]
+    fn strips_far_apart_each_get_their_own_along_track_correction() {
+        // Two points 20 cm apart in x (and 8 cm in range, so each chirp tells them apart): an
+        // along-track error dx_n moves their paths by (x_n - p) dx_n / R, opposite amounts, which
+        // one range error per chirp cannot undo for both.
+        let dx = motion(50, 0.002);
+        for (paper, ours) in both(&[(-0.1, 0.36), (0.1, 0.44)], &dx) {
+            assert!(ours > 0.985, "MPGA {paper}, with strips {ours}");
+            assert!(
+                1.0 - ours < 0.6 * (1.0 - paper),
+                "MPGA {paper}, with strips {ours}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_lone_point_loses_little() {
+        // One point and no error: nothing to find. The stage is a fixed number of rounds, not a
+        // converged fit (docs/motion.md): it must not cost a lone point more than 1 % of focus.
+        for (paper, ours) in both(&[(0.1, 0.44)], &[0.0; 50]) {
+            assert!(paper - ours < 0.01, "MPGA {paper}, with strips {ours}");
+        }
+    }
+
+    #[test]
+    fn silence_and_few_chirps_are_left_alone() {
+        let mut fft = Fft::new();
+        let part = Partition::new(3, SPAN);
+        let mut z = synthetic(&[], &[0.0; 50]);
+        let r = space_variant(&mut z, C, &part, 4, 2e-6, &mut fft);
+        assert_eq!(r.rounds, 0);
+        assert!(z.spectra.data.iter().all(|v| *v == C64::new(0.0, 0.0)));
+        let mut few = synthetic(&[(0.0, 0.4, 1.0)], &[0.0; 50]);
+        few.spectra.n_chirps = 3;
+        few.spectra.data.truncate(3 * few.spectra.n_freq);
+        let before = few.spectra.data.clone();
+        space_variant(&mut few, C, &part, 4, 2e-6, &mut fft);
+        assert_eq!(few.spectra.data, before);
+    }
+}

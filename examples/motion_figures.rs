@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example motion_figures -- [traces] [part]` (parts: phase, points,
 //! shapes, fig17; all by default). Diagnostics of the phase part (docs/motion.md): AIM_JITTER_SD,
-//! AIM_MPGA_BANDS, AIM_MPGA_SLOPE=1, AIM_MPGA_SV=b, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_TRUTH=echo|yz|signal; AIM_SURFACE=array
+//! AIM_MPGA_BANDS, AIM_MPGA_SLOPE=1, AIM_MPGA_SV=b, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_PHASE_SV_CENTRE=1, AIM_TRUTH=echo|yz|signal; AIM_SURFACE=array
 //! for the paper's array reflectors in place of rough surfaces.
 use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
@@ -75,7 +75,15 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
     {
         opts.refine_rounds = b;
     }
-    let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
+    let mut rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
+    // AIM_PHASE_SV_CENTRE=1 adds the space-variant stage's correction at the scene centre (rho =
+    // 0: the middle of 3 strips) to MPGA's estimate, the total correction a scatterer there got.
+    if std::env::var("AIM_PHASE_SV_CENTRE").is_ok_and(|v| v == "1")
+        && rep.space_variant_m.len() == 3
+    {
+        let mid = rep.space_variant_m[1].clone();
+        rep.motion_m.iter_mut().zip(&mid).for_each(|(m, v)| *m += v);
+    }
     let truth = truth_of(sc, &sim);
     let f = 16_000.0;
     let k = 4.0 * PI * f / acq.sound_speed;

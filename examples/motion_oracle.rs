@@ -23,6 +23,13 @@ use aim_dsp::rma::{rma, RmaOptions};
 use aim_sim::motion::JitterSpec;
 use aim_sim::{parse_scene, simulate, Scene, Simulated};
 
+/// The paper's MPGA (no space-variant stage), which every figure of this example measures.
+fn paper_mpga() -> AutofocusOptions {
+    AutofocusOptions {
+        space_variant_bands: 0,
+        ..AutofocusOptions::new(AutofocusMethod::Mpga)
+    }
+}
 fn scene(name: &str) -> Scene {
     let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
@@ -110,7 +117,8 @@ fn image_on(
     former: Former,
 ) -> Image {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let mut fft = Fft::new();
     let start = acq.start_s.expect("start");
     let mut ifm = dechirp_with(
@@ -129,13 +137,13 @@ fn image_on(
     match af {
         Af::None => {}
         Af::Mpga => {
-            let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+            let opts = paper_mpga();
             autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
         }
         Af::MpgaBands => {
             let opts = AutofocusOptions {
                 bands: 3,
-                ..AutofocusOptions::new(AutofocusMethod::Mpga)
+                ..paper_mpga()
             };
             autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
         }
@@ -217,7 +225,8 @@ fn true_range(sim: &Simulated) -> Vec<f64> {
 /// the z jitter's ~5 um), as the median |phase| at 16 kHz, constant and linear removed, rad.
 fn mpga_estimate_rad(sim: &Simulated, positions: &[[f64; 2]], bands: usize) -> Vec<f64> {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let mut fft = Fft::new();
     let mut ifm = dechirp_with(
         &sim.samples,
@@ -231,7 +240,7 @@ fn mpga_estimate_rad(sim: &Simulated, positions: &[[f64; 2]], bands: usize) -> V
     .expect("dechirp");
     let opts = AutofocusOptions {
         bands,
-        ..AutofocusOptions::new(AutofocusMethod::Mpga)
+        ..paper_mpga()
     };
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
     let k = 4.0 * std::f64::consts::PI * 16_000.0 / acq.sound_speed;
@@ -340,7 +349,8 @@ fn strip_data(
 /// each on the positions of the last. Returns the positions (x estimated, y nominal).
 fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let w = cfg.window;
     let mut fft = Fft::new();
     let mut pos = acq.nominal_positions();
@@ -355,7 +365,7 @@ fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
             &mut fft,
         )
         .expect("dechirp");
-        let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+        let opts = paper_mpga();
         autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
         let im = backproject(
             &ifm.to_spectra(),
@@ -394,7 +404,8 @@ fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
 /// and linear removed, the metric), rad per chirp.
 fn centre_phase_error(sim: &Simulated, pos: &[[f64; 2]]) -> Vec<f64> {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let mut fft = Fft::new();
     let mut ifm = dechirp_with(
         &sim.samples,
@@ -406,7 +417,7 @@ fn centre_phase_error(sim: &Simulated, pos: &[[f64; 2]]) -> Vec<f64> {
         &mut fft,
     )
     .expect("dechirp");
-    let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+    let opts = paper_mpga();
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
     let truth = aim_sim::motion::range_error(&sim.positions, acq);
     let centre = [0.0, acq.range_m];
@@ -533,7 +544,8 @@ fn strip_refine(
     step: usize,
 ) -> (Vec<f64>, aim_dsp::dechirp::IfMatrix) {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let w = cfg.window;
     let mut fft = Fft::new();
     let pos = acq.nominal_positions();
@@ -547,7 +559,7 @@ fn strip_refine(
         &mut fft,
     )
     .expect("dechirp");
-    let opts = AutofocusOptions::new(AutofocusMethod::Mpga);
+    let opts = paper_mpga();
     let rep = autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
     let mut total = rep.motion_m.clone();
     let c = acq.sound_speed;
@@ -593,7 +605,8 @@ fn strip_refine(
 /// The pipeline's image (RMA, 3 x 3 looks, range gain) of an already corrected IF matrix.
 fn image_of_ifm(sim: &Simulated, ifm: &aim_dsp::dechirp::IfMatrix) -> Image {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    let mut cfg = Config::new(acq.clone());
+    cfg.autofocus_space_variant_bands = 0;
     let mut fft = Fft::new();
     let spectra = ifm.to_spectra();
     let mut mags = Vec::new();

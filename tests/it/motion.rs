@@ -131,3 +131,69 @@ fn ideal_trajectory_gives_near_zero() {
     // 0.2 mm is 0.12 rad at 16 kHz.
     assert!(rms(&est) < 2e-4, "{}", rms(&est));
 }
+
+/// Similarity to the ground truth of a hollow rectangle (seed `seed`, with or without the paper's
+/// jitter) imaged by `aim process` with `extra` options.
+fn hollow_similarity(seed: u64, jitter: bool, extra: &[&str]) -> f64 {
+    let d = scratch(&format!("hollow-{seed}-{jitter}-{}", extra.join("")));
+    let scene = d.join("s.toml");
+    let motion = if jitter {
+        "[motion.jitter]\nsd_m = [0.006, 0.002, 0.002]\n"
+    } else {
+        ""
+    };
+    std::fs::write(
+        &scene,
+        format!("seed = {seed}\n[[shape]]\nkind = \"hollow_rectangle\"\n{motion}"),
+    )
+    .unwrap();
+    let wav = d.join("t.wav");
+    let out = aim(&[
+        "simulate",
+        scene.to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep = d.join("r.json");
+    let mut args = vec![
+        "process",
+        wav.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let out = aim(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    r["truth"]["similarity"].as_f64().expect("similarity")
+}
+
+#[test]
+fn strips_bring_a_jittered_hollow_rectangle_to_its_ideal() {
+    // The along-track jitter (6 mm) moves the two side walls' paths by opposite amounts; one range
+    // error per chirp (the paper's MPGA) leaves the frame blurred into its hole.
+    let (mut ideal, mut paper, mut ours) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 1..=3 {
+        ideal.push(hollow_similarity(seed, false, &[]));
+        paper.push(hollow_similarity(
+            seed,
+            true,
+            &["--space-variant-bands", "0"],
+        ));
+        ours.push(hollow_similarity(seed, true, &[]));
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (i, p, o) = (mean(&ideal), mean(&paper), mean(&ours));
+    assert!(i - o <= 0.05, "ideal {ideal:?}, with strips {ours:?}");
+    assert!(o > p + 0.02, "paper's MPGA {paper:?}, with strips {ours:?}");
+}

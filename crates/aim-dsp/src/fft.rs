@@ -39,6 +39,45 @@ impl Fft {
         self.run(buf, true)
     }
 
+    /// Forward FFTs of every consecutive `len`-sample chunk of `buf` (one plan for all: many short
+    /// transforms cost less than one call each). `buf.len()` must be a multiple of `len`.
+    pub fn forward_chunks(&mut self, buf: &mut [C64], len: usize) {
+        self.run_chunks(buf, len, false)
+    }
+
+    /// Inverse FFTs of every consecutive `len`-sample chunk of `buf`, as [`Fft::forward_chunks`].
+    pub fn inverse_chunks(&mut self, buf: &mut [C64], len: usize) {
+        self.run_chunks(buf, len, true)
+    }
+
+    #[cfg(feature = "std")]
+    fn run_chunks(&mut self, buf: &mut [C64], len: usize, inverse: bool) {
+        if len <= 1 || buf.is_empty() || !buf.len().is_multiple_of(len) {
+            return;
+        }
+        let plan = if inverse {
+            self.planner.plan_fft_inverse(len)
+        } else {
+            self.planner.plan_fft_forward(len)
+        };
+        let need = plan.get_inplace_scratch_len();
+        if self.scratch.len() < need {
+            self.scratch.resize(need, C64::new(0.0, 0.0));
+        }
+        // rustfft transforms every len-chunk of the buffer in one call.
+        plan.process_with_scratch(buf, &mut self.scratch[..need]);
+    }
+
+    #[cfg(not(feature = "std"))]
+    fn run_chunks(&mut self, buf: &mut [C64], len: usize, inverse: bool) {
+        if len <= 1 || !buf.len().is_multiple_of(len) {
+            return;
+        }
+        for c in buf.chunks_mut(len) {
+            fallback::fft(c, inverse)
+        }
+    }
+
     #[cfg(feature = "std")]
     fn run(&mut self, buf: &mut [C64], inverse: bool) {
         if buf.len() <= 1 {

@@ -80,10 +80,10 @@ pub fn space_variant(
     // impulse responses are short (measured: the same images as padding to twice the chirps).
     let na = (nc + nc / 4 + 1).next_power_of_two();
     let scale = 1.0 / na as f64;
-    let mut col = vec![C64::new(0.0, 0.0); na];
-    let mut subs = vec![vec![C64::new(0.0, 0.0); na]; nb];
-    // Which bands share each (column, azimuth bin), fixed for the whole stage.
-    let pairs: Vec<(usize, f64)> = (0..nf)
+    let mut cols = vec![C64::new(0.0, 0.0); nf * na];
+    let mut subs = vec![C64::new(0.0, 0.0); nb * nf * na];
+    // Which bands share each (column, azimuth bin), and its range rate, fixed for the stage.
+    let pairs: Vec<(usize, f64, f64)> = (0..nf)
         .flat_map(|k| {
             let kr = kr[k];
             (0..na).map(move |j| {
@@ -93,9 +93,11 @@ pub fn space_variant(
                     (j as f64 - na as f64) / na as f64
                 };
                 if kr > 0.0 {
-                    part.pair(2.0 * PI * nu / kr)
+                    let rho = 2.0 * PI * nu / kr;
+                    let (b, t) = part.pair(rho);
+                    (b, t, rho)
                 } else {
-                    (0, 0.0)
+                    (0, 0.0, 0.0)
                 }
             })
         })
@@ -105,47 +107,40 @@ pub fn space_variant(
     for _ in 0..rounds.max(1) {
         num.iter_mut().for_each(|v| *v = 0.0);
         den.iter_mut().for_each(|v| *v = 0.0);
-        // Energy and energy x range rate of every band: its centroid.
+        // Every column zero-padded, transformed in one batch.
+        for k in 0..nf {
+            let c = &mut cols[k * na..(k + 1) * na];
+            c[..nc].copy_from_slice(&x[k * nc..(k + 1) * nc]);
+            c[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        }
+        fft.forward_chunks(&mut cols, na);
+        // Split every azimuth bin between its two bands; keep each band's centroid moments.
+        subs.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
         let mut moment = vec![(0.0, 0.0); nb];
         for k in 0..nf {
-            let xc = &x[k * nc..(k + 1) * nc];
-            if kr[k] <= 0.0 || xc.iter().all(|v| v.norm_sqr() == 0.0) {
-                for b in 0..nb {
-                    let yc = &mut y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
-                    if b == 0 {
-                        yc.copy_from_slice(xc);
-                    } else {
-                        yc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-                    }
-                }
-                continue;
-            }
-            col[..nc].copy_from_slice(xc);
-            col[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-            fft.forward(&mut col);
-            subs.iter_mut()
-                .for_each(|v| v.iter_mut().for_each(|z| *z = C64::new(0.0, 0.0)));
-            for (j, (v, &(b, t))) in col.iter().zip(&pairs[k * na..(k + 1) * na]).enumerate() {
-                let nu = if j < na / 2 {
-                    j as f64 / na as f64
-                } else {
-                    (j as f64 - na as f64) / na as f64
-                };
-                let (e, rho) = (v.norm_sqr(), 2.0 * PI * nu / kr[k]);
-                subs[b][j] = *v * ((1.0 - t) * scale);
+            let p = &pairs[k * na..(k + 1) * na];
+            for (j, (v, &(b, t, rho))) in cols[k * na..(k + 1) * na].iter().zip(p).enumerate() {
+                let e = v.norm_sqr();
+                subs[(b * nf + k) * na + j] = *v * ((1.0 - t) * scale);
                 moment[b].0 += (1.0 - t) * (1.0 - t) * e;
                 moment[b].1 += (1.0 - t) * (1.0 - t) * e * rho;
                 if t > 0.0 {
-                    subs[b + 1][j] = *v * (t * scale);
+                    subs[((b + 1) * nf + k) * na + j] = *v * (t * scale);
                     moment[b + 1].0 += t * t * e;
                     moment[b + 1].1 += t * t * e * rho;
                 }
             }
-            let inv = 1.0 / kr[k];
-            for (b, sub) in subs.iter_mut().enumerate() {
-                fft.inverse(sub);
+        }
+        fft.inverse_chunks(&mut subs, na);
+        for b in 0..nb {
+            for k in 0..nf {
+                let sub = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
                 let yc = &mut y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
-                yc.copy_from_slice(&sub[..nc]);
+                yc.copy_from_slice(sub);
+                if kr[k] <= 0.0 {
+                    continue;
+                }
+                let inv = 1.0 / kr[k];
                 for n in 0..nc - 1 {
                     num[b * nc + n] += (yc[n + 1] * yc[n].conj()).im * inv;
                     den[b * nc + n] += 0.5 * (yc[n].norm_sqr() + yc[n + 1].norm_sqr());

@@ -283,7 +283,7 @@ fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
 }
 
 fn points_part(traces: u64) {
-    println!("## three points with the paper's jitter: correlation with the ideal image, peak / ideal peak");
+    println!("## three points with the paper's jitter: correlation with the ideal image, peak / ideal peak (MPGA with its space-variant stage unless AIM_MPGA_SV=0)");
     for (label, af) in [
         ("MPGA", Some(AutofocusMethod::Mpga)),
         ("PGA", Some(AutofocusMethod::Pga)),
@@ -308,7 +308,7 @@ fn points_part(traces: u64) {
 }
 
 fn shapes_part(traces: u64) {
-    println!("## five shapes, similarity (median over seeds): ideal / jitter+MPGA / jitter+none");
+    println!("## five shapes, similarity (median over seeds): ideal / jitter+MPGA / jitter+none (MPGA with its space-variant stage unless AIM_MPGA_SV=0)");
     for shape in [
         "rectangle",
         "triangle",

@@ -75,7 +75,6 @@ pub fn space_variant(
             x[k * nc + n] = s.data[n * nf + k];
         }
     }
-    let mut y = vec![C64::new(0.0, 0.0); nb * nf * nc];
     // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
     // impulse responses are short (measured: the same images as padding to twice the chirps).
     let na = (nc + nc / 4 + 1).next_power_of_two();
@@ -133,17 +132,22 @@ pub fn space_variant(
         }
         fft.inverse_chunks(&mut subs, na);
         for b in 0..nb {
+            let (nb_, db) = (
+                &mut num[b * nc..(b + 1) * nc],
+                &mut den[b * nc..(b + 1) * nc],
+            );
             for k in 0..nf {
-                let sub = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
-                let yc = &mut y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
-                yc.copy_from_slice(sub);
                 if kr[k] <= 0.0 {
                     continue;
                 }
+                let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
                 let inv = 1.0 / kr[k];
+                let mut p0 = yc[0].norm_sqr();
                 for n in 0..nc - 1 {
-                    num[b * nc + n] += (yc[n + 1] * yc[n].conj()).im * inv;
-                    den[b * nc + n] += 0.5 * (yc[n].norm_sqr() + yc[n + 1].norm_sqr());
+                    let p1 = yc[n + 1].norm_sqr();
+                    nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
+                    db[n] += 0.5 * (p0 + p1);
+                    p0 = p1;
                 }
             }
         }
@@ -220,7 +224,7 @@ pub fn space_variant(
             let xc = &mut x[k * nc..(k + 1) * nc];
             xc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
             for b in 0..nb {
-                let yc = &y[(b * nf + k) * nc..(b * nf + k + 1) * nc];
+                let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
                 let (wb, sb) = (&mut rot[b * nc..(b + 1) * nc], &step[b * nc..(b + 1) * nc]);
                 for n in 0..nc {
                     xc[n] += yc[n] * wb[n];

@@ -171,8 +171,9 @@ pub struct ProcessArgs {
     #[arg(long)]
     pub no_autofocus: bool,
     /// MPGA's space-variant stage: strips of the scene in x, each corrected with its own range
-    /// error (for along-track hand motion); 0 = the paper's MPGA alone.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(0..=16))]
+    /// error (for along-track hand motion); 0 = the paper's MPGA alone; 2 to 4 strips (more
+    /// measured worse: docs/motion.md).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(0..=4))]
     pub space_variant_bands: u16,
     /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
     #[arg(long, value_enum, default_value_t = DechirpArg::Exact)]

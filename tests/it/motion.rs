@@ -184,7 +184,13 @@ fn strips_bring_a_jittered_hollow_rectangle_to_its_ideal() {
     // error per chirp (the paper's MPGA) leaves the frame blurred into its hole.
     let (mut ideal, mut paper, mut ours) = (Vec::new(), Vec::new(), Vec::new());
     for seed in 1..=3 {
-        ideal.push(hollow_similarity(seed, false, &[]));
+        // The ideal image with the paper's MPGA, so that the stage cannot hide a cost to clean
+        // scenes in the reference.
+        ideal.push(hollow_similarity(
+            seed,
+            false,
+            &["--space-variant-bands", "0"],
+        ));
         paper.push(hollow_similarity(
             seed,
             true,

@@ -56,7 +56,8 @@ impl AutofocusOptions {
             bands: 1,
             fit_slope: false,
             // Measured (docs/motion.md): 3 strips corrected on their own take the hollow
-            // rectangle under jitter from 0.744 to 0.821 similarity (ideal 0.837) in ~3 ms.
+            // rectangle under jitter from 0.744 to 0.824 similarity (ideal 0.842, 10 seeds);
+            // MPGA + strips take 4.2 ms against MPGA's 0.7 ms.
             space_variant_bands: 3,
             space_variant_rounds: 4,
             // Measured (docs/motion.md): the re-projection refinement does not lower the median
@@ -81,10 +82,11 @@ pub struct AutofocusReport {
     pub iterations: usize,
     /// MPGA's space-variant stage: the range rate at each sub-band's centre, m per chirp (a
     /// scatterer at x offset p from the scene centre has about p x chirp spacing / range); empty
-    /// when the stage did not run.
+    /// when the stage is off.
     pub space_variant_rate_m: Vec<f64>,
-    /// The stage's correction per sub-band (rows) and chirp, m, on top of `motion_m`: the echo
-    /// of a scatterer in band b was corrected by `motion_m` + `space_variant_m[b]`.
+    /// The stage's correction per sub-band (rows) and chirp, m, on top of `motion_m`: an echo at
+    /// the centre rate of band b was corrected by `motion_m` + `space_variant_m[b]`; between two
+    /// centres the bands' weights interpolate the two rows.
     pub space_variant_m: Vec<Vec<f64>>,
     /// Rounds of the space-variant stage.
     pub space_variant_rounds: usize,

@@ -273,7 +273,7 @@ pub fn theorem1(ifm: &IfMatrix, sound_speed: f64) -> Option<Vec<f64>> {
 /// Theorem 1 with the scene split in azimuth before the sum: for every frequency k the chirp
 /// sequence s_k(n) goes through `bands` filters that partition its azimuth spectrum by range
 /// rate rho = 2 pi nu / K_R^k (m per chirp; a scatterer at x offset p from the scene centre has
-/// rho ~ -p dx / R, the same at every k), the numerator and energy of Theorem 1 are summed per
+/// rho ~ +p dx / R, the same at every k), the numerator and energy of Theorem 1 are summed per
 /// band, and the per-chirp increments of the bands are combined (weighted mean, or the value at
 /// rho = 0 of a weighted line). Scatterers at different x no longer beat against each other in
 /// one sum (speckle), and with the line the along-track jitter's space-variant part (range error
@@ -597,7 +597,7 @@ pub fn mpga(
             break;
         }
     }
-    if opts.space_variant_bands >= 2 && opts.rate_span_m > 0.0 {
+    if opts.space_variant_bands >= 2 && opts.rate_span_m.is_finite() && opts.rate_span_m > 0.0 {
         let part = Partition::new(opts.space_variant_bands, opts.rate_span_m);
         out.space_variant = Some(crate::space_variant::space_variant(
             ifm,

@@ -25,6 +25,11 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
+/// (bands, frequency columns, chirps, padded azimuth length) of the stage's buffers.
+type Dims = (usize, usize, usize, usize);
+/// An azimuth bin's lower band, the upper band's share, and its range rate (m per chirp).
+type Pair = (usize, f64, f64);
+
 /// Ridge on the slope across bands, in units of the band span squared: a slope needs energy
 /// spread over the strips to be trusted (measured on the shapes and points, docs/motion.md: 0.3
 /// keeps the shapes' gain and the three points' peak; without it a lone point drifts).
@@ -194,7 +199,7 @@ pub fn space_variant(
 
 /// For every (column k, azimuth bin j) of `na` bins: its two bands, the split between them and its
 /// range rate rho = 2 pi nu_j / kr_k (band 0 whole where kr is not positive).
-fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<(usize, f64, f64)> {
+fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
     kr.iter()
         .flat_map(|&kr| {
             (0..na).map(move |j| {
@@ -221,8 +226,8 @@ fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<(usize, f64, f64)> {
 /// azimuth bin)'s two bands, their split and its range rate; `cols` is scratch (nf na).
 fn split(
     x: &[C64],
-    (nb, nf, nc, na): (usize, usize, usize, usize),
-    pairs: &[(usize, f64, f64)],
+    (nb, nf, nc, na): Dims,
+    pairs: &[Pair],
     cols: &mut [C64],
     subs: &mut [C64],
     fft: &mut Fft,
@@ -261,7 +266,7 @@ fn split(
 /// columns.
 fn turn_and_sum(
     subs: &[C64],
-    (nb, nf, nc, na): (usize, usize, usize, usize),
+    (nb, nf, nc, na): Dims,
     r: &[f64],
     kr: &[f64],
     dkr: f64,
@@ -307,14 +312,14 @@ mod tests {
         let mut ifm = synthetic(&[], &[0.0; 50]);
         let acq = crate::geometry::Acquisition::default();
         let s = &mut ifm.spectra;
-        for n in 0..s.n_chirps {
+        for (n, &dxn) in dx.iter().enumerate().take(s.n_chirps) {
             let x = acq.nominal_x(n);
             let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
             for k in 0..s.n_freq {
                 let f = s.f_start + s.df * k as f64;
                 let mut v = C64::new(0.0, 0.0);
                 for &(px, py) in points {
-                    let r = m::sqrt((x + dx[n] - px).powi(2) + py * py);
+                    let r = m::sqrt((x + dxn - px).powi(2) + py * py);
                     let ph = -2.0 * PI * f * (2.0 * (r - rc) / C);
                     v += C64::new(m::cos(ph), m::sin(ph));
                 }
@@ -443,13 +448,7 @@ mod tests {
     }
 
     /// The stage's own layout for the default geometry: (nb, nf, nc, na), K_R^k, and the pairs.
-    fn layout(
-        nb: usize,
-    ) -> (
-        (usize, usize, usize, usize),
-        Vec<f64>,
-        Vec<(usize, f64, f64)>,
-    ) {
+    fn layout(nb: usize) -> (Dims, Vec<f64>, Vec<Pair>) {
         let (nf, nc, na) = (481, 50, 64);
         let kr: Vec<f64> = (0..nf)
             .map(|k| 4.0 * PI * (10_000.0 + 25.0 * k as f64) / C)

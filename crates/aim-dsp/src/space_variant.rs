@@ -49,8 +49,9 @@ pub struct SpaceVariantResult {
 }
 
 /// Runs `rounds` rounds on `ifm` in place (stops once a round moves the energy-weighted
-/// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps or no
-/// energy leave the data untouched.
+/// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps, no
+/// energy, a span that is not positive and finite, or a K_R that overflows leave the data
+/// untouched.
 pub fn space_variant(
     ifm: &mut IfMatrix,
     sound_speed: f64,
@@ -67,13 +68,14 @@ pub fn space_variant(
         rate_m: (0..nb).map(|b| part.centre(b)).collect(),
         rounds: 0,
     };
-    if nc < 4 || nf == 0 || rounds == 0 || !(sound_speed > 0.0) || !part.span_m.is_finite() {
+    let span_ok = part.span_m.is_finite() && part.span_m > 0.0;
+    if nc < 4 || nf == 0 || rounds == 0 || !(sound_speed > 0.0) || !span_ok {
         return out;
     }
     let kr: Vec<f64> = (0..nf)
         .map(|k| 4.0 * PI * s.freq(k) / sound_speed)
         .collect();
-    if kr.iter().any(|v| !v.is_finite()) || !part.span_m.is_finite() || !(part.span_m > 0.0) {
+    if kr.iter().any(|v| !v.is_finite()) {
         return out;
     }
     // Work column by column (frequency-major), so that a column is contiguous.

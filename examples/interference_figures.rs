@@ -1,6 +1,7 @@
 //! Figures of the interference note: cancellation of SUB, CE, S1 and S1+S2 on the no-object scene.
 //! `cargo run --release --example interference_figures [SCENE.toml]`; with `shapes`: the five
 //! shapes with and without interference (similarity) and the whiteboard of Figure 24.
+//! AIM_MPGA_SV=0 images with the paper's MPGA alone (before the space-variant stage).
 use aim_dsp::cancel::{cancel, echo_window_energy, CancelMethod};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
@@ -102,6 +103,13 @@ fn image(scene: &aim_sim::Scene) -> (f64, f64) {
         acq.start_s = None;
     }
     let mut cfg = Config::new(acq);
+    // AIM_MPGA_SV=b sets MPGA's space-variant strips (0 = the paper's MPGA alone).
+    if let Some(b) = std::env::var("AIM_MPGA_SV")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        cfg.autofocus_space_variant_bands = b;
+    }
     cfg.direct = sim.calibration.as_ref().map(|c| q16(c));
     let out = run(&rec, &cfg).unwrap();
     let mask = sim.mask.as_ref().unwrap();

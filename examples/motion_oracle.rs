@@ -117,8 +117,7 @@ fn image_on(
     former: Former,
 ) -> Image {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
     let start = acq.start_s.expect("start");
     let mut ifm = dechirp_with(
@@ -225,8 +224,7 @@ fn true_range(sim: &Simulated) -> Vec<f64> {
 /// the z jitter's ~5 um), as the median |phase| at 16 kHz, constant and linear removed, rad.
 fn mpga_estimate_rad(sim: &Simulated, positions: &[[f64; 2]], bands: usize) -> Vec<f64> {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
     let mut ifm = dechirp_with(
         &sim.samples,
@@ -349,8 +347,7 @@ fn strip_data(
 /// each on the positions of the last. Returns the positions (x estimated, y nominal).
 fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let w = cfg.window;
     let mut fft = Fft::new();
     let mut pos = acq.nominal_positions();
@@ -404,8 +401,7 @@ fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
 /// and linear removed, the metric), rad per chirp.
 fn centre_phase_error(sim: &Simulated, pos: &[[f64; 2]]) -> Vec<f64> {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
     let mut ifm = dechirp_with(
         &sim.samples,
@@ -544,8 +540,7 @@ fn strip_refine(
     step: usize,
 ) -> (Vec<f64>, aim_dsp::dechirp::IfMatrix) {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let w = cfg.window;
     let mut fft = Fft::new();
     let pos = acq.nominal_positions();
@@ -605,8 +600,7 @@ fn strip_refine(
 /// The pipeline's image (RMA, 3 x 3 looks, range gain) of an already corrected IF matrix.
 fn image_of_ifm(sim: &Simulated, ifm: &aim_dsp::dechirp::IfMatrix) -> Image {
     let acq = &sim.acq;
-    let mut cfg = Config::new(acq.clone());
-    cfg.autofocus_space_variant_bands = 0;
+    let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
     let spectra = ifm.to_spectra();
     let mut mags = Vec::new();

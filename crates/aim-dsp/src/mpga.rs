@@ -235,16 +235,7 @@ pub fn theorem1(ifm: &IfMatrix, sound_speed: f64) -> Option<Vec<f64>> {
     if nc == 0 || nf == 0 {
         return None;
     }
-    let inv_kr: Vec<f64> = (0..nf)
-        .map(|k| {
-            let f = s.freq(k);
-            if f > 0.0 {
-                sound_speed / (4.0 * PI * f)
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let inv_kr = inverse_wavenumbers(s, sound_speed);
     let energy: Vec<f64> = (0..nc)
         .map(|n| s.row(n).iter().map(|v| v.norm_sqr()).sum())
         .collect();
@@ -382,95 +373,8 @@ impl Partition {
     }
 }
 
-/// The data split into azimuth sub-bands: every frequency column's chirp sequence (zero-padded to
-/// twice the chirps) filtered by each band of `part` in range rate rho = 2 pi nu / K_R^k. Each
-/// band is an IF matrix like the input, and the bands sum to the input exactly (the weights are
-/// a partition of unity).
-pub fn split_bands(
-    ifm: &IfMatrix,
-    sound_speed: f64,
-    part: &Partition,
-    fft: &mut Fft,
-) -> Vec<IfMatrix> {
-    let s = &ifm.spectra;
-    let (nc, nf) = (s.n_chirps, s.n_freq);
-    let mut out: Vec<IfMatrix> = (0..part.bands)
-        .map(|_| {
-            let mut b = ifm.clone();
-            b.spectra
-                .data
-                .iter_mut()
-                .for_each(|v| *v = C64::new(0.0, 0.0));
-            b
-        })
-        .collect();
-    let na = (2 * nc).next_power_of_two();
-    let mut col = vec![C64::new(0.0, 0.0); na];
-    let mut subs = vec![vec![C64::new(0.0, 0.0); na]; part.bands];
-    let scale = 1.0 / na as f64;
-    for k in 0..nf {
-        let f = s.freq(k);
-        if !(f > 0.0) {
-            // No range rate to split by: the column stays whole in the first band.
-            for n in 0..nc {
-                out[0].spectra.data[n * nf + k] = s.data[n * nf + k];
-            }
-            continue;
-        }
-        let kr = 4.0 * PI * f / sound_speed;
-        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for (n, v) in col.iter_mut().take(nc).enumerate() {
-            *v = s.data[n * nf + k];
-        }
-        if col.iter().all(|v| v.norm_sqr() == 0.0) {
-            continue;
-        }
-        fft.forward(&mut col);
-        subs.iter_mut()
-            .for_each(|v| v.iter_mut().for_each(|x| *x = C64::new(0.0, 0.0)));
-        for (j, i) in col.iter().enumerate() {
-            let nu = if j < na / 2 {
-                j as f64 / na as f64
-            } else {
-                (j as f64 - na as f64) / na as f64
-            };
-            let (b, t) = part.pair(2.0 * PI * nu / kr);
-            subs[b][j] = *i * ((1.0 - t) * scale);
-            if t > 0.0 {
-                subs[b + 1][j] = *i * (t * scale);
-            }
-        }
-        for (band, sub) in out.iter_mut().zip(subs.iter_mut()) {
-            fft.inverse(sub);
-            for (n, v) in sub.iter().take(nc).enumerate() {
-                band.spectra.data[n * nf + k] = *v;
-            }
-        }
-    }
-    out
-}
-
-/// Theorem 1's numerator sum_k Im(s_{n+1} s_n^*) / K_R^k and energy per band and chirp pair
-/// (band-major), `inv_kr` holding 1 / K_R^k.
-fn sums_of(bands: &[IfMatrix], inv_kr: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let nc = bands.first().map_or(0, |b| b.spectra.n_chirps);
-    let mut num = vec![0.0; bands.len() * nc];
-    let mut den = vec![0.0; bands.len() * nc];
-    for (b, band) in bands.iter().enumerate() {
-        let d = &band.spectra;
-        for n in 0..nc.saturating_sub(1) {
-            let (x, y) = (d.row(n), d.row(n + 1));
-            for ((p, q), w) in x.iter().zip(y).zip(inv_kr) {
-                num[b * nc + n] += (q * p.conj()).im * w;
-                den[b * nc + n] += 0.5 * (p.norm_sqr() + q.norm_sqr());
-            }
-        }
-    }
-    (num, den)
-}
-
 /// 1 / K_R^k per column (0 where the frequency is not positive).
-fn inverse_wavenumbers(s: &crate::spectra::RangeSpectra, sound_speed: f64) -> Vec<f64> {
+pub(crate) fn inverse_wavenumbers(s: &crate::spectra::RangeSpectra, sound_speed: f64) -> Vec<f64> {
     (0..s.n_freq)
         .map(|k| {
             let f = s.freq(k);
@@ -495,9 +399,18 @@ fn band_sums(
     if nc < 2 {
         return None;
     }
+    let nf = s.n_freq;
+    let kr: Vec<f64> = (0..nf)
+        .map(|k| 4.0 * PI * s.freq(k) / sound_speed)
+        .collect();
+    // Zero-padded to twice the chirps (what this estimator was measured with).
+    let dims = (part.bands, nf, nc, (2 * nc).next_power_of_two());
+    let (mut cols, mut subs) = crate::space_variant::buffers(dims);
+    let pairs = crate::space_variant::pairs_of(part, &kr, dims.3);
+    let x = crate::space_variant::columns_of(s);
+    crate::space_variant::split(&x, dims, &pairs, &mut cols, &mut subs, fft);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    let bands = split_bands(ifm, sound_speed, part, fft);
-    let (num, den) = sums_of(&bands, &inv_kr);
+    let (num, den) = crate::space_variant::band_sums(&subs, dims, &inv_kr);
     let top = den.iter().cloned().fold(0.0, f64::max);
     if !(top > 0.0) || !top.is_finite() {
         return None;

@@ -20,15 +20,16 @@
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::mpga::{remove_poly, Partition};
+use crate::spectra::RangeSpectra;
 use crate::{m, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
 /// (bands, frequency columns, chirps, padded azimuth length) of the stage's buffers.
-type Dims = (usize, usize, usize, usize);
+pub(crate) type Dims = (usize, usize, usize, usize);
 /// An azimuth bin's lower band, the upper band's share, and its range rate (m per chirp).
-type Pair = (usize, f64, f64);
+pub(crate) type Pair = (usize, f64, f64);
 
 /// Ridge on the slope across bands, in units of the band span squared: a slope needs energy
 /// spread over the strips to be trusted (measured on the shapes and points, docs/motion.md: 0.3
@@ -79,45 +80,17 @@ pub fn space_variant(
         return out;
     }
     // Work column by column (frequency-major), so that a column is contiguous.
-    let mut x = vec![C64::new(0.0, 0.0); nf * nc];
-    for n in 0..nc {
-        for k in 0..nf {
-            x[k * nc + n] = s.data[n * nf + k];
-        }
-    }
+    let mut x = columns_of(s);
     // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
     // impulse responses are short (measured: the same images as padding to twice the chirps).
     let na = (nc + nc / 4 + 1).next_power_of_two();
-    let mut cols = vec![C64::new(0.0, 0.0); nf * na];
-    let mut subs = vec![C64::new(0.0, 0.0); nb * nf * na];
+    let (mut cols, mut subs) = buffers((nb, nf, nc, na));
     // Which bands share each (column, azimuth bin), and its range rate, fixed for the stage.
     let pairs = pairs_of(part, &kr, na);
-    let mut num = vec![0.0; nb * nc];
-    let mut den = vec![0.0; nb * nc];
+    let inv_kr = crate::mpga::inverse_wavenumbers(s, sound_speed);
     for _ in 0..rounds {
-        num.iter_mut().for_each(|v| *v = 0.0);
-        den.iter_mut().for_each(|v| *v = 0.0);
         let moment = split(&x, (nb, nf, nc, na), &pairs, &mut cols, &mut subs, fft);
-        for b in 0..nb {
-            let (nb_, db) = (
-                &mut num[b * nc..(b + 1) * nc],
-                &mut den[b * nc..(b + 1) * nc],
-            );
-            for k in 0..nf {
-                if kr[k] <= 0.0 {
-                    continue;
-                }
-                let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
-                let inv = 1.0 / kr[k];
-                let mut p0 = yc[0].norm_sqr();
-                for n in 0..nc - 1 {
-                    let p1 = yc[n + 1].norm_sqr();
-                    nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
-                    db[n] += 0.5 * (p0 + p1);
-                    p0 = p1;
-                }
-            }
-        }
+        let (num, den) = band_sums(&subs, (nb, nf, nc, na), &inv_kr);
         let top = den.iter().cloned().fold(0.0, f64::max);
         if !(top > 0.0) || !top.is_finite() {
             break;
@@ -199,9 +172,61 @@ pub fn space_variant(
     out
 }
 
+/// The spectra frequency-major: column k's chirps at k n_chirps.
+pub(crate) fn columns_of(s: &RangeSpectra) -> Vec<C64> {
+    let (nc, nf) = (s.n_chirps, s.n_freq);
+    let mut x = vec![C64::new(0.0, 0.0); nf * nc];
+    for n in 0..nc {
+        for k in 0..nf {
+            x[k * nc + n] = s.data[n * nf + k];
+        }
+    }
+    x
+}
+
+/// Scratch for [`split`]: the padded columns (nf na) and the bands (nb nf na).
+pub(crate) fn buffers((nb, nf, _, na): Dims) -> (Vec<C64>, Vec<C64>) {
+    (
+        vec![C64::new(0.0, 0.0); nf * na],
+        vec![C64::new(0.0, 0.0); nb * nf * na],
+    )
+}
+
+/// Theorem 1's numerator sum_k Im(s_{n+1} s_n^*) / K_R^k and energy per band and chirp pair
+/// (band-major) of the bands [`split`] left in `subs`; `inv_kr` holds 1 / K_R^k (0 where the
+/// frequency is not positive, whose energy still counts, as in `mpga::theorem1`).
+pub(crate) fn band_sums(
+    subs: &[C64],
+    (nb, nf, nc, na): Dims,
+    inv_kr: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let mut num = vec![0.0; nb * nc];
+    let mut den = vec![0.0; nb * nc];
+    if nc < 2 {
+        return (num, den);
+    }
+    for b in 0..nb {
+        let (nb_, db) = (
+            &mut num[b * nc..(b + 1) * nc],
+            &mut den[b * nc..(b + 1) * nc],
+        );
+        for (k, &inv) in inv_kr.iter().enumerate().take(nf) {
+            let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
+            let mut p0 = yc[0].norm_sqr();
+            for n in 0..nc - 1 {
+                let p1 = yc[n + 1].norm_sqr();
+                nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
+                db[n] += 0.5 * (p0 + p1);
+                p0 = p1;
+            }
+        }
+    }
+    (num, den)
+}
+
 /// For every (column k, azimuth bin j) of `na` bins: its two bands, the split between them and its
 /// range rate rho = 2 pi nu_j / kr_k (band 0 whole where kr is not positive).
-fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
+pub(crate) fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
     kr.iter()
         .flat_map(|&kr| {
             (0..na).map(move |j| {
@@ -226,7 +251,7 @@ fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
 /// b's column k at (b nf + k) na, its first nc samples the band's share (they sum to `x` over the
 /// bands). Returns each band's energy and energy x range rate. `pairs` gives every (column,
 /// azimuth bin)'s two bands, their split and its range rate; `cols` is scratch (nf na).
-fn split(
+pub(crate) fn split(
     x: &[C64],
     (nb, nf, nc, na): Dims,
     pairs: &[Pair],
@@ -303,7 +328,7 @@ fn turn_and_sum(
 mod tests {
     use super::*;
     use crate::mpga::tests::{motion, synthetic};
-    use crate::mpga::{mpga, split_bands, MpgaOptions};
+    use crate::mpga::{mpga, MpgaOptions};
 
     const C: f64 = 343.0;
     /// The default acquisition's chirp spacing times the window half-width over the range.
@@ -371,7 +396,24 @@ mod tests {
     fn the_bands_sum_to_the_data() {
         let ifm = synthetic(&[(-0.08, 0.37, 1.0), (0.05, 0.43, 0.7)], &motion(50, 0.002));
         let mut fft = Fft::new();
-        let bands = split_bands(&ifm, C, &Partition::new(3, SPAN), &mut fft);
+        // The split of mpga::theorem1_bands (padding to twice the chirps), back in row order.
+        let s = &ifm.spectra;
+        let dims = (3, s.n_freq, s.n_chirps, 128);
+        let kr: Vec<f64> = (0..s.n_freq).map(|k| 4.0 * PI * s.freq(k) / C).collect();
+        let (mut cols, mut subs) = buffers(dims);
+        let pairs = pairs_of(&Partition::new(3, SPAN), &kr, 128);
+        split(&columns_of(s), dims, &pairs, &mut cols, &mut subs, &mut fft);
+        let bands: Vec<Vec<C64>> = (0..3)
+            .map(|b| {
+                let mut d = vec![C64::new(0.0, 0.0); s.n_chirps * s.n_freq];
+                for k in 0..s.n_freq {
+                    for n in 0..s.n_chirps {
+                        d[n * s.n_freq + k] = subs[(b * s.n_freq + k) * 128 + n];
+                    }
+                }
+                d
+            })
+            .collect();
         let top = ifm
             .spectra
             .data
@@ -379,7 +421,7 @@ mod tests {
             .map(|v| v.norm())
             .fold(0.0, f64::max);
         for (i, v) in ifm.spectra.data.iter().enumerate() {
-            let sum: C64 = bands.iter().map(|b| b.spectra.data[i]).sum();
+            let sum: C64 = bands.iter().map(|b| b[i]).sum();
             assert!((sum - v).norm() < 1e-12 * top, "{i}");
         }
         // A round that corrects nothing gives the data back too.

@@ -28,6 +28,16 @@ fn scene(name: &str) -> Scene {
     sc
 }
 
+/// A diagnostic switch: the environment variable `name` parsed as a count.
+fn env_usize(name: &str) -> Option<usize> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
+/// Whether the environment variable `name` is `value`.
+fn env_is(name: &str, value: &str) -> bool {
+    std::env::var(name).is_ok_and(|v| v == value)
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     if v.is_empty() {
@@ -53,34 +63,23 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
         ..AutofocusOptions::new(method)
     };
     // AIM_MPGA_BANDS=3 measures Theorem 1 summed over azimuth sub-bands (not the default).
-    if let Some(b) = std::env::var("AIM_MPGA_BANDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(b) = env_usize("AIM_MPGA_BANDS") {
         opts.bands = b;
     }
     // AIM_MPGA_SLOPE=1 reads the sub-bands' line in range rate at the scene centre.
-    opts.fit_slope = std::env::var("AIM_MPGA_SLOPE").is_ok_and(|v| v == "1");
+    opts.fit_slope = env_is("AIM_MPGA_SLOPE", "1");
     // AIM_MPGA_SV=b adds the space-variant stage with b sub-bands.
-    if let Some(b) = std::env::var("AIM_MPGA_SV")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(b) = env_usize("AIM_MPGA_SV") {
         opts.space_variant_bands = b;
     }
     // AIM_REFINE_ROUNDS=n sets the re-projection rounds after Theorem 1 (0 = the paper's MPGA).
-    if let Some(b) = std::env::var("AIM_REFINE_ROUNDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(b) = env_usize("AIM_REFINE_ROUNDS") {
         opts.refine_rounds = b;
     }
     let mut rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
     // AIM_PHASE_SV_CENTRE=1 adds the space-variant stage's correction at the scene centre (rho =
     // 0: the middle of 3 strips) to MPGA's estimate, the total correction a scatterer there got.
-    if std::env::var("AIM_PHASE_SV_CENTRE").is_ok_and(|v| v == "1")
-        && rep.space_variant_m.len() == 3
-    {
+    if env_is("AIM_PHASE_SV_CENTRE", "1") && rep.space_variant_m.len() == 3 {
         let mid = rep.space_variant_m[1].clone();
         rep.motion_m.iter_mut().zip(&mid).for_each(|(m, v)| *m += v);
     }
@@ -105,10 +104,7 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
 /// the second-order term too, which MPGA removes from its estimate by design (Theorem 1's R_s), so
 /// that the truth's own second-order part is not counted against it.
 fn detrend_residual(r: &mut [f64]) {
-    detrend_order(
-        r,
-        std::env::var("AIM_PHASE_QUADRATIC").is_ok_and(|v| v == "1"),
-    );
+    detrend_order(r, env_is("AIM_PHASE_QUADRATIC", "1"));
 }
 
 /// The true range error per chirp, m: by default the two-way path change to the scene centre over
@@ -116,10 +112,10 @@ fn detrend_residual(r: &mut [f64]) {
 /// path change as that chirp sees them (what one range correction per chirp can match when the
 /// along-track jitter moves scatterers at different x by different amounts).
 fn truth_of(sc: &Scene, sim: &aim_sim::Simulated) -> Vec<f64> {
-    if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "signal") {
+    if env_is("AIM_TRUTH", "signal") {
         return aim_sim::truth::received_range_error(sc, sim).expect("truth");
     }
-    if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "echo") {
+    if env_is("AIM_TRUTH", "echo") {
         let acq = &sim.acq;
         let off = acq.mic_offset_m;
         let d = |a: [f64; 3], b: [f64; 3]| {
@@ -148,7 +144,7 @@ fn truth_of(sc: &Scene, sim: &aim_sim::Simulated) -> Vec<f64> {
             .collect();
         aim_sim::motion::detrend(&mut e);
         e
-    } else if std::env::var("AIM_TRUTH").is_ok_and(|v| v == "yz") {
+    } else if env_is("AIM_TRUTH", "yz") {
         // The cross-track (y, z) deviation alone, the along-track error left out.
         let p: Vec<[f64; 3]> = sim
             .positions
@@ -260,16 +256,10 @@ fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
     let mut cfg = Config::new(sim.acq.clone());
     cfg.cancel = None;
     cfg.autofocus = autofocus;
-    if let Some(b) = std::env::var("AIM_MPGA_BANDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(b) = env_usize("AIM_MPGA_BANDS") {
         cfg.autofocus_bands = b;
     }
-    if let Some(b) = std::env::var("AIM_MPGA_SV")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
+    if let Some(b) = env_usize("AIM_MPGA_SV") {
         cfg.autofocus_space_variant_bands = b;
     }
     let out = run(&sim.samples, &cfg).expect("run");

@@ -2,6 +2,7 @@
 //! recorded in the sidecar, and the ideal trajectory gives an estimate near zero.
 use crate::util::{aim, fixture, scratch};
 use serde_json::Value;
+use std::path::Path;
 
 /// One-way range error to the scene centre from the sidecar's true positions, detrended, m.
 fn truth_error(positions: &[Value], range_m: f64, aperture_m: f64) -> Vec<f64> {
@@ -33,12 +34,13 @@ fn truth_error(positions: &[Value], range_m: f64, aperture_m: f64) -> Vec<f64> {
     e
 }
 
-fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
-    let d = scratch(name);
+/// `aim simulate` of `scene` into `d`, then `aim process --report --quiet` with `extra`: the
+/// report.
+fn simulate_and_process(d: &Path, scene: &Path, extra: &[&str]) -> Value {
     let wav = d.join("t.wav");
     let out = aim(&[
         "simulate",
-        fixture(scene).to_str().unwrap(),
+        scene.to_str().unwrap(),
         "-o",
         wav.to_str().unwrap(),
     ]);
@@ -48,20 +50,26 @@ fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
         String::from_utf8_lossy(&out.stderr)
     );
     let rep = d.join("r.json");
-    let out = aim(&[
+    let mut args = vec![
         "process",
         wav.to_str().unwrap(),
         "--report",
         rep.to_str().unwrap(),
-        "--no-focus",
         "--quiet",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let out = aim(&args);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let r: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap()
+}
+
+fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
+    let d = scratch(name);
+    let r = simulate_and_process(&d, &fixture(scene), &["--no-focus"]);
     let est: Vec<f64> = r["autofocus"]["motion_m"]
         .as_array()
         .expect("motion_m")
@@ -147,34 +155,7 @@ fn hollow_similarity(seed: u64, jitter: bool, extra: &[&str]) -> f64 {
         format!("seed = {seed}\n[[shape]]\nkind = \"hollow_rectangle\"\n{motion}"),
     )
     .unwrap();
-    let wav = d.join("t.wav");
-    let out = aim(&[
-        "simulate",
-        scene.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rep = d.join("r.json");
-    let mut args = vec![
-        "process",
-        wav.to_str().unwrap(),
-        "--report",
-        rep.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    let out = aim(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    let r = simulate_and_process(&d, &scene, extra);
     r["truth"]["similarity"].as_f64().expect("similarity")
 }
 

@@ -587,15 +587,18 @@ pub(crate) mod tests {
     /// `count` reflectors with seeded pseudo-random places and strengths over 20 x 6 cm at 0.40 m.
     fn patch(count: usize) -> Vec<(f64, f64, f64)> {
         let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = || uniform(&mut state);
         (0..count)
             .map(|_| (-0.1 + 0.2 * next(), 0.37 + 0.06 * next(), 0.5 + next()))
             .collect()
+    }
+
+    /// A seeded uniform value in [0, 1) (64-bit LCG, top 53 bits), advancing `state`.
+    pub(crate) fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
     pub(crate) fn rms(a: &[f64]) -> f64 {

@@ -327,7 +327,7 @@ fn turn_and_sum(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mpga::tests::{motion, synthetic};
+    use crate::mpga::tests::{motion, synthetic, uniform};
     use crate::mpga::{mpga, MpgaOptions};
 
     const C: f64 = 343.0;
@@ -482,12 +482,7 @@ mod tests {
 
     /// Seeded pseudo-random complex values.
     fn noise(len: usize, mut state: u64) -> Vec<C64> {
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = || uniform(&mut state) - 0.5;
         (0..len).map(|_| C64::new(next(), next())).collect()
     }
 

@@ -31,12 +31,12 @@ impl Fft {
 
     /// In-place forward transform, X[k] = sum_n x[n] e^{-2 pi i n k / N}.
     pub fn forward(&mut self, buf: &mut [C64]) {
-        self.run(buf, false)
+        self.run_chunks(buf, buf.len(), false)
     }
 
     /// In-place inverse transform without the 1/N factor.
     pub fn inverse(&mut self, buf: &mut [C64]) {
-        self.run(buf, true)
+        self.run_chunks(buf, buf.len(), true)
     }
 
     /// Forward FFTs of every consecutive `len`-sample chunk of `buf` (one plan for all: many short
@@ -76,28 +76,6 @@ impl Fft {
         for c in buf.chunks_mut(len) {
             fallback::fft(c, inverse)
         }
-    }
-
-    #[cfg(feature = "std")]
-    fn run(&mut self, buf: &mut [C64], inverse: bool) {
-        if buf.len() <= 1 {
-            return;
-        }
-        let plan = if inverse {
-            self.planner.plan_fft_inverse(buf.len())
-        } else {
-            self.planner.plan_fft_forward(buf.len())
-        };
-        let need = plan.get_inplace_scratch_len();
-        if self.scratch.len() < need {
-            self.scratch.resize(need, C64::new(0.0, 0.0));
-        }
-        plan.process_with_scratch(buf, &mut self.scratch[..need]);
-    }
-
-    #[cfg(not(feature = "std"))]
-    fn run(&mut self, buf: &mut [C64], inverse: bool) {
-        fallback::fft(buf, inverse)
     }
 }
 

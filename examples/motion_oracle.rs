@@ -13,7 +13,7 @@ use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
 use aim_dsp::backprojection::{backproject, BpMode};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
 use aim_dsp::fft::Fft;
-use aim_dsp::geometry::Acquisition;
+use aim_dsp::geometry::{Acquisition, Window};
 use aim_dsp::image::Image;
 use aim_dsp::metrics::shape_score;
 use aim_dsp::mpga::{correct, theorem1};
@@ -30,6 +30,26 @@ fn paper_mpga() -> AutofocusOptions {
         ..AutofocusOptions::new(AutofocusMethod::Mpga)
     }
 }
+/// The simulated recording exact-dechirped on `positions` over the window `w`.
+fn dechirped(
+    sim: &Simulated,
+    positions: &[[f64; 2]],
+    w: &Window,
+    fft: &mut Fft,
+) -> aim_dsp::dechirp::IfMatrix {
+    let acq = &sim.acq;
+    dechirp_with(
+        &sim.samples,
+        acq,
+        acq.start_s.expect("start"),
+        positions,
+        w,
+        DechirpMode::Exact,
+        fft,
+    )
+    .expect("dechirp")
+}
+
 fn scene(name: &str) -> Scene {
     let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
@@ -119,17 +139,7 @@ fn image_on(
     let acq = &sim.acq;
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
-    let start = acq.start_s.expect("start");
-    let mut ifm = dechirp_with(
-        &sim.samples,
-        acq,
-        start,
-        positions,
-        &cfg.window,
-        DechirpMode::Exact,
-        &mut fft,
-    )
-    .expect("dechirp");
+    let mut ifm = dechirped(sim, positions, &cfg.window, &mut fft);
     if let Some(r) = pre {
         correct(&mut ifm, r, acq.sound_speed);
     }
@@ -226,16 +236,7 @@ fn mpga_estimate_rad(sim: &Simulated, positions: &[[f64; 2]], bands: usize) -> V
     let acq = &sim.acq;
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
-    let mut ifm = dechirp_with(
-        &sim.samples,
-        acq,
-        acq.start_s.expect("start"),
-        positions,
-        &cfg.window,
-        DechirpMode::Exact,
-        &mut fft,
-    )
-    .expect("dechirp");
+    let mut ifm = dechirped(sim, positions, &cfg.window, &mut fft);
     let opts = AutofocusOptions {
         bands,
         ..paper_mpga()
@@ -352,16 +353,7 @@ fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
     let mut fft = Fft::new();
     let mut pos = acq.nominal_positions();
     for _ in 0..rounds {
-        let mut ifm = dechirp_with(
-            &sim.samples,
-            acq,
-            acq.start_s.expect("start"),
-            &pos,
-            &w,
-            DechirpMode::Exact,
-            &mut fft,
-        )
-        .expect("dechirp");
+        let mut ifm = dechirped(sim, &pos, &w, &mut fft);
         let opts = paper_mpga();
         autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
         let im = backproject(
@@ -403,16 +395,7 @@ fn centre_phase_error(sim: &Simulated, pos: &[[f64; 2]]) -> Vec<f64> {
     let acq = &sim.acq;
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
-    let mut ifm = dechirp_with(
-        &sim.samples,
-        acq,
-        acq.start_s.expect("start"),
-        pos,
-        &cfg.window,
-        DechirpMode::Exact,
-        &mut fft,
-    )
-    .expect("dechirp");
+    let mut ifm = dechirped(sim, pos, &cfg.window, &mut fft);
     let opts = paper_mpga();
     let rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("mpga");
     let truth = aim_sim::motion::range_error(&sim.positions, acq);
@@ -544,16 +527,7 @@ fn strip_refine(
     let w = cfg.window;
     let mut fft = Fft::new();
     let pos = acq.nominal_positions();
-    let mut ifm = dechirp_with(
-        &sim.samples,
-        acq,
-        acq.start_s.expect("start"),
-        &pos,
-        &w,
-        DechirpMode::Exact,
-        &mut fft,
-    )
-    .expect("dechirp");
+    let mut ifm = dechirped(sim, &pos, &w, &mut fft);
     let opts = paper_mpga();
     let rep = autofocus_with(&mut ifm, acq, &w, &opts, &mut fft).expect("mpga");
     let mut total = rep.motion_m.clone();

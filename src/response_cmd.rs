@@ -307,7 +307,7 @@ mod tests {
     use super::*;
 
     fn phones() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/phones")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/phones")
     }
 
     fn args(recorded: &str, channel: usize) -> ResponseArgs {

@@ -1,9 +1,9 @@
-//! End-to-end `aim calibrate response` on the real phone recordings in ../shared/data/phones.
+//! End-to-end `aim calibrate response` on the real phone recordings in fixtures/phones (copied from their source with its licence: fixtures/phones/README.md).
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn phones() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/phones")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/phones")
 }
 
 fn out_dir(tag: &str) -> PathBuf {

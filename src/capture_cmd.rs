@@ -1,9 +1,9 @@
 //! The CLI side of live audio: `aim capture`, `aim devices`, `aim chirp`, and the recording that
 //! `aim calibrate direct` makes. Parses, calls `aim_audio`, and tells the person what is going on
 //! (countdown, a progress bar with a swipe guide, what was written and measured) on stderr.
+use aim_audio::capture::devices::{format_listing, list_devices};
+use aim_audio::capture::signal::InterruptGuard;
 use aim_audio::capture::{transmit_signal, Capture, CaptureConfig, CaptureReport, Progress};
-use aim_audio::capture_signal::InterruptGuard;
-use aim_audio::devices::{format_listing, list_devices};
 use aim_audio::{write_wav, SampleFormat, Sidecar, Wav};
 use aim_dsp::geometry::Acquisition;
 use std::io::{IsTerminal, Write};

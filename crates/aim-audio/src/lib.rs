@@ -1,18 +1,20 @@
 //! Audio I/O for `aim`: WAV read and write (hound), the trace sidecar, and live capture (cpal).
+//!
+//! Live capture (cpal, ALSA, Ctrl-C handling) sits behind the default-on `capture` feature;
+//! `default-features = false` keeps WAV, the sidecar and `.npy` output without any sound library.
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "capture")]
 pub mod capture;
-pub mod capture_align;
-pub mod capture_signal;
-pub mod capture_stream;
-pub mod capture_writer;
-pub mod devices;
 pub mod npy;
 pub mod sidecar;
 pub mod wav;
 
+#[cfg(feature = "capture")]
+pub use capture::devices::{find_device, list_devices, CaptureError, Direction};
+#[cfg(feature = "capture")]
+pub use capture::signal::interrupt_flag;
+#[cfg(feature = "capture")]
 pub use capture::{Capture, CaptureConfig, CaptureReport, Progress};
-pub use capture_signal::interrupt_flag;
-pub use devices::{find_device, list_devices, CaptureError, Direction};
 pub use sidecar::Sidecar;
 pub use wav::{read_wav, write_wav, AudioError, SampleFormat, Wav};

@@ -2,7 +2,7 @@
 //! strongest peak of the recording's correlation with the chirp. Play and record are two streams
 //! with no common clock start, so this is how the emission time of the first chirp (the sidecar's
 //! `start_s`) and the stream delay are found.
-use crate::devices::CaptureError;
+use crate::capture::devices::CaptureError;
 use aim_dsp::chirp::Chirp;
 use aim_dsp::fft::Fft;
 use aim_dsp::C64;

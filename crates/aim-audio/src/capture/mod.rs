@@ -5,12 +5,18 @@
 //! Two streams, because cpal 0.18 has no duplex stream with one clock: the input starts first, the
 //! output once audio flows, and the correlation with the chirp tells afterwards how far apart they
 //! ran. The capture stops on a frame count, never on wall-clock time (DESIGN.md section 8).
-use crate::capture_align::{align, Alignment};
-use crate::capture_stream::{
+pub mod align;
+pub mod devices;
+pub mod signal;
+pub mod stream;
+pub mod writer;
+
+use crate::capture::align::{align, Alignment};
+use crate::capture::devices::{device_id, device_name, find_device, CaptureError, Direction};
+use crate::capture::stream::{
     input_stream, instant_diff_s, negotiate, output_stream, Chosen, StreamShared,
 };
-use crate::capture_writer::{spawn_writer, WriterState};
-use crate::devices::{device_id, device_name, find_device, CaptureError, Direction};
+use crate::capture::writer::{spawn_writer, WriterState};
 use crate::sidecar::Sidecar;
 use crate::wav::read_wav;
 use aim_dsp::chirp::chirp_train;
@@ -211,7 +217,7 @@ pub struct Capture {
 fn choice(
     host: &cpal::Host,
     d: &cpal::Device,
-    c: &crate::capture_stream::Chosen,
+    c: &crate::capture::stream::Chosen,
     s: &cpal::Stream,
 ) -> DeviceChoice {
     DeviceChoice {

@@ -2,7 +2,7 @@
 //! signal only sets its stop flag, so the capture finishes the WAV and writes the sidecar; a second
 //! one exits at once with status 130. With no guard alive (before or after a capture, e.g. while
 //! `--process` images the trace) a signal exits with 130 straight away, as a user expects.
-use crate::devices::CaptureError;
+use crate::capture::devices::CaptureError;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 

@@ -1,7 +1,7 @@
 //! cpal stream setup for a capture: choosing a rate both devices support (48 kHz preferred),
 //! a configuration per device (mono and float preferred), a fixed buffer that holds under load,
 //! and the input/output callbacks for whatever sample format the device speaks.
-use crate::devices::{clean, device_id, device_name, hint, CaptureError};
+use crate::capture::devices::{clean, device_id, device_name, hint, CaptureError};
 use cpal::traits::DeviceTrait;
 use cpal::{
     BufferSize, Device, FromSample, InputCallbackInfo, OutputCallbackInfo, SampleFormat,

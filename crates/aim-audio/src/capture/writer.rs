@@ -1,7 +1,7 @@
 //! The writer thread of a capture: takes blocks of samples from the input callback through a
 //! bounded channel and appends them to a float32 WAV as they arrive, flushing (which rewrites the
 //! header) a few times a second so the file on disk is always a valid WAV of what was recorded.
-use crate::devices::CaptureError;
+use crate::capture::devices::CaptureError;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};

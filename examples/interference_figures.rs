@@ -71,14 +71,14 @@ fn main() {
 fn profile(rec: &[f64], cal: &[f64], acq: &aim_dsp::geometry::Acquisition, start: f64) {
     let mut fft = Fft::new();
     let t = std::time::Instant::now();
-    let _ = aim_dsp::cancel_stage1::calibration_arrivals(cal, acq, &mut fft);
+    let _ = aim_dsp::cancel::stage1::calibration_arrivals(cal, acq, &mut fft);
     println!("cal arrivals {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let t = std::time::Instant::now();
     let _ = aim_dsp::sync::correlation_envelope(rec, acq, &mut fft);
     println!("rec envelope {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let t = std::time::Instant::now();
     let mut r = rec.to_vec();
-    let _ = aim_dsp::cancel_stage1::stage1(&mut r, cal, acq, start, true, &mut fft);
+    let _ = aim_dsp::cancel::stage1::stage1(&mut r, cal, acq, start, true, &mut fft);
     println!("stage1 plain {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let t = std::time::Instant::now();
     let _ = aim_dsp::sync::find_start(rec, acq, 0.005 / 343.0, &mut fft);

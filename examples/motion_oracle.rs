@@ -10,13 +10,13 @@
 //! [step]` for the exploratory dx estimate from two image halves (AIM_DX_GAIN, AIM_DX_PHASE_ONLY);
 //! neither is in the library.
 use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
+use aim_dsp::autofocus::{correct, theorem1};
 use aim_dsp::backprojection::{backproject, BpMode};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::{Acquisition, Window};
 use aim_dsp::image::Image;
 use aim_dsp::metrics::shape_score;
-use aim_dsp::mpga::{correct, theorem1};
 use aim_dsp::multilook::{combine, sub_apertures, sub_bands};
 use aim_dsp::pipeline::Config;
 use aim_dsp::rma::{rma, RmaOptions};
@@ -127,7 +127,7 @@ fn mpga_x(ifm: &mut aim_dsp::dechirp::IfMatrix, xs: &[f64], c: f64) {
 }
 
 /// The pipeline's image (cancellation off) with the dechirp reference and the former on
-/// `positions`; the range correction `pre` (m per chirp, `mpga::correct`) after the dechirp when
+/// `positions`; the range correction `pre` (m per chirp, `autofocus::correct`) after the dechirp when
 /// given, then the autofocus `af`. RMA assumes the nominal grid.
 fn image_on(
     sim: &Simulated,
@@ -373,8 +373,8 @@ fn estimate_x(sim: &Simulated, rounds: usize, step: usize) -> Vec<[f64; 2]> {
             break;
         };
         let (el, er) = (
-            aim_dsp::mpga::remove_poly(&el, 2),
-            aim_dsp::mpga::remove_poly(&er, 2),
+            aim_dsp::autofocus::remove_poly(&el, 2),
+            aim_dsp::autofocus::remove_poly(&er, 2),
         );
         // AIM_DX_GAIN scales each round's update (1 by default; < 1 damps a noisy estimate).
         let gain: f64 = std::env::var("AIM_DX_GAIN")
@@ -553,7 +553,7 @@ fn strip_refine(
             let x1 = if j + 1 < strips { x1 } else { f64::INFINITY };
             let (strip, energy, _) = strip_data(&ifm, &im, &pos, acq, [x0, x1], step);
             if let Some(e) = theorem1(&strip, c) {
-                let r = aim_dsp::mpga::remove_poly(&e, 2);
+                let r = aim_dsp::autofocus::remove_poly(&e, 2);
                 for (a, b) in est.iter_mut().zip(&r) {
                     *a += energy * b;
                 }

@@ -94,7 +94,7 @@ fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
 /// `a - b` without its second-order part, which autofocus cannot see (Theorem 1's R_s).
 fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    aim_dsp::mpga::remove_poly(&d, 2)
+    aim_dsp::autofocus::remove_poly(&d, 2)
 }
 
 fn rms(a: &[f64]) -> f64 {

@@ -13,9 +13,6 @@ extern crate alloc;
 pub mod autofocus;
 pub mod backprojection;
 pub mod cancel;
-pub mod cancel_align;
-pub mod cancel_stage1;
-pub mod cancel_stage2;
 pub mod chirp;
 pub mod czt;
 pub mod dechirp;
@@ -28,15 +25,12 @@ pub mod interp;
 pub mod lasso;
 pub mod matched;
 pub mod metrics;
-pub mod mpga;
 pub mod multilook;
-pub mod pga;
 #[cfg(feature = "std")]
 pub mod pipeline;
 pub mod reproject;
 pub mod response;
 pub mod rma;
-pub mod space_variant;
 pub mod spectra;
 pub mod sync;
 

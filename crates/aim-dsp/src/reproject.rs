@@ -9,10 +9,10 @@
 //! r_n = argmax_r Re sum_k conj(p_n(k)) s_n(k) e^{+j K_R^k r},
 //!
 //! with the same constant + linear + quadratic removal as Theorem 1's estimate.
+use crate::autofocus::shared::{correct, remove_poly, Fnv};
 use crate::dechirp::{two_way, IfMatrix};
 use crate::fft::Fft;
 use crate::geometry::Window;
-use crate::mpga::{correct, remove_poly, Fnv};
 use crate::{m, C64};
 use alloc::sync::Arc;
 use alloc::vec;
@@ -289,9 +289,9 @@ pub fn refine(ifm: &mut IfMatrix, g: &Geometry, opts: &RefineOptions, fft: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::autofocus::mpga::{mpga, MpgaOptions};
+    use crate::autofocus::testdata::{motion, rms, synthetic};
     use crate::geometry::{Acquisition, Window};
-    use crate::mpga::tests::{motion, rms, synthetic};
-    use crate::mpga::{mpga, MpgaOptions};
 
     const C: f64 = 343.0;
 

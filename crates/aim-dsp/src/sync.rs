@@ -6,7 +6,7 @@
 //! the phase slope of its cross-spectrum with the chirp; a line through the arrivals gives the start
 //! and the period, and chirps that are missing (a dropout) or off the line are reported, not used.
 //! A recording without a direct path (a simulated scene of echoes only) times its strongest echo.
-use crate::cancel_align::{band_bins, phase_delay, robust_line_fit, spectrum};
+use crate::cancel::align::{band_bins, phase_delay, robust_line_fit, spectrum};
 use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, DspError, C64};

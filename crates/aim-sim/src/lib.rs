@@ -7,7 +7,6 @@
 #![forbid(unsafe_code)]
 
 pub mod interference;
-pub mod interference_render;
 pub mod motion;
 pub mod render;
 pub mod response_fx;

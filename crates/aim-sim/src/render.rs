@@ -120,6 +120,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &positions,
         &mut samples,
         &mut rng,
+        |s, scat| render_echoes(s, &acq, start, &positions, scat),
     );
     let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
     // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.

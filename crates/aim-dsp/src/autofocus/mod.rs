@@ -1,11 +1,23 @@
 //! Autofocus on the IF matrix, before image formation: PGA (the baseline, section 4.1, in `pga`)
 //! and MPGA (section 4.3, the default, in `mpga`). Both report the motion error per chirp in the
 //! same units so that they compare.
+pub mod mpga;
+pub mod pga;
+pub mod shared;
+pub mod space_variant;
+pub mod subband;
+#[cfg(test)]
+pub(crate) mod testdata;
+
+pub use mpga::{mpga, theorem1, MpgaOptions, MpgaResult, QuantisationTable};
+pub use pga::{pga, PgaResult};
+pub use shared::{correct, poly_fit, remove_poly};
+pub use space_variant::SpaceVariantResult;
+pub use subband::Partition;
+
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
-use crate::mpga::{mpga, remove_poly, MpgaOptions};
-use crate::pga::pga;
 use crate::reproject::{refine, Geometry, RefineOptions};
 use crate::DspError;
 use alloc::string::String;

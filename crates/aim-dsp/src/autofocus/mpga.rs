@@ -5,6 +5,11 @@
 //!
 //! its second-order part (the secondary phase terms R_s(n)) removed by a quadratic fit, and the
 //! correction e^{+j K_R^k R_e(n)} applied per range index k. Repeated while it still moves.
+use super::shared::{correct, remove_poly, Fnv};
+use super::space_variant::{space_variant, SpaceVariantResult};
+use super::subband::{
+    band_sums as split_sums, buffers, columns_of, inverse_wavenumbers, pairs_of, split, Partition,
+};
 use crate::dechirp::{DechirpMode, IfMatrix};
 use crate::fft::Fft;
 use crate::{m, DspError, C64};
@@ -31,7 +36,7 @@ pub struct MpgaOptions {
     /// zero rate (the scene centre) instead of their weighted mean.
     pub fit_slope: bool,
     /// After the rounds above, this many azimuth sub-bands each corrected with its own range
-    /// error (a space-variant correction for the along-track error, [`crate::space_variant`]);
+    /// error (a space-variant correction for the along-track error, [`super::space_variant`]);
     /// 0 or 1 = off (the paper's MPGA alone).
     pub space_variant_bands: usize,
     /// Rounds of that stage.
@@ -65,7 +70,7 @@ pub struct MpgaResult {
     /// Things the user should know.
     pub warnings: Vec<String>,
     /// What the space-variant stage added on top of `motion_m`, when it ran.
-    pub space_variant: Option<crate::space_variant::SpaceVariantResult>,
+    pub space_variant: Option<SpaceVariantResult>,
 }
 
 /// The quantisation phase table of one trajectory: e^{+j 2 pi f_k q(n)} as the `Paper` dechirp
@@ -78,30 +83,6 @@ pub struct QuantisationTable {
     pub delay_s: Vec<f64>,
     /// e^{+j 2 pi f_k q(n)}.
     pub phase: Vec<C64>,
-}
-
-/// FNV-1a over 64-bit words: the key of a per-trajectory cache.
-pub(crate) struct Fnv(pub(crate) u64);
-
-impl Fnv {
-    /// Started on an IF matrix's frequency grid (chirps, bins, first bin, spacing).
-    pub(crate) fn of_grid(ifm: &IfMatrix) -> Self {
-        let s = &ifm.spectra;
-        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-        h.eat(s.n_chirps as u64);
-        h.eat(s.n_freq as u64);
-        h.eat(s.f_start.to_bits());
-        h.eat(s.df.to_bits());
-        h
-    }
-
-    /// Mixes in one word.
-    pub(crate) fn eat(&mut self, v: u64) {
-        for b in v.to_le_bytes() {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
 }
 
 impl QuantisationTable {
@@ -157,75 +138,6 @@ pub fn quantisation_table(ifm: &IfMatrix) -> QuantisationTable {
         }
     }
     QuantisationTable::compute(ifm)
-}
-
-/// Least-squares polynomial of `order` (<= 3) over the normalised index t in [-1, 1], evaluated.
-pub fn poly_fit(y: &[f64], order: usize) -> Vec<f64> {
-    let n = y.len();
-    let p = (order + 1).min(n).min(4);
-    if p == 0 {
-        return vec![0.0; n];
-    }
-    let t: Vec<f64> = (0..n)
-        .map(|i| {
-            if n > 1 {
-                2.0 * i as f64 / (n - 1) as f64 - 1.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    // Normal equations of at most 4 x 4 on [-1, 1]: well conditioned.
-    let mut a = [[0.0f64; 5]; 4];
-    for (ti, yi) in t.iter().zip(y) {
-        let mut pw = [1.0; 4];
-        for j in 1..4 {
-            pw[j] = pw[j - 1] * ti;
-        }
-        for r in 0..p {
-            for c in 0..p {
-                a[r][c] += pw[r] * pw[c];
-            }
-            a[r][4] += pw[r] * yi;
-        }
-    }
-    // Gaussian elimination with partial pivoting.
-    for col in 0..p {
-        let piv = (col..p)
-            .max_by(|&i, &j| m::fabs(a[i][col]).total_cmp(&m::fabs(a[j][col])))
-            .unwrap_or(col);
-        a.swap(col, piv);
-        if m::fabs(a[col][col]) < 1e-12 {
-            return vec![0.0; n];
-        }
-        for r in 0..p {
-            if r != col {
-                let f = a[r][col] / a[col][col];
-                let pivot_row = a[col];
-                for (x, pv) in a[r][col..].iter_mut().zip(&pivot_row[col..]) {
-                    *x -= f * pv;
-                }
-            }
-        }
-    }
-    let coef: Vec<f64> = (0..p).map(|r| a[r][4] / a[r][r]).collect();
-    t.iter()
-        .map(|&ti| {
-            let mut v = 0.0;
-            let mut pw = 1.0;
-            for cf in &coef {
-                v += cf * pw;
-                pw *= ti;
-            }
-            v
-        })
-        .collect()
-}
-
-/// `y` minus its least-squares polynomial of `order`.
-pub fn remove_poly(y: &[f64], order: usize) -> Vec<f64> {
-    let f = poly_fit(y, order);
-    y.iter().zip(f).map(|(a, b)| a - b).collect()
 }
 
 /// Theorem 1's E(n) for the current IF matrix, m; `None` when no row has energy.
@@ -317,76 +229,6 @@ pub fn theorem1_bands(
     Some(e)
 }
 
-/// A triangular partition of unity over range rate rho (m per chirp): `bands` bands centred
-/// evenly on [-span, span], the end bands flat beyond it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Partition {
-    /// Number of bands (at least 2).
-    pub bands: usize,
-    /// Half-span of the band centres, m per chirp.
-    pub span_m: f64,
-}
-
-impl Partition {
-    /// `bands` bands over +-`span_m`.
-    pub fn new(bands: usize, span_m: f64) -> Self {
-        Partition {
-            bands: bands.max(2),
-            span_m,
-        }
-    }
-
-    /// Centre of band b, m per chirp.
-    pub fn centre(&self, b: usize) -> f64 {
-        -self.span_m + 2.0 * self.span_m * b as f64 / (self.bands - 1) as f64
-    }
-
-    /// The two bands that share range rate rho: (b, t) with weight 1 - t on band b and t on
-    /// band b + 1 (t = 0 at and beyond the ends); the same weights as [`Partition::weight`].
-    pub fn pair(&self, rho: f64) -> (usize, f64) {
-        let half = 2.0 * self.span_m / (self.bands - 1) as f64;
-        let u = (rho + self.span_m) / half;
-        if !(u > 0.0) {
-            (0, 0.0)
-        } else if u >= (self.bands - 1) as f64 {
-            (self.bands - 1, 0.0)
-        } else {
-            let b = (u as usize).min(self.bands - 2);
-            (b, u - b as f64)
-        }
-    }
-
-    /// Weight of band b at range rate rho; the weights of all bands sum to one.
-    pub fn weight(&self, b: usize, rho: f64) -> f64 {
-        let c = self.centre(b);
-        let half = 2.0 * self.span_m / (self.bands - 1) as f64;
-        if (b == 0 && rho <= c) || (b == self.bands - 1 && rho >= c) {
-            1.0
-        } else {
-            let d = m::fabs(rho - c) / half;
-            if d < 1.0 {
-                1.0 - d
-            } else {
-                0.0
-            }
-        }
-    }
-}
-
-/// 1 / K_R^k per column (0 where the frequency is not positive).
-pub(crate) fn inverse_wavenumbers(s: &crate::spectra::RangeSpectra, sound_speed: f64) -> Vec<f64> {
-    (0..s.n_freq)
-        .map(|k| {
-            let f = s.freq(k);
-            if f > 0.0 {
-                sound_speed / (4.0 * PI * f)
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
 /// Theorem 1's numerator and energy per band and chirp pair (band-major); `None` if all zero.
 fn band_sums(
     ifm: &IfMatrix,
@@ -405,41 +247,17 @@ fn band_sums(
         .collect();
     // Zero-padded to twice the chirps (what this estimator was measured with).
     let dims = (part.bands, nf, nc, (2 * nc).next_power_of_two());
-    let (mut cols, mut subs) = crate::space_variant::buffers(dims);
-    let pairs = crate::space_variant::pairs_of(part, &kr, dims.3);
-    let x = crate::space_variant::columns_of(s);
-    crate::space_variant::split(&x, dims, &pairs, &mut cols, &mut subs, fft);
+    let (mut cols, mut subs) = buffers(dims);
+    let pairs = pairs_of(part, &kr, dims.3);
+    let x = columns_of(s);
+    split(&x, dims, &pairs, &mut cols, &mut subs, fft);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    let (num, den) = crate::space_variant::band_sums(&subs, dims, &inv_kr);
+    let (num, den) = split_sums(&subs, dims, &inv_kr);
     let top = den.iter().cloned().fold(0.0, f64::max);
     if !(top > 0.0) || !top.is_finite() {
         return None;
     }
     Some((num, den))
-}
-
-/// Applies the motion correction e^{+j K_R^k r(n)} to every row.
-pub fn correct(ifm: &mut IfMatrix, r: &[f64], sound_speed: f64) {
-    let s = &mut ifm.spectra;
-    let (f0, df) = (s.f_start, s.df);
-    for (n, &rn) in r.iter().enumerate().take(s.n_chirps) {
-        if rn == 0.0 {
-            continue;
-        }
-        // Rotate by a recurrence: one sin/cos per row for the start and one for the step.
-        let ph0 = 4.0 * PI * f0 * rn / sound_speed;
-        let dph = 4.0 * PI * df * rn / sound_speed;
-        let step = C64::new(m::cos(dph), m::sin(dph));
-        let mut w = C64::new(m::cos(ph0), m::sin(ph0));
-        for (k, v) in s.row_mut(n).iter_mut().enumerate() {
-            if k % 64 == 0 {
-                let ph = ph0 + dph * k as f64;
-                w = C64::new(m::cos(ph), m::sin(ph));
-            }
-            *v *= w;
-            w *= step;
-        }
-    }
 }
 
 /// Runs MPGA on `ifm` in place.
@@ -512,7 +330,7 @@ pub fn mpga(
     }
     if opts.space_variant_bands >= 2 && opts.rate_span_m.is_finite() && opts.rate_span_m > 0.0 {
         let part = Partition::new(opts.space_variant_bands, opts.rate_span_m);
-        out.space_variant = Some(crate::space_variant::space_variant(
+        out.space_variant = Some(space_variant(
             ifm,
             sound_speed,
             &part,
@@ -528,61 +346,14 @@ pub fn mpga(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::autofocus::testdata::{
+        along_track, focus_on, motion, rms, synthetic, uniform, SPAN,
+    };
     use crate::dechirp::{dechirp_with, DechirpMode};
     use crate::fft::Fft;
     use crate::geometry::{Acquisition, Window};
-    use crate::spectra::RangeSpectra;
 
     const C: f64 = 343.0;
-
-    /// A smooth, zero-trend motion error of `n` chirps (a few cycles), m.
-    pub(crate) fn motion(n: usize, amp: f64) -> Vec<f64> {
-        let r: Vec<f64> = (0..n)
-            .map(|i| {
-                let t = i as f64 / n as f64;
-                amp * (m::sin(2.0 * PI * 3.1 * t) + 0.6 * m::cos(2.0 * PI * 5.3 * t + 0.4))
-            })
-            .collect();
-        remove_poly(&r, 2)
-    }
-
-    /// The IF matrix of point scatterers (x, y, a) with range error `re` on the default geometry:
-    /// s(n, k) = sum a e^{-j 2 pi f_k (2 (R_i(n) - R_c(n)) / c)} e^{-j K_R^k re(n)}.
-    pub(crate) fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
-        let acq = Acquisition::default();
-        let (nc, nf) = (acq.n_chirps, 481);
-        let (f0, df) = (10_000.0, 25.0);
-        let mut data = Vec::with_capacity(nc * nf);
-        for (n, &ren) in re.iter().enumerate().take(nc) {
-            let x = acq.nominal_x(n);
-            let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
-            for k in 0..nf {
-                let f = f0 + df * k as f64;
-                let mut v = C64::new(0.0, 0.0);
-                for &(px, py, a) in points {
-                    let r = m::sqrt((x - px) * (x - px) + py * py);
-                    let ph = -2.0 * PI * f * (2.0 * (r - rc + ren) / C);
-                    v += C64::new(m::cos(ph), m::sin(ph)) * a;
-                }
-                data.push(v);
-            }
-        }
-        let zeros = vec![0.0; nc];
-        IfMatrix {
-            spectra: RangeSpectra {
-                n_chirps: nc,
-                n_freq: nf,
-                f_start: f0,
-                df,
-                data,
-            },
-            shift_s: zeros.clone(),
-            nominal_delay_s: zeros.clone(),
-            sample_shift_s: zeros,
-            mode: DechirpMode::Exact,
-            lpf_hz: 0.0,
-        }
-    }
 
     /// `count` reflectors with seeded pseudo-random places and strengths over 20 x 6 cm at 0.40 m.
     fn patch(count: usize) -> Vec<(f64, f64, f64)> {
@@ -591,18 +362,6 @@ pub(crate) mod tests {
         (0..count)
             .map(|_| (-0.1 + 0.2 * next(), 0.37 + 0.06 * next(), 0.5 + next()))
             .collect()
-    }
-
-    /// A seeded uniform value in [0, 1) (64-bit LCG, top 53 bits), advancing `state`.
-    pub(crate) fn uniform(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    pub(crate) fn rms(a: &[f64]) -> f64 {
-        m::sqrt(a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64)
     }
 
     fn recovered(points: &[(f64, f64, f64)], amp: f64) -> (f64, f64) {
@@ -765,5 +524,75 @@ pub(crate) mod tests {
             .collect();
         let r = remove_poly(&y, 2);
         assert!(r.iter().all(|v| m::fabs(*v) < 1e-9), "{:?}", &r[..3]);
+    }
+
+    /// Focus on each point after the paper's MPGA and after MPGA with the space-variant stage.
+    fn both(pts: &[(f64, f64)], dx: &[f64]) -> Vec<(f64, f64)> {
+        let opts = MpgaOptions {
+            rate_span_m: SPAN,
+            ..MpgaOptions::default()
+        };
+        let mut paper = along_track(pts, dx);
+        mpga(&mut paper, C, &opts).unwrap();
+        let mut ours = along_track(pts, dx);
+        let r = mpga(
+            &mut ours,
+            C,
+            &MpgaOptions {
+                space_variant_bands: 3,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert!(r.space_variant.expect("the stage ran").rounds >= 1);
+        pts.iter()
+            .map(|&p| (focus_on(&paper, p), focus_on(&ours, p)))
+            .collect()
+    }
+
+    #[test]
+    fn strips_far_apart_each_get_their_own_along_track_correction() {
+        // Two points 20 cm apart in x (and 8 cm in range, so each chirp tells them apart): an
+        // along-track error dx_n moves their paths by (x_n - p) dx_n / R, opposite amounts, which
+        // one range error per chirp cannot undo for both.
+        let dx = motion(50, 0.002);
+        for (paper, ours) in both(&[(-0.1, 0.36), (0.1, 0.44)], &dx) {
+            assert!(ours > 0.985, "MPGA {paper}, with strips {ours}");
+            assert!(
+                1.0 - ours < 0.6 * (1.0 - paper),
+                "MPGA {paper}, with strips {ours}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_lone_point_loses_little() {
+        // One point and no error: nothing to find. The stage is a fixed number of rounds, not a
+        // converged fit (docs/motion.md): it costs a lone point 0.008 of focus (0.995 -> 0.987);
+        // it must not cost more than 0.015.
+        for (paper, ours) in both(&[(0.1, 0.44)], &[0.0; 50]) {
+            assert!(paper - ours < 0.015, "MPGA {paper}, with strips {ours}");
+        }
+    }
+
+    #[test]
+    fn a_span_that_is_not_finite_skips_the_space_variant_stage() {
+        let mut d = synthetic(&[(0.05, 0.41, 1.0)], &motion(50, 0.002));
+        let r = mpga(
+            &mut d,
+            C,
+            &MpgaOptions {
+                rate_span_m: f64::INFINITY,
+                space_variant_bands: 3,
+                ..MpgaOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(r.space_variant.is_none());
+        assert!(d
+            .spectra
+            .data
+            .iter()
+            .all(|v| v.re.is_finite() && v.im.is_finite()));
     }
 }

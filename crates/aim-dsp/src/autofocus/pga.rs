@@ -2,9 +2,9 @@
 //! range-compressed signals, per range bin the brightest azimuth component is shifted to zero
 //! frequency and windowed, the phase-error gradient is eq. 3, and one phase e(n) per chirp is
 //! removed from every frequency (the narrow-band assumption that fails at 10 to 22 kHz).
+use super::shared::remove_poly;
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
-use crate::mpga::remove_poly;
 use crate::{m, DspError, C64};
 use alloc::string::String;
 use alloc::vec;

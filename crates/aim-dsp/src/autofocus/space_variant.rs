@@ -17,19 +17,16 @@
 //! drift: a lone point with no error at all (at x = 10 cm) keeps 0.990 / 0.987 / 0.980 / 0.916 of
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
+use super::shared::remove_poly;
+use super::subband::{
+    band_sums, buffers, columns_of, inverse_wavenumbers, pairs_of, split, Dims, Partition,
+};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
-use crate::mpga::{remove_poly, Partition};
-use crate::spectra::RangeSpectra;
 use crate::{m, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
-
-/// (bands, frequency columns, chirps, padded azimuth length) of the stage's buffers.
-pub(crate) type Dims = (usize, usize, usize, usize);
-/// An azimuth bin's lower band, the upper band's share, and its range rate (m per chirp).
-pub(crate) type Pair = (usize, f64, f64);
 
 /// Ridge on the slope across bands, in units of the band span squared: a slope needs energy
 /// spread over the strips to be trusted (measured on the shapes and points, docs/motion.md: 0.3
@@ -87,7 +84,7 @@ pub fn space_variant(
     let (mut cols, mut subs) = buffers((nb, nf, nc, na));
     // Which bands share each (column, azimuth bin), and its range rate, fixed for the stage.
     let pairs = pairs_of(part, &kr, na);
-    let inv_kr = crate::mpga::inverse_wavenumbers(s, sound_speed);
+    let inv_kr = inverse_wavenumbers(s, sound_speed);
     for _ in 0..rounds {
         let moment = split(&x, (nb, nf, nc, na), &pairs, &mut cols, &mut subs, fft);
         let (num, den) = band_sums(&subs, (nb, nf, nc, na), &inv_kr);
@@ -172,122 +169,6 @@ pub fn space_variant(
     out
 }
 
-/// The spectra frequency-major: column k's chirps at k n_chirps.
-pub(crate) fn columns_of(s: &RangeSpectra) -> Vec<C64> {
-    let (nc, nf) = (s.n_chirps, s.n_freq);
-    let mut x = vec![C64::new(0.0, 0.0); nf * nc];
-    for n in 0..nc {
-        for k in 0..nf {
-            x[k * nc + n] = s.data[n * nf + k];
-        }
-    }
-    x
-}
-
-/// Scratch for [`split`]: the padded columns (nf na) and the bands (nb nf na).
-pub(crate) fn buffers((nb, nf, _, na): Dims) -> (Vec<C64>, Vec<C64>) {
-    (
-        vec![C64::new(0.0, 0.0); nf * na],
-        vec![C64::new(0.0, 0.0); nb * nf * na],
-    )
-}
-
-/// Theorem 1's numerator sum_k Im(s_{n+1} s_n^*) / K_R^k and energy per band and chirp pair
-/// (band-major) of the bands [`split`] left in `subs`; `inv_kr` holds 1 / K_R^k (0 where the
-/// frequency is not positive, whose energy still counts, as in `mpga::theorem1`).
-pub(crate) fn band_sums(
-    subs: &[C64],
-    (nb, nf, nc, na): Dims,
-    inv_kr: &[f64],
-) -> (Vec<f64>, Vec<f64>) {
-    let mut num = vec![0.0; nb * nc];
-    let mut den = vec![0.0; nb * nc];
-    if nc < 2 {
-        return (num, den);
-    }
-    for b in 0..nb {
-        let (nb_, db) = (
-            &mut num[b * nc..(b + 1) * nc],
-            &mut den[b * nc..(b + 1) * nc],
-        );
-        for (k, &inv) in inv_kr.iter().enumerate().take(nf) {
-            let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
-            let mut p0 = yc[0].norm_sqr();
-            for n in 0..nc - 1 {
-                let p1 = yc[n + 1].norm_sqr();
-                nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
-                db[n] += 0.5 * (p0 + p1);
-                p0 = p1;
-            }
-        }
-    }
-    (num, den)
-}
-
-/// For every (column k, azimuth bin j) of `na` bins: its two bands, the split between them and its
-/// range rate rho = 2 pi nu_j / kr_k (band 0 whole where kr is not positive).
-pub(crate) fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
-    kr.iter()
-        .flat_map(|&kr| {
-            (0..na).map(move |j| {
-                let nu = if j < na / 2 {
-                    j as f64 / na as f64
-                } else {
-                    (j as f64 - na as f64) / na as f64
-                };
-                if kr > 0.0 {
-                    let rho = 2.0 * PI * nu / kr;
-                    let (b, t) = part.pair(rho);
-                    (b, t, rho)
-                } else {
-                    (0, 0.0, 0.0)
-                }
-            })
-        })
-        .collect()
-}
-
-/// Splits the frequency-major data `x` (nf columns of nc chirps) into the bands: `subs` holds band
-/// b's column k at (b nf + k) na, its first nc samples the band's share (they sum to `x` over the
-/// bands). Returns each band's energy and energy x range rate. `pairs` gives every (column,
-/// azimuth bin)'s two bands, their split and its range rate; `cols` is scratch (nf na).
-pub(crate) fn split(
-    x: &[C64],
-    (nb, nf, nc, na): Dims,
-    pairs: &[Pair],
-    cols: &mut [C64],
-    subs: &mut [C64],
-    fft: &mut Fft,
-) -> Vec<(f64, f64)> {
-    let scale = 1.0 / na as f64;
-    // Every column zero-padded, transformed in one batch.
-    for k in 0..nf {
-        let c = &mut cols[k * na..(k + 1) * na];
-        c[..nc].copy_from_slice(&x[k * nc..(k + 1) * nc]);
-        c[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-    }
-    fft.forward_chunks(cols, na);
-    // Split every azimuth bin between its two bands; keep each band's centroid moments.
-    subs.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-    let mut moment = vec![(0.0, 0.0); nb];
-    for k in 0..nf {
-        let p = &pairs[k * na..(k + 1) * na];
-        for (j, (v, &(b, t, rho))) in cols[k * na..(k + 1) * na].iter().zip(p).enumerate() {
-            let e = v.norm_sqr();
-            subs[(b * nf + k) * na + j] = *v * ((1.0 - t) * scale);
-            moment[b].0 += (1.0 - t) * (1.0 - t) * e;
-            moment[b].1 += (1.0 - t) * (1.0 - t) * e * rho;
-            if t > 0.0 {
-                subs[((b + 1) * nf + k) * na + j] = *v * (t * scale);
-                moment[b + 1].0 += t * t * e;
-                moment[b + 1].1 += t * t * e * rho;
-            }
-        }
-    }
-    fft.inverse_chunks(subs, na);
-    moment
-}
-
 /// x = sum over bands of band b turned by e^{+j kr_k r_b(n)} (`r` band-major). K_R^k is linear in
 /// k (step `dkr`), so each (band, chirp) phasor steps by a fixed rotation, renewed every 64
 /// columns.
@@ -327,53 +208,11 @@ fn turn_and_sum(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mpga::tests::{motion, synthetic, uniform};
-    use crate::mpga::{mpga, MpgaOptions};
+    use crate::autofocus::shared::correct;
+    use crate::autofocus::subband::Pair;
+    use crate::autofocus::testdata::{motion, synthetic, uniform, SPAN};
 
     const C: f64 = 343.0;
-    /// The default acquisition's chirp spacing times the window half-width over the range.
-    const SPAN: f64 = 0.2 * (0.25 / 49.0) / 0.4;
-
-    /// IF data of points (x, y) seen from x_n + dx_n (dechirped on the nominal positions).
-    fn along_track(points: &[(f64, f64)], dx: &[f64]) -> IfMatrix {
-        let mut ifm = synthetic(&[], &[0.0; 50]);
-        let acq = crate::geometry::Acquisition::default();
-        let s = &mut ifm.spectra;
-        for (n, &dxn) in dx.iter().enumerate().take(s.n_chirps) {
-            let x = acq.nominal_x(n);
-            let rc = m::sqrt(x * x + acq.range_m * acq.range_m);
-            for k in 0..s.n_freq {
-                let f = s.f_start + s.df * k as f64;
-                let mut v = C64::new(0.0, 0.0);
-                for &(px, py) in points {
-                    let r = m::sqrt((x + dxn - px).powi(2) + py * py);
-                    let ph = -2.0 * PI * f * (2.0 * (r - rc) / C);
-                    v += C64::new(m::cos(ph), m::sin(ph));
-                }
-                s.data[n * s.n_freq + k] = v;
-            }
-        }
-        ifm
-    }
-
-    /// How well the data focus on a point: |sum_n c_n| / sum_n |c_n|, c_n the chirp's match with
-    /// the point's ideal echo (1 when every chirp's echo is in phase with the ideal one).
-    fn focus_on(ifm: &IfMatrix, p: (f64, f64)) -> f64 {
-        let ideal = along_track(&[p], &[0.0; 50]);
-        let (mut sum, mut mag) = (C64::new(0.0, 0.0), 0.0);
-        for n in 0..50 {
-            let c: C64 = ideal
-                .spectra
-                .row(n)
-                .iter()
-                .zip(ifm.spectra.row(n))
-                .map(|(a, b)| a.conj() * b)
-                .sum();
-            sum += c;
-            mag += c.norm();
-        }
-        sum.norm() / mag
-    }
 
     #[test]
     fn partition_pairs_are_its_weights_and_sum_to_one() {
@@ -431,55 +270,6 @@ mod tests {
         assert!(r.band_m.iter().chain(&r.centre_m).all(|v| *v == 0.0));
     }
 
-    /// Focus on each point after the paper's MPGA and after MPGA with the space-variant stage.
-    fn both(pts: &[(f64, f64)], dx: &[f64]) -> Vec<(f64, f64)> {
-        let opts = MpgaOptions {
-            rate_span_m: SPAN,
-            ..MpgaOptions::default()
-        };
-        let mut paper = along_track(pts, dx);
-        mpga(&mut paper, C, &opts).unwrap();
-        let mut ours = along_track(pts, dx);
-        let r = mpga(
-            &mut ours,
-            C,
-            &MpgaOptions {
-                space_variant_bands: 3,
-                ..opts
-            },
-        )
-        .unwrap();
-        assert!(r.space_variant.expect("the stage ran").rounds >= 1);
-        pts.iter()
-            .map(|&p| (focus_on(&paper, p), focus_on(&ours, p)))
-            .collect()
-    }
-
-    #[test]
-    fn strips_far_apart_each_get_their_own_along_track_correction() {
-        // Two points 20 cm apart in x (and 8 cm in range, so each chirp tells them apart): an
-        // along-track error dx_n moves their paths by (x_n - p) dx_n / R, opposite amounts, which
-        // one range error per chirp cannot undo for both.
-        let dx = motion(50, 0.002);
-        for (paper, ours) in both(&[(-0.1, 0.36), (0.1, 0.44)], &dx) {
-            assert!(ours > 0.985, "MPGA {paper}, with strips {ours}");
-            assert!(
-                1.0 - ours < 0.6 * (1.0 - paper),
-                "MPGA {paper}, with strips {ours}"
-            );
-        }
-    }
-
-    #[test]
-    fn a_lone_point_loses_little() {
-        // One point and no error: nothing to find. The stage is a fixed number of rounds, not a
-        // converged fit (docs/motion.md): it costs a lone point 0.008 of focus (0.995 -> 0.987);
-        // it must not cost more than 0.015.
-        for (paper, ours) in both(&[(0.1, 0.44)], &[0.0; 50]) {
-            assert!(paper - ours < 0.015, "MPGA {paper}, with strips {ours}");
-        }
-    }
-
     /// Seeded pseudo-random complex values.
     fn noise(len: usize, mut state: u64) -> Vec<C64> {
         let mut next = || uniform(&mut state) - 0.5;
@@ -531,7 +321,7 @@ mod tests {
                 whole.spectra.data[n * nf + k] = x[k * nc + n];
             }
         }
-        crate::mpga::correct(&mut whole, &r0, C);
+        correct(&mut whole, &r0, C);
         for n in 0..nc {
             for k in 0..nf {
                 let d = (whole.spectra.data[n * nf + k] - back[k * nc + n]).norm();
@@ -550,24 +340,6 @@ mod tests {
             assert_eq!(r.rounds, 0, "{span} {c}");
             assert_eq!(d.spectra.data, base.spectra.data, "{span} {c}");
         }
-        // Through MPGA: a span that is not finite skips the stage.
-        let mut d = base.clone();
-        let r = mpga(
-            &mut d,
-            C,
-            &MpgaOptions {
-                rate_span_m: f64::INFINITY,
-                space_variant_bands: 3,
-                ..MpgaOptions::default()
-            },
-        )
-        .unwrap();
-        assert!(r.space_variant.is_none());
-        assert!(d
-            .spectra
-            .data
-            .iter()
-            .all(|v| v.re.is_finite() && v.im.is_finite()));
     }
 
     #[test]

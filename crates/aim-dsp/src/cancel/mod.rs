@@ -1,14 +1,18 @@
 //! Two-stage interference cancellation (the paper's section 3) and its baselines.
 //!
-//! Stage 1 ([`crate::cancel_stage1`]) subtracts the clean-space recording of the direct path,
-//! aligned to every chirp and scaled per chirp (AGC). Stage 2 ([`crate::cancel_stage2`]) estimates
+//! Stage 1 ([`stage1`]) subtracts the clean-space recording of the direct path,
+//! aligned to every chirp and scaled per chirp (AGC). Stage 2 ([`stage2`]) estimates
 //! the channel of every chirp by least squares and removes the taps outside the target's range span
 //! [d1, d2] (from the image window), i.e. what is left of the direct path plus the background.
 //! The cancellation is reported as the paper measures it: the energy over the echo window (where an
 //! echo from the image window can be) before over after; on a trace with no object it is the
 //! interference suppression.
-use crate::cancel_stage1::stage1;
-use crate::cancel_stage2::{ChannelFilter, GUARD, LAMBDA_REL};
+pub mod align;
+pub mod stage1;
+pub mod stage2;
+
+use crate::cancel::stage1::stage1;
+use crate::cancel::stage2::{ChannelFilter, GUARD, LAMBDA_REL};
 use crate::dechirp::two_way;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};

@@ -6,7 +6,7 @@
 //! clock offset between the recordings, the calibration chirps are resampled onto the trace's clock
 //! (band-limited, exact) and averaged into one template, which is shifted by each chirp's fractional
 //! delay in the frequency domain and subtracted scaled by c_n = argmin ||S_n - c S_d|| (the AGC).
-use crate::cancel_align::{
+use crate::cancel::align::{
     band_bins, full_bins, phase_delay, resample, robust_line_fit, shifted, spectrum,
 };
 use crate::fft::Fft;

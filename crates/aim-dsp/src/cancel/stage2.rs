@@ -7,7 +7,7 @@
 //! (Tikhonov, lambda relative to the peak of |X|^2): H = X* Y / (|X|^2 + lambda) on the band. The
 //! chirp is the same every period, so that filter is built once per trace and each chirp costs four
 //! FFTs of the period.
-use crate::cancel_align::full_bins;
+use crate::cancel::align::full_bins;
 use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, C64};
@@ -58,7 +58,7 @@ impl ChannelFilter {
         let n = (seg_len + acq.chirp.len_samples(fs) + 1).next_power_of_two();
         let mut x = vec![0.0; n];
         acq.chirp.add_delayed(&mut x, fs, GUARD as f64 / fs, 1.0);
-        let xs = crate::cancel_align::spectrum(&x, n, fft);
+        let xs = crate::cancel::align::spectrum(&x, n, fft);
         let band = full_bins(n);
         let peak = xs[band.0..band.1]
             .iter()

@@ -12,9 +12,11 @@
 //! The direct path is rendered band-limited (the chirp sampled once and evaluated at every
 //! fractional delay or clock stretch by exact DFT interpolation), as a real ADC would record it; the
 //! echoes use the analytic chirp (their aliasing is 47 dB under themselves, far under the noise).
-use crate::interference_render::{board_points, direct_chirp, gauss, specular_path};
+pub mod render;
+
 use aim_dsp::geometry::Acquisition;
 use rand::rngs::SmallRng;
+use render::{board_points, direct_chirp, gauss, specular_path};
 use serde::Deserialize;
 
 /// The `[interference]` table of a scene.
@@ -178,12 +180,15 @@ pub fn validate(spec: &InterferenceSpec) -> Result<(), String> {
 }
 
 /// Adds the named effects to the echo signal. Without any named effect it does nothing.
+/// `echoes` renders point scatterers (x, y, reflectivity) into the signal: the scene's own echo
+/// renderer, passed in so that the background reflectors are rendered exactly as the targets.
 pub fn add(
     spec: &InterferenceSpec,
     acq: &Acquisition,
     positions: &[[f64; 3]],
     samples: &mut [f64],
     rng: &mut SmallRng,
+    echoes: impl Fn(&mut [f64], &[[f64; 3]]),
 ) {
     let fs = acq.sample_rate;
     let start = acq.start_s.unwrap_or(0.2);
@@ -218,11 +223,16 @@ pub fn add(
                 let a = r.at.unwrap_or([0.0, 1.0]);
                 scat.push([a[0], a[1], r.reflectivity.unwrap_or(1.0)]);
             }
-            _ => scat.extend(board_points(r, rng)),
+            _ => scat.extend(board_points(
+                r.from_to.unwrap_or([0.5, 0.2, 0.5, 0.8]),
+                r.density_per_cm.unwrap_or(1.0),
+                r.reflectivity.unwrap_or(1.0),
+                rng,
+            )),
         }
     }
     if !scat.is_empty() {
-        crate::render::render_echoes(samples, acq, start, positions, &scat);
+        echoes(samples, &scat);
     }
     if let Some(agc) = &spec.agc {
         let g: Vec<f64> = (0..positions.len())

@@ -1,7 +1,6 @@
 //! Rendering helpers of the interference effects: the band-limited direct path, mirror paths of
 //! specular planes, scatterers of a board, Gaussian draws.
-use crate::interference::ReflectorSpec;
-use aim_dsp::cancel_align::resample;
+use aim_dsp::cancel::align::resample;
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Acquisition;
 use rand::rngs::SmallRng;
@@ -47,12 +46,16 @@ pub fn specular_path(axis: &str, d: f64, p: [f64; 3], off: [f64; 2]) -> f64 {
     ((img[0] - mic[0]).powi(2) + (img[1] - mic[1]).powi(2) + (img[2] - mic[2]).powi(2)).sqrt()
 }
 
-/// Scatterers of a board: random positions along its segment (seeded), 1 per cm by default.
-pub fn board_points(r: &ReflectorSpec, rng: &mut SmallRng) -> Vec<[f64; 3]> {
-    let [x0, y0, x1, y1] = r.from_to.unwrap_or([0.5, 0.2, 0.5, 0.8]);
+/// Scatterers of a board from (x0, y0) to (x1, y1): random positions along it (seeded),
+/// `density_per_cm` of them per cm, each of reflectivity `refl`.
+pub fn board_points(
+    [x0, y0, x1, y1]: [f64; 4],
+    density_per_cm: f64,
+    refl: f64,
+    rng: &mut SmallRng,
+) -> Vec<[f64; 3]> {
     let len = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
-    let n = ((len * 100.0 * r.density_per_cm.unwrap_or(1.0)).round() as usize).max(1);
-    let refl = r.reflectivity.unwrap_or(1.0);
+    let n = ((len * 100.0 * density_per_cm).round() as usize).max(1);
     (0..n)
         .map(|_| {
             let u: f64 = rng.gen();

@@ -1,0 +1,124 @@
+//! What every autofocus shares: polynomial detrending of a motion estimate, the motion correction
+//! of the IF matrix, and the hash that keys per-trajectory caches.
+use crate::dechirp::IfMatrix;
+use crate::{m, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// FNV-1a over 64-bit words: the key of a per-trajectory cache.
+pub(crate) struct Fnv(pub(crate) u64);
+
+impl Fnv {
+    /// Started on an IF matrix's frequency grid (chirps, bins, first bin, spacing).
+    pub(crate) fn of_grid(ifm: &IfMatrix) -> Self {
+        let s = &ifm.spectra;
+        let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+        h.eat(s.n_chirps as u64);
+        h.eat(s.n_freq as u64);
+        h.eat(s.f_start.to_bits());
+        h.eat(s.df.to_bits());
+        h
+    }
+
+    /// Mixes in one word.
+    pub(crate) fn eat(&mut self, v: u64) {
+        for b in v.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// Least-squares polynomial of `order` (<= 3) over the normalised index t in [-1, 1], evaluated.
+pub fn poly_fit(y: &[f64], order: usize) -> Vec<f64> {
+    let n = y.len();
+    let p = (order + 1).min(n).min(4);
+    if p == 0 {
+        return vec![0.0; n];
+    }
+    let t: Vec<f64> = (0..n)
+        .map(|i| {
+            if n > 1 {
+                2.0 * i as f64 / (n - 1) as f64 - 1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    // Normal equations of at most 4 x 4 on [-1, 1]: well conditioned.
+    let mut a = [[0.0f64; 5]; 4];
+    for (ti, yi) in t.iter().zip(y) {
+        let mut pw = [1.0; 4];
+        for j in 1..4 {
+            pw[j] = pw[j - 1] * ti;
+        }
+        for r in 0..p {
+            for c in 0..p {
+                a[r][c] += pw[r] * pw[c];
+            }
+            a[r][4] += pw[r] * yi;
+        }
+    }
+    // Gaussian elimination with partial pivoting.
+    for col in 0..p {
+        let piv = (col..p)
+            .max_by(|&i, &j| m::fabs(a[i][col]).total_cmp(&m::fabs(a[j][col])))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        if m::fabs(a[col][col]) < 1e-12 {
+            return vec![0.0; n];
+        }
+        for r in 0..p {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                let pivot_row = a[col];
+                for (x, pv) in a[r][col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= f * pv;
+                }
+            }
+        }
+    }
+    let coef: Vec<f64> = (0..p).map(|r| a[r][4] / a[r][r]).collect();
+    t.iter()
+        .map(|&ti| {
+            let mut v = 0.0;
+            let mut pw = 1.0;
+            for cf in &coef {
+                v += cf * pw;
+                pw *= ti;
+            }
+            v
+        })
+        .collect()
+}
+
+/// `y` minus its least-squares polynomial of `order`.
+pub fn remove_poly(y: &[f64], order: usize) -> Vec<f64> {
+    let f = poly_fit(y, order);
+    y.iter().zip(f).map(|(a, b)| a - b).collect()
+}
+
+/// Applies the motion correction e^{+j K_R^k r(n)} to every row.
+pub fn correct(ifm: &mut IfMatrix, r: &[f64], sound_speed: f64) {
+    let s = &mut ifm.spectra;
+    let (f0, df) = (s.f_start, s.df);
+    for (n, &rn) in r.iter().enumerate().take(s.n_chirps) {
+        if rn == 0.0 {
+            continue;
+        }
+        // Rotate by a recurrence: one sin/cos per row for the start and one for the step.
+        let ph0 = 4.0 * PI * f0 * rn / sound_speed;
+        let dph = 4.0 * PI * df * rn / sound_speed;
+        let step = C64::new(m::cos(dph), m::sin(dph));
+        let mut w = C64::new(m::cos(ph0), m::sin(ph0));
+        for (k, v) in s.row_mut(n).iter_mut().enumerate() {
+            if k % 64 == 0 {
+                let ph = ph0 + dph * k as f64;
+                w = C64::new(m::cos(ph), m::sin(ph));
+            }
+            *v *= w;
+            w *= step;
+        }
+    }
+}

@@ -5,8 +5,10 @@ mod bench_cmd;
 mod calibrate_cmd;
 mod capture_cmd;
 mod demo_cmd;
+mod geometry_args;
 mod picture;
 mod process_cmd;
+mod recording_check;
 mod response_cmd;
 mod simulate_cmd;
 

@@ -1,7 +1,7 @@
 //! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (DESIGN.md section 4).
 use crate::picture::write_png;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
-use aim_audio::{read_wav, Sidecar};
+use aim_audio::{read_audio, read_wav, Sidecar};
 use aim_dsp::autofocus::AutofocusMethod;
 use aim_dsp::cancel::CancelMethod;
 use aim_dsp::dechirp::DechirpMode;
@@ -124,7 +124,8 @@ impl AcqArgs {
 /// Flags of `aim process`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ProcessArgs {
-    /// The recording (WAV: 16/24/32-bit integer or 32-bit float, any rate).
+    /// The recording: WAV (16/24/32-bit integer or 32-bit float), FLAC, OGG/Vorbis, MP3 or
+    /// M4A/MP4 (AAC); any rate and channel count.
     pub trace: PathBuf,
     /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
     #[arg(long)]
@@ -137,6 +138,12 @@ pub struct ProcessArgs {
     pub report: Option<PathBuf>,
     #[command(flatten)]
     pub acq: AcqArgs,
+    #[command(flatten)]
+    pub geometry: crate::geometry_args::GeometryArgs,
+    /// With a mic offset, image with the former midpoint approximation instead of the exact
+    /// bistatic RMA (for comparison only).
+    #[arg(long)]
+    pub rma_midpoint: bool,
     /// Channel of a multi-channel recording.
     #[arg(long, default_value_t = 0)]
     pub channel: usize,
@@ -246,7 +253,8 @@ pub struct Processed {
 /// Images a recording with the given arguments; writes the requested files.
 pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     let t_all = Instant::now();
-    let wav = read_wav(&a.trace).map_err(|e| e.to_string())?;
+    let decoded = read_audio(&a.trace).map_err(|e| e.to_string())?;
+    let wav = decoded.wav;
     let samples = wav
         .channel(a.channel)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?
@@ -267,7 +275,10 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         .map(|s| s.acquisition.clone())
         .unwrap_or_default();
     acq.sample_rate = wav.sample_rate as f64;
-    let acq = a.acq.apply(acq);
+    let mut acq = a.acq.apply(acq);
+    if let Some(off) = a.geometry.mic_offset()? {
+        acq.mic_offset_m = off;
+    }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     let mut cfg = Config::new(acq.clone());
@@ -288,7 +299,9 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         FormerArg::Rma => Former::Rma,
         FormerArg::Bp => Former::Bp,
     };
+    cfg.bistatic_exact = !a.rma_midpoint;
     let mut warnings: Vec<String> = Vec::new();
+    let recording = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
     cfg.cancel = if a.no_cancel {
         None
     } else {
@@ -416,6 +429,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "chirps": r.chirps,
         "sample_rate": acq.sample_rate,
         "acquisition": acq,
+        "recording": recording,
         "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio,
                  "chirps_found": r.sync_chirps_found, "missing": r.sync_missing,
                  "residual_rms_us": r.sync_residual_rms_us, "residual_max_us": r.sync_residual_max_us,

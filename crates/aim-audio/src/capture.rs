@@ -52,6 +52,8 @@ pub struct CaptureConfig {
     pub stall_timeout: Duration,
     /// The sidecar's `source` ("capture", "calibrate-direct", ...).
     pub source: String,
+    /// Which loudspeaker plays (left, right or both; written to the sidecar).
+    pub speaker: crate::capture_stream::Speaker,
 }
 
 impl CaptureConfig {
@@ -70,6 +72,7 @@ impl CaptureConfig {
             start_timeout: Duration::from_secs(5),
             stall_timeout: Duration::from_secs(3),
             source: "capture".into(),
+            speaker: Default::default(),
         }
     }
 
@@ -251,6 +254,10 @@ impl Capture {
             cfg.buffer_frames,
             |r| chirp.validate(f64::from(r)).is_ok(),
         )?;
+        let co = match cfg.speaker {
+            crate::capture_stream::Speaker::Both => co,
+            _ => crate::capture_stream::stereo_output(&out_dev, co, cfg.buffer_frames)?,
+        };
         let fs = f64::from(rate);
         let total = (cfg.total_s() * fs).ceil() as u64;
         let signal: Vec<f32> = transmit_signal(&cfg.acquisition, fs, cfg.lead_in_s, cfg.amplitude)
@@ -263,7 +270,14 @@ impl Capture {
         let probe = Arc::new(StreamShared::default());
         let (tx, _rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(1);
         let ins = input_stream(&in_dev, &ci, probe.clone(), tx, 0, cfg.start_timeout)?;
-        let outs = output_stream(&out_dev, &co, probe, Vec::new(), cfg.start_timeout)?;
+        let outs = output_stream(
+            &out_dev,
+            &co,
+            probe,
+            Vec::new(),
+            cfg.start_timeout,
+            cfg.speaker,
+        )?;
         let input = choice(&in_host, &in_dev, &ci, &ins);
         let output = choice(&out_host, &out_dev, &co, &outs);
         drop(ins);
@@ -324,7 +338,14 @@ impl Capture {
             t,
         )?;
         let signal = std::mem::take(&mut self.signal);
-        let outs = output_stream(&self.out_dev, &self.co, self.shared.clone(), signal, t)?;
+        let outs = output_stream(
+            &self.out_dev,
+            &self.co,
+            self.shared.clone(),
+            signal,
+            t,
+            self.cfg.speaker,
+        )?;
         let writer = spawn_writer(
             &self.cfg.output_path,
             self.rate,
@@ -544,6 +565,10 @@ impl Capture {
         extra.insert("interrupted".into(), json!(interrupted));
         extra.insert("lead_in_s".into(), json!(self.cfg.lead_in_s));
         extra.insert("amplitude".into(), json!(self.cfg.amplitude));
+        extra.insert(
+            "speaker".into(),
+            json!(format!("{:?}", self.cfg.speaker).to_lowercase()),
+        );
         extra.insert("chirps_planned".into(), json!(acq0.n_chirps));
         extra.insert("warnings".into(), json!(warnings));
         let side = Sidecar {

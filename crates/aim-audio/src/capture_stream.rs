@@ -229,6 +229,7 @@ fn build_out<T>(
     shared: Arc<StreamShared>,
     signal: Vec<f32>,
     timeout: Duration,
+    only: Option<usize>,
 ) -> Result<cpal::Stream, cpal::Error>
 where
     T: SizedSample + FromSample<f32>,
@@ -247,7 +248,10 @@ where
             }
             for frame in data.chunks_exact_mut(ch) {
                 let v = signal.get(pos).copied().unwrap_or(0.0);
-                frame.iter_mut().for_each(|s| *s = T::from_sample(v));
+                for (i, s) in frame.iter_mut().enumerate() {
+                    let on = only.is_none_or(|c| c == i);
+                    *s = T::from_sample(if on { v } else { 0.0 });
+                }
                 pos += 1;
             }
             s2.frames_out
@@ -302,16 +306,18 @@ pub fn output_stream(
     shared: Arc<StreamShared>,
     signal: Vec<f32>,
     timeout: Duration,
+    speaker: Speaker,
 ) -> Result<cpal::Stream, CaptureError> {
     let cfg = c.config;
+    let only = speaker.channel().filter(|_| cfg.channels >= 2);
     let r = match c.format {
-        SampleFormat::F32 => build_out::<f32>(dev, cfg, shared, signal, timeout),
-        SampleFormat::I32 => build_out::<i32>(dev, cfg, shared, signal, timeout),
-        SampleFormat::F64 => build_out::<f64>(dev, cfg, shared, signal, timeout),
-        SampleFormat::I16 => build_out::<i16>(dev, cfg, shared, signal, timeout),
-        SampleFormat::U16 => build_out::<u16>(dev, cfg, shared, signal, timeout),
-        SampleFormat::I8 => build_out::<i8>(dev, cfg, shared, signal, timeout),
-        SampleFormat::U8 => build_out::<u8>(dev, cfg, shared, signal, timeout),
+        SampleFormat::F32 => build_out::<f32>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::I32 => build_out::<i32>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::F64 => build_out::<f64>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::I16 => build_out::<i16>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::U16 => build_out::<u16>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::I8 => build_out::<i8>(dev, cfg, shared, signal, timeout, only),
+        SampleFormat::U8 => build_out::<u8>(dev, cfg, shared, signal, timeout, only),
         f => {
             return Err(CaptureError(format!(
                 "output sample format {f} is not supported"
@@ -319,6 +325,60 @@ pub fn output_stream(
         }
     };
     r.map_err(|e| build_error("output", dev, e))
+}
+
+/// Which loudspeaker plays the chirps. With both, the geometry is that of the one the mic offset
+/// was measured from (docs/phone.md): two sources 20 to 30 cm apart smear the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Speaker {
+    /// Every output channel plays (mono devices always do).
+    #[default]
+    Both,
+    /// Channel 0 only.
+    Left,
+    /// Channel 1 only.
+    Right,
+}
+
+impl Speaker {
+    /// The one output channel that plays, None for all.
+    pub fn channel(self) -> Option<usize> {
+        match self {
+            Speaker::Both => None,
+            Speaker::Left => Some(0),
+            Speaker::Right => Some(1),
+        }
+    }
+}
+
+/// With one speaker chosen, the same rate and format with at least two output channels.
+pub fn stereo_output(
+    output: &Device,
+    co: Chosen,
+    buffer_frames: u32,
+) -> Result<Chosen, CaptureError> {
+    if co.config.channels >= 2 {
+        return Ok(co);
+    }
+    let outs: Vec<_> = output
+        .supported_output_configs()
+        .map_err(|e| {
+            CaptureError(format!(
+                "output {}: cannot query its formats: {}",
+                device_id(output),
+                clean(&e)
+            ))
+        })?
+        .filter(|r| r.channels() >= 2)
+        .collect();
+    pick(&outs, co.config.sample_rate, buffer_frames).ok_or_else(|| {
+        CaptureError(format!(
+            "--speaker left/right needs a stereo output, but {} ({}) offers only one channel at {} Hz",
+            device_id(output),
+            device_name(output),
+            co.config.sample_rate
+        ))
+    })
 }
 
 /// Signed difference b - a between two stream instants, s.

@@ -162,3 +162,36 @@ impl Window {
         (self.y_m[1] - self.y_m[0]) / (self.rows - 1) as f64
     }
 }
+
+/// Parses a mic offset "X,Y" (metres, mic relative to speaker: X along the swipe, Y in range), as
+/// the `--mic-offset` flag of every command takes it. Finite values within 2 m, else an error.
+pub fn parse_mic_offset(s: &str) -> Result<[f64; 2], DspError> {
+    let bad = || {
+        DspError::InvalidParameter(alloc::format!(
+            "--mic-offset must be X,Y in metres within 2 m, e.g. 0.30,0 (got '{s}')"
+        ))
+    };
+    let mut it = s.split(',').map(|p| p.trim().parse::<f64>());
+    match (it.next(), it.next(), it.next()) {
+        (Some(Ok(x)), Some(Ok(y)), None)
+            if x.is_finite() && y.is_finite() && x.abs() <= 2.0 && y.abs() <= 2.0 =>
+        {
+            Ok([x, y])
+        }
+        _ => Err(bad()),
+    }
+}
+
+#[cfg(test)]
+mod offset_tests {
+    use super::parse_mic_offset;
+
+    #[test]
+    fn parses_and_rejects() {
+        assert_eq!(parse_mic_offset("0.30,0").unwrap(), [0.30, 0.0]);
+        assert_eq!(parse_mic_offset(" -0.1 , 0.05 ").unwrap(), [-0.1, 0.05]);
+        for b in ["", "0.3", "0.3,0,1", "a,b", "nan,0", "3,0", "0.1;0"] {
+            assert!(parse_mic_offset(b).is_err(), "{b}");
+        }
+    }
+}

@@ -12,6 +12,7 @@ extern crate alloc;
 
 pub mod autofocus;
 pub mod backprojection;
+pub mod bistatic;
 pub mod cancel;
 pub mod cancel_align;
 pub mod cancel_stage1;
@@ -33,6 +34,7 @@ pub mod multilook;
 pub mod pga;
 #[cfg(feature = "std")]
 pub mod pipeline;
+pub mod quality;
 pub mod reproject;
 pub mod response;
 pub mod rma;

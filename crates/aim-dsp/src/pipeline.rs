@@ -61,6 +61,8 @@ pub struct Config {
     pub range_gain: bool,
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<crate::focus::FocusConfig>,
+    /// RMA with a mic offset: exact bistatic (default) or the midpoint approximation (comparisons).
+    pub bistatic_exact: bool,
 }
 
 impl Config {
@@ -84,6 +86,7 @@ impl Config {
             autofocus_bands: 1,
             autofocus_space_variant_bands: 3,
             dechirp: DechirpMode::Exact,
+            bistatic_exact: true,
         }
     }
 }
@@ -277,6 +280,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
                 &cfg.window,
                 &RmaOptions {
                     x_offset_m,
+                    bistatic_exact: cfg.bistatic_exact,
                     ..RmaOptions::default()
                 },
                 fft,

@@ -24,6 +24,9 @@ pub struct RmaOptions {
     pub range_extent_m: f64,
     /// Offset of the aperture centre along x, m (non-zero for a sub-aperture).
     pub x_offset_m: f64,
+    /// With a mic offset: the exact bistatic former ([`crate::bistatic`]); false gives the
+    /// former midpoint approximation (the monostatic RMA at the speaker-mic midpoint), for comparison.
+    pub bistatic_exact: bool,
 }
 
 impl Default for RmaOptions {
@@ -32,6 +35,7 @@ impl Default for RmaOptions {
             azimuth_pad: 1.5,
             range_extent_m: 1.2,
             x_offset_m: 0.0,
+            bistatic_exact: true,
         }
     }
 }
@@ -51,33 +55,13 @@ pub fn rma(
             "RMA needs at least 2 chirps and 2 frequencies".into(),
         ));
     }
-    let c = acq.sound_speed;
-    let dxa = acq.spacing_m();
-    // Equivalent monostatic phase centre: halfway between speaker and mic.
-    let x_first = acq.nominal_x(0) + 0.5 * acq.mic_offset_m[0] + opts.x_offset_m;
-    let extent = (window.x_m[1] - window.x_m[0])
-        + acq.aperture_m
-        + 2.0 * m::fabs(window.x_m[0] + window.x_m[1]);
-    let nx = ((m::ceil(extent * opts.azimuth_pad / dxa)) as usize)
-        .max(s.n_chirps)
-        .next_power_of_two();
-    let kx: Vec<f64> = (0..nx)
-        .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
-        .collect();
-    let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
-    // 1. Azimuth FFT of each frequency column, referenced to the true first position.
-    let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
-    let mut col = vec![C64::new(0.0, 0.0); nx];
-    for k in 0..s.n_freq {
-        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for (n, v) in col.iter_mut().enumerate().take(s.n_chirps) {
-            *v = s.data[n * s.n_freq + k];
-        }
-        fft.forward(&mut col);
-        for p in 0..nx {
-            a[p * s.n_freq + k] = col[p] * shift_x[p];
-        }
+    if acq.mic_offset_m != [0.0, 0.0] && opts.bistatic_exact {
+        return crate::bistatic::rma_bistatic(s, acq, window, opts, fft);
     }
+    let c = acq.sound_speed;
+    // Monostatic (or the midpoint approximation): the phase centre halfway between speaker and mic.
+    let x_first = acq.nominal_x(0) + 0.5 * acq.mic_offset_m[0] + opts.x_offset_m;
+    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(s, acq, window, x_first, opts, fft);
     // 2 + 3. Matched filter and Stolt interpolation onto a uniform ky grid.
     let kk = |f: f64| 4.0 * PI * f / c;
     let f_lo = s.freq(0);
@@ -112,7 +96,6 @@ pub fn rma(
     // 4. Inverse 2-D transform straight onto the window's pixel centres,
     // image(x, y) = sum_p sum_q F e^{j(kx x + ky (y - r0))}, as two zoom DFTs.
     let rows = window.rows;
-    let cols = window.cols;
     let (y0, dy) = (window.y(0) - r0, window.dy());
     let czt_y = Czt::new(nky, rows, dky * y0, dky * dy, fft);
     let post_y: Vec<C64> = (0..rows)
@@ -133,6 +116,74 @@ pub fn rma(
             t[r * nx + pp] = v * post_y[r];
         }
     }
+    let data = inverse_x(&t, nx, dxa, window, nky, fft);
+    Ok(ComplexImage {
+        window: *window,
+        data,
+    })
+}
+
+/// The azimuth spectra of every frequency column, referenced to the first chirp's x.
+pub(crate) struct Azimuth {
+    /// a[p * n_freq + k].
+    pub a: Vec<C64>,
+    /// Azimuth wavenumber of bin p, rad/m.
+    pub kx: Vec<f64>,
+    /// Azimuth FFT length.
+    pub nx: usize,
+    /// Chirp spacing, m.
+    pub dxa: f64,
+}
+
+/// Step 1 of the RMA: zero-padded azimuth FFT of each frequency column, phase-referenced to
+/// `x_first` (the x of chirp 0's phase centre).
+pub(crate) fn azimuth_spectra(
+    s: &RangeSpectra,
+    acq: &Acquisition,
+    window: &Window,
+    x_first: f64,
+    opts: &RmaOptions,
+    fft: &mut Fft,
+) -> Azimuth {
+    let dxa = acq.spacing_m();
+    let extent = (window.x_m[1] - window.x_m[0])
+        + acq.aperture_m
+        + 2.0 * m::fabs(window.x_m[0] + window.x_m[1]);
+    let nx = ((m::ceil(extent * opts.azimuth_pad / dxa)) as usize)
+        .max(s.n_chirps)
+        .next_power_of_two();
+    let kx: Vec<f64> = (0..nx)
+        .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
+        .collect();
+    let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
+    let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
+    let mut col = vec![C64::new(0.0, 0.0); nx];
+    for k in 0..s.n_freq {
+        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for (n, v) in col.iter_mut().enumerate().take(s.n_chirps) {
+            *v = s.data[n * s.n_freq + k];
+        }
+        fft.forward(&mut col);
+        for p in 0..nx {
+            a[p * s.n_freq + k] = col[p] * shift_x[p];
+        }
+    }
+    Azimuth { a, kx, nx, dxa }
+}
+
+/// Last step: the inverse azimuth transform of `t` (rows x nx, kx centred at nx/2) straight onto
+/// the window's columns, normalised by 1 / (nx nky).
+pub(crate) fn inverse_x(
+    t: &[C64],
+    nx: usize,
+    dxa: f64,
+    window: &Window,
+    nky: usize,
+    fft: &mut Fft,
+) -> Vec<C64> {
+    let (rows, cols) = (window.rows, window.cols);
+    let half = nx / 2;
+    let mut work = Vec::new();
     let dkx = 2.0 * PI / (nx as f64 * dxa);
     let (x0, dxw) = (window.x(0), window.dx());
     let czt_x = Czt::new(nx, cols, dkx * x0, dkx * dxw, fft);
@@ -148,8 +199,5 @@ pub fn rma(
     }
     let norm = 1.0 / (nx * nky) as f64;
     data.iter_mut().for_each(|v| *v *= norm);
-    Ok(ComplexImage {
-        window: *window,
-        data,
-    })
+    data
 }

@@ -1,0 +1,148 @@
+//! Device presets for `--device NAME`: the speaker-to-mic geometry of typical phones and laptops,
+//! from the built-in `fixtures/devices.toml` and a user file that adds to or overrides it.
+use crate::capture_stream::Speaker;
+use crate::wav::AudioError;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The built-in table (each number cites its source in the file).
+pub const BUILTIN: &str = include_str!("../../../fixtures/devices.toml");
+
+/// One device's geometry.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// What the device is.
+    #[serde(default)]
+    pub description: String,
+    /// Mic relative to the default speaker (x along the swipe, y in range), m.
+    pub mic_offset_m: [f64; 2],
+    /// Mic relative to the left speaker, when the device has two.
+    #[serde(default)]
+    pub left: Option<[f64; 2]>,
+    /// Mic relative to the right speaker.
+    #[serde(default)]
+    pub right: Option<[f64; 2]>,
+    /// Where the numbers come from.
+    pub source: String,
+}
+
+impl Preset {
+    /// The offset for a speaker choice: left/right when the preset has them, else the default.
+    pub fn offset(&self, speaker: Speaker) -> [f64; 2] {
+        match speaker {
+            Speaker::Left => self.left.unwrap_or(self.mic_offset_m),
+            Speaker::Right => self.right.unwrap_or(self.mic_offset_m),
+            Speaker::Both => self.mic_offset_m,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+struct File {
+    #[serde(default)]
+    device: BTreeMap<String, Preset>,
+}
+
+fn parse(text: &str, what: &str) -> Result<BTreeMap<String, Preset>, AudioError> {
+    let f: File = toml::from_str(text).map_err(|e| {
+        AudioError(format!(
+            "{what}: not a valid device table ({})",
+            e.message()
+        ))
+    })?;
+    for (name, p) in &f.device {
+        let all = [Some(p.mic_offset_m), p.left, p.right];
+        if all
+            .iter()
+            .flatten()
+            .flatten()
+            .any(|v| !v.is_finite() || v.abs() > 2.0)
+        {
+            return Err(AudioError(format!(
+                "{what}: device '{name}': offsets must be finite metres within 2 m"
+            )));
+        }
+    }
+    Ok(f.device)
+}
+
+/// The user's file: `explicit`, else $AIM_DEVICES, else ~/.config/aim/devices.toml when it exists.
+fn user_file(explicit: Option<&Path>) -> Option<PathBuf> {
+    if let Some(p) = explicit {
+        return Some(p.to_path_buf());
+    }
+    if let Some(p) = std::env::var_os("AIM_DEVICES") {
+        return Some(PathBuf::from(p));
+    }
+    let home = std::env::var_os("HOME")?;
+    let p = Path::new(&home).join(".config/aim/devices.toml");
+    p.exists().then_some(p)
+}
+
+/// Every preset: the built-in table, then the user's file on top.
+pub fn load(explicit: Option<&Path>) -> Result<BTreeMap<String, Preset>, AudioError> {
+    let mut all = parse(BUILTIN, "the built-in device table")?;
+    if let Some(p) = user_file(explicit) {
+        let text =
+            std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        all.extend(parse(&text, &p.display().to_string())?);
+    }
+    Ok(all)
+}
+
+/// One preset by name, with the known names in the error.
+pub fn find(name: &str, explicit: Option<&Path>) -> Result<Preset, AudioError> {
+    let all = load(explicit)?;
+    all.get(name).cloned().ok_or_else(|| {
+        let names: Vec<&str> = all.keys().map(String::as_str).collect();
+        AudioError(format!(
+            "--device '{name}' is not a known device (known: {})",
+            names.join(", ")
+        ))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_table_parses_and_every_entry_cites_a_source() {
+        let all = parse(BUILTIN, "builtin").unwrap();
+        assert!(all.len() >= 4);
+        for (n, p) in &all {
+            assert!(p.source.len() > 10, "{n} has no source");
+        }
+        assert_eq!(all["galaxy-s7"].mic_offset_m, [0.005, 0.0]);
+        assert_eq!(all["laptop-13"].offset(Speaker::Right), [-0.12, 0.0]);
+    }
+
+    #[test]
+    fn user_file_overrides_and_bad_files_are_errors() {
+        let d = std::env::temp_dir().join(format!("aim-presets-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let f = d.join("mine.toml");
+        std::fs::write(
+            &f,
+            "[device.mine]\nmic_offset_m = [0.2, 0.05]\nsource = \"ruler, 2026-12-15\"\n\
+             [device.galaxy-s7]\nmic_offset_m = [0.006, 0.0]\nsource = \"my ruler\"\n",
+        )
+        .unwrap();
+        assert_eq!(find("mine", Some(&f)).unwrap().mic_offset_m, [0.2, 0.05]);
+        assert_eq!(
+            find("galaxy-s7", Some(&f)).unwrap().mic_offset_m,
+            [0.006, 0.0]
+        );
+        let e = find("nope", Some(&f)).unwrap_err().0;
+        assert!(e.contains("known:") && e.contains("laptop-13"), "{e}");
+        std::fs::write(&f, "[device.x]\nmic_offset_m = [9.0, 0]\nsource = \"s\"\n").unwrap();
+        assert!(find("x", Some(&f)).unwrap_err().0.contains("within 2 m"));
+        std::fs::write(&f, "not toml [").unwrap();
+        assert!(find("x", Some(&f))
+            .unwrap_err()
+            .0
+            .contains("not a valid device table"));
+    }
+}

@@ -1,0 +1,181 @@
+//! What a recorder (or a codec) left of the chirps: the top of the band actually present, and the
+//! noise riding on the direct path, measured the same way for any input so lossy files can be told
+//! from clean ones by a number.
+use crate::fft::Fft;
+use crate::{m, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// Level below the lower half-band's median PSD at which the band counts as gone, dB. A speaker's
+/// roll-off reaches 20 to 30 dB (fixtures/phones), a codec's low-pass leaves 60 dB or more.
+pub const BAND_EDGE_DB: f64 = 45.0;
+
+/// The top of the chirp band actually present in a recording.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandEdge {
+    /// Highest frequency in [f0, f1] whose PSD is within [`BAND_EDGE_DB`] of the reference, Hz.
+    pub top_hz: f64,
+    /// (top - f0) / (f1 - f0): the share of the chirp band left.
+    pub kept: f64,
+}
+
+/// Welch PSD (Hann, 4096, half overlap) over the recording, smoothed over about 200 Hz, scanned
+/// down from f1 for the first frequency that is not [`BAND_EDGE_DB`] under the lower half-band.
+pub fn band_edge(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> Option<BandEdge> {
+    let n = 4096usize;
+    if rec.len() < n || !(f1 > f0) || !(fs > 2.0 * f0) {
+        return None;
+    }
+    let win: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * m::cos(2.0 * PI * i as f64 / n as f64))
+        .collect();
+    let mut psd = vec![0.0; n / 2];
+    let mut b = vec![C64::new(0.0, 0.0); n];
+    let mut i = 0;
+    while i + n <= rec.len() {
+        for (k, v) in b.iter_mut().enumerate() {
+            *v = C64::new(rec[i + k] * win[k], 0.0);
+        }
+        fft.forward(&mut b);
+        for (p, v) in psd.iter_mut().zip(&b) {
+            *p += v.norm_sqr();
+        }
+        i += n / 2;
+    }
+    let df = fs / n as f64;
+    let h = (100.0 / df).ceil() as usize;
+    let sm: Vec<f64> = (0..psd.len())
+        .map(|k| {
+            let (a, e) = (k.saturating_sub(h), (k + h + 1).min(psd.len()));
+            psd[a..e].iter().sum::<f64>() / (e - a) as f64
+        })
+        .collect();
+    let bin = |f: f64| ((f / df).round() as usize).min(sm.len() - 1);
+    let (b0, b1) = (bin(f0), bin(f1.min(0.5 * fs)));
+    let mid = bin(f0 + 0.5 * (f1 - f0));
+    let mut lower: Vec<f64> = sm[b0..=mid.max(b0)].to_vec();
+    lower.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+    let reference = lower[lower.len() / 2];
+    if !(reference > 0.0) {
+        return None;
+    }
+    let thr = reference * m::exp(-BAND_EDGE_DB / 10.0 * core::f64::consts::LN_10);
+    let top = (b0..=b1).rev().find(|&k| sm[k] >= thr).unwrap_or(b0);
+    let top_hz = (top as f64 * df).min(f1);
+    Some(BandEdge {
+        top_hz,
+        kept: ((top_hz - f0) / (f1 - f0)).clamp(0.0, 1.0),
+    })
+}
+
+/// Noise on the direct path: consecutive chirps' first `len` samples from their arrivals (before
+/// the first echo), aligned to a fraction of a sample, differenced. Returns (noise power over the
+/// direct path's power, direct path rms); a static device repeats its direct path exactly, so what
+/// is left is what the recorder (codec, quantiser, AGC) added. None with fewer than 2 arrivals.
+pub fn direct_path_noise(
+    rec: &[f64],
+    arrivals: &[f64],
+    len: usize,
+    fft: &mut Fft,
+) -> Option<(f64, f64)> {
+    let g = 8usize;
+    let n = (len + 2 * g).next_power_of_two() * 2;
+    let seg = |a: f64, fft: &mut Fft| -> Option<(Vec<C64>, f64)> {
+        let i = m::floor(a) as i64 - g as i64;
+        if i < 0 || i as usize + len + 2 * g > rec.len() {
+            return None;
+        }
+        let mut b = vec![C64::new(0.0, 0.0); n];
+        for k in 0..len + 2 * g {
+            b[k].re = rec[i as usize + k];
+        }
+        fft.forward(&mut b);
+        Some((b, a - m::floor(a)))
+    };
+    let (mut noise, mut sig, mut pairs) = (0.0, 0.0, 0usize);
+    for w in arrivals.windows(2) {
+        let (Some((a, fa)), Some((mut b, fb))) = (seg(w[0], fft), seg(w[1], fft)) else {
+            continue;
+        };
+        // Shift b by fb - fa samples earlier so its arrival lines up with a's.
+        let d = fb - fa;
+        for (k, v) in b.iter_mut().enumerate() {
+            let f = crate::fft::signed_bin(k, n) / n as f64;
+            *v *= crate::cis(2.0 * PI * f * d);
+        }
+        let mut diff: Vec<C64> = a.iter().zip(&b).map(|(x, y)| x - y).collect();
+        fft.inverse(&mut diff);
+        let mut aa = a.clone();
+        fft.inverse(&mut aa);
+        let scale = 1.0 / n as f64;
+        for k in g..g + len {
+            noise += (diff[k].re * scale).powi(2);
+            sig += (aa[k].re * scale).powi(2);
+        }
+        pairs += 1;
+    }
+    if pairs == 0 || !(sig > 0.0) {
+        return None;
+    }
+    // The difference of two independent noises has twice the power of one.
+    Some((0.5 * noise / sig, m::sqrt(sig / (pairs * len) as f64)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chirps(fs: f64, f1: f64, n: usize) -> Vec<f64> {
+        let c = crate::chirp::Chirp {
+            f1,
+            ..Default::default()
+        };
+        let mut r = vec![0.0; (0.1 * fs) as usize * n + 4800];
+        for k in 0..n {
+            c.add_delayed(&mut r, fs, 0.05 + 0.1 * k as f64 + 1.3e-5 * k as f64, 0.5);
+        }
+        r
+    }
+
+    #[test]
+    fn finds_a_low_pass_and_the_full_band() {
+        let mut fft = Fft::new();
+        let full = band_edge(&chirps(48e3, 22e3, 10), 48e3, 10e3, 22e3, &mut fft).unwrap();
+        assert!(full.kept > 0.97, "{full:?}");
+        // A chirp that stops at 16 kHz: what a 16 kHz codec low-pass leaves.
+        let cut = band_edge(&chirps(48e3, 16e3, 10), 48e3, 10e3, 22e3, &mut fft).unwrap();
+        assert!((cut.top_hz - 16e3).abs() < 400.0, "{cut:?}");
+        assert!(band_edge(&[0.0; 10], 48e3, 10e3, 22e3, &mut fft).is_none());
+        assert!(band_edge(&vec![0.0; 10_000], 48e3, 10e3, 22e3, &mut fft).is_none());
+    }
+
+    #[test]
+    fn direct_path_noise_sees_added_noise_and_not_fractional_delays() {
+        let mut fft = Fft::new();
+        let fs = 48e3;
+        let clean = chirps(fs, 22e3, 8);
+        let arr: Vec<f64> = (0..8)
+            .map(|k| (0.05 + 0.1 * k as f64 + 1.3e-5 * k as f64) * fs)
+            .collect();
+        let (q, _) = direct_path_noise(&clean, &arr, 77, &mut fft).unwrap();
+        assert!(q < 1e-8, "clean: {q}");
+        // Add white noise at a known level: about -40 dB of the chirp's power.
+        let mut s = 12345u64;
+        let noisy: Vec<f64> = clean
+            .iter()
+            .map(|v| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                v + 0.5 / core::f64::consts::SQRT_2
+                    * 0.01
+                    * 3f64.sqrt()
+                    * (2.0 * ((s >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+            })
+            .collect();
+        let (q, _) = direct_path_noise(&noisy, &arr, 77, &mut fft).unwrap();
+        let db = 10.0 * q.log10();
+        assert!((db + 40.0).abs() < 3.0, "{db} dB");
+    }
+}

@@ -6,7 +6,9 @@
 
 #[cfg(feature = "capture")]
 pub mod capture;
+pub mod decode;
 pub mod npy;
+pub mod presets;
 pub mod sidecar;
 pub mod wav;
 
@@ -16,5 +18,8 @@ pub use capture::devices::{find_device, list_devices, CaptureError, Direction};
 pub use capture::signal::interrupt_flag;
 #[cfg(feature = "capture")]
 pub use capture::{Capture, CaptureConfig, CaptureReport, Progress};
+#[cfg(feature = "capture")]
+pub use capture::stream::Speaker;
+pub use decode::{read_audio, AudioInfo, Decoded};
 pub use sidecar::Sidecar;
 pub use wav::{read_wav, write_wav, AudioError, SampleFormat, Wav};

@@ -12,6 +12,7 @@ extern crate alloc;
 
 pub mod autofocus;
 pub mod backprojection;
+pub mod bistatic;
 pub mod cancel;
 pub mod chirp;
 pub mod czt;
@@ -28,6 +29,7 @@ pub mod metrics;
 pub mod multilook;
 #[cfg(feature = "std")]
 pub mod pipeline;
+pub mod quality;
 pub mod reproject;
 pub mod response;
 pub mod rma;

@@ -6,9 +6,12 @@
 //! is opt-in: a scene that does not name one does not get it.
 #![forbid(unsafe_code)]
 
+pub mod ambient;
 pub mod interference;
 pub mod interference_render;
 pub mod motion;
+pub mod occluder;
+pub mod polygon;
 pub mod render;
 pub mod response_fx;
 pub mod scene;

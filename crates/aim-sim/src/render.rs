@@ -50,7 +50,10 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         points.push([p.x, p.y]);
     }
     for s in &scene.shapes {
-        let (shape, w0, h0) = parse_kind(&s.kind, s.thickness)?;
+        let (shape, w0, h0) = match s.kind.as_str() {
+            "polygon" => crate::polygon::shape(s.vertices.as_deref(), s.width, s.height)?,
+            kind => parse_kind(kind, s.thickness)?,
+        };
         let pl = Placed {
             shape,
             center: s.center.unwrap_or([0.0, acq.range_m]),
@@ -113,7 +116,16 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     let start = acq.start_s.unwrap_or(0.2);
     let total_s = start + acq.n_chirps as f64 * acq.period_s + tail;
     let mut samples = vec![0.0; (total_s * acq.sample_rate).ceil() as usize];
-    render_echoes(&mut samples, &acq, start, &positions, &scat);
+    crate::occluder::render(
+        &scene.occluders,
+        scene.seed,
+        &acq,
+        start,
+        &positions,
+        &scat,
+        &mut samples,
+    )?;
+    let echo_power = crate::ambient::active_power(&samples);
     crate::interference::add(
         &scene.interference,
         &acq,
@@ -121,6 +133,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &mut samples,
         &mut rng,
     );
+    crate::ambient::add(&scene.ambient, scene.seed, &acq, echo_power, &mut samples)?;
     let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
     // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
     crate::response_fx::apply(&scene.response, &acq, &mut samples)?;

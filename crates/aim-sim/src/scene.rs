@@ -28,6 +28,11 @@ pub struct Scene {
     pub motion: crate::motion::MotionSpec,
     /// Speaker+mic frequency response (see `response_fx`).
     pub response: crate::response_fx::ResponseSpec,
+    /// Thin layers between device and object: cloth, a bag (see `occluder`).
+    #[serde(rename = "occluder")]
+    pub occluders: Vec<crate::occluder::OccluderSpec>,
+    /// Ambient noise sources: speech, music, in-band white noise (see `ambient`).
+    pub ambient: Vec<crate::ambient::AmbientSpec>,
 }
 
 /// Acquisition overrides (SI units; chirp length in ms as on the CLI).
@@ -71,8 +76,10 @@ fn one() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSpec {
-    /// rectangle, triangle, diamond, circle, hollow_rectangle or bar.
+    /// rectangle, triangle, diamond, circle, hollow_rectangle, bar or polygon.
     pub kind: String,
+    /// Vertices of a polygon relative to `center`, m (see `polygon`).
+    pub vertices: Option<Vec<[f64; 2]>>,
     /// Centre (x, y), m; default (0, range).
     pub center: Option<[f64; 2]>,
     /// Extent along x, m; default the paper's for the kind.

@@ -2,7 +2,7 @@
 use rand::Rng;
 
 /// A shape placed in the x-y plane.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
     /// Axis-aligned rectangle.
     Rectangle,
@@ -14,10 +14,12 @@ pub enum Shape {
     Circle,
     /// Rectangle with a rectangular hole, border `thickness` wide.
     Hollow { thickness: f64 },
+    /// A simple polygon (`kind = "polygon"`): vertices relative to the centre, m (see `polygon`).
+    Polygon { vertices: Vec<[f64; 2]> },
 }
 
 /// A shape with its box: centre and full extents along x (width) and y (height).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Placed {
     pub shape: Shape,
     pub center: [f64; 2],
@@ -50,12 +52,15 @@ impl Placed {
         if !(-1.0..=1.0).contains(&u) || !(-1.0..=1.0).contains(&v) {
             return false;
         }
-        match self.shape {
+        match &self.shape {
             Shape::Rectangle => true,
             Shape::Triangle => u.abs() <= 0.5 * (1.0 - v),
             Shape::Diamond => u.abs() + v.abs() <= 1.0,
             Shape::Circle => u * u + v * v <= 1.0,
-            Shape::Hollow { thickness } => {
+            Shape::Polygon { vertices } => {
+                crate::polygon::contains(vertices, x - self.center[0], y - self.center[1])
+            }
+            &Shape::Hollow { thickness } => {
                 let iw = 0.5 * self.width - thickness;
                 let ih = 0.5 * self.height - thickness;
                 let (dx, dy) = ((x - self.center[0]).abs(), (y - self.center[1]).abs());
@@ -67,11 +72,12 @@ impl Placed {
     /// Area in m^2 (analytic).
     pub fn area(&self) -> f64 {
         let (w, h) = (self.width, self.height);
-        match self.shape {
+        match &self.shape {
             Shape::Rectangle => w * h,
+            Shape::Polygon { vertices } => crate::polygon::area(vertices),
             Shape::Triangle | Shape::Diamond => 0.5 * w * h,
             Shape::Circle => core::f64::consts::PI * 0.25 * w * h,
-            Shape::Hollow { thickness } => {
+            &Shape::Hollow { thickness } => {
                 w * h - (w - 2.0 * thickness).max(0.0) * (h - 2.0 * thickness).max(0.0)
             }
         }

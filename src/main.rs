@@ -5,6 +5,7 @@ mod bench_cmd;
 mod calibrate_cmd;
 mod capture_cmd;
 mod demo_cmd;
+mod eval;
 mod picture;
 mod process_cmd;
 mod response_cmd;
@@ -37,6 +38,8 @@ enum Cmd {
     Devices(capture_cmd::DevicesArgs),
     /// Write the chirp train as a WAV, to play from any player while recording with any recorder.
     Chirp(capture_cmd::ChirpArgs),
+    /// The paper's evaluation (`--suite paper|quick|SUITE.toml`), or accuracy against time (`--pareto`).
+    Eval(eval::EvalArgs),
     /// Calibrations: the speaker+mic frequency response, the clean-space direct path.
     #[command(subcommand)]
     Calibrate(CalibrateCmd),
@@ -79,6 +82,7 @@ fn main() {
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
         Cmd::Process(a) => process_cmd::process(a).map(|_| ()),
         Cmd::Bench(a) => bench_cmd::run_bench(a),
+        Cmd::Eval(a) => eval::run_eval(a),
         Cmd::Capture(a) => capture_then_process(a),
         Cmd::Devices(a) => capture_cmd::run_devices(a),
         Cmd::Chirp(a) => capture_cmd::run_chirp(a).map(|_| ()),

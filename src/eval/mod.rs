@@ -1,0 +1,211 @@
+//! `aim eval`: the paper's evaluation as one command (docs/eval.md), and `aim eval --pareto`,
+//! accuracy against time (docs/accuracy-vs-time.md).
+mod montage;
+mod pareto;
+mod report;
+mod run;
+mod suite;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use run::Row;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Flags of `aim eval`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EvalArgs {
+    /// Suite: "paper", "quick" or a suite TOML file (docs/eval.md).
+    #[arg(long, default_value = "quick")]
+    pub suite: String,
+    /// Output folder: eval.md, eval.csv, eval.json, montage.png (or pareto.md, pareto.png).
+    #[arg(long, default_value = "out/eval")]
+    pub out: PathBuf,
+    /// Traces imaged at once [default: all cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Seeds 1..=K [default: the suite's].
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Accuracy against time: the quick suite under every configuration (pareto.md, pareto.png).
+    #[arg(long)]
+    pub pareto: bool,
+    /// With --pareto: timed runs of each trace and configuration (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Keep the simulated traces (WAV, sidecar, calibration) in OUT/traces.
+    #[arg(long)]
+    pub keep_traces: bool,
+}
+
+/// A progress bar on stderr with the time left (hidden when stderr is not a terminal).
+fn bar(n: usize, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(n as u64);
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed} elapsed, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Writes `text` to `path` through a temporary name.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().map_or("".into(), |e| e.to_string_lossy())
+    ));
+    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Simulated traces of a suite: (condition index, seed, trace path or error).
+type Traces = Vec<(usize, u64, Result<PathBuf, String>)>;
+
+/// Prepares the responses and simulates every (condition, seed) in parallel.
+fn simulate_all(
+    s: &suite::Suite,
+    seeds: &[u64],
+    out: &Path,
+) -> Result<(Traces, BTreeMap<String, PathBuf>), String> {
+    let mut responses = BTreeMap::new();
+    for c in &s.conditions {
+        if let Some(r) = &c.response {
+            if !responses.contains_key(r) {
+                responses.insert(
+                    r.clone(),
+                    run::materialise_response(r, &out.join("responses"))?,
+                );
+            }
+        }
+    }
+    let dir = out.join("traces");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let tasks: Vec<(usize, u64)> = (0..s.conditions.len())
+        .flat_map(|i| seeds.iter().map(move |&k| (i, k)))
+        .collect();
+    let pb = bar(tasks.len(), "simulate");
+    let traces = tasks
+        .par_iter()
+        .map(|&(i, k)| {
+            let r = run::simulate(s, &s.conditions[i], k, &dir, &responses);
+            pb.inc(1);
+            (i, k, r)
+        })
+        .collect();
+    pb.finish_and_clear();
+    Ok((traces, responses))
+}
+
+/// Removes the traces (WAV, sidecar, calibration), keeping the truth masks for the montage.
+fn remove_traces(traces: &Traces) {
+    for (_, _, t) in traces {
+        if let Ok(p) = t {
+            for q in [
+                p.clone(),
+                p.with_extension("json"),
+                p.with_extension("direct.wav"),
+            ] {
+                let _ = std::fs::remove_file(q);
+            }
+        }
+    }
+}
+
+/// Runs `aim eval`.
+pub fn run_eval(a: &EvalArgs) -> Result<(), String> {
+    let jobs = a.jobs.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    pool.install(|| {
+        if a.pareto {
+            pareto::run(a)
+        } else {
+            evaluate(a)
+        }
+    })
+}
+
+fn seeds_of(s: &suite::Suite, a: &EvalArgs) -> Result<Vec<u64>, String> {
+    let k = a.seeds.unwrap_or(s.seeds);
+    if !(1..=100).contains(&k) {
+        return Err(format!("--seeds must be 1 to 100 (got {k})"));
+    }
+    Ok((1..=k as u64).collect())
+}
+
+fn evaluate(a: &EvalArgs) -> Result<(), String> {
+    let t0 = std::time::Instant::now();
+    let s = suite::load(&a.suite)?;
+    let seeds = seeds_of(&s, a)?;
+    let (traces, responses) = simulate_all(&s, &seeds, &a.out)?;
+    let img_dir = a.out.join("images");
+    std::fs::create_dir_all(&img_dir).map_err(|e| format!("{}: {e}", img_dir.display()))?;
+    let pb = bar(traces.len(), "image");
+    let rows: Vec<Row> = traces
+        .par_iter()
+        .map(|(i, k, t)| {
+            let c = &s.conditions[*i];
+            let row = match t {
+                Ok(p) => run::image_and_score(&s, c, *k, p, ("default", &[]), &responses, &img_dir),
+                Err(e) => Row {
+                    group: c.group.clone(),
+                    condition: c.name.clone(),
+                    config: "default".into(),
+                    seed: *k,
+                    error: Some(e.clone()),
+                    ..Default::default()
+                },
+            };
+            pb.inc(1);
+            row
+        })
+        .collect();
+    pb.finish_and_clear();
+    if !a.keep_traces {
+        remove_traces(&traces);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let cmd = format!("aim eval --suite {} --seeds {}", a.suite, seeds.len());
+    write_atomic(
+        &a.out.join("eval.md"),
+        report::markdown(&s, &rows, &cmd).as_bytes(),
+    )?;
+    write_atomic(&a.out.join("eval.csv"), report::csv(&rows).as_bytes())?;
+    let json = serde_json::json!({"suite": s.name, "seeds": seeds, "command": cmd,
+        "wall_s": wall, "conditions": s.conditions, "rows": rows});
+    write_atomic(
+        &a.out.join("eval.json"),
+        serde_json::to_string_pretty(&json)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
+    montage::write(&a.out.join("montage.png"), &s, &rows)?;
+    let failed = rows.iter().filter(|r| r.error.is_some()).count();
+    eprintln!(
+        "evaluated {} traces ({} conditions x {} seeds) in {wall:.1} s; {failed} failed; wrote {}",
+        rows.len(),
+        s.conditions.len(),
+        seeds.len(),
+        a.out.join("eval.md").display()
+    );
+    for r in rows.iter().filter(|r| r.error.is_some()) {
+        eprintln!(
+            "warning: {} seed {}: {}",
+            r.condition,
+            r.seed,
+            r.error.as_deref().unwrap_or("")
+        );
+    }
+    if failed > 0 {
+        return Err(format!(
+            "{failed} of {} traces failed (see eval.md)",
+            rows.len()
+        ));
+    }
+    Ok(())
+}

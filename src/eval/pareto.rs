@@ -1,0 +1,295 @@
+//! `aim eval --pareto`: the quick suite under every configuration that matters, the median time of
+//! `aim process` and of each stage (in process, `--runs` runs, one trace at a time so that runs do
+//! not compete for the cores), the accuracy, and the Pareto front (pareto.md, pareto.png).
+use super::run::{self, Row};
+use super::{bar, simulate_all, suite, write_atomic, EvalArgs};
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// The configurations: name and `aim process` flags over the defaults (one knob at a time, and
+/// the cheapest chain).
+pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
+    vec![
+        ("default (rma, 3x3, mpga+strips, exact)", vec![]),
+        ("former bp", vec!["--former", "bp"]),
+        ("looks 1", vec!["--looks", "1"]),
+        ("looks 3", vec!["--looks", "3"]),
+        ("autofocus none", vec!["--no-autofocus"]),
+        ("autofocus pga", vec!["--autofocus", "pga"]),
+        (
+            "autofocus mpga (no strips)",
+            vec!["--space-variant-bands", "0"],
+        ),
+        ("focus none", vec!["--no-focus"]),
+        ("focus equalise", vec!["--focus", "equalise"]),
+        ("dechirp paper", vec!["--dechirp", "paper"]),
+        ("grid 321x201", vec!["--grid", "321x201"]),
+        (
+            "lean (looks 3, no autofocus, no focus)",
+            vec!["--looks", "3", "--no-autofocus", "--no-focus"],
+        ),
+    ]
+}
+
+/// One configuration's figures.
+struct Point {
+    name: String,
+    total_ms: f64,
+    stages: BTreeMap<String, f64>,
+    similarity: f64,
+    width_x_cm: Option<f64>,
+    width_y_cm: Option<f64>,
+    islr_db: Option<f64>,
+    motion_corr: Option<f64>,
+    failed: usize,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        0.0
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let x: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
+}
+
+/// Indices of the Pareto front: no other point is at least as fast and at least as accurate with
+/// one of the two strictly better.
+fn front(p: &[Point]) -> Vec<usize> {
+    (0..p.len())
+        .filter(|&i| {
+            !p.iter().enumerate().any(|(j, q)| {
+                j != i
+                    && q.total_ms <= p[i].total_ms
+                    && q.similarity >= p[i].similarity
+                    && (q.total_ms < p[i].total_ms || q.similarity > p[i].similarity)
+            })
+        })
+        .collect()
+}
+
+/// Runs the Pareto evaluation.
+pub fn run(a: &EvalArgs) -> Result<(), String> {
+    let s = suite::load("quick")?;
+    let seeds: Vec<u64> = (1..=a.seeds.unwrap_or(s.seeds) as u64).collect();
+    let out = a.out.join("pareto");
+    let (traces, responses) = simulate_all(&s, &seeds, &out)?;
+    let img_dir = out.join("images");
+    std::fs::create_dir_all(&img_dir).map_err(|e| format!("{}: {e}", img_dir.display()))?;
+    let cfgs = configs();
+    let runs = a.runs.max(1);
+    let pb = bar(cfgs.len() * traces.len() * runs, "pareto");
+    let mut points = Vec::new();
+    let mut all_rows: Vec<Row> = Vec::new();
+    for (name, flags) in &cfgs {
+        let flags: Vec<String> = flags.iter().map(|f| f.to_string()).collect();
+        let mut per_trace: Vec<Row> = Vec::new();
+        let mut stage_samples: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+        for (i, k, t) in &traces {
+            let c = &s.conditions[*i];
+            let t = t.as_ref().map_err(|e| e.clone())?;
+            let mut first: Option<Row> = None;
+            let mut samples: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+            for _ in 0..runs {
+                let row = run::image_and_score(&s, c, *k, t, (name, &flags), &responses, &img_dir);
+                for (st, ms) in &row.timings_ms {
+                    samples.entry(st.clone()).or_default().push(*ms);
+                }
+                first.get_or_insert(row);
+                pb.inc(1);
+            }
+            for (st, v) in samples {
+                stage_samples.entry(st).or_default().push(v);
+            }
+            per_trace.push(first.expect("runs >= 1"));
+        }
+        // Per stage: the median over runs of each trace, averaged over the traces.
+        let stages: BTreeMap<String, f64> = stage_samples
+            .into_iter()
+            .map(|(st, v)| {
+                let n = v.len() as f64;
+                (st, v.into_iter().map(median).sum::<f64>() / n)
+            })
+            .collect();
+        let ok: Vec<&Row> = per_trace.iter().filter(|r| r.error.is_none()).collect();
+        points.push(Point {
+            name: name.to_string(),
+            total_ms: stages.get("total").copied().unwrap_or(0.0),
+            similarity: mean(ok.iter().filter_map(|r| r.similarity)).unwrap_or(0.0),
+            width_x_cm: mean(ok.iter().filter_map(|r| r.width_x_m.map(|v| 100.0 * v))),
+            width_y_cm: mean(ok.iter().filter_map(|r| r.width_y_m.map(|v| 100.0 * v))),
+            islr_db: mean(ok.iter().filter_map(|r| r.islr_y_db)),
+            motion_corr: mean(ok.iter().filter_map(|r| r.motion_corr)),
+            failed: per_trace.len() - ok.len(),
+            stages,
+        });
+        all_rows.extend(per_trace);
+    }
+    pb.finish_and_clear();
+    if !a.keep_traces {
+        super::remove_traces(&traces);
+    }
+    let f = front(&points);
+    let md = markdown(&points, &f, runs, seeds.len(), traces.len());
+    write_atomic(&a.out.join("pareto.md"), md.as_bytes())?;
+    write_atomic(
+        &a.out.join("pareto.csv"),
+        super::report::csv(&all_rows).as_bytes(),
+    )?;
+    plot(&a.out.join("pareto.png"), &points, &f)?;
+    eprintln!("wrote {} and pareto.png", a.out.join("pareto.md").display());
+    Ok(())
+}
+
+fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "# aim eval --pareto: accuracy against time\n");
+    let _ = writeln!(
+        o,
+        "Command: `aim eval --pareto --runs {runs}`. The quick suite ({traces} traces, {seeds} seed(s)) imaged under each \
+         configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
+         median of {runs} runs of each trace, averaged over the traces, one trace at a time. Accuracy: mean \
+         similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
+         correlation of the autofocus motion estimate with the true received-signal motion. Front: no other \
+         configuration is both as fast and as accurate. The focus knob acts on the response scenes only.\n"
+    );
+    let mut stages: Vec<&String> = Vec::new();
+    for q in p {
+        for k in q.stages.keys() {
+            if k != "total" && !stages.contains(&k) {
+                stages.push(k);
+            }
+        }
+    }
+    let _ = write!(o, "| configuration | front | total ms | mean s | width x cm | width y cm | ISLR dB | motion corr. | failed |");
+    for st in &stages {
+        let _ = write!(o, " {st} ms |");
+    }
+    let _ = writeln!(o);
+    let _ = writeln!(o, "|{}", "---|".repeat(9 + stages.len()));
+    let o2 = |v: Option<f64>, prec: usize| v.map_or(String::new(), |x| format!("{x:.prec$}"));
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by(|&a, &b| p[a].total_ms.total_cmp(&p[b].total_ms));
+    for i in order {
+        let q = &p[i];
+        let _ = write!(
+            o,
+            "| {} | {} | {:.1} | {:.3} | {} | {} | {} | {} | {} |",
+            q.name,
+            if f.contains(&i) { "yes" } else { "" },
+            q.total_ms,
+            q.similarity,
+            o2(q.width_x_cm, 2),
+            o2(q.width_y_cm, 2),
+            o2(q.islr_db, 1),
+            o2(q.motion_corr, 3),
+            q.failed
+        );
+        for st in &stages {
+            let _ = write!(o, " {} |", o2(q.stages.get(*st).copied(), 1));
+        }
+        let _ = writeln!(o);
+    }
+    let on = f.contains(&0);
+    let _ = writeln!(
+        o,
+        "\nThe default is {} the front.",
+        if on { "on" } else { "NOT on" }
+    );
+    o
+}
+
+fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> {
+    super::montage::register_font();
+    let (w, h) = (1000u32, 650u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let tmin = p
+            .iter()
+            .map(|q| q.total_ms)
+            .fold(f64::MAX, f64::min)
+            .max(0.1);
+        let tmax = p
+            .iter()
+            .map(|q| q.total_ms)
+            .fold(0.0, f64::max)
+            .max(tmin * 1.1);
+        let smin = p.iter().map(|q| q.similarity).fold(1.0, f64::min);
+        let smax = p.iter().map(|q| q.similarity).fold(0.0, f64::max);
+        let pad = ((smax - smin) * 0.15).max(0.01);
+        let mut ch = ChartBuilder::on(&root)
+            .caption(
+                "aim: accuracy against time (quick suite)",
+                ("sans-serif", 22),
+            )
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(
+                (tmin / 1.3..tmax * 1.3).log_scale(),
+                (smin - pad)..(smax + pad),
+            )
+            .map_err(|e| e.to_string())?;
+        ch.configure_mesh()
+            .x_desc("time of aim process per trace, ms (log scale)")
+            .y_desc("mean similarity on shapes")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let mut fr: Vec<(f64, f64)> = f
+            .iter()
+            .map(|&i| (p[i].total_ms, p[i].similarity))
+            .collect();
+        fr.sort_by(|a, b| a.0.total_cmp(&b.0));
+        ch.draw_series(LineSeries::new(fr, RED.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        ch.draw_series(
+            p.iter()
+                .enumerate()
+                .skip(1)
+                .map(|(_, q)| Circle::new((q.total_ms, q.similarity), 5, BLUE.filled())),
+        )
+        .map_err(|e| e.to_string())?
+        .label("configuration")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
+        ch.draw_series(std::iter::once(TriangleMarker::new(
+            (p[0].total_ms, p[0].similarity),
+            9,
+            GREEN.filled(),
+        )))
+        .map_err(|e| e.to_string())?
+        .label("default")
+        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, GREEN.filled()));
+        ch.draw_series(p.iter().map(|q| {
+            Text::new(
+                q.name.clone(),
+                (q.total_ms, q.similarity),
+                ("sans-serif", 12).into_font().color(&BLACK),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    let img = image::RgbImage::from_raw(w, h, buf).ok_or("plot buffer size")?;
+    let tmp = path.with_extension("png.tmp");
+    img.save_with_format(&tmp, image::ImageFormat::Png)
+        .map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}

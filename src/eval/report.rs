@@ -1,0 +1,210 @@
+//! eval.md (one table per group, ours beside the paper's, mean and worst over seeds) and eval.csv.
+use super::run::Row;
+use super::suite::{Condition, Suite};
+use std::fmt::Write;
+
+/// Mean and worst of the present values (worst = largest when `high_is_bad`, else smallest).
+pub fn mean_worst(v: &[Option<f64>], high_is_bad: bool) -> Option<(f64, f64)> {
+    let x: Vec<f64> = v
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if x.is_empty() {
+        return None;
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let worst = if high_is_bad {
+        x.iter().copied().fold(f64::MIN, f64::max)
+    } else {
+        x.iter().copied().fold(f64::MAX, f64::min)
+    };
+    Some((mean, worst))
+}
+
+fn mw(
+    rows: &[&Row],
+    f: impl Fn(&Row) -> Option<f64>,
+    high_is_bad: bool,
+    scale: f64,
+    prec: usize,
+) -> String {
+    let v: Vec<Option<f64>> = rows.iter().map(|r| f(r).map(|x| x * scale)).collect();
+    match mean_worst(&v, high_is_bad) {
+        Some((m, w)) if rows.len() > 1 => format!("{m:.prec$} / {w:.prec$}"),
+        Some((m, _)) => format!("{m:.prec$}"),
+        None => "".into(),
+    }
+}
+
+fn paper(v: Option<f64>, prec: usize) -> String {
+    v.map_or(String::new(), |x| format!("{x:.prec$}"))
+}
+
+/// The rows of one condition.
+fn of<'a>(rows: &'a [Row], c: &Condition) -> Vec<&'a Row> {
+    rows.iter()
+        .filter(|r| r.condition == c.name && r.error.is_none())
+        .collect()
+}
+
+/// The Markdown report.
+pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
+    let mut o = String::new();
+    let seeds: std::collections::BTreeSet<u64> = rows.iter().map(|r| r.seed).collect();
+    let _ = writeln!(o, "# aim eval: suite `{}`\n", s.name);
+    let _ = writeln!(
+        o,
+        "Command: `{cmd}`. {} traces ({} conditions x {} seeds: {:?}), each simulated with only the \
+         effect it names, imaged by `aim process`'s own code with its defaults plus the condition's \
+         flags, scored against its truth. Each cell of ours is *mean / worst* over the seeds \
+         (worst: lowest similarity, highest error). Paper: Table 2 and Figure 24 of the AIM paper.\n",
+        rows.len(),
+        s.conditions.len(),
+        seeds.len(),
+        seeds
+    );
+    let failed: Vec<&Row> = rows.iter().filter(|r| r.error.is_some()).collect();
+    let _ = writeln!(o, "Failed traces: {}.\n", failed.len());
+    for r in &failed {
+        let _ = writeln!(
+            o,
+            "- {} seed {}: {}",
+            r.condition,
+            r.seed,
+            r.error.as_deref().unwrap_or("")
+        );
+    }
+    let mut groups: Vec<&str> = Vec::new();
+    for c in &s.conditions {
+        if !groups.contains(&c.group.as_str()) {
+            groups.push(&c.group);
+        }
+    }
+    for g in groups {
+        let conds: Vec<&Condition> = s.conditions.iter().filter(|c| c.group == g).collect();
+        let _ = writeln!(o, "## {g}\n");
+        let is_point = conds
+            .iter()
+            .all(|c| of(rows, c).iter().all(|r| r.similarity.is_none()));
+        let jitter = conds
+            .iter()
+            .any(|c| of(rows, c).iter().any(|r| r.motion_corr.is_some()));
+        if is_point {
+            let _ = writeln!(o, "| condition | -3 dB width x (cm) | -3 dB width y (cm) | peak error (mm) | PSLR (dB) | ISLR y (dB) |{}", if jitter { " motion corr. |" } else { "" });
+            let _ = writeln!(
+                o,
+                "|---|---|---|---|---|---|{}",
+                if jitter { "---|" } else { "" }
+            );
+            for c in conds {
+                let r = of(rows, c);
+                let _ = write!(
+                    o,
+                    "| {} | {} | {} | {} | {} | {} |",
+                    c.name,
+                    mw(&r, |r| r.width_x_m, true, 100.0, 2),
+                    mw(&r, |r| r.width_y_m, true, 100.0, 2),
+                    mw(&r, |r| r.peak_error_m, true, 1000.0, 1),
+                    mw(&r, |r| r.pslr_db, true, 1.0, 1),
+                    mw(&r, |r| r.islr_y_db, true, 1.0, 1),
+                );
+                if jitter {
+                    let _ = write!(o, " {} |", mw(&r, |r| r.motion_corr, false, 1.0, 3));
+                }
+                let _ = writeln!(o);
+            }
+        } else {
+            let _ = writeln!(o, "| condition | s paper | s ours | h_e paper | h_e ours | w_e paper | w_e ours | r_e paper | r_e ours | artefacts % paper | artefacts % ours |{}", if jitter { " motion corr. |" } else { "" });
+            let _ = writeln!(
+                o,
+                "|---|---|---|---|---|---|---|---|---|---|---|{}",
+                if jitter { "---|" } else { "" }
+            );
+            for c in conds {
+                let r = of(rows, c);
+                let p = c.paper.unwrap_or_default();
+                let _ = write!(
+                    o,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    c.name,
+                    paper(p.similarity, 2),
+                    mw(&r, |r| r.similarity, false, 1.0, 3),
+                    paper(p.height_error, 2),
+                    mw(&r, |r| r.height_error, true, 1.0, 2),
+                    paper(p.width_error, 2),
+                    mw(&r, |r| r.width_error, true, 1.0, 2),
+                    paper(p.ratio_error, 2),
+                    mw(&r, |r| r.ratio_error, true, 1.0, 2),
+                    paper(p.artifact_pct, 0),
+                    mw(&r, |r| r.artifact_pct, true, 1.0, 1),
+                );
+                if jitter {
+                    let _ = write!(o, " {} |", mw(&r, |r| r.motion_corr, false, 1.0, 3));
+                }
+                let _ = writeln!(o);
+            }
+            let all: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.group == g && r.error.is_none())
+                .collect();
+            let _ = writeln!(
+                o,
+                "| **group mean** | | {} | | | | | | | | |{}",
+                mw(&all, |r| r.similarity, false, 1.0, 3),
+                if jitter { " |" } else { "" }
+            );
+        }
+        let _ = writeln!(o);
+    }
+    o
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+/// One CSV row per trace and configuration; stage timings as `ms_<stage>` columns.
+pub fn csv(rows: &[Row]) -> String {
+    let mut stages: Vec<String> = Vec::new();
+    for r in rows {
+        for k in r.timings_ms.keys() {
+            if !stages.contains(k) {
+                stages.push(k.clone());
+            }
+        }
+    }
+    let mut o = String::from("group,condition,config,seed,similarity,height_error,width_error,ratio_error,artifact_pct,width_x_m,width_y_m,peak_error_m,pslr_db,islr_y_db,motion_corr");
+    for s in &stages {
+        let _ = write!(o, ",ms_{s}");
+    }
+    o.push_str(",error\n");
+    let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    for r in rows {
+        let _ = write!(
+            o,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            q(&r.group),
+            q(&r.condition),
+            q(&r.config),
+            r.seed,
+            opt(r.similarity),
+            opt(r.height_error),
+            opt(r.width_error),
+            opt(r.ratio_error),
+            opt(r.artifact_pct),
+            opt(r.width_x_m),
+            opt(r.width_y_m),
+            opt(r.peak_error_m),
+            opt(r.pslr_db),
+            opt(r.islr_y_db),
+            opt(r.motion_corr)
+        );
+        for s in &stages {
+            let _ = write!(o, ",{}", opt(r.timings_ms.get(s).copied()));
+        }
+        let _ = writeln!(o, ",{}", r.error.as_deref().map(q).unwrap_or_default());
+    }
+    o
+}

@@ -1,0 +1,250 @@
+//! Suites: a TOML list of conditions (scene, scene overrides, `aim process` flags, the paper's
+//! figures), built in (`paper`, `quick`) or the user's own (docs/eval.md).
+use aim_sim::{parse_scene, Scene};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A suite file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    /// Name for the reports.
+    pub name: String,
+    /// Seeds 1..=seeds when `--seeds` is not given (default 3).
+    #[serde(default = "three")]
+    pub seeds: usize,
+    /// The conditions, in report order (groups in order of first appearance).
+    #[serde(rename = "condition")]
+    pub conditions: Vec<Condition>,
+    /// Where relative scene paths are resolved (the suite file's folder); None for built-ins.
+    #[serde(skip)]
+    pub base: Option<PathBuf>,
+}
+
+fn three() -> usize {
+    3
+}
+
+/// One condition: a scene, changed as stated, imaged with the given flags.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// Table the condition belongs to, e.g. "line of sight".
+    pub group: String,
+    /// Row label, unique within the suite.
+    pub name: String,
+    /// Scene file: relative to the suite file, or one of the repository's `fixtures/scenes/`.
+    pub scene: String,
+    /// Keys merged into the scene (tables merge, anything else replaces), e.g.
+    /// `set = { occluder = [{ preset = "bag" }] }`.
+    #[serde(default)]
+    pub set: Option<toml::Table>,
+    /// Moves the whole scene (targets and image window) to this object range, m.
+    #[serde(default)]
+    pub range_m: Option<f64>,
+    /// Speaker+mic response seen by the simulator and given to `aim process --response`:
+    /// "paper_like" (fixtures/responses), "s4", "s5", "nexus6p" (estimated from the real phone
+    /// recordings in fixtures/phones/, run from the repository), or a CSV path.
+    #[serde(default)]
+    pub response: Option<String>,
+    /// Extra `aim process` flags; "{direct}" stands for the trace's calibration recording.
+    #[serde(default)]
+    pub process: Vec<String>,
+    /// The paper's figures for this condition (Table 2, Figure 24).
+    #[serde(default)]
+    pub paper: Option<Paper>,
+}
+
+/// The paper's published figures for a condition.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Paper {
+    pub similarity: Option<f64>,
+    pub height_error: Option<f64>,
+    pub width_error: Option<f64>,
+    pub ratio_error: Option<f64>,
+    /// Pixels over 0.1 outside the target, % (Figure 24).
+    pub artifact_pct: Option<f64>,
+}
+
+/// Built-in scenes (the repository's fixtures), so that built-in suites run from anywhere.
+const FIXTURES: &[(&str, &str)] = &[
+    (
+        "rectangle",
+        include_str!("../../fixtures/scenes/rectangle.toml"),
+    ),
+    (
+        "triangle",
+        include_str!("../../fixtures/scenes/triangle.toml"),
+    ),
+    (
+        "diamond",
+        include_str!("../../fixtures/scenes/diamond.toml"),
+    ),
+    ("circle", include_str!("../../fixtures/scenes/circle.toml")),
+    (
+        "hollow_rectangle",
+        include_str!("../../fixtures/scenes/hollow_rectangle.toml"),
+    ),
+    (
+        "hollow_rectangle_interference",
+        include_str!("../../fixtures/scenes/hollow_rectangle_interference.toml"),
+    ),
+    (
+        "rectangle_interference",
+        include_str!("../../fixtures/scenes/rectangle_interference.toml"),
+    ),
+    (
+        "rectangle_jitter",
+        include_str!("../../fixtures/scenes/rectangle_jitter.toml"),
+    ),
+    (
+        "three_points_jitter",
+        include_str!("../../fixtures/scenes/three_points_jitter.toml"),
+    ),
+    (
+        "whiteboard_none",
+        include_str!("../../fixtures/scenes/whiteboard_none.toml"),
+    ),
+    (
+        "whiteboard_05",
+        include_str!("../../fixtures/scenes/whiteboard_05.toml"),
+    ),
+    (
+        "whiteboard_06",
+        include_str!("../../fixtures/scenes/whiteboard_06.toml"),
+    ),
+    ("point", include_str!("../../fixtures/scenes/point.toml")),
+    ("gun", include_str!("../../fixtures/scenes/gun.toml")),
+    (
+        "cleaver",
+        include_str!("../../fixtures/scenes/cleaver.toml"),
+    ),
+];
+
+/// The built-in paper-like response CSV.
+pub const PAPER_LIKE_CSV: &str = include_str!("../../fixtures/responses/paper_like.csv");
+
+/// Loads a built-in suite by name or a suite file.
+pub fn load(name: &str) -> Result<Suite, String> {
+    let (text, base) = match name {
+        "paper" => (include_str!("paper.toml").to_string(), None),
+        "quick" => (include_str!("quick.toml").to_string(), None),
+        path => {
+            let p = Path::new(path);
+            let t = std::fs::read_to_string(p).map_err(|e| format!("{path}: {e}"))?;
+            (t, Some(p.parent().unwrap_or(Path::new(".")).to_path_buf()))
+        }
+    };
+    let mut s: Suite = toml::from_str(&text).map_err(|e| {
+        format!(
+            "{name}: invalid suite: {}",
+            e.to_string().replace('\n', " ")
+        )
+    })?;
+    s.base = base;
+    if s.conditions.is_empty() {
+        return Err(format!("{name}: the suite has no [[condition]]"));
+    }
+    for (i, c) in s.conditions.iter().enumerate() {
+        if s.conditions[..i].iter().any(|d| d.name == c.name) {
+            return Err(format!("{name}: condition name '{}' is used twice", c.name));
+        }
+    }
+    Ok(s)
+}
+
+/// Deep merge: tables merge key by key, anything else replaces.
+fn merge(dst: &mut toml::Table, src: &toml::Table) {
+    for (k, v) in src {
+        match (dst.get_mut(k), v) {
+            (Some(toml::Value::Table(d)), toml::Value::Table(s)) => merge(d, s),
+            _ => {
+                dst.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+impl Suite {
+    /// The text of a condition's scene file.
+    fn scene_text(&self, c: &Condition) -> Result<String, String> {
+        if let Some(base) = &self.base {
+            let p = base.join(&c.scene);
+            if p.exists() {
+                return std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()));
+            }
+        }
+        let stem = Path::new(&c.scene)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        FIXTURES
+            .iter()
+            .find(|(n, _)| *n == stem || *n == c.scene)
+            .map(|(_, t)| t.to_string())
+            .ok_or_else(|| format!("condition '{}': scene '{}' not found", c.name, c.scene))
+    }
+
+    /// The scene of a condition at a seed (overrides merged, moved to its range).
+    pub fn scene(&self, c: &Condition, seed: u64) -> Result<Scene, String> {
+        let text = self.scene_text(c)?;
+        let mut t: toml::Table =
+            toml::from_str(&text).map_err(|e| format!("condition '{}': {e}", c.name))?;
+        if let Some(set) = &c.set {
+            merge(&mut t, set);
+        }
+        let text = toml::to_string(&t).map_err(|e| e.to_string())?;
+        let mut sc = parse_scene(&text).map_err(|e| format!("condition '{}': {e}", c.name))?;
+        sc.seed = seed;
+        if let Some(r) = c.range_m {
+            if !(r.is_finite() && r > 0.15) {
+                return Err(format!("condition '{}': range_m must be > 0.15 m", c.name));
+            }
+            let dy = r - sc.acquisition().range_m;
+            sc.acquisition.range_m = Some(r);
+            for s in &mut sc.shapes {
+                s.center = s.center.map(|c| [c[0], c[1] + dy]);
+            }
+            for p in &mut sc.points {
+                p.y += dy;
+            }
+            for o in &mut sc.occluders {
+                o.center = o.center.map(|c| [c[0], c[1] + dy]);
+            }
+        }
+        if sc.name.is_empty() {
+            sc.name = c.name.clone();
+        }
+        Ok(sc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn built_in_suites_parse_and_every_scene_builds() {
+        for name in ["quick", "paper"] {
+            let s = load(name).unwrap();
+            for c in &s.conditions {
+                let sc = s.scene(c, 2).unwrap();
+                assert_eq!(sc.seed, 2);
+                if let Some(r) = c.range_m {
+                    assert_eq!(sc.acquisition().range_m, r);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn set_merges_tables_and_replaces_the_rest() {
+        let mut a: toml::Table = toml::from_str("[x]\na = 1\nb = 2\n[[y]]\nk = 1").unwrap();
+        let b: toml::Table = toml::from_str("[x]\nb = 3\n[[y]]\nk = 2\n[[y]]\nk = 3").unwrap();
+        merge(&mut a, &b);
+        assert_eq!(a["x"]["a"].as_integer(), Some(1));
+        assert_eq!(a["x"]["b"].as_integer(), Some(3));
+        assert_eq!(a["y"].as_array().map(|v| v.len()), Some(2));
+    }
+}

@@ -69,6 +69,10 @@ fn simulate_all(
     seeds: &[u64],
     out: &Path,
 ) -> Result<(Traces, BTreeMap<String, PathBuf>), String> {
+    // Every scene must build before anything runs: a typo is one error, not a table of failures.
+    for c in &s.conditions {
+        s.scene(c, 1)?;
+    }
     let mut responses = BTreeMap::new();
     for c in &s.conditions {
         if let Some(r) = &c.response {

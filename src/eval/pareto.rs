@@ -293,3 +293,35 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
         .map_err(|e| format!("{}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(t: f64, s: f64) -> Point {
+        Point {
+            name: String::new(),
+            total_ms: t,
+            stages: BTreeMap::new(),
+            similarity: s,
+            width_x_cm: None,
+            width_y_cm: None,
+            islr_db: None,
+            motion_corr: None,
+            failed: 0,
+        }
+    }
+
+    #[test]
+    fn the_front_keeps_only_undominated_points() {
+        // (10, 0.8) is dominated by (5, 0.85); (20, 0.9) and (5, 0.85) and (1, 0.5) are not.
+        let p = [
+            pt(10.0, 0.8),
+            pt(5.0, 0.85),
+            pt(20.0, 0.9),
+            pt(1.0, 0.5),
+            pt(5.0, 0.85),
+        ];
+        assert_eq!(front(&p), vec![1, 2, 3, 4]);
+    }
+}

@@ -3,6 +3,7 @@
 mod bad_input;
 mod calibrate_response;
 mod cli;
+mod eval;
 mod focus;
 mod imaging;
 mod interference;

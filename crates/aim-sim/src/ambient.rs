@@ -1,9 +1,13 @@
 //! `[[ambient]]`: noise sources around the device, each opt-in: speech, music, in-band white noise.
 //!
-//! Levels. The simulator's speaker emits the chirp at amplitude 1 (at 1 m, in the units of the
-//! echoes). A `speech` or `music` source with `level_db = 0` is "as loud as the imaging signal"
-//! (the paper's set-up): its RMS at 1 m equals the chirp's RMS while it plays, 1/sqrt(2); at
-//! `distance_m` (default 1 m) it arrives 1/distance as strong. `white` is Gaussian noise limited to
+//! Levels. The device's speaker is calibrated as the interference module calibrates the direct
+//! path: its chirp arrives at the mic, `d_d` away, `L_d` dB over E_ref (the echo of a unit point at
+//! the scene centre, 1 / r0^2), so with spherical spreading its amplitude at 1 m is
+//! A_1m = E_ref 10^(L_d / 20) d_d; (L_d, d_d) are the scene's `[interference.direct]` when it has
+//! one, else 90 dB and 5 mm (the project's paper-setting scenes, about 63 dB over a 450-scatterer
+//! object's echo). A `speech` or `music` source with `level_db = 0` is "as loud as the imaging
+//! signal" (the paper's set-up): its RMS at 1 m is the chirp's, A_1m / sqrt(2); at `distance_m`
+//! (default 1 m) it arrives 1/distance as strong. `white` is Gaussian noise limited to
 //! the chirp band [f0, f1] at `snr_db` under the echoes' power (over the samples where the echo
 //! render is non-zero). Speech is `fixtures/audio/speech.wav` (espeak-ng, CC0; a `file` of your own
 //! works too: mono or first channel, 16-bit PCM WAV), resampled by windowed sinc and looped from a
@@ -19,6 +23,24 @@ use serde::Deserialize;
 
 /// The built-in speech clip (22.05 kHz, 16-bit mono).
 const SPEECH_WAV: &[u8] = include_bytes!("../../../fixtures/audio/speech.wav");
+
+/// The direct path assumed when the scene has none: level over E_ref (dB) and distance (m).
+pub const DEFAULT_DIRECT: (f64, f64) = (90.0, 0.005);
+
+/// The speaker's chirp amplitude at 1 m in the units of the echoes (see the module doc).
+pub fn speaker_at_1m(direct: Option<&crate::interference::DirectSpec>, acq: &Acquisition) -> f64 {
+    let (l, d) = match direct {
+        Some(ds) => (
+            ds.level_db,
+            ds.distance_m
+                .unwrap_or((acq.mic_offset_m[0].powi(2) + acq.mic_offset_m[1].powi(2)).sqrt()),
+        ),
+        None => DEFAULT_DIRECT,
+    };
+    // A monostatic direct path (0 m) has no distance to scale from: take the default's 5 mm.
+    let d = if d > 0.0 { d } else { DEFAULT_DIRECT.1 };
+    10f64.powf(l / 20.0) * d / (acq.range_m * acq.range_m)
+}
 
 /// Highest harmonic of the synthetic music, Hz.
 pub const MUSIC_MAX_HZ: f64 = 12_000.0;
@@ -52,14 +74,17 @@ pub fn active_power(x: &[f64]) -> f64 {
     }
 }
 
-/// Adds every source to `out` (echo power `echo_power` sets the white noise's level).
+/// Adds every source to `out` (echo power `echo_power` sets the white noise's level, the direct
+/// path the speaker's level).
 pub fn add(
     specs: &[AmbientSpec],
     seed: u64,
     acq: &Acquisition,
     echo_power: f64,
+    direct: Option<&crate::interference::DirectSpec>,
     out: &mut [f64],
 ) -> Result<(), String> {
+    let a1 = speaker_at_1m(direct, acq);
     for (i, s) in specs.iter().enumerate() {
         let mut rng = SmallRng::seed_from_u64(seed ^ 0x616d_6269_656e_7400 ^ i as u64);
         let noise = match s.source.as_str() {
@@ -90,7 +115,8 @@ pub fn add(
                 if rms == 0.0 {
                     return Err("[[ambient]] the clip is silent".into());
                 }
-                let g = core::f64::consts::FRAC_1_SQRT_2 * 10f64.powf(level / 20.0) / (d * rms);
+                let g =
+                    a1 * core::f64::consts::FRAC_1_SQRT_2 * 10f64.powf(level / 20.0) / (d * rms);
                 x.iter_mut().for_each(|v| *v *= g);
                 x
             }
@@ -290,6 +316,7 @@ mod tests {
             1,
             &acq,
             4.0,
+            None,
             &mut out,
         )
         .unwrap();
@@ -308,13 +335,12 @@ mod tests {
                 distance_m: Some(2.0),
                 ..Default::default()
             };
-            add(&[spec], 3, &acq, 0.0, &mut out).unwrap();
+            add(&[spec], 3, &acq, 0.0, None, &mut out).unwrap();
             let rms = (out.iter().map(|v| v * v).sum::<f64>() / out.len() as f64).sqrt();
-            // 1/sqrt(2) at 1 m, half at 2 m.
-            assert!(
-                (rms - 0.5 * core::f64::consts::FRAC_1_SQRT_2).abs() < 1e-6,
-                "{src} {rms}"
-            );
+            // The speaker 90 dB over a unit echo at 5 mm: at 1 m, 10^4.5 * 0.005 / 0.4^2; half at 2 m.
+            let a1 = 10f64.powf(4.5) * 0.005 / 0.16;
+            let want = 0.5 * a1 * core::f64::consts::FRAC_1_SQRT_2;
+            assert!((rms / want - 1.0).abs() < 1e-9, "{src} {rms}");
             let inb = band_fraction(&out, acq.sample_rate, 10_000.0, 22_000.0);
             assert!(inb < 0.05, "{src}: {inb} of its power in the chirp band");
             // Music reaches up to 12 kHz and no further (beyond its last harmonic: nothing).
@@ -366,7 +392,7 @@ mod tests {
                 ..Default::default()
             },
         ] {
-            assert!(add(&[s], 1, &acq, 1.0, &mut out).is_err());
+            assert!(add(&[s], 1, &acq, 1.0, None, &mut out).is_err());
         }
         assert!(parse_wav16(b"RIFF0000WAVEjunk").is_err());
     }

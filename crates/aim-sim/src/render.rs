@@ -133,7 +133,14 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &mut samples,
         &mut rng,
     );
-    crate::ambient::add(&scene.ambient, scene.seed, &acq, echo_power, &mut samples)?;
+    crate::ambient::add(
+        &scene.ambient,
+        scene.seed,
+        &acq,
+        echo_power,
+        scene.interference.direct.as_ref(),
+        &mut samples,
+    )?;
     let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
     // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
     crate::response_fx::apply(&scene.response, &acq, &mut samples)?;

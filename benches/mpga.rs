@@ -16,12 +16,11 @@ fn bench(c: &mut Criterion) {
     let acq = sim.acq.clone();
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
-    for (name, mode, method, refine_rounds, sv) in [
+    for (name, mode, method, sv) in [
         (
             "mpga_paper_dechirp",
             DechirpMode::Paper,
             AutofocusMethod::Mpga,
-            0,
             0,
         ),
         (
@@ -29,25 +28,15 @@ fn bench(c: &mut Criterion) {
             DechirpMode::Exact,
             AutofocusMethod::Mpga,
             0,
-            0,
         ),
         // MPGA followed by the space-variant stage over 3 sub-bands (docs/motion.md).
         (
             "mpga_exact_sv3",
             DechirpMode::Exact,
             AutofocusMethod::Mpga,
-            0,
             3,
         ),
-        // The opt-in re-projection refinement (not the default; docs/motion.md).
-        (
-            "mpga_exact_refine3",
-            DechirpMode::Exact,
-            AutofocusMethod::Mpga,
-            3,
-            0,
-        ),
-        ("pga", DechirpMode::Exact, AutofocusMethod::Pga, 0, 0),
+        ("pga", DechirpMode::Exact, AutofocusMethod::Pga, 0),
     ] {
         let ifm = dechirp_with(
             &sim.samples,
@@ -60,7 +49,6 @@ fn bench(c: &mut Criterion) {
         )
         .unwrap();
         let opts = AutofocusOptions {
-            refine_rounds,
             space_variant_bands: sv,
             ..AutofocusOptions::new(method)
         };

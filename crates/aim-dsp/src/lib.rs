@@ -28,7 +28,6 @@ pub mod metrics;
 pub mod multilook;
 #[cfg(feature = "std")]
 pub mod pipeline;
-pub mod reproject;
 pub mod response;
 pub mod rma;
 pub mod spectra;

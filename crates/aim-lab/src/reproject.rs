@@ -9,15 +9,14 @@
 //! r_n = argmax_r Re sum_k conj(p_n(k)) s_n(k) e^{+j K_R^k r},
 //!
 //! with the same constant + linear + quadratic removal as Theorem 1's estimate.
-use crate::autofocus::shared::{correct, remove_poly, Fnv};
-use crate::dechirp::{two_way, IfMatrix};
-use crate::fft::Fft;
-use crate::geometry::Window;
-use crate::{m, C64};
-use alloc::sync::Arc;
-use alloc::vec;
-use alloc::vec::Vec;
-use core::f64::consts::PI;
+use aim_dsp::autofocus::{correct, remove_poly};
+use aim_dsp::dechirp::{two_way, IfMatrix};
+use aim_dsp::fft::Fft;
+use aim_dsp::geometry::Window;
+use aim_dsp::C64;
+use std::f64::consts::PI;
+use std::hash::{DefaultHasher, Hasher};
+use std::sync::Arc;
 
 /// Knobs of the refinement.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,8 +74,13 @@ pub struct ReprojectTable {
 }
 
 fn key_of(ifm: &IfMatrix, g: &Geometry, opts: &RefineOptions) -> u64 {
-    let mut h = Fnv::of_grid(ifm);
-    let mut eat = |v: u64| h.eat(v);
+    let s = &ifm.spectra;
+    let mut h = DefaultHasher::new();
+    let mut eat = |v: u64| h.write_u64(v);
+    eat(s.n_chirps as u64);
+    eat(s.n_freq as u64);
+    eat(s.f_start.to_bits());
+    eat(s.df.to_bits());
     eat(g.sound_speed.to_bits());
     eat(opts.pixel_m.to_bits());
     eat(opts.oversample as u64);
@@ -93,7 +97,7 @@ fn key_of(ifm: &IfMatrix, g: &Geometry, opts: &RefineOptions) -> u64 {
         eat(p[1].to_bits());
         eat(t.to_bits());
     }
-    h.0
+    h.finish()
 }
 
 impl ReprojectTable {
@@ -106,8 +110,8 @@ impl ReprojectTable {
             return None;
         }
         let step = opts.pixel_m.max(1e-4);
-        let cols = (m::ceil((w.x_m[1] - w.x_m[0]) / step) as usize + 1).clamp(2, 400);
-        let rows = (m::ceil((w.y_m[1] - w.y_m[0]) / step) as usize + 1).clamp(2, 400);
+        let cols = (((w.x_m[1] - w.x_m[0]) / step).ceil() as usize + 1).clamp(2, 400);
+        let rows = (((w.y_m[1] - w.y_m[0]) / step).ceil() as usize + 1).clamp(2, 400);
         let pix: Vec<[f64; 2]> = (0..rows)
             .flat_map(|r| {
                 (0..cols).map(move |c| {
@@ -124,7 +128,7 @@ impl ReprojectTable {
         for (p, t) in g.positions.iter().zip(&ifm.shift_s) {
             for q in &pix {
                 let d = two_way(*p, g.mic_offset_m, *q) / g.sound_speed - t;
-                span = span.max(m::fabs(d));
+                span = span.max(d.abs());
                 dtau.push(d);
             }
         }
@@ -145,7 +149,7 @@ impl ReprojectTable {
             let i = (u as usize).min(len - 1);
             idx.push(i as u32);
             frac.push((u - i as f64) as f32);
-            carrier.push(crate::cis(2.0 * PI * f0 * d));
+            carrier.push(aim_dsp::cis(2.0 * PI * f0 * d));
         }
         Some(ReprojectTable {
             key: key_of(ifm, g, opts),
@@ -160,14 +164,13 @@ impl ReprojectTable {
     }
 }
 
-/// The table for this trajectory, from a one-entry cache per process when `std` is on (shared,
-/// not copied: it holds a few MB).
+/// The table for this trajectory, from a one-entry cache per process (shared, not copied: it holds
+/// a few MB).
 pub fn reproject_table(
     ifm: &IfMatrix,
     g: &Geometry,
     opts: &RefineOptions,
 ) -> Option<Arc<ReprojectTable>> {
-    #[cfg(feature = "std")]
     {
         use std::sync::Mutex;
         static CACHE: Mutex<Option<Arc<ReprojectTable>>> = Mutex::new(None);
@@ -263,7 +266,7 @@ pub fn refine(ifm: &mut IfMatrix, g: &Geometry, opts: &RefineOptions, fft: &mut 
             for _ in 0..4 {
                 let (mut d1, mut d2) = (0.0, 0.0);
                 for (cv, k) in cj.iter().zip(&kr) {
-                    let z = *cv * crate::cis(k * r);
+                    let z = *cv * aim_dsp::cis(k * r);
                     d1 -= k * z.im;
                     d2 -= k * k * z.re;
                 }
@@ -277,7 +280,7 @@ pub fn refine(ifm: &mut IfMatrix, g: &Geometry, opts: &RefineOptions, fft: &mut 
         let dr = remove_poly(&dr, opts.poly_order);
         for n in 0..nc {
             for (v, k) in x[n * nb..(n + 1) * nb].iter_mut().zip(&kr) {
-                *v *= crate::cis(k * dr[n]);
+                *v *= aim_dsp::cis(k * dr[n]);
             }
             total[n] += dr[n];
         }
@@ -289,9 +292,9 @@ pub fn refine(ifm: &mut IfMatrix, g: &Geometry, opts: &RefineOptions, fft: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::autofocus::mpga::{mpga, MpgaOptions};
-    use crate::autofocus::testdata::{motion, rms, synthetic};
-    use crate::geometry::{Acquisition, Window};
+    use crate::testdata::{motion, rms, synthetic};
+    use aim_dsp::autofocus::{mpga, MpgaOptions};
+    use aim_dsp::geometry::{Acquisition, Window};
 
     const C: f64 = 343.0;
 

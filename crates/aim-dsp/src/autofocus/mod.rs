@@ -18,7 +18,6 @@ pub use subband::Partition;
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
-use crate::reproject::{refine, Geometry, RefineOptions};
 use crate::DspError;
 use alloc::string::String;
 use alloc::vec::Vec;
@@ -52,8 +51,6 @@ pub struct AutofocusOptions {
     pub space_variant_bands: usize,
     /// MPGA: rounds of the space-variant stage.
     pub space_variant_rounds: usize,
-    /// MPGA: rounds of the re-projection refinement after Theorem 1 (0 = the paper's MPGA).
-    pub refine_rounds: usize,
 }
 
 impl AutofocusOptions {
@@ -72,9 +69,6 @@ impl AutofocusOptions {
             // MPGA + strips take 4.2 ms against MPGA's 0.7 ms.
             space_variant_bands: 3,
             space_variant_rounds: 4,
-            // Measured (docs/motion.md): the re-projection refinement does not lower the median
-            // phase error on the rough-surface shapes, so the paper's MPGA stays the default.
-            refine_rounds: 0,
         }
     }
 }
@@ -151,24 +145,7 @@ pub fn autofocus_with(
                     ..MpgaOptions::default()
                 },
             )?;
-            let positions = acq.nominal_positions();
-            let g = Geometry {
-                positions: &positions,
-                mic_offset_m: acq.mic_offset_m,
-                window,
-                sound_speed: c,
-            };
-            let ro = RefineOptions {
-                rounds: opts.refine_rounds,
-                ..RefineOptions::default()
-            };
-            let extra = refine(ifm, &g, &ro, fft);
-            rep.motion_m = if extra.len() == r.motion_m.len() {
-                let sum: Vec<f64> = r.motion_m.iter().zip(&extra).map(|(a, b)| a + b).collect();
-                remove_poly(&sum, 1)
-            } else {
-                r.motion_m
-            };
+            rep.motion_m = r.motion_m;
             rep.quantisation_phase_rad =
                 r.quantisation_s.iter().map(|q| 2.0 * PI * fc * q).collect();
             rep.iterations = r.iterations;

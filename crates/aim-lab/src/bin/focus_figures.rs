@@ -1,7 +1,7 @@
 //! The focus issue's figures: a point and the Figure 18 bar through the paper-like response, with
 //! and without focus and with a flat response for reference; the five shapes and the bar
 //! (similarity, noise floor outside the target); the focus stage's time; and a picture of the bar.
-//! Usage: cargo run --release --example focus_figures [-- --png docs/img] [--no-shapes]
+//! Usage: cargo run --release -p aim-lab --bin focus_figures [-- --png docs/img] [--no-shapes]
 //! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD`.
 use aim_dsp::focus::{islr_cell_db, FocusConfig, FocusMethod, KernelMode, Restore};
 use aim_dsp::image::Image;
@@ -11,7 +11,7 @@ use aim_dsp::response::{Parametric, Response};
 use std::path::Path;
 
 fn scene(name: &str) -> aim_sim::Simulated {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes");
+    let root = Path::new(aim_lab::ROOT).join("fixtures/scenes");
     let text = std::fs::read_to_string(root.join(format!("{name}.toml"))).unwrap();
     aim_sim::simulate(&aim_sim::parse_scene(&text).unwrap()).unwrap()
 }

@@ -1,5 +1,5 @@
 //! Figures of the interference note: cancellation of SUB, CE, S1 and S1+S2 on the no-object scene.
-//! `cargo run --release --example interference_figures [SCENE.toml]`; with `shapes`: the five
+//! `cargo run --release -p aim-lab --bin interference_figures [SCENE.toml]`; with `shapes`: the five
 //! shapes with and without interference (similarity) and the whiteboard of Figure 24.
 //! AIM_MPGA_SV=0 images with the paper's MPGA alone (before the space-variant stage).
 use aim_dsp::cancel::{cancel, echo_window_energy, CancelMethod};
@@ -18,9 +18,12 @@ fn main() {
         shapes_and_whiteboard();
         return;
     }
-    let path = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "fixtures/scenes/interference_noobject.toml".into());
+    let path = std::env::args().nth(1).unwrap_or_else(|| {
+        format!(
+            "{}/fixtures/scenes/interference_noobject.toml",
+            aim_lab::ROOT
+        )
+    });
     let text = std::fs::read_to_string(path).unwrap();
     let scene = parse_scene(&text).unwrap();
     let sim = simulate(&scene).unwrap();
@@ -129,8 +132,11 @@ fn shapes_and_whiteboard() {
     let (mut a, mut b) = (0.0, 0.0);
     println!("shape             clean   interference (sync + --direct, S1+S2)");
     for s in shapes {
-        let (c, _) = image_scene(&format!("fixtures/scenes/{s}.toml"));
-        let (i, _) = image_scene(&format!("fixtures/scenes/{s}_interference.toml"));
+        let (c, _) = image_scene(&format!("{}/fixtures/scenes/{s}.toml", aim_lab::ROOT));
+        let (i, _) = image_scene(&format!(
+            "{}/fixtures/scenes/{s}_interference.toml",
+            aim_lab::ROOT
+        ));
         println!("{s:17} {c:.3}   {i:.3}");
         a += c / shapes.len() as f64;
         b += i / shapes.len() as f64;
@@ -139,7 +145,10 @@ fn shapes_and_whiteboard() {
         "mean              {a:.3}   {b:.3}   (difference {:.3})",
         b - a
     );
-    let mut bar = parse_scene(include_str!("../fixtures/scenes/whiteboard_none.toml")).unwrap();
+    let mut bar = parse_scene(include_str!(
+        "../../../../fixtures/scenes/whiteboard_none.toml"
+    ))
+    .unwrap();
     bar.interference = Default::default();
     let (_, o) = image(&bar);
     println!(
@@ -147,7 +156,7 @@ fn shapes_and_whiteboard() {
         o * 100.0
     );
     for w in ["whiteboard_none", "whiteboard_05", "whiteboard_06"] {
-        let (_, o) = image_scene(&format!("fixtures/scenes/{w}.toml"));
+        let (_, o) = image_scene(&format!("{}/fixtures/scenes/{w}.toml", aim_lab::ROOT));
         println!(
             "{w:17} pixels above 0.1 outside the bar: {:.1} %",
             o * 100.0

@@ -2,22 +2,23 @@
 //! quantisation compensation / PGA / MPGA on the exact dechirp; image correlation and peak with and
 //! without autofocus; shape similarity; the paper's Figure 17 as PNGs in docs/img/.
 //!
-//! `cargo run --release --example motion_figures -- [traces] [part]` (parts: phase, points,
+//! `cargo run --release -p aim-lab --bin motion_figures -- [traces] [part]` (parts: phase, points,
 //! shapes, fig17; all by default). Diagnostics of the phase part (docs/motion.md): AIM_JITTER_SD,
 //! AIM_MPGA_BANDS, AIM_MPGA_SLOPE=1, AIM_MPGA_SV=b, AIM_REFINE_ROUNDS, AIM_PHASE_QUADRATIC=1, AIM_PHASE_SV_CENTRE=1, AIM_TRUTH=echo|yz|signal; AIM_SURFACE=array
 //! for the paper's array reflectors in place of rough surfaces.
-use aim_dsp::autofocus::{autofocus_with, AutofocusMethod, AutofocusOptions};
+use aim_dsp::autofocus::{AutofocusMethod, AutofocusOptions};
 use aim_dsp::dechirp::{dechirp_with, DechirpMode};
 use aim_dsp::fft::Fft;
 use aim_dsp::image::Image;
 use aim_dsp::metrics::{correlation, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config};
+use aim_lab::autofocus_refined;
 use aim_sim::motion::{detrend_order, range_error, JitterSpec};
 use aim_sim::{parse_scene, simulate, Scene};
 use std::f64::consts::PI;
 
 fn scene(name: &str) -> Scene {
-    let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let p = format!("{}/fixtures/scenes/{name}.toml", aim_lab::ROOT);
     let mut sc = parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene");
     // AIM_SURFACE=array images the paper's homogeneous array reflectors instead of rough surfaces.
     if let Ok(v) = std::env::var("AIM_SURFACE") {
@@ -73,10 +74,9 @@ fn residual(sc: &Scene, mode: DechirpMode, method: AutofocusMethod, quant: bool)
         opts.space_variant_bands = b;
     }
     // AIM_REFINE_ROUNDS=n sets the re-projection rounds after Theorem 1 (0 = the paper's MPGA).
-    if let Some(b) = env_usize("AIM_REFINE_ROUNDS") {
-        opts.refine_rounds = b;
-    }
-    let mut rep = autofocus_with(&mut ifm, acq, &cfg.window, &opts, &mut fft).expect("af");
+    let refine_rounds = env_usize("AIM_REFINE_ROUNDS").unwrap_or(0);
+    let mut rep =
+        autofocus_refined(&mut ifm, acq, &cfg.window, &opts, refine_rounds, &mut fft).expect("af");
     // AIM_PHASE_SV_CENTRE=1 adds the space-variant stage's correction at the scene centre (rho =
     // 0: the middle of 3 strips) to MPGA's estimate, the total correction a scatterer there got.
     if env_is("AIM_PHASE_SV_CENTRE", "1") && rep.space_variant_m.len() == 3 {
@@ -366,11 +366,7 @@ fn fig17_part() {
         let (im, peak) = image_of(&sc, None);
         let ps = point_score(&im);
         let (_, p0) = image_of(&base, None);
-        let path = format!(
-            "{}/docs/img/fig17-phase-{:.1}.png",
-            env!("CARGO_MANIFEST_DIR"),
-            target
-        );
+        let path = format!("{}/docs/img/fig17-phase-{:.1}.png", aim_lab::ROOT, target);
         write_png(&path, &im);
         println!("mean {mean:.2} rad: peak {:.3} of ideal, width x {:.2} cm, y {:.2} cm, PSLR {:.1} dB -> {path}", peak / p0, ps.width_x_m * 100.0, ps.width_y_m * 100.0, ps.pslr_db);
     }

@@ -4,7 +4,7 @@
 //! `pipeline::run` with cancellation off (exact dechirp, 3 x 3 looks at 50 % overlap, range gain),
 //! with the dechirp reference and the former both on the positions named by the variant.
 //!
-//! `cargo run --release --example motion_oracle -- [traces]` (default 3) for the similarity
+//! `cargo run --release -p aim-lab --bin motion_oracle -- [traces]` (default 3) for the similarity
 //! table; `-- [traces] estimate` for what MPGA finds where nothing is left to find; `-- [traces]
 //! strips [strips] [rounds] [step]` for the exploratory strip refinement, `-- [traces] dx [rounds]
 //! [step]` for the exploratory dx estimate from two image halves (AIM_DX_GAIN, AIM_DX_PHASE_ONLY);
@@ -51,7 +51,7 @@ fn dechirped(
 }
 
 fn scene(name: &str) -> Scene {
-    let p = format!("{}/fixtures/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let p = format!("{}/fixtures/scenes/{name}.toml", aim_lab::ROOT);
     parse_scene(&std::fs::read_to_string(&p).expect("fixture")).expect("scene")
 }
 

@@ -1,6 +1,6 @@
 //! The foundation figures: the five shapes over several seeds (similarity, height/width/ratio
 //! errors) and a point's resolution, for single-look and multi-look imaging.
-//! Usage: cargo run --release --example shapes_table -- [SEEDS] [LOOKS...], e.g. -- 3 1 3x3
+//! Usage: cargo run --release -p aim-lab --bin shapes_table -- [SEEDS] [LOOKS...], e.g. -- 3 1 3x3
 use aim_dsp::metrics::{point_score, shape_score};
 use aim_dsp::pipeline::{run, Config};
 use std::path::Path;
@@ -29,7 +29,7 @@ fn main() {
     } else {
         vec!["1".into(), "3x3".into()]
     };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes");
+    let root = Path::new(aim_lab::ROOT).join("fixtures/scenes");
     for mode in &modes {
         let l = looks(mode);
         let pt = aim_sim::parse_scene(&std::fs::read_to_string(root.join("point.toml")).unwrap())

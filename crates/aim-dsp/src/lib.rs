@@ -30,7 +30,6 @@ pub mod multilook;
 #[cfg(feature = "std")]
 pub mod pipeline;
 pub mod quality;
-pub mod reproject;
 pub mod response;
 pub mod rma;
 pub mod spectra;

@@ -31,6 +31,9 @@ pub struct DirectArgs {
     /// Write 32-bit float samples (simulated only; default the scene's format).
     #[arg(long)]
     pub float: bool,
+    /// Geometry of the live device (the speaker that plays must be the one `aim capture` uses).
+    #[command(flatten)]
+    pub geometry: crate::geometry_args::GeometryArgs,
 }
 
 /// Runs `aim calibrate direct`.
@@ -44,6 +47,7 @@ pub fn run_calibrate_direct(a: &DirectArgs) -> Result<(), String> {
             a.seconds,
             a.input.as_deref(),
             a.output_device.as_deref(),
+            &a.geometry,
         )?;
         eprintln!("wrote the direct path to {}", p.display());
         return Ok(());

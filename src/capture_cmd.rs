@@ -44,6 +44,8 @@ pub struct CaptureArgs {
     /// Distance to the object's centre, m (written to the sidecar for `aim process`).
     #[arg(long, default_value_t = 0.40, value_name = "M")]
     pub range_m: f64,
+    #[command(flatten)]
+    pub geometry: crate::geometry_args::GeometryArgs,
 }
 
 /// `aim devices`: list audio hosts and devices with the rates they support.
@@ -68,6 +70,9 @@ pub struct ChirpArgs {
     /// Peak level of the chirps, 0 to 1 of full scale.
     #[arg(long, default_value_t = 0.5)]
     pub volume: f64,
+    /// The geometry of the device that will play and record (written to the sidecar).
+    #[command(flatten)]
+    pub geometry: crate::geometry_args::GeometryArgs,
 }
 
 /// Draws the progress of a capture on stderr: a bar redrawn in place on a terminal, a line a
@@ -288,6 +293,10 @@ pub fn run_capture(a: &CaptureArgs) -> Result<PathBuf, String> {
     c.buffer_frames = a.buffer_frames;
     c.amplitude = a.volume;
     c.acquisition.range_m = a.range_m;
+    if let Some(off) = a.geometry.mic_offset()? {
+        c.acquisition.mic_offset_m = off;
+    }
+    c.speaker = a.geometry.speaker.into();
     run_live(c, a.countdown, true).map(|r| r.wav)
 }
 
@@ -298,8 +307,13 @@ pub fn record_direct(
     seconds: f64,
     input: Option<&str>,
     output: Option<&str>,
+    geometry: &crate::geometry_args::GeometryArgs,
 ) -> Result<PathBuf, String> {
     let mut c = config(out, seconds, input, output)?;
+    if let Some(off) = geometry.mic_offset()? {
+        c.acquisition.mic_offset_m = off;
+    }
+    c.speaker = geometry.speaker.into();
     c.source = "calibrate-direct".into();
     eprintln!("recording the direct path: keep the device still with nothing within a metre in front of it");
     run_live(c, 0, false).map(|r| r.wav)
@@ -350,6 +364,7 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
     let acq = Acquisition {
         sample_rate: fs,
         start_s: Some(a.lead_in),
+        mic_offset_m: a.geometry.mic_offset()?.unwrap_or([0.0, 0.0]),
         ..c.acquisition.clone()
     };
     let mut extra = serde_json::Map::new();

@@ -1,7 +1,7 @@
 //! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (DESIGN.md section 4).
 use crate::picture::write_png;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
-use aim_audio::{read_audio, read_wav, Sidecar};
+use aim_audio::{read_audio, Sidecar};
 use aim_dsp::autofocus::AutofocusMethod;
 use aim_dsp::cancel::CancelMethod;
 use aim_dsp::dechirp::DechirpMode;
@@ -11,6 +11,11 @@ use aim_dsp::pipeline::{run, Config, Former};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Clock offsets under this (ppm) are left alone: below a tenth of a sample over a swipe.
+const CLOCK_MIN_PPM: f64 = 1.0;
+/// Clock offsets over this (ppm) are refused: two audio clocks are within +-100 ppm or so.
+const CLOCK_MAX_PPM: f64 = 1000.0;
 
 /// Image former names on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -270,11 +275,19 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         }
     }
     let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+    let mut warnings_pre: Vec<String> = Vec::new();
     let mut acq = sidecar
         .as_ref()
         .map(|s| s.acquisition.clone())
         .unwrap_or_default();
     acq.sample_rate = wav.sample_rate as f64;
+    if !decoded.info.lossless && a.acq.start_s.is_none() && acq.start_s.take().is_some() {
+        // A codec's priming delay (AAC: 1024 to 2112 samples) is not always in the container:
+        // the sidecar's start is the WAV's, so find it in the decoded samples instead.
+        warnings_pre.push(format!(
+            "lossy input: the sidecar's start_s ignored (encoder delay); found by sync instead"
+        ));
+    }
     let mut acq = a.acq.apply(acq);
     if let Some(off) = a.geometry.mic_offset()? {
         acq.mic_offset_m = off;
@@ -300,8 +313,28 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         FormerArg::Bp => Former::Bp,
     };
     cfg.bistatic_exact = !a.rma_midpoint;
-    let mut warnings: Vec<String> = Vec::new();
-    let recording = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
+    let mut warnings: Vec<String> = warnings_pre;
+    let checked = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
+    let recording = checked.report;
+    // Two devices: the recorder's clock against the player's, from the fitted chirp period. Its
+    // true rate is then fs (1 + ppm): every time and delay downstream is in the player's seconds.
+    let mut clock = json!({"ppm": checked.clock_ppm, "corrected": false});
+    if let Some(ppm) = checked.clock_ppm {
+        if a.acq.start_s.is_none() && cfg.acq.start_s.is_none() && ppm.abs() >= CLOCK_MIN_PPM {
+            if ppm.abs() > CLOCK_MAX_PPM {
+                return Err(format!(
+                    "{}: the chirps come {ppm:.0} ppm off their period: more than +-{CLOCK_MAX_PPM:.0} ppm is not a clock offset (wrong --period-ms?)",
+                    a.trace.display()
+                ));
+            }
+            cfg.acq.sample_rate *= 1.0 + ppm * 1e-6;
+            clock = json!({"ppm": ppm, "corrected": true, "sample_rate": cfg.acq.sample_rate});
+            warnings.push(format!(
+                "two clocks: the recording runs {ppm:+.1} ppm against the playback; corrected (its rate taken as {:.3} Hz)",
+                cfg.acq.sample_rate
+            ));
+        }
+    }
     cfg.cancel = if a.no_cancel {
         None
     } else {
@@ -313,7 +346,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         })
     };
     if let Some(d) = &a.direct {
-        let dw = read_wav(d).map_err(|e| e.to_string())?;
+        let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
         if dw.sample_rate != wav.sample_rate {
             return Err(format!(
                 "{}: the direct-path recording is at {} Hz but the trace at {} Hz",
@@ -430,6 +463,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "sample_rate": acq.sample_rate,
         "acquisition": acq,
         "recording": recording,
+        "clock": clock,
         "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio,
                  "chirps_found": r.sync_chirps_found, "missing": r.sync_missing,
                  "residual_rms_us": r.sync_residual_rms_us, "residual_max_us": r.sync_residual_max_us,

@@ -16,13 +16,20 @@ fn db(x: f64) -> f64 {
     10.0 * x.max(1e-30).log10()
 }
 
+/// What [`check`] measured: the report's `recording` object, and the recorder's clock offset
+/// against the player from the chirp period sync fitted (ppm), when sync found the train.
+pub struct Checked {
+    pub report: Value,
+    pub clock_ppm: Option<f64>,
+}
+
 /// Measures the recording; pushes warnings; errors when less than half the band is left.
 pub fn check(
     rec: &[f64],
     acq: &Acquisition,
     info: &AudioInfo,
     warnings: &mut Vec<String>,
-) -> Result<Value, String> {
+) -> Result<Checked, String> {
     let mut fft = Fft::new();
     let (f0, f1) = (
         acq.chirp.f0.min(acq.chirp.f1),
@@ -58,17 +65,20 @@ pub fn check(
     let direct = off[0].hypot(off[1]) / acq.sound_speed;
     let first_echo = 2.0 * (acq.range_m - 0.125).max(0.05) / acq.sound_speed;
     let len = (((first_echo - direct) * acq.sample_rate) as usize).clamp(32, 256);
-    let noise = aim_dsp::sync::find_start(rec, acq, direct, &mut fft)
-        .ok()
-        .and_then(|s| {
-            let arr: Vec<f64> = s
-                .arrivals_s
-                .iter()
-                .flatten()
-                .map(|t| t * acq.sample_rate)
-                .collect();
-            direct_path_noise(rec, &arr, len, &mut fft)
-        });
+    let sync = aim_dsp::sync::find_start(rec, acq, direct, &mut fft).ok();
+    let clock_ppm = sync
+        .as_ref()
+        .filter(|s| s.chirps_found >= 10)
+        .map(|s| (s.period_s / acq.period_s - 1.0) * 1e6);
+    let noise = sync.as_ref().and_then(|s| {
+        let arr: Vec<f64> = s
+            .arrivals_s
+            .iter()
+            .flatten()
+            .map(|t| t * acq.sample_rate)
+            .collect();
+        direct_path_noise(rec, &arr, len, &mut fft)
+    });
     let (noise_db, quant_db) = match noise {
         Some((q, rms)) => (
             Some(db(q)),
@@ -95,7 +105,8 @@ pub fn check(
             info.skipped_packets
         ));
     }
-    Ok(json!({
+    let report = json!({
+        "clock_ppm": clock_ppm,
         "codec": info.codec,
         "lossless": info.lossless,
         "bit_rate_kbps": kbps,
@@ -103,5 +114,6 @@ pub fn check(
         "band_kept": edge.map(|e| e.kept),
         "direct_noise_db": noise_db,
         "quantisation_floor_db": quant_db,
-    }))
+    });
+    Ok(Checked { report, clock_ppm })
 }

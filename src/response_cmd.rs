@@ -3,7 +3,7 @@
 //!
 //! Two modes: `--with W.wav --without WO.wav` (the paper's plate procedure, section 5) and
 //! `--played P.wav --recorded R.wav` (a device recording its own played sweep).
-use aim_audio::wav::{read_wav, Wav};
+use aim_audio::wav::Wav;
 use aim_dsp::chirp::Chirp;
 use aim_dsp::response::{
     estimate_played_recorded, estimate_with_without, EstimateOptions, Response, WithWithout,
@@ -114,7 +114,7 @@ pub fn estimate(a: &ResponseArgs) -> Result<(Response, &'static str), String> {
 }
 
 fn load(path: &Path, channel: usize) -> Result<(f64, Vec<f64>), String> {
-    let wav: Wav = read_wav(path).map_err(|e| e.to_string())?;
+    let wav: Wav = aim_audio::read_audio(path).map_err(|e| e.to_string())?.wav;
     let ch = wav
         .channel(channel)
         .map_err(|e| format!("{}: {e}", path.display()))?;

@@ -72,7 +72,7 @@ pub fn band_edge(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> Optio
 /// Noise on the direct path: consecutive chirps' first `len` samples from their arrivals (before
 /// the first echo), aligned to a fraction of a sample, differenced. Returns (noise power over the
 /// direct path's power, direct path rms); a static device repeats its direct path exactly, so what
-/// is left is what the recorder (codec, quantiser, AGC) added. None with fewer than 2 arrivals.
+/// is left is what the recorder (codec, quantiser) added; a gain per pair takes out an AGC. None with fewer than 2 arrivals.
 pub fn direct_path_noise(
     rec: &[f64],
     arrivals: &[f64],
@@ -104,14 +104,21 @@ pub fn direct_path_noise(
             let f = crate::fft::signed_bin(k, n) / n as f64;
             *v *= crate::cis(2.0 * PI * f * d);
         }
-        let mut diff: Vec<C64> = a.iter().zip(&b).map(|(x, y)| x - y).collect();
-        fft.inverse(&mut diff);
         let mut aa = a.clone();
         fft.inverse(&mut aa);
+        fft.inverse(&mut b);
         let scale = 1.0 / n as f64;
-        for k in g..g + len {
-            noise += (diff[k].re * scale).powi(2);
-            sig += (aa[k].re * scale).powi(2);
+        let ra: Vec<f64> = aa[g..g + len].iter().map(|v| v.re * scale).collect();
+        let rb: Vec<f64> = b[g..g + len].iter().map(|v| v.re * scale).collect();
+        // A gain per pair (an AGC moves the level from chirp to chirp; that is not noise).
+        let (ab, bb) = ra
+            .iter()
+            .zip(&rb)
+            .fold((0.0, 0.0), |s, (x, y)| (s.0 + x * y, s.1 + y * y));
+        let gain = if bb > 0.0 { ab / bb } else { 0.0 };
+        for (x, y) in ra.iter().zip(&rb) {
+            noise += (x - gain * y).powi(2);
+            sig += x * x;
         }
         pairs += 1;
     }

@@ -31,8 +31,19 @@ pub struct Simulated {
 
 /// Renders the scene. Fails with one line when the scene is inconsistent.
 pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
-    let acq = scene.acquisition();
-    acq.validate().map_err(|e| e.to_string())?;
+    let nominal = scene.acquisition();
+    nominal.validate().map_err(|e| e.to_string())?;
+    let ppm = scene.acquisition.clock_ppm.unwrap_or(0.0);
+    if !(ppm.is_finite() && ppm.abs() <= 1000.0) {
+        return Err(format!("clock_ppm must be within +-1000 (got {ppm})"));
+    }
+    // A recorder on its own clock samples true time at fs (1 + ppm): render on that grid (every
+    // time and delay stays exact), label the samples with the nominal rate.
+    let rho = 1.0 + ppm * 1e-6;
+    let acq = Acquisition {
+        sample_rate: nominal.sample_rate * rho,
+        ..nominal.clone()
+    };
     crate::interference::validate(&scene.interference)?;
     let mut rng = SmallRng::seed_from_u64(scene.seed);
     let mut scat: Vec<[f64; 3]> = Vec::new();
@@ -157,6 +168,11 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         }
         m
     });
+    // In the recorder's own seconds (samples / nominal fs) the first chirp comes at start * rho.
+    let acq = Acquisition {
+        start_s: Some(start * rho),
+        ..nominal
+    };
     Ok(Simulated {
         samples,
         acq,

@@ -50,6 +50,9 @@ pub struct AcqSpec {
     pub tail_s: Option<f64>,
     /// Mic position relative to the speaker, m (default monostatic).
     pub mic_offset_m: Option<[f64; 2]>,
+    /// Two devices: the recorder's clock runs this many ppm fast against the player's (a sample
+    /// every 1 / (fs (1 + ppm 1e-6)) true seconds, labelled fs), within +-1000 (default 0).
+    pub clock_ppm: Option<f64>,
 }
 
 /// One point scatterer.

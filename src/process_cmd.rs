@@ -285,7 +285,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         // A codec's priming delay (AAC: 1024 to 2112 samples) is not always in the container:
         // the sidecar's start is the WAV's, so find it in the decoded samples instead.
         warnings_pre.push(format!(
-            "lossy input: the sidecar's start_s ignored (encoder delay); found by sync instead"
+            "encoder delay: the sidecar's start_s is the WAV's, ignored for lossy input; found by sync instead"
         ));
     }
     let mut acq = a.acq.apply(acq);

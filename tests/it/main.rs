@@ -7,4 +7,5 @@ mod focus;
 mod imaging;
 mod interference;
 mod motion;
+mod phone;
 mod util;

@@ -147,7 +147,6 @@ fn bistatic_point_peak_and_widths() {
         );
         // Along x the simple formula ignores the tilt and weighting of a bistatic point response
         // (RMA and BP both come out 6 to 12 % narrower): checked against BP above, not asserted here.
-        );
         assert!(
             (wy / ey - 1.0).abs() < 0.05,
             "{off:?}: y width {wy} vs theory {ey}"

@@ -24,6 +24,7 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once; boxing would only add noise to the match
 enum Cmd {
     /// Simulate the built-in scene (a rectangle at 0.40 m), image it, write DIR/aim-demo.png.
     Demo(demo_cmd::DemoArgs),

@@ -284,9 +284,9 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     if !decoded.info.lossless && a.acq.start_s.is_none() && acq.start_s.take().is_some() {
         // A codec's priming delay (AAC: 1024 to 2112 samples) is not always in the container:
         // the sidecar's start is the WAV's, so find it in the decoded samples instead.
-        warnings_pre.push(format!(
-            "encoder delay: the sidecar's start_s is the WAV's, ignored for lossy input; found by sync instead"
-        ));
+        warnings_pre.push(
+            "encoder delay: the sidecar's start_s is the WAV's, ignored for lossy input; found by sync instead".into(),
+        );
     }
     let mut acq = a.acq.apply(acq);
     if let Some(off) = a.geometry.mic_offset()? {

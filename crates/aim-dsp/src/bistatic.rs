@@ -292,6 +292,28 @@ pub fn rma_bistatic(
     })
 }
 
+/// -3 dB full widths (x, y) of a point's image at `p` for the pair's geometry: 0.886 2 pi over
+/// the spread of the wavenumber the aperture and the band cover, kx = k (sin a_t + sin a_r) over
+/// the swipe at the centre frequency and ky = k (cos a_t + cos a_r) over the band at the aperture
+/// centre (for no offset: c / 2B and lambda_c R / 2L, times 0.886).
+pub fn resolution(acq: &Acquisition, p: [f64; 2]) -> (f64, f64) {
+    let off = acq.mic_offset_m;
+    let c = acq.sound_speed;
+    let angles = |xs: f64| {
+        let (tx, ty) = (p[0] - xs, p[1]);
+        let (rx, ry) = (p[0] - xs - off[0], p[1] - off[1]);
+        let (rt, rr) = (m::sqrt(tx * tx + ty * ty), m::sqrt(rx * rx + ry * ry));
+        (tx / rt + rx / rr, ty / rt + ry / rr)
+    };
+    let kc = 2.0 * PI * acq.chirp.centre() / c;
+    let (s0, _) = angles(-0.5 * acq.aperture_m);
+    let (s1, _) = angles(0.5 * acq.aperture_m);
+    let (_, cmid) = angles(0.0);
+    let dkx = kc * m::fabs(s1 - s0);
+    let dky = 2.0 * PI * acq.chirp.bandwidth() / c * cmid;
+    (0.886 * 2.0 * PI / dkx, 0.886 * 2.0 * PI / dky)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -351,26 +373,4 @@ mod tests {
         let d = d.min(2.0 * PI - d);
         assert!(d < 0.02, "numeric vs stationary phase differ by {d} rad");
     }
-}
-
-/// -3 dB full widths (x, y) of a point's image at `p` for the pair's geometry: 0.886 2 pi over
-/// the spread of the wavenumber the aperture and the band cover, kx = k (sin a_t + sin a_r) over
-/// the swipe at the centre frequency and ky = k (cos a_t + cos a_r) over the band at the aperture
-/// centre (for no offset: c / 2B and lambda_c R / 2L, times 0.886).
-pub fn resolution(acq: &Acquisition, p: [f64; 2]) -> (f64, f64) {
-    let off = acq.mic_offset_m;
-    let c = acq.sound_speed;
-    let angles = |xs: f64| {
-        let (tx, ty) = (p[0] - xs, p[1]);
-        let (rx, ry) = (p[0] - xs - off[0], p[1] - off[1]);
-        let (rt, rr) = (m::sqrt(tx * tx + ty * ty), m::sqrt(rx * rx + ry * ry));
-        (tx / rt + rx / rr, ty / rt + ry / rr)
-    };
-    let kc = 2.0 * PI * acq.chirp.centre() / c;
-    let (s0, _) = angles(-0.5 * acq.aperture_m);
-    let (s1, _) = angles(0.5 * acq.aperture_m);
-    let (_, cmid) = angles(0.0);
-    let dkx = kc * m::fabs(s1 - s0);
-    let dky = 2.0 * PI * acq.chirp.bandwidth() / c * cmid;
-    (0.886 * 2.0 * PI / dkx, 0.886 * 2.0 * PI / dky)
 }

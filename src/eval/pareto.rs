@@ -109,13 +109,12 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             }
             per_trace.push(first.expect("runs >= 1"));
         }
-        // Per stage: the median over runs of each trace, averaged over the traces.
+        // Per stage: the median over runs of each trace, averaged over all traces (a stage that
+        // runs on some traces only, as focus on the response scenes, counts 0 on the others).
+        let n = traces.len().max(1) as f64;
         let stages: BTreeMap<String, f64> = stage_samples
             .into_iter()
-            .map(|(st, v)| {
-                let n = v.len() as f64;
-                (st, v.into_iter().map(median).sum::<f64>() / n)
-            })
+            .map(|(st, v)| (st, v.into_iter().map(median).sum::<f64>() / n))
             .collect();
         let ok: Vec<&Row> = per_trace.iter().filter(|r| r.error.is_none()).collect();
         points.push(Point {
@@ -239,6 +238,9 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
             )
             .map_err(|e| e.to_string())?;
         ch.configure_mesh()
+            .x_labels(6)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .light_line_style(WHITE.mix(0.0))
             .x_desc("time of aim process per trace, ms (log scale)")
             .y_desc("mean similarity on shapes")
             .label_style(("sans-serif", 14))
@@ -270,10 +272,13 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
         .map_err(|e| e.to_string())?
         .label("default")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, GREEN.filled()));
-        ch.draw_series(p.iter().map(|q| {
+        // Labels beside the markers, alternately above and below, so neighbours overlap less.
+        let dy = 0.012 * (smax - smin + 2.0 * pad);
+        ch.draw_series(p.iter().enumerate().map(|(i, q)| {
+            let off = if i % 2 == 0 { dy } else { -0.3 * dy };
             Text::new(
                 q.name.clone(),
-                (q.total_ms, q.similarity),
+                (q.total_ms * 1.04, q.similarity + off),
                 ("sans-serif", 12).into_font().color(&BLACK),
             )
         }))

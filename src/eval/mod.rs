@@ -27,7 +27,8 @@ pub struct EvalArgs {
     /// Seeds 1..=K [default: the suite's].
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Accuracy against time: the quick suite under every configuration (pareto.md, pareto.png).
+    /// Accuracy against time: the suite (default quick) under every configuration (pareto.md,
+    /// pareto.png).
     #[arg(long)]
     pub pareto: bool,
     /// With --pareto: timed runs of each trace and configuration (the median is reported).

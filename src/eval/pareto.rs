@@ -1,4 +1,4 @@
-//! `aim eval --pareto`: the quick suite under every configuration that matters, the median time of
+//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the median time of
 //! `aim process` and of each stage (in process, `--runs` runs, one trace at a time so that runs do
 //! not compete for the cores), the accuracy, and the Pareto front (pareto.md, pareto.png).
 use super::run::{self, Row};
@@ -76,7 +76,7 @@ fn front(p: &[Point]) -> Vec<usize> {
 
 /// Runs the Pareto evaluation.
 pub fn run(a: &EvalArgs) -> Result<(), String> {
-    let s = suite::load("quick")?;
+    let s = suite::load(&a.suite)?;
     let seeds: Vec<u64> = (1..=a.seeds.unwrap_or(s.seeds) as u64).collect();
     let out = a.out.join("pareto");
     let (traces, responses) = simulate_all(&s, &seeds, &out)?;
@@ -151,7 +151,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
     let _ = writeln!(o, "# aim eval --pareto: accuracy against time\n");
     let _ = writeln!(
         o,
-        "Command: `aim eval --pareto --runs {runs}`. The quick suite ({traces} traces, {seeds} seed(s)) imaged under each \
+        "Command: `aim eval --pareto --runs {runs}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
          median of {runs} runs of each trace, averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
@@ -225,10 +225,7 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
         let smax = p.iter().map(|q| q.similarity).fold(0.0, f64::max);
         let pad = ((smax - smin) * 0.15).max(0.01);
         let mut ch = ChartBuilder::on(&root)
-            .caption(
-                "aim: accuracy against time (quick suite)",
-                ("sans-serif", 22),
-            )
+            .caption("aim: accuracy against time", ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)

@@ -1,4 +1,4 @@
-//! `aim eval --pareto`: the quick suite under every configuration that matters, the median time of
+//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the median time of
 //! `aim process` and of each stage (in process, `--runs` runs, one trace at a time so that runs do
 //! not compete for the cores), the accuracy, and the Pareto front (pareto.md, pareto.png).
 use super::run::{self, Row};
@@ -76,7 +76,7 @@ fn front(p: &[Point]) -> Vec<usize> {
 
 /// Runs the Pareto evaluation.
 pub fn run(a: &EvalArgs) -> Result<(), String> {
-    let s = suite::load("quick")?;
+    let s = suite::load(&a.suite)?;
     let seeds: Vec<u64> = (1..=a.seeds.unwrap_or(s.seeds) as u64).collect();
     let out = a.out.join("pareto");
     let (traces, responses) = simulate_all(&s, &seeds, &out)?;
@@ -109,13 +109,12 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             }
             per_trace.push(first.expect("runs >= 1"));
         }
-        // Per stage: the median over runs of each trace, averaged over the traces.
+        // Per stage: the median over runs of each trace, averaged over all traces (a stage that
+        // runs on some traces only, as focus on the response scenes, counts 0 on the others).
+        let n = traces.len().max(1) as f64;
         let stages: BTreeMap<String, f64> = stage_samples
             .into_iter()
-            .map(|(st, v)| {
-                let n = v.len() as f64;
-                (st, v.into_iter().map(median).sum::<f64>() / n)
-            })
+            .map(|(st, v)| (st, v.into_iter().map(median).sum::<f64>() / n))
             .collect();
         let ok: Vec<&Row> = per_trace.iter().filter(|r| r.error.is_none()).collect();
         points.push(Point {
@@ -152,7 +151,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
     let _ = writeln!(o, "# aim eval --pareto: accuracy against time\n");
     let _ = writeln!(
         o,
-        "Command: `aim eval --pareto --runs {runs}`. The quick suite ({traces} traces, {seeds} seed(s)) imaged under each \
+        "Command: `aim eval --pareto --runs {runs}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
          median of {runs} runs of each trace, averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
@@ -226,10 +225,7 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
         let smax = p.iter().map(|q| q.similarity).fold(0.0, f64::max);
         let pad = ((smax - smin) * 0.15).max(0.01);
         let mut ch = ChartBuilder::on(&root)
-            .caption(
-                "aim: accuracy against time (quick suite)",
-                ("sans-serif", 22),
-            )
+            .caption("aim: accuracy against time", ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
@@ -239,6 +235,9 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
             )
             .map_err(|e| e.to_string())?;
         ch.configure_mesh()
+            .x_labels(6)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .light_line_style(WHITE.mix(0.0))
             .x_desc("time of aim process per trace, ms (log scale)")
             .y_desc("mean similarity on shapes")
             .label_style(("sans-serif", 14))
@@ -270,10 +269,13 @@ fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> 
         .map_err(|e| e.to_string())?
         .label("default")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, GREEN.filled()));
-        ch.draw_series(p.iter().map(|q| {
+        // Labels beside the markers, alternately above and below, so neighbours overlap less.
+        let dy = 0.012 * (smax - smin + 2.0 * pad);
+        ch.draw_series(p.iter().enumerate().map(|(i, q)| {
+            let off = if i % 2 == 0 { dy } else { -0.3 * dy };
             Text::new(
                 q.name.clone(),
-                (q.total_ms, q.similarity),
+                (q.total_ms * 1.04, q.similarity + off),
                 ("sans-serif", 12).into_font().color(&BLACK),
             )
         }))

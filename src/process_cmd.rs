@@ -33,6 +33,8 @@ pub enum CancelArg {
 /// Focus methods (the focus issue).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FocusArg {
+    /// Equalise always; Lasso refinement only when the image is point-like (default).
+    Auto,
     /// Lasso I = R X on the complex image (the paper's section 5).
     Lasso,
     /// Regularised inverse of the response on the range spectra.
@@ -187,9 +189,9 @@ pub struct ProcessArgs {
     /// Turn focus and denoise off.
     #[arg(long)]
     pub no_focus: bool,
-    /// With --response: the paper's Lasso (sparse targets; one full-resolution look), or ours,
-    /// dividing the response out of the spectra before imaging (extended targets; keeps --looks).
-    #[arg(long, value_enum, default_value_t = FocusArg::Lasso)]
+    /// With --response: auto (equalise, plus the Lasso when the scene is point-like), the paper's
+    /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
+    #[arg(long, value_enum, default_value_t = FocusArg::Auto)]
     pub focus: FocusArg,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -338,6 +340,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                     .map_err(|e| format!("{}: {e}", p.display()))?;
                 let mut fc = aim_dsp::focus::FocusConfig::new(resp);
                 fc.method = match a.focus {
+                    FocusArg::Auto => aim_dsp::focus::FocusMethod::Auto,
                     FocusArg::Lasso => aim_dsp::focus::FocusMethod::Lasso,
                     FocusArg::Equalise => aim_dsp::focus::FocusMethod::Equalise,
                 };

@@ -6,8 +6,8 @@
 //! are written analytically (what the dechirp gives for one point, see `spectra`):
 //! `S(n, f) = H(f) w(f) e^{-j 2 pi f (R_tx + R_rx) / c} / (R_tx R_rx)`, with `w` the chirp's own
 //! raised-cosine envelope at the instant it sweeps through f. The point sits on the pixel centre
-//! nearest the window centre, and the column through its brightest pixel is the kernel
-//! ([`crate::response::kernel_from_point_image`]).
+//! nearest the window centre, and the column through that pixel, centred on it, is the kernel
+//! ([`kernel_of`]).
 //!
 //! Output: the Lasso solution X is a set of sparse spikes (a point becomes about one pixel). Shown
 //! raw it looks like stars, so by default each column of X is *restored* with a Gaussian beam whose
@@ -18,11 +18,13 @@
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
 use crate::lasso::{focus as lasso, focus_2d, Kernel2d, LassoOptions, LassoStats};
-use crate::response::{kernel_from_point_image, Response};
+use crate::response::Response;
 use crate::spectra::RangeSpectra;
+pub mod clean;
 use crate::{m, DspError, C64};
 use alloc::vec;
 use alloc::vec::Vec;
+use clean::{Beam, CleanOptions};
 use core::f64::consts::PI;
 
 /// How the Lasso's sparse X becomes the output image.
@@ -52,12 +54,66 @@ pub enum KernelMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum FocusMethod {
-    /// The paper's: the Lasso I = R X on the full-band complex image (sparse targets).
+    /// The default: always [`equalise`]; then, only when the equalised image is point-like
+    /// ([`point_like`]), a Lasso refinement with the equalised point response. Designed from the
+    /// measurements in docs/focus.md: equalising never made an image worse on any of the ten
+    /// responses, the Lasso sharpens points but breaks extended, speckled targets.
     #[default]
+    Auto,
+    /// The paper's: the Lasso I = R X on the full-band complex image (sparse targets).
     Lasso,
     /// Ours, for extended targets: divide the response out of the range spectra (regularised,
     /// [`equalise`]) before image formation, so the multi-look image is kept.
     Equalise,
+    /// Equalise, then CLEAN ([`clean`]) with the equalised 2-D point image, whatever the scene.
+    Clean,
+}
+
+impl FocusMethod {
+    /// Whether the range spectra are equalised before image formation.
+    pub fn equalises(self) -> bool {
+        matches!(
+            self,
+            FocusMethod::Auto | FocusMethod::Equalise | FocusMethod::Clean
+        )
+    }
+
+    /// The name the report and `--focus` use.
+    pub fn name(self) -> &'static str {
+        match self {
+            FocusMethod::Auto => "auto",
+            FocusMethod::Lasso => "lasso",
+            FocusMethod::Equalise => "equalise",
+            FocusMethod::Clean => "clean",
+        }
+    }
+}
+
+/// A scene is point-like when the pixels of its full-band image at or above half its maximum cover
+/// at most this many resolution cells (c / 2B by lambda_c R / 2L): a point covers about 1.2, two
+/// to three points 2.5 to 3.5, every shape of the paper's test set more than 5 (docs/focus.md).
+pub const POINT_LIKE_CELLS: f64 = 4.0;
+
+/// The area of the pixels at or above half the maximum of `mag` (magnitudes on `w`), in
+/// resolution cells of a band `band_hz` wide at `acq`'s centre frequency, range and aperture.
+pub fn bright_cells(mag: &[f64], w: &Window, band_hz: f64, acq: &Acquisition) -> f64 {
+    let peak = mag.iter().cloned().fold(0.0, f64::max);
+    if !(peak > 0.0) {
+        return 0.0;
+    }
+    let n = mag.iter().filter(|&&v| v >= 0.5 * peak).count();
+    let c = acq.sound_speed;
+    let fc = 0.5 * (acq.chirp.f0 + acq.chirp.f1);
+    let cell_y = c / (2.0 * band_hz.max(1.0));
+    let cell_x = (c / fc) * acq.range_m / (2.0 * acq.aperture_m.max(1e-6));
+    n as f64 * w.dx() * w.dy() / (cell_x * cell_y)
+}
+
+/// The automatic choice: (run the Lasso refinement, bright cells, why), from the full-band image.
+pub fn point_like(complex: &ComplexImage, band_hz: f64, acq: &Acquisition) -> (bool, f64) {
+    let mag: Vec<f64> = complex.data.iter().map(|v| v.norm()).collect();
+    let cells = bright_cells(&mag, &complex.window, band_hz, acq);
+    (cells > 0.0 && cells <= POINT_LIKE_CELLS, cells)
 }
 
 /// A point response of either model, with its centre.
@@ -103,9 +159,11 @@ pub struct FocusConfig {
     pub per_look: bool,
     /// Lasso (the paper's) or spectral equalisation (ours, for extended targets).
     pub method: FocusMethod,
-    /// Equalisation's regulariser, relative to the largest |H|^2 in the band (default 0.01: at most
-    /// 20 dB of gain where the response is weakest).
+    /// Equalisation's regulariser, relative to the median |H|^2 over the band (default 1e-3: up
+    /// to 25 dB of gain over the median level where the response is weakest, see [`equalise`]).
     pub equalise_rel: f64,
+    /// CLEAN settings (the default's sparse refinement).
+    pub clean: CleanOptions,
 }
 
 impl FocusConfig {
@@ -118,8 +176,9 @@ impl FocusConfig {
             kernel: KernelMode::Column,
             restore: Restore::Beam,
             per_look: false,
-            method: FocusMethod::Lasso,
-            equalise_rel: 0.01,
+            method: FocusMethod::Auto,
+            equalise_rel: EQUALISE_REL,
+            clean: CleanOptions::default(),
         }
     }
 }
@@ -130,6 +189,12 @@ impl FocusConfig {
 pub struct FocusReport {
     /// Whether the stage ran.
     pub applied: bool,
+    /// The method asked for: "auto" (default), "lasso" or "equalise".
+    pub method: &'static str,
+    /// What ran and why (for "auto": the measured bright area against [`POINT_LIKE_CELLS`]).
+    pub reason: alloc::string::String,
+    /// Area of the full-band image at or above half its maximum, in resolution cells.
+    pub bright_cells: f64,
     /// "full_band", "per_look" or "equalise".
     pub mode: &'static str,
     /// "beam", "sparse" or "none" (equalise).
@@ -237,11 +302,30 @@ pub fn point_recording(
     crate::response::apply_response(resp, &out, fs)
 }
 
+/// Default regulariser of [`equalise`], relative to the median |H|^2 over the band: at most
+/// 1 / (2 sqrt(1e-3)) = 24 dB of gain over the median level's. Relative to the median, not the
+/// peak, so a strong shelf (S4 channel 1: +19 dB over 10-11.5 kHz) does not make the rest of the
+/// band look weak; 1e-3 measured in docs/focus.md (1e-2 left the 20 and 30 dB notches and the
+/// 30 dB-spread phones 2 to 5 dB short of a flat device's point).
+pub const EQUALISE_REL: f64 = 1e-3;
+
+/// Median of |H(f)|^2 over the grid of `spectra` (0 for an empty grid).
+fn median_power(resp: &Response, spectra: &RangeSpectra) -> f64 {
+    let mut p: Vec<f64> = (0..spectra.n_freq)
+        .map(|k| resp.h(spectra.freq(k)).norm_sqr())
+        .collect();
+    if p.is_empty() {
+        return 0.0;
+    }
+    p.sort_by(|a, b| a.total_cmp(b));
+    p[p.len() / 2]
+}
+
 /// Divides the response out of range spectra: `S(n, f) conj(H) / (|H|^2 + eps)`, eps =
-/// `rel * max |H|^2` over the grid's band (a Wiener-style inverse: exact where the response is
+/// `rel * median |H|^2` over the grid's band (a Wiener-style inverse: exact where the response is
 /// strong, bounded at 1 / (2 sqrt(eps)) where it is weak or zero). The point response becomes that
 /// of a flat device, and every later stage (looks, autofocus, former) is unchanged. Returns the
-/// largest gain applied relative to the strongest frequency's.
+/// largest gain applied relative to the median level's (1 / median |H|).
 pub fn equalise(spectra: &mut RangeSpectra, resp: &Response, rel: f64) -> Result<f64, DspError> {
     resp.validate()?;
     if !(rel.is_finite() && rel > 0.0) {
@@ -252,15 +336,15 @@ pub fn equalise(spectra: &mut RangeSpectra, resp: &Response, rel: f64) -> Result
     let h: Vec<C64> = (0..spectra.n_freq)
         .map(|k| resp.h(spectra.freq(k)))
         .collect();
-    let peak = h.iter().map(|v| v.norm_sqr()).fold(0.0, f64::max);
-    if !(peak > 0.0) {
+    let med = median_power(resp, spectra);
+    if !(med > 0.0 && med.is_finite()) {
         return Err(DspError::NoSignal(
-            "the response is zero over the whole band".into(),
+            "the response is zero over most of the band".into(),
         ));
     }
-    let eps = rel * peak;
+    let eps = rel * med;
     let g: Vec<C64> = h.iter().map(|v| v.conj() / (v.norm_sqr() + eps)).collect();
-    let g_ref = 1.0 / m::sqrt(peak);
+    let g_ref = 1.0 / m::sqrt(med);
     let most = g.iter().map(|v| v.norm()).fold(0.0, f64::max) / g_ref;
     for n in 0..spectra.n_chirps {
         for (v, gk) in spectra.row_mut(n).iter_mut().zip(&g) {
@@ -268,6 +352,44 @@ pub fn equalise(spectra: &mut RangeSpectra, resp: &Response, rel: f64) -> Result
         }
     }
     Ok(most)
+}
+
+/// What the user should know about inverting `resp` over the band of `spectra` with regulariser
+/// `rel`: the frequencies where the response is weaker than sqrt(rel) of its peak (there the
+/// inverse is capped, the band cannot be restored), and a response that does not cover the band
+/// (held constant beyond its first and last rows).
+pub fn inversion_warnings(
+    resp: &Response,
+    spectra: &RangeSpectra,
+    rel: f64,
+) -> Vec<alloc::string::String> {
+    let mut out = Vec::new();
+    if spectra.n_freq == 0 {
+        return out;
+    }
+    let (lo, hi) = (spectra.freq(0), spectra.freq(spectra.n_freq - 1));
+    let (f_first, f_last) = (resp.freq_hz[0], resp.freq_hz[resp.freq_hz.len() - 1]);
+    if f_first > lo || f_last < hi {
+        out.push(alloc::format!(
+            "the response covers {:.2}-{:.2} kHz of the {:.2}-{:.2} kHz band: held constant beyond, focus there is a guess",
+            f_first / 1e3, f_last / 1e3, lo / 1e3, hi / 1e3
+        ));
+    }
+    let p: Vec<f64> = (0..spectra.n_freq)
+        .map(|k| resp.h(spectra.freq(k)).norm_sqr())
+        .collect();
+    let med = median_power(resp, spectra);
+    let weak: Vec<usize> = (0..p.len()).filter(|&k| p[k] < rel * med).collect();
+    if let (Some(&a), Some(&b)) = (weak.first(), weak.last()) {
+        out.push(alloc::format!(
+            "the response is more than {:.0} dB below its median on {:.0} % of the band ({:.2}-{:.2} kHz): it cannot be inverted there, the gain is capped",
+            -10.0 * m::log10(rel),
+            100.0 * weak.len() as f64 / p.len() as f64,
+            spectra.freq(a) / 1e3,
+            spectra.freq(b) / 1e3
+        ));
+    }
+    out
 }
 
 /// The pixel centre nearest the window centre, where the point for the point response is placed.
@@ -338,11 +460,64 @@ fn convolve_columns(x: &[C64], rows: usize, cols: usize, k: &[f64]) -> Vec<C64> 
     out
 }
 
-/// The point response for one look: `point_image` is the former's image of [`point_spectra`] at
-/// [`centre_pixel`]; returns (kernel, centre) with `taps` taps.
+/// The point response for one look: `point_image` is the former's image of a unit point at
+/// [`centre_pixel`]; returns (kernel, centre) with `taps` taps, the column through the point's
+/// own pixel with the centre tap on it.
+///
+/// The centre is the pixel where the point *is*, not the brightest pixel of its image: the Lasso
+/// puts a spike where the kernel's centre tap fits, so a kernel centred on a sidelobe or on one
+/// half of a split main lobe (a notch splits it, and which half is brighter depends on the grid)
+/// moves every focused point by that offset. Scaled to peak magnitude 1 with the centre's phase
+/// (the paper's lambda assumes a kernel of peak 1); for a real-gain response the centre is the
+/// peak, and this is the centre-tap-1 kernel.
 pub fn kernel_of(point_image: &ComplexImage, taps: usize) -> Result<(Vec<C64>, usize), DspError> {
     let w = &point_image.window;
-    kernel_from_point_image(&point_image.data, w.rows, w.cols, taps)
+    let (r0, c0, _) = centre_pixel(w);
+    kernel_at(point_image, r0, c0, taps)
+}
+
+/// [`kernel_of`] for a point at pixel (`r0`, `c0`).
+pub fn kernel_at(
+    point_image: &ComplexImage,
+    r0: usize,
+    c0: usize,
+    taps: usize,
+) -> Result<(Vec<C64>, usize), DspError> {
+    let w = &point_image.window;
+    let img = &point_image.data;
+    if w.rows == 0 || w.cols == 0 || w.rows.checked_mul(w.cols) != Some(img.len()) {
+        return Err(DspError::InvalidParameter(
+            "point image size does not match rows x cols".into(),
+        ));
+    }
+    if taps % 2 != 1 || r0 >= w.rows || c0 >= w.cols {
+        return Err(DspError::InvalidParameter(alloc::format!(
+            "kernel taps must be odd and the point inside the image (got {taps} at {r0}, {c0})"
+        )));
+    }
+    if !img.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+        return Err(DspError::NonFinite);
+    }
+    let half = taps / 2;
+    let k: Vec<C64> = (0..taps)
+        .map(|t| {
+            let r = r0 as isize + t as isize - half as isize;
+            if (0..w.rows as isize).contains(&r) {
+                img[r as usize * w.cols + c0]
+            } else {
+                C64::new(0.0, 0.0)
+            }
+        })
+        .collect();
+    let peak = k.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let centre = k[half];
+    if !(peak > 0.0) || centre.norm() < 1e-6 * peak {
+        return Err(DspError::NoSignal(
+            "the point response is zero at the point".into(),
+        ));
+    }
+    let scale = centre / centre.norm() * peak;
+    Ok((k.into_iter().map(|v| v / scale).collect(), half))
 }
 
 /// The 2-D point response: `taps x taps_x` pixels of the point image centred on its brightest
@@ -422,6 +597,96 @@ pub fn point_kernel(
             )?))
         }
     }
+}
+
+/// The sparse refinement of the default (and of `--focus clean`): CLEAN with the 2-D image of a
+/// unit point at [`centre_pixel`] (`point`: its spectra on the data's grid, equalised like the
+/// data when `cfg.method` equalises), restored with a Gaussian clean beam of the flat-response
+/// range width (0.886 c / 2B) and of the dirty beam's own -3 dB width along x, plus the residual.
+/// Returns the magnitude (not normalised) and the report.
+pub fn clean_stage<F, P>(
+    spectra: &RangeSpectra,
+    acq: &Acquisition,
+    complex: &ComplexImage,
+    cfg: &FocusConfig,
+    mut form: F,
+    mut point: P,
+) -> Result<(Vec<f64>, FocusReport), DspError>
+where
+    F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
+    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
+{
+    let w = complex.window;
+    let c = acq.sound_speed;
+    let (r0, c0, at) = centre_pixel(&w);
+    let mut pt = point(at)?;
+    if pt.n_chirps != spectra.n_chirps || pt.n_freq != spectra.n_freq {
+        return Err(DspError::InvalidParameter(
+            "the point's spectra are not on the data's grid".into(),
+        ));
+    }
+    if cfg.method.equalises() {
+        equalise(&mut pt, &cfg.response, cfg.equalise_rel)?;
+    }
+    let beam_img = form(&pt, 0)?;
+    let band = band_of(spectra);
+    // On magnitudes: the complex point image is not shift-invariant along x (a point off the
+    // aperture's axis is seen squinted, its image carries a linear phase along x of about 0.7 rad
+    // over the main lobe at 3 cm off axis, which a shifted complex beam cannot subtract: measured,
+    // complex CLEAN diverged on the (3, 42) cm point), while its magnitude is (docs/focus.md).
+    let real = |v: &[C64]| -> Vec<C64> { v.iter().map(|z| C64::new(z.norm(), 0.0)).collect() };
+    // Scaled to 1 at the point, so components are in the image's units (as the residual is).
+    let b0 = beam_img.data[r0 * w.cols + c0].norm();
+    if !(b0 > 0.0) {
+        return Err(DspError::NoSignal(
+            "the point response is zero at the point".into(),
+        ));
+    }
+    let beam_mag: Vec<C64> = beam_img
+        .data
+        .iter()
+        .map(|z| C64::new(z.norm() / b0, 0.0))
+        .collect();
+    let beam = Beam {
+        data: &beam_mag,
+        r0,
+        c0,
+    };
+    let (comp, res, st) = clean::clean(&real(&complex.data), w.rows, w.cols, &beam, &cfg.clean)?;
+    let row: Vec<f64> = (0..w.cols)
+        .map(|j| beam_img.data[r0 * w.cols + j].norm())
+        .collect();
+    let width_x = crate::metrics::width_at(&row, c0, 1.0 / m::sqrt(2.0)) * w.dx();
+    let fwhm_y = 0.886 * c / (2.0 * band.max(1.0));
+    let out = clean::restore(
+        &comp,
+        &res,
+        w.rows,
+        w.cols,
+        &clean_beam(fwhm_y, w.dy()),
+        &clean_beam(width_x.max(w.dx()), w.dx()),
+    );
+    let taps = taps_for(band, c, w.dy(), cfg.half_cells, w.rows);
+    let (k, kc) = kernel_of(&beam_img, taps)?;
+    let e_in: f64 = complex.data.iter().map(|v| v.norm_sqr()).sum();
+    let e_out: f64 = out.iter().map(|v| v.norm_sqr()).sum();
+    let report = FocusReport {
+        applied: true,
+        method: cfg.method.name(),
+        mode: "clean",
+        restore: "beam",
+        images: 1,
+        kernel: "2d",
+        taps: w.rows,
+        kernel_cols: w.cols,
+        iterations: st.iterations,
+        column_iterations: st.iterations,
+        converged: st.converged,
+        energy_kept: if e_in > 0.0 { e_out / e_in } else { 0.0 },
+        kernel_islr_db: kernel_islr_db(&k, kc, band, c, w.dy()),
+        ..Default::default()
+    };
+    Ok((out.iter().map(|v| v.norm()).collect(), report))
 }
 
 /// Result of focusing one complex image.
@@ -515,7 +780,11 @@ where
     let w = complex.window;
     let c = acq.sound_speed;
     let (_, _, at) = centre_pixel(&w);
-    let point = point(at)?;
+    let mut point = point(at)?;
+    if cfg.method.equalises() {
+        // The data were equalised before forming: so is the point that models them.
+        equalise(&mut point, &cfg.response, cfg.equalise_rel)?;
+    }
     if point.n_chirps != spectra.n_chirps || point.n_freq != spectra.n_freq {
         return Err(DspError::InvalidParameter(
             "the point's spectra are not on the data's grid".into(),
@@ -528,6 +797,7 @@ where
     let (k, centre) = pk.centre_column();
     let mut report = FocusReport {
         applied: true,
+        method: cfg.method.name(),
         mode: if cfg.per_look {
             "per_look"
         } else {
@@ -750,6 +1020,43 @@ mod tests {
         crate::dechirp::dechirp(&rec, &acq, start, &pos, &window(), &mut Fft::new())
             .unwrap()
             .to_spectra()
+    }
+
+    #[test]
+    fn clean_with_the_centre_point_puts_an_off_centre_point_on_its_pixel() {
+        let acq = Acquisition::default();
+        let w = window();
+        let img =
+            |s: &RangeSpectra| rma(s, &acq, &w, &RmaOptions::default(), &mut Fft::new()).unwrap();
+        let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+        let (r0, c0, at) = centre_pixel(&w);
+        let beam = img(&rendered_spectra(&resp, at));
+        let bm: Vec<f64> = beam.data.iter().map(|v| v.norm()).collect();
+        let bmax = (0..bm.len()).fold(0, |b, i| if bm[i] > bm[b] { i } else { b });
+        assert_eq!((bmax / w.cols, bmax % w.cols), (r0, c0), "beam peak");
+        for (pr, pc) in [(r0, c0), (r0 + 8, c0 + 8), (10, 5), (70, 36)] {
+            let data = img(&rendered_spectra(&resp, [w.x(pc), w.y(pr)]));
+            let real =
+                |v: &[C64]| -> Vec<C64> { v.iter().map(|z| C64::new(z.norm(), 0.0)).collect() };
+            let bmag = real(&beam.data);
+            let b = Beam {
+                data: &bmag,
+                r0,
+                c0,
+            };
+            let (comp, _res, st) = clean::clean(
+                &real(&data.data),
+                w.rows,
+                w.cols,
+                &b,
+                &CleanOptions::default(),
+            )
+            .unwrap();
+            let cm: Vec<f64> = comp.iter().map(|v| v.norm()).collect();
+            let best = (0..cm.len()).fold(0, |b, i| if cm[i] > cm[b] { i } else { b });
+            assert!(st.converged, "({pr}, {pc}): {st:?}");
+            assert_eq!((best / w.cols, best % w.cols), (pr, pc), "{st:?}");
+        }
     }
 
     #[test]

@@ -33,8 +33,12 @@ use alloc::vec::Vec;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Method {
-    /// Accelerated (Beck and Teboulle 2009), with adaptive restart: O(1/k^2) in the objective.
+    /// Greedy (Gauss-Southwell) coordinate descent on the exact banded Gram matrix R^H R, stopped
+    /// on the KKT conditions (the default: exact per coordinate, fast on sparse solutions, and its
+    /// stop rule is optimality itself, so it does not stop early on ill-conditioned kernels).
     #[default]
+    Cd,
+    /// Accelerated (Beck and Teboulle 2009), with adaptive restart: O(1/k^2) in the objective.
     Fista,
     /// Plain iterative soft thresholding: O(1/k), kept as a reference.
     Ista,
@@ -50,8 +54,17 @@ pub struct LassoOptions {
     pub max_iter: usize,
     /// Stop when the objective changes by less than this fraction on 10 iterations in a row.
     pub tol: f64,
-    /// FISTA or ISTA.
+    /// Coordinate descent, FISTA or ISTA.
     pub method: Method,
+    /// Coordinate descent's stop: the largest KKT violation at most this fraction of lambda.
+    pub kkt_tol: f64,
+}
+
+impl LassoOptions {
+    /// These options with another `lambda_rel`.
+    pub fn with_rel(self, lambda_rel: f64) -> Self {
+        LassoOptions { lambda_rel, ..self }
+    }
 }
 
 impl Default for LassoOptions {
@@ -60,7 +73,8 @@ impl Default for LassoOptions {
             lambda_rel: 0.01,
             max_iter: 2000,
             tol: 1e-6,
-            method: Method::Fista,
+            method: Method::Cd,
+            kkt_tol: 1e-3,
         }
     }
 }
@@ -404,6 +418,12 @@ fn check_options(o: &LassoOptions) -> Result<(), DspError> {
             o.lambda_rel
         )));
     }
+    if !(o.kkt_tol.is_finite() && o.kkt_tol > 0.0) {
+        return Err(DspError::InvalidParameter(format!(
+            "kkt_tol must be > 0 (got {})",
+            o.kkt_tol
+        )));
+    }
     if !(o.tol.is_finite() && o.tol >= 0.0) {
         return Err(DspError::InvalidParameter(format!(
             "tol must be >= 0 (got {})",
@@ -533,6 +553,9 @@ pub fn focus(
 ) -> Result<(Vec<C64>, LassoStats), DspError> {
     check_image(image, rows, cols)?;
     check_options(opts)?;
+    if opts.method == Method::Cd {
+        return crate::lasso::cd::focus_cd(image, rows, cols, kernel, centre, opts);
+    }
     let lambda = lambda_abs(image, opts.lambda_rel);
     // R acts on each column alone and ||X||_1 sums over columns, so the problem splits into one
     // Lasso per column with the same lambda: each stops on its own (a column that settles early
@@ -715,13 +738,14 @@ fn iterate<O: LinOp>(
         }
         op.apply(&s.x, &mut s.rx);
         let f = residual_energy(image, &s.rx) + lambda * l1(&s.x);
+        // The proximal-gradient loop runs FISTA for `Cd` too (the 2-D operator has no banded Gram).
         let beta = match opts.method {
             Method::Ista => 0.0,
-            Method::Fista if f > f_prev => {
+            Method::Fista | Method::Cd if f > f_prev => {
                 t = 1.0; // adaptive restart: drop the momentum that overshot
                 0.0
             }
-            Method::Fista => {
+            Method::Fista | Method::Cd => {
                 let t_next = 0.5 * (1.0 + m::sqrt(1.0 + 4.0 * t * t));
                 let b = (t - 1.0) / t_next;
                 t = t_next;
@@ -747,6 +771,8 @@ fn iterate<O: LinOp>(
     };
     (s.x, stats)
 }
+
+mod cd;
 
 fn residual_energy(image: &[C64], rx: &[C64]) -> f64 {
     image.iter().zip(rx).map(|(i, r)| (i - r).norm_sqr()).sum()
@@ -882,6 +908,86 @@ mod tests {
             max_iter: 50_000,
             tol: 1e-15,
             method,
+            kkt_tol: 1e-9,
+        }
+    }
+
+    #[test]
+    fn cd_gram_is_the_dense_r_h_r() {
+        let mut rng = SmallRng::seed_from_u64(11);
+        let rows = 17;
+        let k: Vec<C64> = (0..6).map(|_| rand_c(&mut rng)).collect();
+        for centre in [0, 2, 5] {
+            let g = cd::gram_dense(rows, &k, centre);
+            let mut e = vec![c(0.0, 0.0); rows];
+            for i in 0..rows {
+                e.iter_mut().for_each(|v| *v = c(0.0, 0.0));
+                e[i] = c(1.0, 0.0);
+                let ri = conv_direct(&e, rows, 1, &k, centre);
+                for j in 0..rows {
+                    e.iter_mut().for_each(|v| *v = c(0.0, 0.0));
+                    e[j] = c(1.0, 0.0);
+                    let rj = conv_direct(&e, rows, 1, &k, centre);
+                    let want: C64 = rj.iter().zip(&ri).map(|(a, b)| a.conj() * b).sum();
+                    assert!((g[j * rows + i] - want).norm() < 1e-12, "G[{j}][{i}]");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cd_meets_kkt_and_reaches_fista_objective_on_seeded_random_problems() {
+        for seed in 0..4 {
+            let mut rng = SmallRng::seed_from_u64(200 + seed);
+            let (rows, cols) = (48, 5);
+            let k: Vec<C64> = (0..9).map(|_| rand_c(&mut rng)).collect();
+            let (_, img) = problem(seed, rows, cols, &k, 3, 0.05);
+            let (x, st) = focus(&img, rows, cols, &k, 3, &tight(0.05, Method::Cd)).unwrap();
+            assert!(st.converged);
+            let v = kkt_violation(&img, &x, rows, cols, &k, 3, st.lambda).unwrap();
+            assert!(v < 1e-6, "seed {seed}: KKT violation {v} lambda");
+            let f = objective(&img, &x, rows, cols, &k, 3, st.lambda).unwrap();
+            assert!((f - st.objective).abs() <= 1e-9 * f);
+            let (_, sf) = focus(&img, rows, cols, &k, 3, &tight(0.05, Method::Fista)).unwrap();
+            assert!(
+                (f - sf.objective).abs() <= 1e-7 * f,
+                "{f} vs {}",
+                sf.objective
+            );
+            // The default tolerance (1e-3 lambda) is within 1e-4 of the optimum's objective.
+            let (_, sd) = focus(
+                &img,
+                rows,
+                cols,
+                &k,
+                3,
+                &LassoOptions::default().with_rel(0.05),
+            )
+            .unwrap();
+            assert!(sd.objective - f <= 1e-4 * f, "{} vs {f}", sd.objective);
+        }
+    }
+
+    #[test]
+    fn cd_puts_a_point_on_its_row_on_an_oversampled_kernel() {
+        // A smooth, heavily oversampled kernel (adjacent taps 0.99 correlated): one spike in, one
+        // spike out, at the same row, whatever the grid.
+        for (taps, s) in [(31, 4.0), (121, 16.0)] {
+            let k: Vec<C64> = (0..taps)
+                .map(|t| {
+                    let u = (t as f64 - (taps / 2) as f64) / s;
+                    c(m::exp(-u * u) * m::cos(1.3 * u), 0.0)
+                })
+                .collect();
+            let rows = 3 * taps;
+            let mut x = vec![c(0.0, 0.0); rows];
+            x[rows / 2 + 7] = c(0.0, 1.0);
+            let img = conv_direct(&x, rows, 1, &k, taps / 2);
+            let (xs, _) = focus(&img, rows, 1, &k, taps / 2, &LassoOptions::default()).unwrap();
+            let peak = (0..rows).fold(0, |b, r| if xs[r].norm() > xs[b].norm() { r } else { b });
+            assert_eq!(peak, rows / 2 + 7, "taps {taps}");
+            let nz = xs.iter().filter(|v| v.norm() > 0.0).count();
+            assert!(nz <= 3, "taps {taps}: {nz} non-zero");
         }
     }
 
@@ -1012,6 +1118,7 @@ mod tests {
             max_iter: 20_000,
             tol: 1e-16,
             method: Method::Fista,
+            kkt_tol: 1e-3,
         };
         let (x, st) = focus(&img, 32, 3, &k, 3, &o).unwrap();
         assert!(x.iter().all(|v| v.re.is_finite() && v.im.is_finite()));
@@ -1034,6 +1141,7 @@ mod tests {
                 max_iter: 5000,
                 tol: 1e-12,
                 method: Method::Fista,
+                kkt_tol: 1e-3,
             };
             let (x, st) = focus(&img, rows, cols, &k, centre, &o).unwrap();
             assert!(x.iter().all(|v| v.re.is_finite() && v.im.is_finite()));
@@ -1070,6 +1178,7 @@ mod tests {
             max_iter: 3000,
             tol: 0.0,
             method: Method::Fista,
+            kkt_tol: 1e-3,
         };
         let (x0, _) = focus(&img, rows, cols, &k, centre, &o).unwrap();
         assert!(x0.iter().all(|v| v.re.is_finite() && v.im.is_finite()));
@@ -1090,6 +1199,7 @@ mod tests {
             max_iter: 200_000,
             tol: 1e-12,
             method,
+            kkt_tol: 1e-3,
         };
         let (_, f) = focus(&img, rows, cols, &k, centre, &o(Method::Fista)).unwrap();
         let (_, i) = focus(&img, rows, cols, &k, centre, &o(Method::Ista)).unwrap();

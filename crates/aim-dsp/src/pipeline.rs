@@ -243,12 +243,10 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     }
     let mut spectra = ifm.to_spectra();
     let mut equalised = None;
-    if let Some(fc) = cfg
-        .focus
-        .as_ref()
-        .filter(|f| f.method == crate::focus::FocusMethod::Equalise)
-    {
+    if let Some(fc) = cfg.focus.as_ref().filter(|f| f.method.equalises()) {
         let t0 = Instant::now();
+        let warn = crate::focus::inversion_warnings(&fc.response, &spectra, fc.equalise_rel);
+        report.warnings.extend(warn);
         let most = crate::focus::equalise(&mut spectra, &fc.response, fc.equalise_rel)?;
         let d = t0.elapsed();
         t += d; // the former's lap leaves the focus out
@@ -313,20 +311,42 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             data: complex.data.iter().map(|v| v.norm()).collect(),
         }
     };
-    if let Some((most, ms)) = equalised {
+    // Which focus runs, and why: equalise alone, or the Lasso (asked for, or a point-like scene).
+    let band = crate::focus::band_of(&spectra);
+    let choice = cfg.focus.as_ref().map(|fc| match fc.method {
+        crate::focus::FocusMethod::Lasso => (true, 0.0, "--focus lasso".to_string()),
+        crate::focus::FocusMethod::Clean => (true, 0.0, "--focus clean".to_string()),
+        crate::focus::FocusMethod::Equalise => (false, 0.0, "--focus equalise".to_string()),
+        crate::focus::FocusMethod::Auto => {
+            let (yes, cells) = crate::focus::point_like(&complex, band, acq);
+            let why = format!(
+                "auto: the equalised image's half-maximum area is {cells:.1} resolution cells ({} {})",
+                if yes { "<=" } else { ">" },
+                crate::focus::POINT_LIKE_CELLS
+            );
+            let what = if yes { "point-like, equalise + CLEAN" } else { "extended, equalise only" };
+            (yes, cells, format!("{why}: {what}"))
+        }
+    });
+    let (equalise_ms, equalise_db) =
+        equalised.map_or((0.0, 0.0), |(most, ms)| (ms, 20.0 * most.log10()));
+    if let (Some((false, cells, reason)), Some(fc)) = (&choice, &cfg.focus) {
         report.focus = Some(crate::focus::FocusReport {
             applied: true,
+            method: fc.method.name(),
+            reason: reason.clone(),
+            bright_cells: *cells,
             mode: "equalise",
             restore: "none",
             kernel: "none",
             images: report.looks,
             lambda_rel: 0.0,
             converged: true,
-            equalise_max_gain_db: 20.0 * most.log10(),
+            equalise_max_gain_db: equalise_db,
             ..Default::default()
         });
-        report.timings_ms.push(("focus".into(), ms));
-    } else if let Some(fc) = &cfg.focus {
+        report.timings_ms.push(("focus".into(), equalise_ms));
+    } else if let (Some((true, cells, reason)), Some(fc)) = (&choice, &cfg.focus) {
         let t0 = Instant::now();
         let looks = (cfg.looks.max(1), cfg.aperture_looks.max(1));
         let form_look = |s: &crate::spectra::RangeSpectra, n0| form(s, n0, &mut fft);
@@ -347,23 +367,38 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             )
             .map(|m| m.to_spectra())
         };
-        let (data, fr) = crate::focus::stage(
-            &spectra,
-            acq,
-            &complex,
-            looks,
-            cfg.look_overlap,
-            fc,
-            form_look,
-            point,
-        )?;
+        let (data, fr) = if fc.method == crate::focus::FocusMethod::Lasso {
+            crate::focus::stage(
+                &spectra,
+                acq,
+                &complex,
+                looks,
+                cfg.look_overlap,
+                fc,
+                form_look,
+                point,
+            )?
+        } else {
+            crate::focus::clean_stage(&spectra, acq, &complex, fc, form_look, point)?
+        };
         image.data = data;
-        report.looks = if fc.per_look { report.looks } else { 1 };
-        report.focus = Some(fr);
+        let per_look = fc.per_look && fc.method == crate::focus::FocusMethod::Lasso;
+        report.looks = if per_look { report.looks } else { 1 };
+        report.focus = Some(crate::focus::FocusReport {
+            reason: reason.clone(),
+            bright_cells: *cells,
+            equalise_max_gain_db: equalise_db,
+            mode: if fc.method.equalises() {
+                "equalise+clean"
+            } else {
+                fr.mode
+            },
+            ..fr
+        });
         let d = t0.elapsed();
         report
             .timings_ms
-            .push(("focus".into(), d.as_secs_f64() * 1e3));
+            .push(("focus".into(), d.as_secs_f64() * 1e3 + equalise_ms));
         t += d; // the former's lap below leaves the focus out
     }
     if cfg.range_gain {

@@ -1,9 +1,18 @@
-//! `aim bench`: speed figures from repeated runs in one process, reported as medians.
-//! Whole-process time runs `aim process` as a child (read WAV, image, write npy/PNG/report).
+//! `aim bench`: speed figures from repeated runs, reported as medians.
+//!
+//! The whole-process figure runs the default `aim process` as a child (read WAV, the default chain,
+//! write npy/PNG/report) and labels the chain from the stages the child's report lists, so the label
+//! is always the chain that ran. The per-stage table is the same children's `timings_ms`. In-process
+//! imaging (single-look RMA and back-projection on the same spectra), the simulator, and with
+//! `--peers` the numpy peers of `scripts/peers/`, run in alternation with aim, follow.
 use crate::simulate_cmd::write_trace;
-use aim_audio::read_wav;
-use aim_dsp::pipeline::{run, Config};
-use std::path::PathBuf;
+use aim_dsp::backprojection::{backproject, BpMode};
+use aim_dsp::dechirp::dechirp;
+use aim_dsp::fft::Fft;
+use aim_dsp::pipeline::Config;
+use aim_dsp::rma::{rma, RmaOptions};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
@@ -16,11 +25,24 @@ pub struct BenchArgs {
     /// Working directory for the benchmark trace and outputs.
     #[arg(long, default_value = "out/bench")]
     pub dir: PathBuf,
-    /// Speckle looks for the pipeline runs, as for `aim process`.
+    /// Speckle looks for the whole-process runs, as for `aim process`.
     #[arg(long, default_value = "3x3")]
     pub looks: String,
+    /// Also run the numpy peers (scripts/peers/*.py) in alternation with aim and print the ratios.
+    #[arg(long)]
+    pub peers: bool,
+    /// Where the peer scripts are.
+    #[arg(long, default_value = "scripts/peers")]
+    pub peers_dir: PathBuf,
+    /// Python interpreter for the peers.
+    #[arg(long, default_value = "python3")]
+    pub python: String,
+    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
+    #[arg(last = true)]
+    pub process_args: Vec<String>,
 }
 
+/// Median, min and max of a sample (zeros when empty).
 fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     let med = if v.is_empty() { 0.0 } else { v[v.len() / 2] };
@@ -31,60 +53,172 @@ fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
     )
 }
 
+fn median(v: &[f64]) -> f64 {
+    stats(v.to_vec()).0
+}
+
+/// Appends `v` to the series named `k`, keeping first-seen order.
+fn push(series: &mut Vec<(String, Vec<f64>)>, k: &str, v: f64) {
+    match series.iter_mut().find(|(n, _)| n == k) {
+        Some((_, l)) => l.push(v),
+        None => series.push((k.to_string(), vec![v])),
+    }
+}
+
+/// One `aim process` child: wall time in ms and its parsed report.
+fn process_child(
+    exe: &Path,
+    trace: &Path,
+    dir: &Path,
+    looks: &str,
+    extra: &[String],
+) -> Result<(f64, Value), String> {
+    let report = dir.join("bench.report.json");
+    let t = Instant::now();
+    let st = Command::new(exe)
+        .arg("process")
+        .arg(trace)
+        .args(["--looks", looks, "--quiet"])
+        .args(extra)
+        .arg("--npy")
+        .arg(dir.join("bench.npy"))
+        .arg("--png")
+        .arg(dir.join("bench.png"))
+        .arg("--report")
+        .arg(&report)
+        .status()
+        .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    if !st.success() {
+        return Err("aim process failed during the benchmark".into());
+    }
+    let text =
+        std::fs::read_to_string(&report).map_err(|e| format!("{}: {e}", report.display()))?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", report.display()))?;
+    Ok((ms, v))
+}
+
+/// One peer run: wall time in ms and the in-process imaging time it printed.
+fn peer_child(python: &str, script: &Path, trace: &Path, out: &Path) -> Result<(f64, f64), String> {
+    let t = Instant::now();
+    let o = Command::new(python)
+        .arg(script)
+        .arg(trace)
+        .arg("--npy")
+        .arg(out)
+        .output()
+        .map_err(|e| format!("cannot run {python}: {e}"))?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        return Err(format!(
+            "{} failed: {}",
+            script.display(),
+            err.lines().last().unwrap_or("no message")
+        ));
+    }
+    let line = String::from_utf8_lossy(&o.stdout);
+    let v: Value = serde_json::from_str(line.trim())
+        .map_err(|e| format!("{}: unreadable output ({e})", script.display()))?;
+    let img = v["imaging_ms"]
+        .as_f64()
+        .ok_or_else(|| format!("{}: no imaging_ms in its output", script.display()))?;
+    Ok((ms, img))
+}
+
+/// Correlation of the magnitudes of two npy images of the same shape.
+fn npy_correlation(a: &Path, b: &Path) -> Result<f64, String> {
+    let (ra, ca, x) = aim_audio::npy::read_npy_f32(a).map_err(|e| e.to_string())?;
+    let (rb, cb, y) = aim_audio::npy::read_npy_f32(b).map_err(|e| e.to_string())?;
+    if (ra, ca) != (rb, cb) {
+        return Err(format!(
+            "{} is {ra}x{ca} but {} is {rb}x{cb}",
+            a.display(),
+            b.display()
+        ));
+    }
+    let n = x.len() as f64;
+    let (mx, my) = (
+        x.iter().map(|&v| v as f64).sum::<f64>() / n,
+        y.iter().map(|&v| v as f64).sum::<f64>() / n,
+    );
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (&p, &q) in x.iter().zip(&y) {
+        let (p, q) = (p as f64 - mx, q as f64 - my);
+        sxy += p * q;
+        sxx += p * p;
+        syy += q * q;
+    }
+    Ok(sxy / (sxx * syy).sqrt().max(f64::MIN_POSITIVE))
+}
+
 /// Runs the benchmark and prints a table.
 pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let runs = a.runs.max(1);
+    crate::process_cmd::parse_looks(&a.looks)?;
     std::fs::create_dir_all(&a.dir).map_err(|e| format!("{}: {e}", a.dir.display()))?;
     let trace = a.dir.join("bench.wav");
     let scene = aim_sim::default_scene();
     write_trace(&scene, &trace, false)?;
-    // 1. Whole process, as a user runs it.
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    // 1. Whole process as a user runs it, and each stage as its report times it.
     let mut whole = Vec::new();
+    let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut rss = Vec::new();
     for _ in 0..runs {
-        let t = Instant::now();
-        let st = Command::new(&exe)
-            .arg("process")
-            .arg(&trace)
-            .args([
-                "--looks",
-                &a.looks,
-                "--quiet",
-                "--no-cancel",
-                "--no-autofocus",
-                "--no-focus",
-            ])
-            .arg("--npy")
-            .arg(a.dir.join("bench.npy"))
-            .arg("--png")
-            .arg(a.dir.join("bench.png"))
-            .arg("--report")
-            .arg(a.dir.join("bench.report.json"))
-            .status()
-            .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
-        if !st.success() {
-            return Err("aim process failed during the benchmark".into());
+        let (ms, rep) = process_child(&exe, &trace, &a.dir, &a.looks, &a.process_args)?;
+        whole.push(ms);
+        if let Some(t) = rep["timings_ms"].as_object() {
+            for (k, v) in t {
+                push(&mut stages, k, v.as_f64().unwrap_or(f64::NAN));
+            }
         }
-        whole.push(t.elapsed().as_secs_f64() * 1e3);
+        if let Some(m) = rep["peak_rss_mib"].as_f64() {
+            rss.push(m);
+        }
     }
-    // 2. Stages, in process.
-    let wav = read_wav(&trace).map_err(|e| e.to_string())?;
+    let chain: Vec<&str> = stages
+        .iter()
+        .map(|(k, _)| k.as_str())
+        .filter(|k| *k != "total")
+        .collect();
+    // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
+    let wav = aim_audio::read_wav(&trace).map_err(|e| e.to_string())?;
     let sc = aim_audio::Sidecar::load_for(&trace)
         .map_err(|e| e.to_string())?
         .unwrap_or_default();
-    let mut cfg = Config::new(sc.acquisition.clone());
-    let (lb, la) = crate::process_cmd::parse_looks(&a.looks)?;
-    cfg.looks = lb;
-    cfg.aperture_looks = la;
-    let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
+    let acq = sc.acquisition.clone();
+    let cfg = Config::new(acq.clone());
+    let start = acq.start_s.unwrap_or(0.0);
+    let pos = acq.nominal_positions();
+    let mut fft = Fft::new();
+    let spectra = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
+        .map_err(|e| e.to_string())?
+        .to_spectra();
+    let (mut t_rma, mut t_bp) = (Vec::new(), Vec::new());
     for _ in 0..runs {
-        let out = run(&wav.channels[0], &cfg).map_err(|e| e.to_string())?;
-        for (k, v) in out.report.timings_ms {
-            match stages.iter_mut().find(|(n, _)| *n == k) {
-                Some((_, l)) => l.push(v),
-                None => stages.push((k, vec![v])),
-            }
-        }
+        let t = Instant::now();
+        rma(
+            &spectra,
+            &acq,
+            &cfg.window,
+            &RmaOptions::default(),
+            &mut fft,
+        )
+        .map_err(|e| e.to_string())?;
+        t_rma.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        backproject(
+            &spectra,
+            &pos,
+            acq.mic_offset_m,
+            acq.sound_speed,
+            &cfg.window,
+            BpMode::Oversampled(16),
+            &mut fft,
+        )
+        .map_err(|e| e.to_string())?;
+        t_bp.push(t.elapsed().as_secs_f64() * 1e3);
     }
     // 3. The simulator on a 1000-scatterer scene (the rectangle at 1000 / 450 per cm^2).
     let mut big = aim_sim::default_scene();
@@ -97,19 +231,104 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         sim_ms.push(t.elapsed().as_secs_f64() * 1e3);
         n_scat = s.scatterers.len();
     }
+    let extra = if a.process_args.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", a.process_args.join(" "))
+    };
     println!(
-        "aim bench: {} runs each, median (min..max) in ms, looks {}",
-        runs, a.looks
+        "aim bench: {runs} runs each, median (min..max) in ms; trace 5 s, 50 chirps, {} frames",
+        wav.frames()
     );
-    let (m, lo, hi) = stats(whole);
+    let (m, lo, hi) = stats(whole.clone());
     println!(
-        "  aim process, whole process, default chain (5 s, 50 chirps, read+cancel+dechirp+MPGA+RMA+npy+png+report): {m:.1} ({lo:.1}..{hi:.1})"
+        "  whole process `aim process --looks {}{extra} --npy --png --report` ({}): {m:.1} ({lo:.1}..{hi:.1})",
+        a.looks,
+        chain.join(" + ")
     );
-    for (k, v) in stages {
-        let (m, lo, hi) = stats(v);
-        println!("  stage {k}: {m:.2} ({lo:.2}..{hi:.2})");
+    for (k, v) in &stages {
+        let (m, lo, hi) = stats(v.clone());
+        println!("    stage {k}: {m:.2} ({lo:.2}..{hi:.2})");
     }
+    if !rss.is_empty() {
+        let (m, lo, hi) = stats(rss);
+        let rec_mib = (wav.frames() * 8) as f64 / (1 << 20) as f64;
+        println!(
+            "    peak resident memory, MiB: {m:.1} ({lo:.1}..{hi:.1}); the recording as f64 is {rec_mib:.2} MiB"
+        );
+    }
+    let (mr, lo, hi) = stats(t_rma.clone());
+    println!("  in process, single-look RMA: {mr:.2} ({lo:.2}..{hi:.2})");
+    let (mb, lo, hi) = stats(t_bp.clone());
+    println!(
+        "  in process, single-look back-projection (oversampled x16): {mb:.2} ({lo:.2}..{hi:.2}); {:.2}x the RMA",
+        mb / mr.max(1e-9)
+    );
     let (m, lo, hi) = stats(sim_ms);
     println!("  simulate {n_scat} scatterers x 50 chirps: {m:.1} ({lo:.1}..{hi:.1})");
+    if a.peers {
+        run_peers(a, &exe, &trace, runs, median(&t_rma), median(&t_bp))?;
+    }
     Ok(())
+}
+
+/// The peer table: each peer and `aim process --looks 1` in alternation, whole process and
+/// in-process imaging, with the ratios and each peer's image checked against aim's.
+fn run_peers(
+    a: &BenchArgs,
+    exe: &Path,
+    trace: &Path,
+    runs: usize,
+    aim_rma_ms: f64,
+    aim_bp_ms: f64,
+) -> Result<(), String> {
+    let peers = [
+        ("numpy omega-k", "omegak.py", "rma", aim_rma_ms),
+        (
+            "numpy back-projection",
+            "backprojection.py",
+            "bp",
+            aim_bp_ms,
+        ),
+    ];
+    for (_, s, _, _) in &peers {
+        let p = a.peers_dir.join(s);
+        if !p.is_file() {
+            return Err(format!("{}: no such peer script", p.display()));
+        }
+    }
+    println!("  peers ({runs} runs each, in alternation with aim; median ms):");
+    println!(
+        "    | peer | peer whole | aim whole | ratio | peer imaging | aim imaging | ratio | corr |"
+    );
+    println!("    |---|---|---|---|---|---|---|---|");
+    for (name, script, former, aim_img) in peers {
+        let dir = a.dir.join(format!("peer-{former}"));
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let aim_args = vec!["--former".to_string(), former.to_string()];
+        let peer_npy = dir.join("peer.npy");
+        let (mut pw, mut pi, mut aw) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..runs {
+            let (w, i) = peer_child(&a.python, &a.peers_dir.join(script), trace, &peer_npy)?;
+            pw.push(w);
+            pi.push(i);
+            aw.push(process_child(exe, trace, &dir, "1", &aim_args)?.0);
+        }
+        let corr = npy_correlation(&peer_npy, &dir.join("bench.npy"))?;
+        let (pw, pi, aw) = (median(&pw), median(&pi), median(&aw));
+        println!(
+            "    | {name} | {pw:.1} | {aw:.1} | {:.1}x | {pi:.2} | {aim_img:.2} | {:.1}x | {corr:.4} |",
+            pw / aw.max(1e-9),
+            pi / aim_img.max(1e-9)
+        );
+    }
+    Ok(())
+}
+
+/// This process's peak resident memory so far, MiB (VmHWM of /proc/self/status; None off Linux).
+pub fn peak_rss_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }

@@ -426,6 +426,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "focus": r.focus.as_ref().map_or(json!({"applied": false}), |f| serde_json::to_value(f).unwrap_or(Value::Null)),
         "truth": truth,
         "timings_ms": timings,
+        "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),
         "warnings": warnings,
     });
     if let Some(p) = &a.report {

@@ -73,15 +73,24 @@ fn describe(path: &Path, e: hound::Error) -> AudioError {
 }
 
 /// Reads a whole WAV file. Empty, truncated, non-WAV and non-finite files are errors.
+///
+/// The file is read in one go and its data chunk converted in bulk (hound parses the header, so
+/// every encoding hound reads is read, WAVE_FORMAT_EXTENSIBLE included).
 pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
-    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => AudioError(format!("{}: no such file", path.display())),
         _ => AudioError(format!("{}: {e}", path.display())),
     })?;
-    if meta.len() == 0 {
+    read_wav_bytes(&bytes, path)
+}
+
+/// Decodes a WAV file held in memory; `path` only names it in errors.
+pub fn read_wav_bytes(bytes: &[u8], path: &Path) -> Result<Wav, AudioError> {
+    if bytes.is_empty() {
         return Err(AudioError(format!("{}: the file is empty", path.display())));
     }
-    let mut reader = hound::WavReader::open(path).map_err(|e| describe(path, e))?;
+    let mut cursor = std::io::Cursor::new(bytes);
+    let reader = hound::WavReader::new(&mut cursor).map_err(|e| describe(path, e))?;
     let spec = reader.spec();
     let nch = spec.channels as usize;
     if nch == 0 {
@@ -91,50 +100,98 @@ pub fn read_wav(path: &Path) -> Result<Wav, AudioError> {
         )));
     }
     let declared = reader.len() as usize; // samples over all channels, from the header
-    let mut inter: Vec<f64> = Vec::with_capacity(declared.min(1 << 28));
-    match spec.sample_format {
-        hound::SampleFormat::Float => {
-            for s in reader.samples::<f32>() {
-                inter.push(s.map_err(|e| describe(path, e))? as f64);
-            }
-        }
-        hound::SampleFormat::Int => {
-            let scale = 1.0 / (1u64 << (spec.bits_per_sample - 1)) as f64;
-            for s in reader.samples::<i32>() {
-                inter.push(s.map_err(|e| describe(path, e))? as f64 * scale);
-            }
-        }
-    }
-    if inter.len() < declared {
-        return Err(AudioError(format!(
-            "{}: the WAV file is truncated ({} of {} samples present)",
-            path.display(),
-            inter.len(),
-            declared
-        )));
-    }
-    if inter.is_empty() {
+    drop(reader);
+    // hound leaves the cursor at the first byte of the data chunk, just after its 4-byte length.
+    let start = cursor.position() as usize;
+    let data_len = bytes
+        .get(start.saturating_sub(4)..start)
+        .map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    if declared == 0 {
         return Err(AudioError(format!(
             "{}: the WAV file holds no samples",
             path.display()
         )));
     }
-    if let Some(i) = inter.iter().position(|v| !v.is_finite()) {
+    let width = data_len / declared; // bytes per sample (hound checked the chunk divides evenly)
+    let avail = bytes.len().saturating_sub(start) / width.max(1);
+    if avail < declared {
         return Err(AudioError(format!(
-            "{}: sample {} (frame {}) is not a finite number",
+            "{}: the WAV file is truncated ({} of {} samples present)",
             path.display(),
-            i,
-            i / nch
+            avail,
+            declared
         )));
     }
-    let frames = inter.len() / nch;
-    let channels = (0..nch)
-        .map(|c| (0..frames).map(|f| inter[f * nch + c]).collect())
-        .collect();
+    let data = &bytes[start..start + declared * width];
+    let scale = 1.0 / (1u64 << (spec.bits_per_sample.clamp(1, 63) - 1)) as f64;
+    let channels = match (spec.sample_format, width, spec.bits_per_sample) {
+        (hound::SampleFormat::Int, 1, 8) => {
+            deinterleave::<1>(data, nch, |b| (b[0] as f64 - 128.0) * scale)
+        }
+        (hound::SampleFormat::Int, 2, 16) => {
+            deinterleave::<2>(data, nch, |b| i16::from_le_bytes(b) as f64 * scale)
+        }
+        (hound::SampleFormat::Int, 3, 24) => deinterleave::<3>(data, nch, |b| {
+            (i32::from_le_bytes([0, b[0], b[1], b[2]]) >> 8) as f64 * scale
+        }),
+        (hound::SampleFormat::Int, 4, 24) => deinterleave::<4>(data, nch, |b| {
+            (i32::from_le_bytes([0, b[0], b[1], b[2]]) >> 8) as f64 * scale
+        }),
+        (hound::SampleFormat::Int, 4, 32) => {
+            deinterleave::<4>(data, nch, |b| i32::from_le_bytes(b) as f64 * scale)
+        }
+        (hound::SampleFormat::Float, 4, 32) => {
+            let ch = deinterleave::<4>(data, nch, |b| f32::from_le_bytes(b) as f64);
+            check_finite(&ch, path)?;
+            ch
+        }
+        (_, w, _) if w > 4 => return Err(describe(path, hound::Error::TooWide)),
+        _ => return Err(describe(path, hound::Error::Unsupported)),
+    };
     Ok(Wav {
         sample_rate: spec.sample_rate,
         channels,
     })
+}
+
+/// Splits interleaved `B`-byte samples into `nch` channels, converting each with `f`: one pass per
+/// channel over the bytes, a loop the compiler unrolls (no per-sample reader calls).
+fn deinterleave<const B: usize>(
+    data: &[u8],
+    nch: usize,
+    f: impl Fn([u8; B]) -> f64,
+) -> Vec<Vec<f64>> {
+    let frame = B * nch;
+    (0..nch)
+        .map(|c| {
+            data.chunks_exact(frame)
+                .map(|fr| {
+                    let mut b = [0u8; B];
+                    b.copy_from_slice(&fr[c * B..(c + 1) * B]);
+                    f(b)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The first non-finite sample (in file order) as an error.
+fn check_finite(channels: &[Vec<f64>], path: &Path) -> Result<(), AudioError> {
+    let nch = channels.len();
+    let first = channels
+        .iter()
+        .enumerate()
+        .filter_map(|(c, ch)| ch.iter().position(|v| !v.is_finite()).map(|f| f * nch + c))
+        .min();
+    match first {
+        Some(i) => Err(AudioError(format!(
+            "{}: sample {} (frame {}) is not a finite number",
+            path.display(),
+            i,
+            i / nch
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Writes channels (all the same length) as a WAV file in the given format.
@@ -226,6 +283,93 @@ mod tests {
         w.finalize().unwrap();
         let back = read_wav(&p).unwrap();
         assert_eq!(back.channels[0], vec![0.5, -1.0]);
+    }
+
+    /// The former sample-by-sample decoding through hound's iterator: the reference.
+    fn via_hound(p: &std::path::Path) -> Vec<Vec<f64>> {
+        let mut r = hound::WavReader::open(p).unwrap();
+        let spec = r.spec();
+        let inter: Vec<f64> = match spec.sample_format {
+            hound::SampleFormat::Float => r.samples::<f32>().map(|s| s.unwrap() as f64).collect(),
+            hound::SampleFormat::Int => {
+                let scale = 1.0 / (1u64 << (spec.bits_per_sample - 1)) as f64;
+                r.samples::<i32>()
+                    .map(|s| s.unwrap() as f64 * scale)
+                    .collect()
+            }
+        };
+        let n = spec.channels as usize;
+        (0..n)
+            .map(|c| inter.iter().skip(c).step_by(n).copied().collect())
+            .collect()
+    }
+
+    #[test]
+    fn bulk_decoding_equals_hound_for_every_format_it_reads() {
+        use hound::SampleFormat::{Float, Int};
+        // (format, valid bits, container bytes); 24 bits and 3 channels write WAVE_FORMAT_EXTENSIBLE.
+        let formats = [
+            (Int, 8, 1),
+            (Int, 16, 2),
+            (Int, 24, 3),
+            (Int, 24, 4),
+            (Int, 32, 4),
+            (Float, 32, 4),
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (fmt, bits, bytes) in formats {
+            for nch in [1u16, 2, 3] {
+                let p = tmp(&format!("fmt-{fmt:?}-{bits}-{bytes}-{nch}.wav"));
+                let spec = hound::WavSpec {
+                    channels: nch,
+                    sample_rate: 44_100,
+                    bits_per_sample: bits,
+                    sample_format: fmt,
+                };
+                let ex = hound::WavSpecEx {
+                    spec,
+                    bytes_per_sample: bytes,
+                };
+                let mut w = hound::WavWriter::new_with_spec_ex(
+                    std::io::BufWriter::new(std::fs::File::create(&p).unwrap()),
+                    ex,
+                )
+                .unwrap();
+                for i in 0..257 * nch as usize {
+                    let r = next();
+                    match fmt {
+                        Float => w
+                            .write_sample((r as i64 as f64 / i64::MAX as f64) as f32)
+                            .unwrap(),
+                        Int => {
+                            // Full scale both ways, and the extremes of the range.
+                            let v = (r >> (64 - bits)) as i64 - (1i64 << (bits - 1));
+                            let v = match i {
+                                0 => -(1i64 << (bits - 1)),
+                                1 => (1i64 << (bits - 1)) - 1,
+                                _ => v,
+                            };
+                            if bits == 8 {
+                                w.write_sample(v as i8).unwrap()
+                            } else {
+                                w.write_sample(v as i32).unwrap()
+                            }
+                        }
+                    }
+                }
+                w.finalize().unwrap();
+                let got = read_wav(&p).unwrap();
+                assert_eq!(got.sample_rate, 44_100);
+                assert_eq!(got.channels, via_hound(&p), "{fmt:?} {bits}/{bytes} x{nch}");
+                assert_eq!(got.frames(), 257);
+            }
+        }
     }
 
     #[test]

@@ -195,9 +195,16 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let spectra = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
         .map_err(|e| e.to_string())?
         .to_spectra();
-    let (mut t_rma, mut t_bp) = (Vec::new(), Vec::new());
+    let (mut t_dechirp, mut t_rma, mut t_bp) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut c_rma, mut c_bp) = (Vec::new(), Vec::new());
     for _ in 0..runs {
         let t = Instant::now();
+        let sp = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
+            .map_err(|e| e.to_string())?
+            .to_spectra();
+        t_dechirp.push(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(sp);
+        let (t, c) = (Instant::now(), cpu_ms());
         rma(
             &spectra,
             &acq,
@@ -207,7 +214,8 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         )
         .map_err(|e| e.to_string())?;
         t_rma.push(t.elapsed().as_secs_f64() * 1e3);
-        let t = Instant::now();
+        c_rma.push(cpu_ms() - c);
+        let (t, c) = (Instant::now(), cpu_ms());
         backproject(
             &spectra,
             &pos,
@@ -219,6 +227,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         )
         .map_err(|e| e.to_string())?;
         t_bp.push(t.elapsed().as_secs_f64() * 1e3);
+        c_bp.push(cpu_ms() - c);
     }
     // 3. The simulator on a 1000-scatterer scene (the rectangle at 1000 / 450 per cm^2).
     let mut big = aim_sim::default_scene();
@@ -257,6 +266,8 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
             "    peak resident memory, MiB: {m:.1} ({lo:.1}..{hi:.1}); the recording as f64 is {rec_mib:.2} MiB"
         );
     }
+    let (md, lo, hi) = stats(t_dechirp.clone());
+    println!("  in process, dechirp to range spectra: {md:.2} ({lo:.2}..{hi:.2})");
     let (mr, lo, hi) = stats(t_rma.clone());
     println!("  in process, single-look RMA: {mr:.2} ({lo:.2}..{hi:.2})");
     let (mb, lo, hi) = stats(t_bp.clone());
@@ -264,16 +275,26 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         "  in process, single-look back-projection (oversampled x16): {mb:.2} ({lo:.2}..{hi:.2}); {:.2}x the RMA",
         mb / mr.max(1e-9)
     );
+    let (cr, cb) = (median(&c_rma), median(&c_bp));
+    if cr > 0.0 {
+        println!(
+            "    CPU time over all threads (schedstat), median: RMA {cr:.2}, back-projection {cb:.2}; {:.2}x",
+            cb / cr
+        );
+    }
     let (m, lo, hi) = stats(sim_ms);
     println!("  simulate {n_scat} scatterers x 50 chirps: {m:.1} ({lo:.1}..{hi:.1})");
     if a.peers {
-        run_peers(a, &exe, &trace, runs, median(&t_rma), median(&t_bp))?;
+        let d = median(&t_dechirp);
+        run_peers(a, &exe, &trace, runs, d + median(&t_rma), d + median(&t_bp))?;
     }
     Ok(())
 }
 
-/// The peer table: each peer and `aim process --looks 1` in alternation, whole process and
-/// in-process imaging, with the ratios and each peer's image checked against aim's.
+/// The peer table: each peer and aim's same chain (`aim process --looks 1 --no-cancel
+/// --no-autofocus --former rma|bp`: range compression and image formation, as the peers do) in
+/// alternation, whole process and in-process imaging (range compression + former), with the
+/// ratios and each peer's image checked against aim's (correlation of the magnitudes).
 fn run_peers(
     a: &BenchArgs,
     exe: &Path,
@@ -297,7 +318,7 @@ fn run_peers(
             return Err(format!("{}: no such peer script", p.display()));
         }
     }
-    println!("  peers ({runs} runs each, in alternation with aim; median ms):");
+    println!("  peers against aim's same chain `aim process --looks 1 --no-cancel --no-autofocus --former rma|bp` ({runs} runs each, in alternation; median ms; imaging = range compression + image formation):");
     println!(
         "    | peer | peer whole | aim whole | ratio | peer imaging | aim imaging | ratio | corr |"
     );
@@ -305,7 +326,10 @@ fn run_peers(
     for (name, script, former, aim_img) in peers {
         let dir = a.dir.join(format!("peer-{former}"));
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let aim_args = vec!["--former".to_string(), former.to_string()];
+        let aim_args: Vec<String> = ["--former", former, "--no-cancel", "--no-autofocus"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let peer_npy = dir.join("peer.npy");
         let (mut pw, mut pi, mut aw) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..runs {
@@ -331,4 +355,18 @@ pub fn peak_rss_mib() -> Option<f64> {
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib / 1024.0)
+}
+
+/// CPU time this process's threads have run so far, ms (sum of /proc/self/task/*/schedstat; 0
+/// off Linux): unlike wall time, it does not count waiting for a core on a loaded machine.
+fn cpu_ms() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return 0.0;
+    };
+    tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        / 1e6
 }

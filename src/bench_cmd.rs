@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// Python interpreter for the peers.
     #[arg(long, default_value = "python3")]
     pub python: String,
+    /// Also time a batch of this many traces (`aim process ... --out-dir`), in parallel against
+    /// one thread (RAYON_NUM_THREADS=1), and print the throughput ratio (0 = skip).
+    #[arg(long, default_value_t = 0)]
+    pub batch: usize,
     /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     #[arg(last = true)]
     pub process_args: Vec<String>,
@@ -284,6 +288,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     }
     let (m, lo, hi) = stats(sim_ms);
     println!("  simulate {n_scat} scatterers x 50 chirps: {m:.1} ({lo:.1}..{hi:.1})");
+    if a.batch > 0 {
+        run_batch_bench(a, &exe, &trace, runs.min(5))?;
+    }
     if a.peers {
         let d = median(&t_dechirp);
         run_peers(a, &exe, &trace, runs, d + median(&t_rma), d + median(&t_bp))?;
@@ -369,4 +376,62 @@ fn cpu_ms() -> f64 {
         .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
         .sum::<f64>()
         / 1e6
+}
+
+/// Batch throughput: `aim process` over `a.batch` copies of the trace with `--out-dir`, with one
+/// thread and with all cores, in alternation.
+fn run_batch_bench(a: &BenchArgs, exe: &Path, trace: &Path, runs: usize) -> Result<(), String> {
+    let dir = a.dir.join("batch");
+    let input = dir.join("in");
+    std::fs::create_dir_all(&input).map_err(|e| format!("{}: {e}", input.display()))?;
+    let copy = |from: &Path, to: &Path| {
+        std::fs::copy(from, to).map_err(|e| format!("{}: {e}", to.display()))
+    };
+    let mask = trace.with_extension("truth.npy");
+    if mask.is_file() {
+        copy(&mask, &input.join(mask.file_name().unwrap_or_default()))?;
+    }
+    let mut traces = Vec::new();
+    for i in 0..a.batch {
+        let t = input.join(format!("trace{i:03}.wav"));
+        copy(trace, &t)?;
+        copy(&trace.with_extension("json"), &t.with_extension("json"))?;
+        traces.push(t);
+    }
+    let run = |threads: Option<&str>| -> Result<f64, String> {
+        let mut c = Command::new(exe);
+        c.arg("process")
+            .args(&traces)
+            .arg("--out-dir")
+            .arg(dir.join("out"))
+            .args(["--looks", &a.looks, "--quiet"])
+            .args(&a.process_args);
+        if let Some(n) = threads {
+            c.env("RAYON_NUM_THREADS", n);
+        }
+        let t = Instant::now();
+        let st = c
+            .status()
+            .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+        if !st.success() {
+            return Err("the batch failed during the benchmark".into());
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    };
+    let (mut one, mut all) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        one.push(run(Some("1"))?);
+        all.push(run(None)?);
+    }
+    let (m1, ma) = (median(&one), median(&all));
+    let per_s = |ms: f64| a.batch as f64 / (ms / 1e3);
+    println!(
+        "  batch of {} traces (`aim process T1.wav ... --out-dir`, {runs} runs in alternation, median): one thread {m1:.0} ms ({:.1} traces/s), {} cores {ma:.0} ms ({:.1} traces/s); throughput {:.2}x",
+        a.batch,
+        per_s(m1),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        per_s(ma),
+        m1 / ma.max(1e-9)
+    );
+    Ok(())
 }

@@ -1,6 +1,7 @@
 //! `aim`: acoustic imaging with a phone or laptop. A thin command line over the aim crates.
 #![forbid(unsafe_code)]
 
+mod batch;
 mod bench_cmd;
 mod calibrate_cmd;
 mod capture_cmd;
@@ -77,6 +78,7 @@ fn main() {
     let res = match &cli.cmd {
         Cmd::Demo(a) => demo_cmd::run_demo(a),
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
+        Cmd::Process(a) if batch::is_batch(a) => batch::run_batch(a),
         Cmd::Process(a) => process_cmd::process(a).map(|_| ()),
         Cmd::Bench(a) => bench_cmd::run_bench(a),
         Cmd::Capture(a) => capture_then_process(a),

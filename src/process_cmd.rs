@@ -126,6 +126,11 @@ impl AcqArgs {
 pub struct ProcessArgs {
     /// The recording (WAV: 16/24/32-bit integer or 32-bit float, any rate).
     pub trace: PathBuf,
+    /// More recordings: with --out-dir, all are imaged in parallel across the cores.
+    pub more_traces: Vec<PathBuf>,
+    /// Batch output directory: each trace writes DIR/STEM.png, DIR/STEM.npy, DIR/STEM.report.json.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
     /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
     #[arg(long)]
     pub npy: Option<PathBuf>,

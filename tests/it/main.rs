@@ -1,6 +1,7 @@
 //! The one integration-test harness of `aim` (ripgrep style): imaging against independent
 //! references, the CLI end to end, and bad input.
 mod bad_input;
+mod batch;
 mod calibrate_response;
 mod cli;
 mod focus;

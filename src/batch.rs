@@ -1,0 +1,95 @@
+//! `aim process A.wav B.wav ... --out-dir DIR`: many traces imaged in parallel across the cores
+//! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`] as a
+//! single `aim process`, writing DIR/STEM.png, DIR/STEM.npy and DIR/STEM.report.json.
+use crate::process_cmd::{process, ProcessArgs};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::collections::HashSet;
+use std::path::PathBuf;
+
+/// True when the arguments ask for a batch (more than one trace, or an output directory).
+pub fn is_batch(a: &ProcessArgs) -> bool {
+    !a.more_traces.is_empty() || a.out_dir.is_some()
+}
+
+/// Images every trace of `a` (the first and `more_traces`) into `a.out_dir`, in parallel; fails
+/// with one line when any trace failed, after listing each failure.
+pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
+    let dir = a
+        .out_dir
+        .clone()
+        .ok_or("several traces need --out-dir DIR for their images")?;
+    if a.npy.is_some() || a.png.is_some() || a.report.is_some() {
+        return Err(
+            "with several traces or --out-dir, --npy/--png/--report do not apply: each trace writes DIR/STEM.png, .npy and .report.json"
+                .into(),
+        );
+    }
+    let traces: Vec<PathBuf> = std::iter::once(a.trace.clone())
+        .chain(a.more_traces.iter().cloned())
+        .collect();
+    let mut stems = HashSet::new();
+    for t in &traces {
+        let stem = t
+            .file_stem()
+            .ok_or_else(|| format!("{}: not a file name", t.display()))?;
+        if !stems.insert(stem.to_os_string()) {
+            return Err(format!(
+                "{}: two traces named {} would write the same images in {}",
+                t.display(),
+                stem.to_string_lossy(),
+                dir.display()
+            ));
+        }
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(traces.len() as u64).with_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} traces, {elapsed} (eta {eta}) {msg}",
+            )
+            .map_err(|e| e.to_string())?,
+        )
+    };
+    let results: Vec<(PathBuf, Result<(), String>)> = traces
+        .par_iter()
+        .map(|t| {
+            let stem = t.file_stem().unwrap_or_default().to_string_lossy();
+            let one = ProcessArgs {
+                trace: t.clone(),
+                more_traces: Vec::new(),
+                out_dir: None,
+                npy: Some(dir.join(format!("{stem}.npy"))),
+                png: Some(dir.join(format!("{stem}.png"))),
+                report: Some(dir.join(format!("{stem}.report.json"))),
+                quiet: true,
+                ..a.clone()
+            };
+            let r = process(&one).map(|_| ());
+            bar.inc(1);
+            (t.clone(), r)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let failed: Vec<&(PathBuf, Result<(), String>)> =
+        results.iter().filter(|(_, r)| r.is_err()).collect();
+    for (_, r) in &failed {
+        if let Err(e) = r {
+            eprintln!("error: {e}");
+        }
+    }
+    if !a.quiet {
+        eprintln!(
+            "imaged {} of {} traces into {}",
+            traces.len() - failed.len(),
+            traces.len(),
+            dir.display()
+        );
+    }
+    match failed.len() {
+        0 => Ok(()),
+        n => Err(format!("{n} of {} traces failed", traces.len())),
+    }
+}

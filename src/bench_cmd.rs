@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// one thread (RAYON_NUM_THREADS=1), and print the throughput ratio (0 = skip).
     #[arg(long, default_value_t = 0)]
     pub batch: usize,
+    /// Another `aim` binary (e.g. a build of an earlier commit) whose `aim process` runs in
+    /// alternation with this one's, for a before/after table of the whole process and each stage.
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
     /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     #[arg(last = true)]
     pub process_args: Vec<String>,
@@ -169,7 +173,17 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let mut whole = Vec::new();
     let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
     let mut rss = Vec::new();
+    let (mut base_whole, mut base_stages) = (Vec::new(), Vec::new());
     for _ in 0..runs {
+        if let Some(b) = &a.baseline {
+            let (ms, rep) = process_child(b, &trace, &a.dir, &a.looks, &a.process_args)?;
+            base_whole.push(ms);
+            if let Some(t) = rep["timings_ms"].as_object() {
+                for (k, v) in t {
+                    push(&mut base_stages, k, v.as_f64().unwrap_or(f64::NAN));
+                }
+            }
+        }
         let (ms, rep) = process_child(&exe, &trace, &a.dir, &a.looks, &a.process_args)?;
         whole.push(ms);
         if let Some(t) = rep["timings_ms"].as_object() {
@@ -272,6 +286,30 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     }
     let (md, lo, hi) = stats(t_dechirp.clone());
     println!("  in process, dechirp to range spectra: {md:.2} ({lo:.2}..{hi:.2})");
+    if let Some(b) = &a.baseline {
+        println!(
+            "  before/after, in alternation with {} (median ms):",
+            b.display()
+        );
+        println!("    | stage | before | after | before/after |\n    |---|---|---|---|");
+        let mut rows = vec![(
+            "whole process".to_string(),
+            base_whole.clone(),
+            whole.clone(),
+        )];
+        for (k, v) in &stages {
+            if let Some((_, bv)) = base_stages.iter().find(|(n, _)| n == k) {
+                rows.push((k.clone(), bv.clone(), v.clone()));
+            }
+        }
+        for (k, bv, v) in rows {
+            let (mb, ma) = (median(&bv), median(&v));
+            println!(
+                "    | {k} | {mb:.2} | {ma:.2} | {:.2}x |",
+                mb / ma.max(1e-9)
+            );
+        }
+    }
     let (mr, lo, hi) = stats(t_rma.clone());
     println!("  in process, single-look RMA: {mr:.2} ({lo:.2}..{hi:.2})");
     let (mb, lo, hi) = stats(t_bp.clone());

@@ -134,6 +134,11 @@ pub struct ProcessArgs {
     /// The recording: WAV (16/24/32-bit integer or 32-bit float), FLAC, OGG/Vorbis, MP3 or
     /// M4A/MP4 (AAC); any rate and channel count.
     pub trace: PathBuf,
+    /// More recordings: with --out-dir, all are imaged in parallel across the cores.
+    pub more_traces: Vec<PathBuf>,
+    /// Batch output directory: each trace writes DIR/STEM.png, DIR/STEM.npy, DIR/STEM.report.json.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
     /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
     #[arg(long)]
     pub npy: Option<PathBuf>,
@@ -477,6 +482,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "focus": r.focus.as_ref().map_or(json!({"applied": false}), |f| serde_json::to_value(f).unwrap_or(Value::Null)),
         "truth": truth,
         "timings_ms": timings,
+        "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),
         "warnings": warnings,
     });
     if let Some(p) = &a.report {

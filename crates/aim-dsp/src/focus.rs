@@ -89,31 +89,41 @@ impl FocusMethod {
     }
 }
 
-/// A scene is point-like when the pixels of its full-band image at or above half its maximum cover
-/// at most this many resolution cells (c / 2B by lambda_c R / 2L): a point covers about 1.2, two
-/// to three points 2.5 to 3.5, every shape of the paper's test set more than 5 (docs/focus.md).
-pub const POINT_LIKE_CELLS: f64 = 4.0;
+/// A scene is point-like when at least this share of its full-band image's energy lies within
+/// one resolution cell (c / 2B along y, lambda_c R / 2L along x) of its brightest pixel: an
+/// isolated point puts 0.82 to 0.85 there (the equalised sinc's main lobe), the five shapes of
+/// the paper's set 0.09 to 0.17 through all ten test responses (docs/focus.md). The half-maximum
+/// area was tried first and failed: the triangle's single-look speckle lit only 3.2 cells.
+pub const POINT_LIKE_SHARE: f64 = 0.5;
 
-/// The area of the pixels at or above half the maximum of `mag` (magnitudes on `w`), in
-/// resolution cells of a band `band_hz` wide at `acq`'s centre frequency, range and aperture.
-pub fn bright_cells(mag: &[f64], w: &Window, band_hz: f64, acq: &Acquisition) -> f64 {
-    let peak = mag.iter().cloned().fold(0.0, f64::max);
-    if !(peak > 0.0) {
-        return 0.0;
+/// The share of `complex`'s energy within one resolution cell (band `band_hz`, `acq`'s centre
+/// frequency, range and aperture) of its brightest pixel, and whether it makes the scene
+/// point-like ([`POINT_LIKE_SHARE`]).
+pub fn point_like(complex: &ComplexImage, band_hz: f64, acq: &Acquisition) -> (bool, f64) {
+    let w = &complex.window;
+    let e: Vec<f64> = complex.data.iter().map(|v| v.norm_sqr()).collect();
+    let total: f64 = e.iter().sum();
+    if !(total > 0.0) || e.len() != w.rows * w.cols {
+        return (false, 0.0);
     }
-    let n = mag.iter().filter(|&&v| v >= 0.5 * peak).count();
+    let p = (0..e.len()).fold(0, |b, i| if e[i] > e[b] { i } else { b });
+    let (pr, pc) = (p / w.cols, p % w.cols);
     let c = acq.sound_speed;
     let fc = 0.5 * (acq.chirp.f0 + acq.chirp.f1);
     let cell_y = c / (2.0 * band_hz.max(1.0));
     let cell_x = (c / fc) * acq.range_m / (2.0 * acq.aperture_m.max(1e-6));
-    n as f64 * w.dx() * w.dy() / (cell_x * cell_y)
-}
-
-/// The automatic choice: (run the Lasso refinement, bright cells, why), from the full-band image.
-pub fn point_like(complex: &ComplexImage, band_hz: f64, acq: &Acquisition) -> (bool, f64) {
-    let mag: Vec<f64> = complex.data.iter().map(|v| v.norm()).collect();
-    let cells = bright_cells(&mag, &complex.window, band_hz, acq);
-    (cells > 0.0 && cells <= POINT_LIKE_CELLS, cells)
+    let (hy, hx) = (
+        m::ceil(cell_y / w.dy()) as usize,
+        m::ceil(cell_x / w.dx()) as usize,
+    );
+    let mut near = 0.0;
+    for r in pr.saturating_sub(hy)..(pr + hy + 1).min(w.rows) {
+        for col in pc.saturating_sub(hx)..(pc + hx + 1).min(w.cols) {
+            near += e[r * w.cols + col];
+        }
+    }
+    let share = near / total;
+    (share >= POINT_LIKE_SHARE, share)
 }
 
 /// A point response of either model, with its centre.
@@ -191,10 +201,10 @@ pub struct FocusReport {
     pub applied: bool,
     /// The method asked for: "auto" (default), "lasso" or "equalise".
     pub method: &'static str,
-    /// What ran and why (for "auto": the measured bright area against [`POINT_LIKE_CELLS`]).
+    /// What ran and why (for "auto": the measured energy share against [`POINT_LIKE_SHARE`]).
     pub reason: alloc::string::String,
-    /// Area of the full-band image at or above half its maximum, in resolution cells.
-    pub bright_cells: f64,
+    /// Share of the full-band image's energy within one resolution cell of its peak ("auto").
+    pub point_share: f64,
     /// "full_band", "per_look" or "equalise".
     pub mode: &'static str,
     /// "beam", "sparse" or "none" (equalise).

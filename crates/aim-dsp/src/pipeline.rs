@@ -318,14 +318,19 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         crate::focus::FocusMethod::Clean => (true, 0.0, "--focus clean".to_string()),
         crate::focus::FocusMethod::Equalise => (false, 0.0, "--focus equalise".to_string()),
         crate::focus::FocusMethod::Auto => {
-            let (yes, cells) = crate::focus::point_like(&complex, band, acq);
+            let (yes, share) = crate::focus::point_like(&complex, band, acq);
             let why = format!(
-                "auto: the equalised image's half-maximum area is {cells:.1} resolution cells ({} {})",
-                if yes { "<=" } else { ">" },
-                crate::focus::POINT_LIKE_CELLS
+                "auto: {:.0} % of the equalised image's energy is within one resolution cell of its peak ({} {:.0} %)",
+                100.0 * share,
+                if yes { ">=" } else { "<" },
+                100.0 * crate::focus::POINT_LIKE_SHARE
             );
-            let what = if yes { "point-like, equalise + CLEAN" } else { "extended, equalise only" };
-            (yes, cells, format!("{why}: {what}"))
+            let what = if yes {
+                "point-like, equalise + CLEAN"
+            } else {
+                "extended, equalise only"
+            };
+            (yes, share, format!("{why}: {what}"))
         }
     });
     let (equalise_ms, equalise_db) =
@@ -335,7 +340,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             applied: true,
             method: fc.method.name(),
             reason: reason.clone(),
-            bright_cells: *cells,
+            point_share: *cells,
             mode: "equalise",
             restore: "none",
             kernel: "none",
@@ -386,7 +391,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         report.looks = if per_look { report.looks } else { 1 };
         report.focus = Some(crate::focus::FocusReport {
             reason: reason.clone(),
-            bright_cells: *cells,
+            point_share: *cells,
             equalise_max_gain_db: equalise_db,
             mode: if fc.method.equalises() {
                 "equalise+clean"

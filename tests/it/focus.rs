@@ -170,3 +170,276 @@ fn equalise_brings_a_point_through_a_paper_like_response_close_to_a_flat_device(
     assert!(b < a - 3.0 && (b - f).abs() < 1.5, "{a} -> {b} (flat {f})");
     assert!(eq["truth"]["peak_error_m"].as_f64().unwrap() < 0.003);
 }
+
+/// The ten responses the default is held to: the paper-like one, the six measured from the real
+/// phones (fixtures/phones), and three parametric notches.
+const RESPONSES: [&str; 10] = [
+    "paper_like",
+    "s4_ch0",
+    "s4_ch1",
+    "s5_ch0",
+    "s5_ch1",
+    "nexus6p_ch0",
+    "nexus6p_ch1",
+    "notch_10db",
+    "notch_20db",
+    "notch_30db",
+];
+
+/// A scene file: `base` (a fixture scene without a response) seen through `csv`, with overrides.
+fn scene_through(d: &Path, base: &str, csv: &Path, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture(&format!("scenes/{base}.toml"))).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("range_m") || extra.is_empty())
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let scene = d.join(format!("{base}.toml"));
+    std::fs::write(
+        &scene,
+        format!("{text}{extra}\n[response]\ncsv = \"{}\"\n", csv.display()),
+    )
+    .unwrap();
+    scene
+}
+
+fn cell(v: &Value) -> f64 {
+    v["truth"]["islr_cell_y_db"].as_f64().unwrap()
+}
+
+fn peak_error(v: &Value) -> f64 {
+    v["truth"]["peak_error_m"].as_f64().unwrap()
+}
+
+/// The bar on points, for every response: with the default focus the ISLR beyond one
+/// range cell is at least 3 dB below no focus and no worse than a flat device's + 1.5 dB, and the
+/// peak within 1 mm. Measured: no focus -9.3 to +0.6 dB, default -20.2 to -20.4 dB, flat -11.2 dB,
+/// peak 0.23 to 0.27 mm.
+#[test]
+fn default_focus_sharpens_a_point_through_every_response() {
+    let flat = process(
+        &simulate(&scratch("focus-all-flat"), &fixture("scenes/point.toml")),
+        &[],
+    );
+    for name in RESPONSES {
+        let d = scratch(&format!("focus-all-point-{name}"));
+        let csv = fixture(&format!("responses/{name}.csv"));
+        let wav = simulate(&d, &scene_through(&d, "point", &csv, ""));
+        let c = csv.to_str().unwrap();
+        let plain = process(&wav, &["--response", c, "--no-focus"]);
+        let def = process(&wav, &["--response", c]);
+        assert_eq!(def["focus"]["method"], "auto", "{name}");
+        assert_eq!(
+            def["focus"]["mode"], "equalise+clean",
+            "{name}: {}",
+            def["focus"]
+        );
+        let (a, b, f) = (cell(&plain), cell(&def), cell(&flat));
+        assert!(
+            b <= a - 3.0 && b <= f + 1.5,
+            "{name}: {a} -> {b} (flat {f})"
+        );
+        assert!(
+            peak_error(&def) < 0.001,
+            "{name}: peak {}",
+            peak_error(&def)
+        );
+    }
+}
+
+/// The bar on extended objects, for every response: the five shapes at the default looks,
+/// similarity at least no focus minus 0.01 (the default equalises and keeps the looks; measured
+/// 0.849 to 0.930 against 0.735 to 0.932 without focus).
+#[test]
+fn default_focus_never_hurts_the_shapes_through_any_response() {
+    for name in RESPONSES {
+        let csv = fixture(&format!("responses/{name}.csv"));
+        let c = csv.to_str().unwrap();
+        for shape in [
+            "rectangle",
+            "triangle",
+            "diamond",
+            "circle",
+            "hollow_rectangle",
+        ] {
+            let d = scratch(&format!("focus-all-{shape}-{name}"));
+            let wav = simulate(&d, &scene_through(&d, shape, &csv, ""));
+            let run = |extra: &[&str]| {
+                let rep = wav.with_extension("json.out");
+                let mut args = vec![
+                    "process",
+                    wav.to_str().unwrap(),
+                    "--no-cancel",
+                    "--no-autofocus",
+                    "--response",
+                    c,
+                    "--report",
+                    rep.to_str().unwrap(),
+                    "-q",
+                ];
+                args.extend_from_slice(extra);
+                let o = aim(&args);
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                let v: Value =
+                    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+                v
+            };
+            let plain = run(&["--no-focus"]);
+            let def = run(&[]);
+            assert_eq!(def["focus"]["mode"], "equalise", "{shape} {name}");
+            let s = |v: &Value| v["truth"]["similarity"].as_f64().unwrap();
+            assert!(
+                s(&def) >= s(&plain) - 0.01,
+                "{shape} through {name}: {} -> {}",
+                s(&plain),
+                s(&def)
+            );
+        }
+    }
+}
+
+/// One grid: points off centre and a window not centred on the default range, through a real
+/// phone's response and a 30 dB notch; the default's point within 1 mm of the truth.
+fn point_on_truth_at(grid: &str) {
+    let cases = [
+        ("s4_ch1", "range_m = 0.40", [0.03, 0.42], None),
+        (
+            "nexus6p_ch1",
+            "range_m = 0.40",
+            [0.15, 0.51],
+            Some([-0.12, 0.18, 0.42, 0.58]),
+        ),
+        ("notch_30db", "range_m = 0.30", [-0.08, 0.27], None),
+        ("s5_ch0", "range_m = 0.60", [0.05, 0.63], None),
+    ];
+    for (name, range, at, window) in cases {
+        let d = scratch(&format!("focus-grid-{grid}-{name}"));
+        let csv = fixture(&format!("responses/{name}.csv"));
+        let extra = format!(
+            "[acquisition]\n{range}\n[[point]]\nx = {}\ny = {}\nreflectivity = 1.0\n",
+            at[0], at[1]
+        );
+        let scene = d.join("p.toml");
+        std::fs::write(
+            &scene,
+            format!(
+                "name = \"p\"\nseed = 1\n{extra}\n[response]\ncsv = \"{}\"\n",
+                csv.display()
+            ),
+        )
+        .unwrap();
+        let wav = simulate(&d, &scene);
+        let range_m = range.trim_start_matches("range_m = ");
+        let w: Vec<String> = window
+            .map(|w| w.iter().map(|v| v.to_string()).collect())
+            .unwrap_or_default();
+        let mut args = vec!["--response", csv.to_str().unwrap(), "--grid", grid];
+        args.extend(["--range-m", range_m]);
+        if !w.is_empty() {
+            args.push("--window");
+            args.extend(w.iter().map(|s| s.as_str()));
+        }
+        let r = process(&wav, &args);
+        assert_eq!(r["focus"]["mode"], "equalise+clean", "{grid} {name}");
+        let e = peak_error(&r);
+        assert!(e < 0.001, "{grid} {name} at {at:?}: peak {e} m off");
+    }
+}
+
+#[test]
+fn default_focus_puts_the_point_on_the_truth_at_161x101() {
+    point_on_truth_at("161x101");
+}
+
+#[test]
+fn default_focus_puts_the_point_on_the_truth_at_321x201() {
+    point_on_truth_at("321x201");
+}
+
+#[test]
+fn default_focus_puts_the_point_on_the_truth_at_641x401() {
+    point_on_truth_at("641x401");
+}
+
+/// Hard responses: notches of 0 to 40 dB, a band 400 dB down (zero in f64 terms after the dB to
+/// linear step: 1e-20), +-1 dB seeded random ripple on the paper-like response, and a CSV that
+/// covers 12-18 kHz only. Each: the run succeeds, the image is finite, the gain stays within the
+/// regulariser's 24 dB, and a warning says where the response cannot be inverted.
+#[test]
+fn focus_is_finite_and_bounded_on_hard_responses() {
+    let d = scratch("focus-hard");
+    let row = |f: f64, g: f64| format!("{f},{g:.4}\n");
+    let mut cases: Vec<(String, String, bool)> = Vec::new();
+    for depth in [0.0, 20.0, 40.0] {
+        let mut t = String::from("freq_hz,gain_db\n");
+        for i in 0..=140 {
+            let f = 9000.0 + 100.0 * i as f64;
+            let u = (f - 16000.0) / 900.0;
+            t.push_str(&row(f, -depth * (-u * u).exp()));
+        }
+        cases.push((format!("notch{depth}"), t, depth > 30.0));
+    }
+    let mut dead = String::from("freq_hz,gain_db\n");
+    for i in 0..=140 {
+        let f = 9000.0 + 100.0 * i as f64;
+        let g = if (15000.0..=17000.0).contains(&f) {
+            -400.0
+        } else {
+            0.0
+        };
+        dead.push_str(&row(f, g));
+    }
+    cases.push(("dead".into(), dead, true));
+    let mut ripple = String::from("freq_hz,gain_db\n");
+    let mut s: u64 = 12345;
+    let text = std::fs::read_to_string(fixture("responses/paper_like.csv")).unwrap();
+    for l in text
+        .lines()
+        .filter(|l| l.chars().next().is_some_and(|c| c.is_ascii_digit()))
+    {
+        let mut it = l.split(',');
+        let (f, g): (f64, f64) = (
+            it.next().unwrap().parse().unwrap(),
+            it.next().unwrap().parse().unwrap(),
+        );
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+        ripple.push_str(&row(f, g + 2.0 * u - 1.0));
+    }
+    cases.push(("ripple".into(), ripple, false));
+    let mut part = String::from("freq_hz,gain_db\n");
+    for i in 0..=60 {
+        let f = 12000.0 + 100.0 * i as f64;
+        part.push_str(&row(f, -6.0 * ((f - 15000.0) / 1000.0).cos()));
+    }
+    cases.push(("partial".into(), part, true));
+    for (name, text, warns) in cases {
+        let csv = d.join(format!("{name}.csv"));
+        std::fs::write(&csv, text).unwrap();
+        let wav = simulate(&d, &scene_through(&d, "point", &csv, ""));
+        let npy = d.join(format!("{name}.npy"));
+        let r = process(
+            &wav,
+            &[
+                "--response",
+                csv.to_str().unwrap(),
+                "--npy",
+                npy.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(r["focus"]["applied"], true, "{name}");
+        let (_, _, img) = aim_audio::npy::read_npy_f32(&npy).unwrap();
+        assert!(
+            img.iter().all(|v| v.is_finite()),
+            "{name}: non-finite image"
+        );
+        let gain = r["focus"]["equalise_max_gain_db"].as_f64().unwrap();
+        assert!(gain <= 24.0 + 1e-6, "{name}: gain {gain} dB");
+        let w = r["warnings"].to_string();
+        let said = w.contains("cannot be inverted") || w.contains("covers");
+        assert_eq!(said, warns, "{name}: warnings {w}");
+        assert!(peak_error(&r) < 0.003, "{name}: peak {}", peak_error(&r));
+    }
+}

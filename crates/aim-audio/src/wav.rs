@@ -89,8 +89,8 @@ pub fn read_wav_bytes(bytes: &[u8], path: &Path) -> Result<Wav, AudioError> {
     if bytes.is_empty() {
         return Err(AudioError(format!("{}: the file is empty", path.display())));
     }
-    let mut cursor = std::io::Cursor::new(bytes);
-    let reader = hound::WavReader::new(&mut cursor).map_err(|e| describe(path, e))?;
+    let reader =
+        hound::WavReader::new(std::io::Cursor::new(bytes)).map_err(|e| describe(path, e))?;
     let spec = reader.spec();
     let nch = spec.channels as usize;
     if nch == 0 {
@@ -100,7 +100,7 @@ pub fn read_wav_bytes(bytes: &[u8], path: &Path) -> Result<Wav, AudioError> {
         )));
     }
     let declared = reader.len() as usize; // samples over all channels, from the header
-    drop(reader);
+    let cursor = reader.into_inner();
     // hound leaves the cursor at the first byte of the data chunk, just after its 4-byte length.
     let start = cursor.position() as usize;
     let data_len = bytes

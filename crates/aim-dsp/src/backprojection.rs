@@ -189,16 +189,15 @@ fn row_pass<const N: usize>(
         scratch.a[c] = if ok { h0 } else { zero };
         scratch.b[c] = if ok { h1 } else { zero };
     }
-    for c in 0..cols {
-        let t = scratch.t[c];
-        let (a, b) = (scratch.a[c], scratch.b[c]);
+    let ends = scratch.t.iter().zip(&scratch.a).zip(&scratch.b);
+    for (o, ((&t, &a), &b)) in out.iter_mut().zip(ends) {
         let re = a.re + t * (b.re - a.re);
         let im = a.im + t * (b.im - a.im);
         // e^{j theta t} = e^{j theta / 2} e^{j theta (t - 1/2)}, the second from the series.
         let (cr, ci) = cis_small::<N>(theta * (t - 0.5));
         let (er, ei) = (half_re * cr - half_im * ci, half_re * ci + half_im * cr);
-        out[c].re += re * er - im * ei;
-        out[c].im += re * ei + im * er;
+        o.re += re * er - im * ei;
+        o.im += re * ei + im * er;
     }
 }
 

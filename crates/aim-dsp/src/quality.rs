@@ -79,8 +79,19 @@ pub fn direct_path_noise(
     len: usize,
     fft: &mut Fft,
 ) -> Option<(f64, f64)> {
-    let g = 8usize;
+    // Guards either side, Hann-tapered, so the fractional shift does not ring into the segment.
+    let g = 64usize;
     let n = (len + 2 * g).next_power_of_two() * 2;
+    let taper = |k: usize| -> f64 {
+        let d = if k < g {
+            k
+        } else if k >= g + len {
+            len + 2 * g - 1 - k
+        } else {
+            g
+        };
+        0.5 - 0.5 * m::cos(PI * d as f64 / g as f64)
+    };
     let seg = |a: f64, fft: &mut Fft| -> Option<(Vec<C64>, f64)> {
         let i = m::floor(a) as i64 - g as i64;
         if i < 0 || i as usize + len + 2 * g > rec.len() {
@@ -88,7 +99,7 @@ pub fn direct_path_noise(
         }
         let mut b = vec![C64::new(0.0, 0.0); n];
         for k in 0..len + 2 * g {
-            b[k].re = rec[i as usize + k];
+            b[k].re = rec[i as usize + k] * taper(k);
         }
         fft.forward(&mut b);
         Some((b, a - m::floor(a)))
@@ -150,8 +161,22 @@ mod tests {
         let mut fft = Fft::new();
         let full = band_edge(&chirps(48e3, 22e3, 10), 48e3, 10e3, 22e3, &mut fft).unwrap();
         assert!(full.kept > 0.97, "{full:?}");
-        // A chirp that stops at 16 kHz: what a 16 kHz codec low-pass leaves.
-        let cut = band_edge(&chirps(48e3, 16e3, 10), 48e3, 10e3, 22e3, &mut fft).unwrap();
+        // A brick-wall low-pass at 16 kHz, as a codec's.
+        let full = chirps(48e3, 22e3, 10);
+        let n = full.len().next_power_of_two();
+        let mut b = vec![C64::new(0.0, 0.0); n];
+        for (o, &v) in b.iter_mut().zip(&full) {
+            o.re = v;
+        }
+        fft.forward(&mut b);
+        for (k, v) in b.iter_mut().enumerate() {
+            if crate::fft::signed_bin(k, n).abs() * 48e3 / n as f64 > 16e3 {
+                *v = C64::new(0.0, 0.0);
+            }
+        }
+        fft.inverse(&mut b);
+        let lp: Vec<f64> = b[..full.len()].iter().map(|v| v.re / n as f64).collect();
+        let cut = band_edge(&lp, 48e3, 10e3, 22e3, &mut fft).unwrap();
         assert!((cut.top_hz - 16e3).abs() < 400.0, "{cut:?}");
         assert!(band_edge(&[0.0; 10], 48e3, 10e3, 22e3, &mut fft).is_none());
         assert!(band_edge(&vec![0.0; 10_000], 48e3, 10e3, 22e3, &mut fft).is_none());

@@ -44,14 +44,14 @@ pub fn band_edge(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> Optio
         i += n / 2;
     }
     let df = fs / n as f64;
-    let h = (100.0 / df).ceil() as usize;
+    let h = m::ceil(100.0 / df) as usize;
     let sm: Vec<f64> = (0..psd.len())
         .map(|k| {
             let (a, e) = (k.saturating_sub(h), (k + h + 1).min(psd.len()));
             psd[a..e].iter().sum::<f64>() / (e - a) as f64
         })
         .collect();
-    let bin = |f: f64| ((f / df).round() as usize).min(sm.len() - 1);
+    let bin = |f: f64| (m::round(f / df) as usize).min(sm.len() - 1);
     let (b0, b1) = (bin(f0), bin(f1.min(0.5 * fs)));
     let mid = bin(f0 + 0.5 * (f1 - f0));
     let mut lower: Vec<f64> = sm[b0..=mid.max(b0)].to_vec();
@@ -128,7 +128,7 @@ pub fn direct_path_noise(
             .fold((0.0, 0.0), |s, (x, y)| (s.0 + x * y, s.1 + y * y));
         let gain = if bb > 0.0 { ab / bb } else { 0.0 };
         for (x, y) in ra.iter().zip(&rb) {
-            noise += (x - gain * y).powi(2);
+            noise += (x - gain * y) * (x - gain * y);
             sig += x * x;
         }
         pairs += 1;

@@ -88,6 +88,7 @@ fn bench(c: &mut Criterion) {
             &kernel,
             15,
             &LassoOptions {
+                method: Method::Fista,
                 max_iter: 100_000,
                 tol: 1e-14,
                 ..Default::default()
@@ -95,7 +96,7 @@ fn bench(c: &mut Criterion) {
         );
         let best = best.unwrap().1.objective;
         eprintln!("{name}: sum of image {sum:.9}, best objective {best:.9}");
-        for method in [Method::Fista, Method::Ista] {
+        for method in [Method::Cd, Method::Fista, Method::Ista] {
             let opts = LassoOptions {
                 method,
                 max_iter: 100_000,
@@ -111,6 +112,7 @@ fn bench(c: &mut Criterion) {
                 (st.objective - best) / best,
                 st.converged
             );
+            // Cd stops on KKT (default 1e-3 lambda), the others on a 1e-6 relative change.
             c.bench_function(&format!("lasso {name} {method:?} 161x101 tol 1e-6"), |b| {
                 b.iter(|| focus(black_box(&img), ROWS, COLS, &kernel, 15, &opts).unwrap())
             });

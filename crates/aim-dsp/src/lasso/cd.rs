@@ -69,9 +69,9 @@ impl Gram {
         let j0 = (i as isize - h).max(0) as usize;
         let j1 = (i + self.taps).min(self.rows);
         let col = &self.g[i * width..(i + 1) * width];
-        for j in j0..j1 {
-            let di = (j as isize - i as isize + h) as usize;
-            q[j] -= col[di] * delta;
+        let d0 = (j0 as isize - i as isize + h) as usize;
+        for (qj, g) in q[j0..j1].iter_mut().zip(&col[d0..]) {
+            *qj -= g * delta;
         }
     }
 }

@@ -167,10 +167,18 @@ fn row_pass<const N: usize>(
     scratch.resize(cols);
     let (p, q) = (look.p, look.q);
     let (dy1, dy2) = ((p[1] - y) * (p[1] - y), (q[1] - y) * (q[1] - y));
-    for (u, &x) in scratch.u.iter_mut().zip(xs) {
-        let d1 = m::sqrt((p[0] - x) * (p[0] - x) + dy1);
-        let d2 = m::sqrt((q[0] - x) * (q[0] - x) + dy2);
-        *u = (d1 + d2) * inv_dtau_c;
+    if p == q {
+        // Speaker and mic together (the default): one root, the same sum bit for bit.
+        for (u, &x) in scratch.u.iter_mut().zip(xs) {
+            let d = m::sqrt((p[0] - x) * (p[0] - x) + dy1);
+            *u = (d + d) * inv_dtau_c;
+        }
+    } else {
+        for (u, &x) in scratch.u.iter_mut().zip(xs) {
+            let d1 = m::sqrt((p[0] - x) * (p[0] - x) + dy1);
+            let d2 = m::sqrt((q[0] - x) * (q[0] - x) + dy2);
+            *u = (d1 + d2) * inv_dtau_c;
+        }
     }
     // The pairs cover u in [0, n] (the echo has n + 1 samples); outside it reads zero, as the
     // plain linear interpolation does.

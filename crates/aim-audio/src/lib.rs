@@ -1,8 +1,6 @@
-//! Audio I/O for `aim`: WAV read and write (hound), the trace sidecar, and live capture (cpal).
-//!
-//! Live capture (cpal, ALSA, Ctrl-C handling) sits behind the default-on `capture` feature;
-//! `default-features = false` keeps WAV, the sidecar and `.npy` output without any sound library.
+#![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 #[cfg(feature = "capture")]
 pub mod capture;

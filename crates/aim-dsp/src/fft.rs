@@ -29,7 +29,7 @@ impl Fft {
         }
     }
 
-    /// In-place forward transform, X[k] = sum_n x[n] e^{-2 pi i n k / N}.
+    /// In-place forward transform, `X[k] = sum_n x[n] e^{-2 pi i n k / N}`.
     pub fn forward(&mut self, buf: &mut [C64]) {
         self.run_chunks(buf, buf.len(), false)
     }

@@ -1,10 +1,7 @@
-//! Signal core of `aim`: acoustic synthetic-aperture imaging after the AIM paper (MobiSys 2018).
-//!
-//! One stage per module, plain functions over owned buffers. `no_std` + `alloc` without the default
-//! `std` feature (an in-crate FFT replaces rustfft, timings are not taken). No I/O, no printing, and
-//! finite input never panics: bad input comes back as [`DspError`].
+#![doc = include_str!("../README.md")]
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 // `!(x > 0.0)` is meant: it also rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
@@ -35,6 +32,21 @@ pub mod sync;
 
 pub use error::DspError;
 pub use num_complex::Complex64 as C64;
+
+// The types a user of the library meets, at the crate root (the modules keep their full paths).
+pub use autofocus::{AutofocusMethod, AutofocusOptions, AutofocusReport};
+pub use cancel::{CancelMethod, CancelReport};
+pub use chirp::Chirp;
+pub use dechirp::{DechirpMode, IfMatrix};
+pub use fft::Fft;
+pub use focus::{FocusConfig, FocusMethod};
+pub use geometry::{Acquisition, Window};
+pub use image::Image;
+pub use metrics::{PointScore, ShapeScore};
+#[cfg(feature = "std")]
+pub use pipeline::{run, Config, Former, Output, Report};
+pub use response::{Parametric, Response};
+pub use spectra::RangeSpectra;
 
 /// e^{j ph}: the unit phasor every stage builds its phase factors from.
 pub fn cis(ph: f64) -> C64 {

@@ -1,10 +1,6 @@
-//! Scenes and trace synthesis for `aim`.
-//!
-//! A scene (TOML, see `fixtures/scenes/` and `docs/scenes.md`) names point scatterers and extended
-//! shapes; [`simulate`] renders the microphone signal with exact delays (the chirp is evaluated
-//! analytically at every delayed sample time) and amplitudes reflectivity / R^2. Every physical effect
-//! is opt-in: a scene that does not name one does not get it.
+#![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod interference;
 pub mod motion;

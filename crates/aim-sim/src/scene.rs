@@ -34,15 +34,25 @@ pub struct Scene {
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct AcqSpec {
+    /// Sample rate, Hz.
     pub sample_rate: Option<f64>,
+    /// Chirp start frequency, Hz.
     pub f0: Option<f64>,
+    /// Chirp end frequency, Hz.
     pub f1: Option<f64>,
+    /// Chirp length, ms.
     pub chirp_ms: Option<f64>,
+    /// Raised-cosine taper at each end of the chirp, ms.
     pub taper_ms: Option<f64>,
+    /// Chirp period, ms.
     pub period_ms: Option<f64>,
+    /// Number of chirps over the swipe.
     pub n_chirps: Option<usize>,
+    /// Aperture (swipe length), m.
     pub aperture_m: Option<f64>,
+    /// Nominal range of the scene centre, m.
     pub range_m: Option<f64>,
+    /// Speed of sound, m/s.
     pub sound_speed: Option<f64>,
     /// Emission time of the first chirp in the recording, s (default 0.2).
     pub start_s: Option<f64>,
@@ -56,8 +66,11 @@ pub struct AcqSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointSpec {
+    /// Along-track position, m.
     pub x: f64,
+    /// Range position, m.
     pub y: f64,
+    /// Reflectivity (default 1: an echo of amplitude 1 / R^2).
     #[serde(default = "one")]
     pub reflectivity: f64,
 }
@@ -145,6 +158,5 @@ pub fn parse_scene(text: &str) -> Result<Scene, String> {
 
 /// The built-in default: the paper's rectangle (25 x 18 cm) at 0.40 m, seed 1.
 pub fn default_scene() -> Scene {
-    parse_scene(include_str!("../../../fixtures/scenes/rectangle.toml"))
-        .expect("built-in scene parses")
+    parse_scene(include_str!("../default-scene.toml")).expect("built-in scene parses")
 }

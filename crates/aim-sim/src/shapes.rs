@@ -13,15 +13,22 @@ pub enum Shape {
     /// Ellipse inscribed in the box (a circle when width = height).
     Circle,
     /// Rectangle with a rectangular hole, border `thickness` wide.
-    Hollow { thickness: f64 },
+    Hollow {
+        /// Border width, m.
+        thickness: f64,
+    },
 }
 
 /// A shape with its box: centre and full extents along x (width) and y (height).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Placed {
+    /// The shape.
     pub shape: Shape,
+    /// Centre of the box (x, y), m.
     pub center: [f64; 2],
+    /// Extent along x, m.
     pub width: f64,
+    /// Extent along y, m.
     pub height: f64,
 }
 

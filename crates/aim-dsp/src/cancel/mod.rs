@@ -1,7 +1,7 @@
 //! Two-stage interference cancellation (the paper's section 3) and its baselines.
 //!
-//! Stage 1 ([`stage1`]) subtracts the clean-space recording of the direct path,
-//! aligned to every chirp and scaled per chirp (AGC). Stage 2 ([`stage2`]) estimates
+//! Stage 1 ([`mod@stage1`]) subtracts the clean-space recording of the direct path,
+//! aligned to every chirp and scaled per chirp (AGC). Stage 2 ([`mod@stage2`]) estimates
 //! the channel of every chirp by least squares and removes the taps outside the target's range span
 //! [d1, d2] (from the image window), i.e. what is left of the direct path plus the background.
 //! The cancellation is reported as the paper measures it: the energy over the echo window (where an

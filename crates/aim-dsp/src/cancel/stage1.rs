@@ -1,7 +1,7 @@
 //! Stage 1 (and the SUB baseline): subtract the clean-space recording of the direct path after
 //! aligning it to every chirp of the trace.
 //!
-//! Alignment as the paper's reference [45]: the chirps of both recordings are timed to a fraction of
+//! Alignment as the paper's reference \[45\]: the chirps of both recordings are timed to a fraction of
 //! a sample from the direct path itself (cross-spectrum phase slope); the two fitted periods give the
 //! clock offset between the recordings, the calibration chirps are resampled onto the trace's clock
 //! (band-limited, exact) and averaged into one template, which is shifted by each chirp's fractional

@@ -282,7 +282,7 @@ fn estimate_part(traces: u64) {
     }
 }
 
-/// The data of the part of the complex image `im` with x in [x_range[0], x_range[1]): the adjoint
+/// The data of the part of the complex image `im` with x in `[x_range[0], x_range[1])`: the adjoint
 /// of back-projection on `pos`, every `step`-th frequency, referenced like `ifm` (its `shift_s`),
 /// with the part's energy and energy-centroid x, m.
 fn strip_data(

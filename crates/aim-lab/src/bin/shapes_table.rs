@@ -1,6 +1,6 @@
 //! The foundation figures: the five shapes over several seeds (similarity, height/width/ratio
 //! errors) and a point's resolution, for single-look and multi-look imaging.
-//! Usage: cargo run --release -p aim-lab --bin shapes_table -- [SEEDS] [LOOKS...], e.g. -- 3 1 3x3
+//! Usage: cargo run --release -p aim-lab --bin shapes_table -- `[SEEDS] [LOOKS...]`, e.g. -- 3 1 3x3
 use aim_dsp::metrics::{point_score, shape_score};
 use aim_dsp::pipeline::{run, Config};
 use std::path::Path;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs and starts a PulseAudio loopback for the live-capture tests (DESIGN.md section 8):
+# Installs and starts a PulseAudio loopback for the live-capture tests (docs/architecture.md section 8):
 # a 48 kHz float32 null sink "aim_sink" as default sink, its monitor as default source, and a
 # permanent low-latency reader of that monitor so an idle sink does not render seconds ahead.
 # cpal's ALSA "default" device then plays into the sink and records from the monitor.

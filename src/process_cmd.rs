@@ -1,4 +1,4 @@
-//! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (DESIGN.md section 4).
+//! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (docs/architecture.md section 4).
 use crate::picture::write_png;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::{read_wav, Sidecar};

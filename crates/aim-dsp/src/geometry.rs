@@ -1,4 +1,4 @@
-//! Acquisition geometry and the image window, with the axis conventions of DESIGN.md section 3.
+//! Acquisition geometry and the image window, with the axis conventions of docs/architecture.md section 3.
 //!
 //! The device moves along x from -L/2 (first chirp) to +L/2 (last chirp) at y = 0; y is range.
 use crate::chirp::Chirp;

@@ -1,6 +1,6 @@
 //! Images over a window: complex and magnitude grids, normalisation, resampling, peak finding.
 //!
-//! Row index = y ascending (near to far), column index = x ascending (DESIGN.md section 3).
+//! Row index = y ascending (near to far), column index = x ascending (docs/architecture.md section 3).
 use crate::geometry::Window;
 use crate::interp::bilinear;
 use crate::C64;

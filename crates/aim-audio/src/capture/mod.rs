@@ -4,7 +4,7 @@
 //!
 //! Two streams, because cpal 0.18 has no duplex stream with one clock: the input starts first, the
 //! output once audio flows, and the correlation with the chirp tells afterwards how far apart they
-//! ran. The capture stops on a frame count, never on wall-clock time (DESIGN.md section 8).
+//! ran. The capture stops on a frame count, never on wall-clock time (docs/architecture.md section 8).
 pub mod align;
 pub mod devices;
 pub mod signal;
@@ -48,7 +48,7 @@ pub struct CaptureConfig {
     pub output: Option<String>,
     /// Sample rate to try first; None = 48 kHz, then 44.1 kHz, ...
     pub preferred_rate: Option<u32>,
-    /// Requested frames per callback (DESIGN.md: 1024 underruns under load, about 4800 holds).
+    /// Requested frames per callback (docs/architecture.md section 8: 1024 underruns under load, about 4800 holds).
     pub buffer_frames: u32,
     /// Peak amplitude of the played chirps, full scale = 1.
     pub amplitude: f64,

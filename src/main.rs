@@ -6,6 +6,7 @@ mod calibrate_cmd;
 mod capture_cmd;
 mod demo_cmd;
 mod picture;
+mod plot;
 mod process_cmd;
 mod response_cmd;
 mod simulate_cmd;

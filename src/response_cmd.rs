@@ -3,12 +3,12 @@
 //!
 //! Two modes: `--with W.wav --without WO.wav` (the paper's plate procedure, section 5) and
 //! `--played P.wav --recorded R.wav` (a device recording its own played sweep).
+use crate::plot::{line_plot, Axes, Curve};
 use aim_audio::wav::{read_wav, Wav};
 use aim_dsp::chirp::Chirp;
 use aim_dsp::response::{
     estimate_played_recorded, estimate_with_without, EstimateOptions, Response, WithWithout,
 };
-use image::{Rgb, RgbImage};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `aim calibrate response`.
@@ -61,7 +61,8 @@ pub fn run_calibrate_response(a: &ResponseArgs) -> Result<(), String> {
     let csv = std::fs::write(&a.output, resp.to_csv());
     csv.map_err(|e| format!("{}: cannot write ({e})", a.output.display()))?;
     let png = a.output.with_extension("png");
-    plot_png(&[(&resp, [31, 119, 180])], a.f0, a.f1, &png)?;
+    let label = format!("measured ({mode})");
+    plot_png(&[(&resp, &label, [31, 119, 180])], a.f0, a.f1, &png)?;
     println!(
         "{}; wrote {} and {}",
         summary(&resp, mode, a),
@@ -148,45 +149,39 @@ pub fn summary(r: &Response, mode: &str, a: &ResponseArgs) -> String {
     )
 }
 
-const W: u32 = 900;
-const H: u32 = 420;
-const LEFT: u32 = 60;
-const RIGHT: u32 = 20;
-const TOP: u32 = 20;
-const BOTTOM: u32 = 50;
-
-/// Plots gain (dB) against frequency (kHz) over [lo, hi] Hz for one or more responses, as a PNG.
-///
-/// Grid lines every 1 kHz and 5 dB (the 0 dB line darker), numbers at the ticks, "kHz" under the
-/// x axis and "dB" beside the y axis (a small built-in digit font: no font files needed).
+/// Plots gain (dB) against frequency (kHz) over [lo, hi] Hz for one or more labelled responses, as a
+/// PNG with axes labels, units and a legend (`crate::plot`).
 pub fn plot_png(
-    series: &[(&Response, [u8; 3])],
+    series: &[(&Response, &str, [u8; 3])],
     lo: f64,
     hi: f64,
     path: &Path,
 ) -> Result<(), String> {
-    let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
-    let (ymin, ymax) = y_range(series, lo, hi);
-    let px = |f: f64| LEFT as f64 + (f - lo) / (hi - lo) * (W - LEFT - RIGHT) as f64;
-    let py = |g: f64| TOP as f64 + (ymax - g) / (ymax - ymin) * (H - TOP - BOTTOM) as f64;
-    draw_grid(&mut img, lo, hi, ymin, ymax, &px, &py);
-    for (r, colour) in series {
-        let pts: Vec<(f64, f64)> = (0..r.freq_hz.len())
-            .filter(|&i| r.freq_hz[i] >= lo && r.freq_hz[i] <= hi)
-            .map(|i| (px(r.freq_hz[i]), py(r.gain_db[i])))
-            .collect();
-        for w in pts.windows(2) {
-            line(&mut img, w[0], w[1], Rgb(*colour), 2);
-        }
-    }
-    img.save(path)
-        .map_err(|e| format!("{}: cannot write the plot ({e})", path.display()))
+    let curves: Vec<Curve> = series
+        .iter()
+        .map(|(r, label, colour)| Curve {
+            label,
+            colour: *colour,
+            points: (0..r.freq_hz.len())
+                .filter(|&i| r.freq_hz[i] >= lo && r.freq_hz[i] <= hi)
+                .map(|i| (r.freq_hz[i] / 1e3, r.gain_db[i]))
+                .collect(),
+        })
+        .collect();
+    let axes = Axes {
+        title: "speaker + microphone response",
+        x_label: "frequency (kHz)",
+        y_label: "gain (dB)",
+        x: (lo / 1e3, hi / 1e3),
+        y: y_range(series, lo, hi),
+    };
+    line_plot(path, &axes, &curves)
 }
 
 /// The dB axis range: whole 5 dB steps around the data, at least -10 to +5.
-fn y_range(series: &[(&Response, [u8; 3])], lo: f64, hi: f64) -> (f64, f64) {
+fn y_range(series: &[(&Response, &str, [u8; 3])], lo: f64, hi: f64) -> (f64, f64) {
     let (mut mn, mut mx) = (-10.0f64, 5.0f64);
-    for (r, _) in series {
+    for (r, _, _) in series {
         for i in 0..r.freq_hz.len() {
             if r.freq_hz[i] >= lo && r.freq_hz[i] <= hi {
                 mn = mn.min(r.gain_db[i]);
@@ -195,111 +190,6 @@ fn y_range(series: &[(&Response, [u8; 3])], lo: f64, hi: f64) -> (f64, f64) {
         }
     }
     ((mn / 5.0).floor() * 5.0, (mx / 5.0).ceil() * 5.0)
-}
-
-fn draw_grid(
-    img: &mut RgbImage,
-    lo: f64,
-    hi: f64,
-    ymin: f64,
-    ymax: f64,
-    px: &dyn Fn(f64) -> f64,
-    py: &dyn Fn(f64) -> f64,
-) {
-    let grid = Rgb([225, 225, 225]);
-    let axis = Rgb([0, 0, 0]);
-    let (x0, x1, y0, y1) = (px(lo), px(hi), py(ymax), py(ymin));
-    let mut k = (lo / 1000.0).ceil() as i64;
-    while (k as f64) * 1000.0 <= hi {
-        let x = px(k as f64 * 1000.0);
-        line(img, (x, y0), (x, y1), grid, 1);
-        line(img, (x, y1), (x, y1 + 5.0), axis, 1);
-        let label = k.to_string();
-        text(img, &label, x - 4.0 * label.len() as f64, y1 + 9.0, 2);
-        k += 1;
-    }
-    let mut d = ymin;
-    while d <= ymax + 1e-9 {
-        let y = py(d);
-        line(
-            img,
-            (x0, y),
-            (x1, y),
-            if d == 0.0 { Rgb([150, 150, 150]) } else { grid },
-            1,
-        );
-        line(img, (x0 - 5.0, y), (x0, y), axis, 1);
-        let label = format!("{d:.0}");
-        text(img, &label, x0 - 9.0 - 8.0 * label.len() as f64, y - 5.0, 2);
-        d += 5.0;
-    }
-    line(img, (x0, y0), (x0, y1), axis, 1);
-    line(img, (x0, y1), (x1, y1), axis, 1);
-    text(img, "kHz", 0.5 * (x0 + x1) - 12.0, y1 + 30.0, 2);
-    text(img, "dB", 8.0, y0, 2);
-}
-
-/// A straight line of the given thickness (simple DDA).
-fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>, thick: i64) {
-    let steps = (b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil().max(1.0) as i64;
-    for s in 0..=steps {
-        let t = s as f64 / steps as f64;
-        let (x, y) = (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
-        for dx in 0..thick {
-            for dy in 0..thick {
-                put(img, x.round() as i64 + dx, y.round() as i64 + dy, c);
-            }
-        }
-    }
-}
-
-fn put(img: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, c);
-    }
-}
-
-/// 3x5 bitmaps (rows top to bottom, 3 bits each) of the characters the plot needs.
-fn glyph(ch: char) -> [u8; 5] {
-    match ch {
-        '0' => [7, 5, 5, 5, 7],
-        '1' => [2, 6, 2, 2, 7],
-        '2' => [7, 1, 7, 4, 7],
-        '3' => [7, 1, 7, 1, 7],
-        '4' => [5, 5, 7, 1, 1],
-        '5' => [7, 4, 7, 1, 7],
-        '6' => [7, 4, 7, 5, 7],
-        '7' => [7, 1, 1, 1, 1],
-        '8' => [7, 5, 7, 5, 7],
-        '9' => [7, 5, 7, 1, 7],
-        '-' => [0, 0, 7, 0, 0],
-        'k' => [4, 5, 6, 5, 5],
-        'H' => [5, 5, 7, 5, 5],
-        'z' => [0, 7, 1, 2, 7],
-        'd' => [1, 1, 7, 5, 7],
-        'B' => [6, 5, 6, 5, 6],
-        _ => [0; 5],
-    }
-}
-
-/// Draws text at (x, y) (top left) with the glyphs scaled by `s`.
-fn text(img: &mut RgbImage, s: &str, x: f64, y: f64, scale: i64) {
-    let (x, y) = (x.round() as i64, y.round() as i64);
-    for (i, ch) in s.chars().enumerate() {
-        let g = glyph(ch);
-        for (row, bits) in g.iter().enumerate() {
-            for col in 0..3 {
-                if bits & (4 >> col) != 0 {
-                    for dx in 0..scale {
-                        for dy in 0..scale {
-                            let px = x + i as i64 * 4 * scale + col * scale + dx;
-                            put(img, px, y + row as i64 * scale + dy, Rgb([0, 0, 0]));
-                        }
-                    }
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -388,10 +278,24 @@ mod tests {
             .to_response(10e3, 22e3, 100.0)
             .unwrap();
         let path = std::env::temp_dir().join(format!("aim-plot-test-{}.png", std::process::id()));
-        plot_png(&[(&r, [200, 0, 0])], 10e3, 22e3, &path).unwrap();
+        plot_png(&[(&r, "paper-like", [200, 0, 0])], 10e3, 22e3, &path).unwrap();
         let img = image::open(&path).unwrap().to_rgb8();
-        assert_eq!(img.dimensions(), (W, H));
-        assert!(img.pixels().any(|p| *p == Rgb([200, 0, 0])));
+        assert_eq!(img.dimensions(), crate::plot::SIZE);
+        assert!(
+            img.pixels().any(|p| p.0 == [200, 0, 0]),
+            "the curve is drawn"
+        );
+        // Text (title, axis labels, tick numbers, legend) is anti-aliased grey on white: a plot
+        // without its font would have none of these pixels.
+        let grey = |p: &image::Rgb<u8>| {
+            let [a, b, c] = p.0;
+            a == b && b == c && (60..200).contains(&a)
+        };
+        assert!(
+            img.pixels().filter(|p| grey(p)).count() > 500,
+            "text is drawn"
+        );
+        assert!(!path.with_extension("png.tmp").exists());
         std::fs::remove_file(&path).ok();
     }
 
@@ -409,12 +313,22 @@ mod tests {
             "s4_mic_onhand.wav",
             "s5_mic_onhand.wav",
         ];
+        let names = ["Nexus 6P", "Galaxy S4", "Galaxy S5"];
         let mut rs = Vec::new();
-        for (file, (c0, c1)) in files.iter().zip(colours) {
-            rs.push((estimate(&args(file, 1)).unwrap().0, c1));
-            rs.push((estimate(&args(file, 0)).unwrap().0, c0));
+        for ((file, name), (c0, c1)) in files.iter().zip(names).zip(colours) {
+            rs.push((
+                estimate(&args(file, 1)).unwrap().0,
+                format!("{name}, mic 1"),
+                c1,
+            ));
+            rs.push((
+                estimate(&args(file, 0)).unwrap().0,
+                format!("{name}, mic 0"),
+                c0,
+            ));
         }
-        let series: Vec<(&Response, [u8; 3])> = rs.iter().map(|(r, c)| (r, *c)).collect();
+        let series: Vec<(&Response, &str, [u8; 3])> =
+            rs.iter().map(|(r, l, c)| (r, l.as_str(), *c)).collect();
         let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/img/phone-responses.png");
         std::fs::create_dir_all(out.parent().unwrap()).unwrap();
         plot_png(&series, 10e3, 22e3, &out).unwrap();

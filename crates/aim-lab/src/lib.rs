@@ -8,6 +8,8 @@
 //! - [`autofocus_refined`]: the product's autofocus followed by that refinement.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// `!(x > 0.0)` is meant: it also rejects NaN, which `x <= 0.0` would let through (as in aim-dsp).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod reproject;
 

@@ -9,6 +9,7 @@ mod demo_cmd;
 mod eval;
 mod geometry_args;
 mod picture;
+mod plot;
 mod process_cmd;
 mod recording_check;
 mod response_cmd;

@@ -39,6 +39,8 @@ pub enum FocusArg {
     Lasso,
     /// Regularised inverse of the response on the range spectra.
     Equalise,
+    /// Equalise, then CLEAN with the 2-D point response (whatever the scene).
+    Clean,
 }
 
 /// Autofocus methods (the motion-error issue).
@@ -343,6 +345,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                     FocusArg::Auto => aim_dsp::focus::FocusMethod::Auto,
                     FocusArg::Lasso => aim_dsp::focus::FocusMethod::Lasso,
                     FocusArg::Equalise => aim_dsp::focus::FocusMethod::Equalise,
+                    FocusArg::Clean => aim_dsp::focus::FocusMethod::Clean,
                 };
                 cfg.focus = Some(fc);
             }

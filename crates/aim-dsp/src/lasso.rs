@@ -34,11 +34,11 @@ use alloc::vec::Vec;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Method {
     /// Greedy (Gauss-Southwell) coordinate descent on the exact banded Gram matrix R^H R, stopped
-    /// on the KKT conditions (the default: exact per coordinate, fast on sparse solutions, and its
-    /// stop rule is optimality itself, so it does not stop early on ill-conditioned kernels).
-    #[default]
+    /// on the KKT conditions: its stop rule is optimality itself (it stops 100 times closer to the
+    /// optimum than FISTA), but on the bench's problem it is 4 times slower (docs/focus.md).
     Cd,
     /// Accelerated (Beck and Teboulle 2009), with adaptive restart: O(1/k^2) in the objective.
+    #[default]
     Fista,
     /// Plain iterative soft thresholding: O(1/k), kept as a reference.
     Ista,
@@ -73,7 +73,7 @@ impl Default for LassoOptions {
             lambda_rel: 0.01,
             max_iter: 2000,
             tol: 1e-6,
-            method: Method::Cd,
+            method: Method::Fista,
             kkt_tol: 1e-3,
         }
     }
@@ -961,7 +961,11 @@ mod tests {
                 cols,
                 &k,
                 3,
-                &LassoOptions::default().with_rel(0.05),
+                &LassoOptions {
+                    method: Method::Cd,
+                    ..LassoOptions::default()
+                }
+                .with_rel(0.05),
             )
             .unwrap();
             assert!(sd.objective - f <= 1e-4 * f, "{} vs {f}", sd.objective);
@@ -983,7 +987,11 @@ mod tests {
             let mut x = vec![c(0.0, 0.0); rows];
             x[rows / 2 + 7] = c(0.0, 1.0);
             let img = conv_direct(&x, rows, 1, &k, taps / 2);
-            let (xs, _) = focus(&img, rows, 1, &k, taps / 2, &LassoOptions::default()).unwrap();
+            let cd = LassoOptions {
+                method: Method::Cd,
+                ..LassoOptions::default()
+            };
+            let (xs, _) = focus(&img, rows, 1, &k, taps / 2, &cd).unwrap();
             let peak = (0..rows).fold(0, |b, r| if xs[r].norm() > xs[b].norm() { r } else { b });
             assert_eq!(peak, rows / 2 + 7, "taps {taps}");
             let nz = xs.iter().filter(|v| v.norm() > 0.0).count();

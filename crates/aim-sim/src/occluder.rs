@@ -45,16 +45,24 @@ pub struct OccluderSpec {
     pub density_per_cm2: Option<f64>,
 }
 
-/// A resolved layer.
+/// A resolved layer: the scene's `[[occluder]]` with its preset's values filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
+    /// Centre of the layer (x, y), m.
     pub center: [f64; 2],
+    /// Extent along x, m.
     pub width: f64,
+    /// Thickness along y, m.
     pub thickness: f64,
+    /// Mass per area, kg/m^2 (the mass law's input).
     pub surface_density_kg_m2: f64,
+    /// Flow resistance, Pa s/m, for a porous fabric; `None` for an airtight film.
     pub flow_resistance_pa_s_m: Option<f64>,
+    /// Identical layers one behind the other.
     pub layers: u32,
+    /// The layer's own rough echo, reflectivity per cm^2.
     pub reflectivity_per_cm2: f64,
+    /// Scatterers per cm^2 of the echo strip.
     pub density_per_cm2: f64,
 }
 

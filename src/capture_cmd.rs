@@ -44,6 +44,9 @@ pub struct CaptureArgs {
     /// Distance to the object's centre, m (written to the sidecar for `aim process`).
     #[arg(long, default_value_t = 0.40, value_name = "M")]
     pub range_m: f64,
+    /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
+    #[arg(long)]
+    pub view: bool,
 }
 
 /// `aim devices`: list audio hosts and devices with the rates they support.
@@ -143,6 +146,7 @@ impl ProgressLine {
 fn countdown(n: u32, stop: &AtomicBool) -> bool {
     for i in (1..=n).rev() {
         eprintln!("starting in {i}...");
+        crate::view_cmd::live_countdown(i);
         for _ in 0..20 {
             if stop.load(Ordering::SeqCst) {
                 return false;
@@ -220,7 +224,10 @@ fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport
         );
     }
     let mut line = ProgressLine::new(guide);
-    let r = cap.run(stop, &mut |p| line.draw(p));
+    let r = cap.run(stop, &mut |p| {
+        line.draw(p);
+        crate::view_cmd::live_progress(p);
+    });
     drop(guard);
     line.end();
     let r = r.map_err(|e| e.0)?;

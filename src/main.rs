@@ -9,6 +9,7 @@ mod picture;
 mod process_cmd;
 mod response_cmd;
 mod simulate_cmd;
+mod view_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -40,6 +41,8 @@ enum Cmd {
     /// Calibrations: the speaker+mic frequency response, the clean-space direct path.
     #[command(subcommand)]
     Calibrate(CalibrateCmd),
+    /// The viewer: the image with every stage switchable, compare, the recording; --screenshot.
+    View(view_cmd::ViewArgs),
 }
 
 #[derive(Subcommand)]
@@ -52,6 +55,9 @@ enum CalibrateCmd {
 
 /// `aim capture`, then `aim process` on the result when --process is given.
 fn capture_then_process(a: &capture_cmd::CaptureArgs) -> Result<(), String> {
+    if a.view {
+        return view_cmd::run_capture_view(a);
+    }
     let wav = capture_cmd::run_capture(a)?;
     if a.process {
         let mut pa = process_cmd::ProcessArgs::defaults(wav.clone());
@@ -84,6 +90,7 @@ fn main() {
         Cmd::Chirp(a) => capture_cmd::run_chirp(a).map(|_| ()),
         Cmd::Calibrate(CalibrateCmd::Response(a)) => response_cmd::run_calibrate_response(a),
         Cmd::Calibrate(CalibrateCmd::Direct(a)) => calibrate_cmd::run_calibrate_direct(a),
+        Cmd::View(a) => view_cmd::run_view(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e}");

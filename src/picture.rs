@@ -72,6 +72,16 @@ fn inferno(v: f64) -> Rgb<u8> {
     Rgb([c(0), c(1), c(2)])
 }
 
+/// The colour of a value in 0..1: grayscale (as the paper shows images) or the perceptual map.
+pub fn colour(v: f64, gray: bool) -> [u8; 3] {
+    if gray {
+        let g = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        [g, g, g]
+    } else {
+        inferno(v).0
+    }
+}
+
 /// Writes `im` as a PNG with axes in centimetres. `gray` selects a grayscale map like the paper's.
 pub fn write_png(path: &Path, im: &Image, gray: bool) -> Result<(), String> {
     let w = &im.window;
@@ -83,14 +93,7 @@ pub fn write_png(path: &Path, im: &Image, gray: bool) -> Result<(), String> {
         (mt + ph + mb) as u32,
         Rgb([255, 255, 255]),
     );
-    let cmap = |v: f64| {
-        if gray {
-            let g = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-            Rgb([g, g, g])
-        } else {
-            inferno(v)
-        }
-    };
+    let cmap = |v: f64| Rgb(colour(v, gray));
     for r in 0..w.rows {
         for c in 0..w.cols {
             let col = cmap(im.at(r, c));

@@ -238,13 +238,23 @@ fn parse_grid(s: &str) -> Result<(usize, usize), String> {
     ))
 }
 
-/// What a run produced, for the demo and for tests.
+/// What a run produced, for the demo, the viewer and tests.
 pub struct Processed {
+    /// The JSON report (`--report`).
     pub report: Value,
+    /// The image (`--png`, `--npy`).
+    pub image: aim_dsp::image::Image,
+    /// The channel that was imaged.
+    pub samples: Vec<f64>,
+    /// Its sample rate, Hz.
+    pub sample_rate: f64,
+    /// A simulated trace's truth mask (rows x cols on its window), when the sidecar names one.
+    pub truth_mask: Option<(aim_dsp::geometry::Window, Vec<f32>)>,
 }
 
-/// Images a recording with the given arguments; writes the requested files.
-pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
+/// Reads and images a recording as `aim process` does and builds its report, writing nothing
+/// (the viewer calls this; "total" in the report's timings is this call's time).
+pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     let t_all = Instant::now();
     let wav = read_wav(&a.trace).map_err(|e| e.to_string())?;
     let samples = wav
@@ -252,15 +262,6 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         .map_err(|e| format!("{}: {e}", a.trace.display()))?
         .to_vec();
     let t_read = t_all.elapsed().as_secs_f64() * 1e3;
-    let side = aim_audio::sidecar::sidecar_path(&a.trace);
-    for out in [&a.npy, &a.png, &a.report].into_iter().flatten() {
-        if out == &side || out == &a.trace {
-            return Err(format!(
-                "{}: writing there would overwrite the trace or its sidecar",
-                out.display()
-            ));
-        }
-    }
     let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
     let mut acq = sidecar
         .as_ref()
@@ -351,23 +352,8 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     }
     let out = run(&samples, &cfg).map_err(|e| format!("{}: {e}", a.trace.display()))?;
     warnings.extend(out.report.warnings.iter().cloned());
-    let t0 = Instant::now();
     let w = &out.image.window;
-    let mut wrote = Vec::new();
-    if let Some(p) = &a.npy {
-        let data: Vec<f32> = out.image.data.iter().map(|&v| v as f32).collect();
-        write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())?;
-        wrote.push(p.clone());
-    }
-    let png = a
-        .png
-        .clone()
-        .or_else(|| (a.npy.is_none() && a.report.is_none()).then(|| a.trace.with_extension("png")));
-    if let Some(p) = &png {
-        write_png(p, &out.image, a.gray)?;
-        wrote.push(p.clone());
-    }
-    let t_write = t0.elapsed().as_secs_f64() * 1e3;
+    let mut truth_mask = None;
     // Scores against the ground truth of a simulated trace.
     let mut truth = Value::Null;
     if let Some(sc) = &sidecar {
@@ -380,6 +366,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
                         let s = shape_score(&out.image, &mask, &mw, 0.3);
                         truth = json!({"similarity": s.similarity, "height_error": s.height_error,
                             "width_error": s.width_error, "ratio_error": s.ratio_error});
+                        truth_mask = Some((mw, mask));
                     }
                 }
             } else if tr.points.len() == 1 {
@@ -405,7 +392,6 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     for (k, v) in &out.report.timings_ms {
         timings.insert(k.clone(), json!(v));
     }
-    timings.insert("write".into(), json!(t_write));
     timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
     let r = &out.report;
     let report = json!({
@@ -428,22 +414,73 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
         "timings_ms": timings,
         "warnings": warnings,
     });
+    Ok(Processed {
+        report,
+        image: out.image,
+        samples,
+        sample_rate: acq.sample_rate,
+        truth_mask,
+    })
+}
+
+/// Images a recording with the given arguments; writes the requested files.
+pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
+    let t_all = Instant::now();
+    let side = aim_audio::sidecar::sidecar_path(&a.trace);
+    for out in [&a.npy, &a.png, &a.report].into_iter().flatten() {
+        if out == &side || out == &a.trace {
+            return Err(format!(
+                "{}: writing there would overwrite the trace or its sidecar",
+                out.display()
+            ));
+        }
+    }
+    let mut done = compute(a)?;
+    let t0 = Instant::now();
+    let im = &done.image;
+    let w = &im.window;
+    let mut wrote = Vec::new();
+    if let Some(p) = &a.npy {
+        let data: Vec<f32> = im.data.iter().map(|&v| v as f32).collect();
+        write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())?;
+        wrote.push(p.clone());
+    }
+    let png = a
+        .png
+        .clone()
+        .or_else(|| (a.npy.is_none() && a.report.is_none()).then(|| a.trace.with_extension("png")));
+    if let Some(p) = &png {
+        write_png(p, im, a.gray)?;
+        wrote.push(p.clone());
+    }
+    let t_write = t0.elapsed().as_secs_f64() * 1e3;
+    // The write and the whole command's time go last, after the stages.
+    if let Some(Value::Object(t)) = done.report.get_mut("timings_ms") {
+        let mut timings: serde_json::Map<String, Value> = std::mem::take(t)
+            .into_iter()
+            .filter(|(k, _)| k != "total")
+            .collect();
+        timings.insert("write".into(), json!(t_write));
+        timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
+        *t = timings;
+    }
+    let report = &done.report;
     if let Some(p) = &a.report {
-        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
+        std::fs::write(p, serde_json::to_string_pretty(report).unwrap_or_default())
             .map_err(|e| format!("{}: {e}", p.display()))?;
         wrote.push(p.clone());
     }
     if !a.quiet {
-        for wmsg in &warnings {
-            eprintln!("warning: {wmsg}");
+        for wmsg in report["warnings"].as_array().into_iter().flatten() {
+            eprintln!("warning: {}", wmsg.as_str().unwrap_or_default());
         }
         let names: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
         eprintln!(
             "imaged {} chirps in {:.0} ms; wrote {}",
-            r.chirps,
+            report["chirps"],
             t_all.elapsed().as_secs_f64() * 1e3,
             names.join(", ")
         );
     }
-    Ok(Processed { report })
+    Ok(done)
 }

@@ -1,0 +1,31 @@
+//! What the viewer needs from the command line: image a trace as `aim process` does, write the
+//! PNG `aim process --png` writes, read an image .npy, and the colour maps.
+use crate::settings::Settings;
+use aim_dsp::geometry::Window;
+use aim_dsp::image::Image;
+use std::path::Path;
+
+/// One run's result.
+#[derive(Debug, Clone)]
+pub struct Processed {
+    /// The image, normalised to max 1.
+    pub image: Image,
+    /// `aim process --report`'s JSON.
+    pub report: serde_json::Value,
+    /// The channel that was imaged (empty for an image file).
+    pub samples: Vec<f64>,
+    /// Its sample rate, Hz.
+    pub sample_rate: f64,
+    /// A simulated trace's truth mask on its window.
+    pub truth_mask: Option<(Window, Vec<f32>)>,
+}
+
+/// The command line's side of the viewer (implemented in the `aim` binary).
+pub trait Backend: Send + Sync + 'static {
+    /// Images a trace with these settings, or reads an image file; one-line error otherwise.
+    fn process(&self, s: &Settings) -> Result<Processed, String>;
+    /// Writes the image as `aim process --png` does (`gray`: the grayscale map).
+    fn write_png(&self, path: &Path, image: &Image, gray: bool) -> Result<(), String>;
+    /// The colour of a value in 0..1 under `aim process`'s map (`gray` or the perceptual one).
+    fn colour(&self, v: f64, gray: bool) -> [u8; 3];
+}

@@ -358,7 +358,14 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         // The point goes through the exact dechirp: the data's quantisation error, if any, is
         // MPGA's to remove, and the point response should be the ideal one.
         let mut point_fft = Fft::new();
+        // CLEAN fits the point's magnitude, where the closed-form spectra (no rendering, no
+        // dechirp) match the rendered point closely; the Lasso's complex column needs the rendered
+        // one (docs/focus.md, section 3).
+        let analytic = fc.method != crate::focus::FocusMethod::Lasso;
         let point = |at: [f64; 2]| {
+            if analytic {
+                return crate::focus::point_spectra(&fc.response, acq, &spectra, at);
+            }
             let r =
                 crate::focus::point_recording(&fc.response, acq, start, &positions, at, rec.len())?;
             dechirp_with(

@@ -4,8 +4,13 @@
 //!
 //! `cargo bench --bench lasso` prints, once per problem and method, the iterations, the objective
 //! and whether the stop rule fired, then criterion's timings.
+use aim_dsp::fft::Fft;
+use aim_dsp::focus::{clean_stage, equalise, point_spectra, FocusConfig};
+use aim_dsp::geometry::{Acquisition, Window};
 use aim_dsp::lasso::{focus, LassoOptions, Method, PointOperator};
 use aim_dsp::response::{range_kernel, Parametric};
+use aim_dsp::rma::{rma, RmaOptions};
+use aim_dsp::spectra::RangeSpectra;
 use aim_dsp::C64;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -120,9 +125,55 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// The default focus stage on a point-like scene (what `aim process --response` runs there):
+/// equalise the range spectra, then CLEAN with the closed-form point's image, restore. The data's
+/// own image is formed outside the timed loop, as the pipeline forms it before the stage. A point
+/// at (3, 42) cm through the paper-like response, 50 chirps, 240 frequencies, default window.
+fn bench_stage(c: &mut Criterion) {
+    let acq = Acquisition::default();
+    let resp = Parametric::default().to_response(9e3, 23e3, 50.0).unwrap();
+    let n_freq = 240;
+    let grid = RangeSpectra {
+        n_chirps: acq.n_chirps,
+        n_freq,
+        f_start: acq.chirp.f0,
+        df: acq.chirp.bandwidth() / n_freq as f64,
+        data: vec![C64::new(0.0, 0.0); acq.n_chirps * n_freq],
+    };
+    let raw = point_spectra(&resp, &acq, &grid, [0.03, 0.42]).unwrap();
+    let fc = FocusConfig::new(resp.clone());
+    for (cols, rows) in [(161, 101), (641, 401)] {
+        let w = Window {
+            x_m: [-0.2, 0.2],
+            y_m: [0.275, 0.525],
+            cols,
+            rows,
+        };
+        let mut fft = Fft::new();
+        let mut eq = raw.clone();
+        equalise(&mut eq, &resp, fc.equalise_rel).unwrap();
+        let complex = rma(&eq, &acq, &w, &RmaOptions::default(), &mut fft).unwrap();
+        let run = |fft: &mut Fft| {
+            let mut s = raw.clone();
+            equalise(&mut s, &resp, fc.equalise_rel).unwrap();
+            let form = |sp: &RangeSpectra, _| rma(sp, &acq, &w, &RmaOptions::default(), fft);
+            let point = |at| point_spectra(&resp, &acq, &s, at);
+            clean_stage(&s, &acq, &complex, &fc, form, point).unwrap()
+        };
+        let (_, rep) = run(&mut fft);
+        eprintln!(
+            "focus stage {cols}x{rows}: {} CLEAN components, converged {}",
+            rep.iterations, rep.converged
+        );
+        c.bench_function(&format!("focus stage equalise+clean {cols}x{rows}"), |b| {
+            b.iter(|| black_box(run(&mut fft)))
+        });
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10);
-    targets = bench
+    targets = bench_stage, bench
 }
 criterion_main!(benches);

@@ -191,7 +191,7 @@ pub struct ProcessArgs {
     /// Turn focus and denoise off.
     #[arg(long)]
     pub no_focus: bool,
-    /// With --response: auto (equalise, plus the Lasso when the scene is point-like), the paper's
+    /// With --response: auto (equalise, plus CLEAN when the scene is point-like), the paper's
     /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
     #[arg(long, value_enum, default_value_t = FocusArg::Auto)]
     pub focus: FocusArg,

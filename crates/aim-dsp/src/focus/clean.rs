@@ -111,7 +111,7 @@ pub fn clean(
                 best = (i, a);
             }
         }
-        (best.0, best.1.sqrt())
+        (best.0, crate::m::sqrt(best.1))
     };
     let (_, peak) = argmax(&res);
     let mut stats = CleanStats {

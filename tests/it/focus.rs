@@ -47,7 +47,8 @@ fn focus_lowers_the_range_sidelobes_of_a_point_through_a_paper_like_response() {
     assert_eq!(focused["focus"]["applied"], true);
     assert!(focused["timings_ms"]["focus"].as_f64().unwrap() > 0.0);
     // The bar, on its own definition (energy beyond one range cell over the main lobe):
-    // with focus at least 6 dB lower than without, and at most -10 dB. Measured -6.5 -> -15.3 dB.
+    // with focus at least 6 dB lower than without, and at most -10 dB. Measured -6.5 -> -20.0 dB
+    // (the default: equalise + CLEAN on this point-like scene).
     let (a, b) = (
         plain["truth"]["islr_cell_y_db"].as_f64().unwrap(),
         focused["truth"]["islr_cell_y_db"].as_f64().unwrap(),
@@ -61,7 +62,7 @@ fn focus_lowers_the_range_sidelobes_of_a_point_through_a_paper_like_response() {
         focused["truth"]["islr_y_db"].as_f64().unwrap(),
     );
     assert!(b < a - 6.0, "ISLR (first minima) {a} -> {b}");
-    // The focused point stays on the truth (measured 0.3 mm off with the rendered point response).
+    // The focused point stays on the truth (measured 0.28 mm off).
     assert!(focused["truth"]["peak_error_m"].as_f64().unwrap() < 0.004);
     let off = process(&wav, &["--response", resp.to_str().unwrap(), "--no-focus"]);
     assert_eq!(off["focus"]["applied"], false);

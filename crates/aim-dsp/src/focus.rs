@@ -1,5 +1,7 @@
-//! The focus and denoise stage (the paper's section 5): point response from the measured speaker+mic
-//! response, the model I = R X, and the Lasso on the complex image.
+//! The focus and denoise stage (the paper's section 5) with a measured speaker+mic response.
+//! Default ([`FocusMethod::Auto`]): [`equalise`] the range spectra always, then [`clean_stage`]
+//! only when the image is point-like ([`point_like`]); the paper's Lasso ([`stage`]) and the
+//! others stay selectable. Why, with the measurements: docs/focus.md.
 //!
 //! Point response, the paper's way: a point is simulated through the measured response and imaged
 //! by the same former on the same window and frequency grid as the data. The point's range spectra
@@ -205,7 +207,7 @@ pub struct FocusReport {
     pub reason: alloc::string::String,
     /// Share of the full-band image's energy within one resolution cell of its peak ("auto").
     pub point_share: f64,
-    /// "full_band", "per_look" or "equalise".
+    /// What ran: "equalise", "equalise+clean", "clean" or (the Lasso) "full_band" / "per_look".
     pub mode: &'static str,
     /// "beam", "sparse" or "none" (equalise).
     pub restore: &'static str,

@@ -239,6 +239,7 @@ fn parse_grid(s: &str) -> Result<(usize, usize), String> {
 }
 
 /// What a run produced, for the demo, the viewer and tests.
+#[cfg_attr(not(feature = "viewer"), allow(dead_code))]
 pub struct Processed {
     /// The JSON report (`--report`).
     pub report: Value,

@@ -380,7 +380,9 @@ impl ViewerApp {
                     }
                 }
                 ui.separator();
-                ui.add(egui::TextEdit::singleline(&mut self.export_to).desired_width(180.0));
+                let l = ui.label("Export to");
+                ui.add(egui::TextEdit::singleline(&mut self.export_to).desired_width(180.0))
+                    .labelled_by(l.id);
                 if ui.button("Export PNG").clicked() {
                     self.export_msg = Some(self.export_png());
                 }

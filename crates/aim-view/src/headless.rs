@@ -55,9 +55,8 @@ pub fn harness<'a>(backend: Arc<dyn Backend>, opts: Options) -> Result<Harness<'
         h
     };
     quiet_panics(build).map_err(|e| {
-        format!(
-            "no offscreen renderer ({e}); install a Vulkan driver (Debian: mesa-vulkan-drivers)"
-        )
+        let e = e.lines().next().unwrap_or_default().to_string();
+        format!("cannot start the offscreen viewer ({e}); wgpu needs a Vulkan driver (Debian: mesa-vulkan-drivers)")
     })
 }
 

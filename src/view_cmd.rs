@@ -432,7 +432,8 @@ mod tests {
     fn trace() -> PathBuf {
         static T: OnceLock<PathBuf> = OnceLock::new();
         T.get_or_init(|| {
-            let dir = std::env::temp_dir().join(format!("aim-view-tests-{}", std::process::id()));
+            // A fixed name: the path is on screen, and the snapshots must not change with it.
+            let dir = std::env::temp_dir().join("aim-view-tests");
             std::fs::create_dir_all(&dir).unwrap();
             let wav = dir.join("scene.wav");
             crate::simulate_cmd::write_trace(&aim_sim::default_scene(), &wav, false).unwrap();
@@ -533,7 +534,8 @@ mod tests {
         std::fs::write(&not_wav, "this is text, not RIFF").unwrap();
         let bad_csv = dir.join("bad-response.csv");
         std::fs::write(&bad_csv, "freq,gain\nten,eleven\n").unwrap();
-        let cases: Vec<(Box<dyn Fn(&mut aim_view::ViewerApp)>, &str)> = vec![
+        type Act<'a> = Box<dyn Fn(&mut aim_view::ViewerApp) + 'a>;
+        let cases: Vec<(Act<'_>, &str)> = vec![
             (Box::new(|a| a.open(dir.join("missing.wav"))), "missing.wav"),
             (Box::new(move |a| a.open(not_wav.clone())), "not-a.wav"),
             (

@@ -38,7 +38,7 @@ pub enum CancelArg {
 /// Focus methods (the focus issue).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FocusArg {
-    /// Equalise always; Lasso refinement only when the image is point-like (default).
+    /// Equalise always; CLEAN with the 2-D point response only when the image is point-like (default).
     Auto,
     /// Lasso I = R X on the complex image (the paper's section 5).
     Lasso,

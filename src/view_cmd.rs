@@ -112,11 +112,12 @@ mod with_viewer {
             };
             a.looks = s.looks.trim().to_string();
             a.no_focus = s.focus == Focus::Off;
-            if s.focus == Focus::Equalise {
-                a.focus = FocusArg::Equalise;
-            } else {
-                a.focus = FocusArg::Lasso;
-            }
+            a.focus = match s.focus {
+                Focus::Off | Focus::Auto => FocusArg::Auto,
+                Focus::Lasso => FocusArg::Lasso,
+                Focus::Equalise => FocusArg::Equalise,
+                Focus::Clean => FocusArg::Clean,
+            };
             a.response = non_empty(&s.response).map(PathBuf::from);
             a.window = match non_empty(&s.window) {
                 None => None,
@@ -279,8 +280,10 @@ mod with_viewer {
             Focus::Off
         } else {
             match a.focus {
+                FocusArg::Auto => Focus::Auto,
                 FocusArg::Lasso => Focus::Lasso,
                 FocusArg::Equalise => Focus::Equalise,
+                FocusArg::Clean => Focus::Clean,
             }
         };
         s.response = a

@@ -850,14 +850,16 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
     stage_head(ui, "6 Focus", &time("focus"));
     let mut fo = s.focus != Focus::Off;
     if ui.checkbox(&mut fo, "Focus and denoise").changed() {
-        s.focus = if fo { Focus::Lasso } else { Focus::Off };
+        s.focus = if fo { Focus::Auto } else { Focus::Off };
     }
     ui.add_enabled_ui(fo, |ui| {
         egui::ComboBox::from_label("Focus method")
             .selected_text(format!("{:?}", s.focus).to_lowercase())
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut s.focus, Focus::Lasso, "lasso");
+                ui.selectable_value(&mut s.focus, Focus::Auto, "auto");
                 ui.selectable_value(&mut s.focus, Focus::Equalise, "equalise");
+                ui.selectable_value(&mut s.focus, Focus::Clean, "clean");
+                ui.selectable_value(&mut s.focus, Focus::Lasso, "lasso");
             });
         text_field(ui, "Response CSV", &mut d.response, &mut s.response);
     });

@@ -1,9 +1,4 @@
-//! `aim view`: the egui viewer. The image with centimetre axes, every stage of `aim process` as a
-//! switch, processing in a background thread, compare, the recording, the motion estimate, export,
-//! headless screenshots and the live view of a capture.
-//!
-//! The crate does not image anything itself: the CLI hands it a [`Backend`] that runs exactly what
-//! `aim process` runs, so the viewer and the command line cannot drift apart.
+#![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 
 pub mod app;

@@ -37,8 +37,12 @@ pub enum Former {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Focus {
     Off,
+    /// Equalise always, CLEAN when the image is point-like (`aim process`'s default).
+    Auto,
     Lasso,
     Equalise,
+    /// Equalise, then CLEAN whatever the scene.
+    Clean,
 }
 
 /// Every switch of `aim process` the viewer offers. Text fields stay text so that a half-typed
@@ -81,7 +85,7 @@ impl Settings {
             strips: 3,
             former: Former::Rma,
             looks: "3x3".into(),
-            focus: Focus::Lasso,
+            focus: Focus::Auto,
             response: String::new(),
             window: String::new(),
             grid: String::new(),
@@ -129,7 +133,9 @@ impl Settings {
         match self.focus {
             Focus::Off => c += " --no-focus",
             Focus::Equalise => c += " --focus equalise",
-            Focus::Lasso => {}
+            Focus::Lasso => c += " --focus lasso",
+            Focus::Clean => c += " --focus clean",
+            Focus::Auto => {}
         }
         if !self.response.trim().is_empty() {
             c += &format!(" --response {}", self.response.trim());

@@ -8,10 +8,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 
 /// The configurations: name and `aim process` flags over the defaults (one knob at a time, and
-/// the cheapest chain).
+/// the cheapest chain). The first is the default; the focus knob takes every method (it acts on
+/// the response scenes only).
 pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
-        ("default (rma, 3x3, mpga+strips, exact)", vec![]),
+        ("default (rma, 3x3, mpga+strips, exact, focus auto)", vec![]),
         ("former bp", vec!["--former", "bp"]),
         ("looks 1", vec!["--looks", "1"]),
         ("looks 3", vec!["--looks", "3"]),
@@ -23,6 +24,8 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ),
         ("focus none", vec!["--no-focus"]),
         ("focus equalise", vec!["--focus", "equalise"]),
+        ("focus clean", vec!["--focus", "clean"]),
+        ("focus lasso", vec!["--focus", "lasso"]),
         ("dechirp paper", vec!["--dechirp", "paper"]),
         ("grid 321x201", vec!["--grid", "321x201"]),
         (
@@ -63,14 +66,7 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 /// one of the two strictly better.
 fn front(p: &[Point]) -> Vec<usize> {
     (0..p.len())
-        .filter(|&i| {
-            !p.iter().enumerate().any(|(j, q)| {
-                j != i
-                    && q.total_ms <= p[i].total_ms
-                    && q.similarity >= p[i].similarity
-                    && (q.total_ms < p[i].total_ms || q.similarity > p[i].similarity)
-            })
-        })
+        .filter(|&i| dominating(p, i).is_empty())
         .collect()
 }
 
@@ -201,7 +197,24 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         "\nThe default is {} the front.",
         if on { "on" } else { "NOT on" }
     );
+    let by = dominating(p, 0);
+    if !by.is_empty() {
+        let names: Vec<&str> = by.iter().map(|&j| p[j].name.as_str()).collect();
+        let _ = writeln!(o, "It is dominated by: {}.", names.join("; "));
+    }
     o
+}
+
+/// Indices of the points that dominate point `i` (as fast and as accurate, one strictly better).
+fn dominating(p: &[Point], i: usize) -> Vec<usize> {
+    (0..p.len())
+        .filter(|&j| {
+            j != i
+                && p[j].total_ms <= p[i].total_ms
+                && p[j].similarity >= p[i].similarity
+                && (p[j].total_ms < p[i].total_ms || p[j].similarity > p[i].similarity)
+        })
+        .collect()
 }
 
 fn plot(path: &std::path::Path, p: &[Point], f: &[usize]) -> Result<(), String> {
@@ -325,5 +338,7 @@ mod tests {
             pt(5.0, 0.85),
         ];
         assert_eq!(front(&p), vec![1, 2, 3, 4]);
+        assert_eq!(dominating(&p, 0), vec![1, 4]);
+        assert!(dominating(&p, 2).is_empty());
     }
 }

@@ -30,7 +30,6 @@ struct Cli {
 // Parsed once per run: the size of the largest variant (process's flags) does not matter.
 #[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
-#[allow(clippy::large_enum_variant)] // parsed once; boxing would only add noise to the match
 enum Cmd {
     /// Simulate the built-in scene (a rectangle at 0.40 m), image it, write DIR/aim-demo.png.
     Demo(demo_cmd::DemoArgs),

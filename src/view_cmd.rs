@@ -1,5 +1,5 @@
 //! `aim view [TRACE.wav | IMAGE.npy]`: the egui viewer (crates/aim-view) over the very code
-//! `aim process` runs ([`process_cmd::compute`]); `--screenshot` renders offscreen and exits.
+//! `aim process` runs ([`crate::process_cmd::compute`]); `--screenshot` renders offscreen and exits.
 //! Built only with the `viewer` feature (on by default); without it the command says so.
 use std::path::PathBuf;
 

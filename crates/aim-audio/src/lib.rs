@@ -16,8 +16,7 @@ pub use capture::devices::{find_device, list_devices, CaptureError, Direction};
 pub use capture::signal::interrupt_flag;
 #[cfg(feature = "capture")]
 pub use capture::{Capture, CaptureConfig, CaptureReport, Progress};
-#[cfg(feature = "capture")]
-pub use capture::stream::Speaker;
 pub use decode::{read_audio, AudioInfo, Decoded};
+pub use presets::Speaker;
 pub use sidecar::Sidecar;
 pub use wav::{read_wav, write_wav, AudioError, SampleFormat, Wav};

@@ -1,6 +1,5 @@
 //! Device presets for `--device NAME`: the speaker-to-mic geometry of typical phones and laptops,
 //! from the built-in `fixtures/devices.toml` and a user file that adds to or overrides it.
-use crate::capture::stream::Speaker;
 use crate::wav::AudioError;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -102,6 +101,30 @@ pub fn find(name: &str, explicit: Option<&Path>) -> Result<Preset, AudioError> {
             names.join(", ")
         ))
     })
+}
+
+/// Which loudspeaker plays the chirps. With both, the geometry is that of the one the mic offset
+/// was measured from (docs/phone.md): two sources 20 to 30 cm apart smear the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Speaker {
+    /// Every output channel plays (mono devices always do).
+    #[default]
+    Both,
+    /// Channel 0 only.
+    Left,
+    /// Channel 1 only.
+    Right,
+}
+
+impl Speaker {
+    /// The one output channel that plays, None for all.
+    pub fn channel(self) -> Option<usize> {
+        match self {
+            Speaker::Both => None,
+            Speaker::Left => Some(0),
+            Speaker::Right => Some(1),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! output, a laptop's speaker away from its mic), so it is the reference RMA is tested against.
 //!
 //! The fast mode carries no sine or cosine per pixel: the carrier e^{j 2 pi fc tau} is split into a
-//! per-sample table folded into the oversampled echo (h[i] = g[i] e^{j theta i}) and the fractional
+//! per-sample table folded into the oversampled echo (`h[i] = g[i] e^{j theta i}`) and the fractional
 //! remainder e^{j theta t}, t in [0, 1), from a short even/odd polynomial. Each image row is three
 //! tight loops over the columns (delays, gathers, interpolation and carrier), and with `std` the rows
 //! run in parallel (rayon).

@@ -2,6 +2,7 @@
 //! a configuration per device (mono and float preferred), a fixed buffer that holds under load,
 //! and the input/output callbacks for whatever sample format the device speaks.
 use crate::capture::devices::{clean, device_id, device_name, hint, CaptureError};
+pub use crate::presets::Speaker;
 use cpal::traits::DeviceTrait;
 use cpal::{
     BufferSize, Device, FromSample, InputCallbackInfo, OutputCallbackInfo, SampleFormat,
@@ -325,30 +326,6 @@ pub fn output_stream(
         }
     };
     r.map_err(|e| build_error("output", dev, e))
-}
-
-/// Which loudspeaker plays the chirps. With both, the geometry is that of the one the mic offset
-/// was measured from (docs/phone.md): two sources 20 to 30 cm apart smear the image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Speaker {
-    /// Every output channel plays (mono devices always do).
-    #[default]
-    Both,
-    /// Channel 0 only.
-    Left,
-    /// Channel 1 only.
-    Right,
-}
-
-impl Speaker {
-    /// The one output channel that plays, None for all.
-    pub fn channel(self) -> Option<usize> {
-        match self {
-            Speaker::Both => None,
-            Speaker::Left => Some(0),
-            Speaker::Right => Some(1),
-        }
-    }
 }
 
 /// With one speaker chosen, the same rate and format with at least two output channels.

@@ -1,5 +1,5 @@
 //! The speaker-to-mic geometry flags every geometry-taking command shares: `--mic-offset X,Y`,
-//! `--device NAME` (a preset of fixtures/devices.toml or a user file), `--speaker left|right|both`.
+//! `--device NAME` (a preset of crates/aim-audio/devices.toml or a user file), `--speaker left|right|both`.
 use aim_audio::Speaker;
 use std::path::PathBuf;
 

@@ -1,12 +1,12 @@
 //! Device presets for `--device NAME`: the speaker-to-mic geometry of typical phones and laptops,
-//! from the built-in `fixtures/devices.toml` and a user file that adds to or overrides it.
+//! from the built-in `crates/aim-audio/devices.toml` and a user file that adds to or overrides it.
 use crate::wav::AudioError;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The built-in table (each number cites its source in the file).
-pub const BUILTIN: &str = include_str!("../../../fixtures/devices.toml");
+pub const BUILTIN: &str = include_str!("../devices.toml");
 
 /// One device's geometry.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -9,7 +9,7 @@
 //! signal" (the paper's set-up): its RMS at 1 m is the chirp's, A_1m / sqrt(2); at `distance_m`
 //! (default 1 m) it arrives 1/distance as strong. `white` is Gaussian noise limited to
 //! the chirp band [f0, f1] at `snr_db` under the echoes' power (over the samples where the echo
-//! render is non-zero). Speech is `fixtures/audio/speech.wav` (espeak-ng, CC0; a `file` of your own
+//! render is non-zero). Speech is `crates/aim-sim/audio/speech.wav` (espeak-ng, CC0; a `file` of your own
 //! works too: mono or first channel, 16-bit PCM WAV), resampled by windowed sinc and looped from a
 //! seeded offset. Music is synthesised (see [`music`]). All are added before the speaker+mic
 //! response, as the microphone hears them.
@@ -22,7 +22,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 
 /// The built-in speech clip (22.05 kHz, 16-bit mono).
-const SPEECH_WAV: &[u8] = include_bytes!("../../../fixtures/audio/speech.wav");
+const SPEECH_WAV: &[u8] = include_bytes!("../audio/speech.wav");
 
 /// The direct path assumed when the scene has none: level over E_ref (dB) and distance (m).
 pub const DEFAULT_DIRECT: (f64, f64) = (90.0, 0.005);

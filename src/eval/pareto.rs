@@ -1,6 +1,7 @@
-//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the median time of
-//! `aim process` and of each stage (in process, `--runs` runs, one trace at a time so that runs do
-//! not compete for the cores), the accuracy, and the Pareto front (pareto.md, pareto.png).
+//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the median
+//! time of `aim process` and of each stage (in process, `--runs` interleaved runs after a warm-up
+//! pass, one trace at a time so that runs do not compete for the cores), the accuracy, and the
+//! Pareto front (pareto.md, pareto.png).
 use super::run::{self, Row};
 use super::{bar, simulate_all, suite, write_atomic, EvalArgs};
 use plotters::prelude::*;
@@ -80,30 +81,66 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     std::fs::create_dir_all(&img_dir).map_err(|e| format!("{}: {e}", img_dir.display()))?;
     let cfgs = configs();
     let runs = a.runs.max(1);
-    let pb = bar(cfgs.len() * traces.len() * runs, "pareto");
-    let mut points = Vec::new();
-    let mut all_rows: Vec<Row> = Vec::new();
-    for (name, flags) in &cfgs {
-        let flags: Vec<String> = flags.iter().map(|f| f.to_string()).collect();
-        let mut per_trace: Vec<Row> = Vec::new();
-        let mut stage_samples: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
-        for (i, k, t) in &traces {
-            let c = &s.conditions[*i];
-            let t = t.as_ref().map_err(|e| e.clone())?;
-            let mut first: Option<Row> = None;
-            let mut samples: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-            for _ in 0..runs {
-                let row = run::image_and_score(&s, c, *k, t, (name, &flags), &responses, &img_dir);
+    let flag_lists: Vec<Vec<String>> = cfgs
+        .iter()
+        .map(|(_, f)| f.iter().map(|f| f.to_string()).collect())
+        .collect();
+    let mut traces_ok = Vec::new();
+    for (i, k, t) in &traces {
+        traces_ok.push((&s.conditions[*i], *k, t.as_ref().map_err(|e| e.clone())?));
+    }
+    let pb = bar((cfgs.len() * runs + 1) * traces.len(), "pareto");
+    // One untimed pass of the default first: the first configuration timed would otherwise pay for
+    // the cold caches (measured: every stage of it 1.5x slower than the same work later).
+    for (c, k, t) in &traces_ok {
+        let _ = run::image_and_score(
+            &s,
+            c,
+            *k,
+            t,
+            (cfgs[0].0, &flag_lists[0]),
+            &responses,
+            &img_dir,
+        );
+        pb.inc(1);
+    }
+    // The timed runs interleaved (run r of every configuration before run r + 1 of any), so a slow
+    // spell of the shared machine falls on all configurations alike rather than on one.
+    let mut firsts: Vec<Vec<Option<Row>>> = vec![vec![None; traces_ok.len()]; cfgs.len()];
+    let mut samples: Vec<Vec<BTreeMap<String, Vec<f64>>>> =
+        vec![vec![BTreeMap::new(); traces_ok.len()]; cfgs.len()];
+    for _ in 0..runs {
+        for (ci, (name, _)) in cfgs.iter().enumerate() {
+            for (ti, (c, k, t)) in traces_ok.iter().enumerate() {
+                let row = run::image_and_score(
+                    &s,
+                    c,
+                    *k,
+                    t,
+                    (name, &flag_lists[ci]),
+                    &responses,
+                    &img_dir,
+                );
                 for (st, ms) in &row.timings_ms {
-                    samples.entry(st.clone()).or_default().push(*ms);
+                    samples[ci][ti].entry(st.clone()).or_default().push(*ms);
                 }
-                first.get_or_insert(row);
+                firsts[ci][ti].get_or_insert(row);
                 pb.inc(1);
             }
-            for (st, v) in samples {
+        }
+    }
+    let mut points = Vec::new();
+    let mut all_rows: Vec<Row> = Vec::new();
+    for (ci, (name, _)) in cfgs.iter().enumerate() {
+        let per_trace: Vec<Row> = firsts[ci]
+            .iter_mut()
+            .map(|r| r.take().expect("runs >= 1"))
+            .collect();
+        let mut stage_samples: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+        for per in std::mem::take(&mut samples[ci]) {
+            for (st, v) in per {
                 stage_samples.entry(st).or_default().push(v);
             }
-            per_trace.push(first.expect("runs >= 1"));
         }
         // Per stage: the median over runs of each trace, averaged over all traces (a stage that
         // runs on some traces only, as focus on the response scenes, counts 0 on the others).
@@ -149,7 +186,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         o,
         "Command: `aim eval --pareto --runs {runs}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
-         median of {runs} runs of each trace, averaged over the traces, one trace at a time. Accuracy: mean \
+         median of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
          correlation of the autofocus motion estimate with the true received-signal motion. Front: no other \
          configuration is both as fast and as accurate. The focus knob acts on the response scenes only.\n"

@@ -154,13 +154,13 @@ fn bistatic_point_peak_and_widths() {
     }
 }
 
-/// ffmpeg, which the test set-up needs (scripts/setup-system installs it).
+/// ffmpeg, which the test set-up needs (scripts/setup-system --tests installs it).
 fn ffmpeg(args: &[&str]) {
     let out = Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y"])
         .args(args)
         .output()
-        .expect("ffmpeg is needed for the format tests: run scripts/setup-system");
+        .expect("ffmpeg is needed for the format tests: run scripts/setup-system --tests");
     assert!(
         out.status.success(),
         "ffmpeg {args:?}: {}",

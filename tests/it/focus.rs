@@ -16,19 +16,24 @@ fn simulate(d: &Path, scene: &Path) -> PathBuf {
 }
 
 fn process(wav: &Path, extra: &[&str]) -> Value {
+    let mut flags = vec!["--looks", "1"];
+    flags.extend_from_slice(extra);
+    report(wav, &flags)
+}
+
+/// `aim process WAV --no-cancel --no-autofocus FLAGS`: the report it writes.
+fn report(wav: &Path, flags: &[&str]) -> Value {
     let rep = wav.with_extension("json.out");
     let mut args = vec![
         "process",
         wav.to_str().unwrap(),
-        "--looks",
-        "1",
         "--no-cancel",
         "--no-autofocus",
         "--report",
         rep.to_str().unwrap(),
         "-q",
     ];
-    args.extend_from_slice(extra);
+    args.extend_from_slice(flags);
     let o = aim(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap()
@@ -266,24 +271,9 @@ fn default_focus_never_hurts_the_shapes_through_any_response() {
             let d = scratch(&format!("focus-all-{shape}-{name}"));
             let wav = simulate(&d, &scene_through(&d, shape, &csv, ""));
             let run = |extra: &[&str]| {
-                let rep = wav.with_extension("json.out");
-                let mut args = vec![
-                    "process",
-                    wav.to_str().unwrap(),
-                    "--no-cancel",
-                    "--no-autofocus",
-                    "--response",
-                    c,
-                    "--report",
-                    rep.to_str().unwrap(),
-                    "-q",
-                ];
-                args.extend_from_slice(extra);
-                let o = aim(&args);
-                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-                let v: Value =
-                    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
-                v
+                let mut flags = vec!["--response", c];
+                flags.extend_from_slice(extra);
+                report(&wav, &flags)
             };
             let plain = run(&["--no-focus"]);
             let def = run(&[]);

@@ -7,7 +7,7 @@
 use aim_dsp::fft::Fft;
 use aim_dsp::focus::{clean_stage, equalise, point_spectra, FocusConfig};
 use aim_dsp::geometry::{Acquisition, Window};
-use aim_dsp::lasso::{focus, LassoOptions, Method, PointOperator};
+use aim_dsp::lasso::{focus, LassoOptions, LinOp, Method, PointOperator};
 use aim_dsp::response::{range_kernel, Parametric};
 use aim_dsp::rma::{rma, RmaOptions};
 use aim_dsp::spectra::RangeSpectra;

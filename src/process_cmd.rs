@@ -438,7 +438,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
                 let (pr, pc) = out.image.argmax();
                 let col: Vec<f64> = (0..w.rows).map(|r| out.image.at(r, pc)).collect();
                 let cell_m = acq.sound_speed / (2.0 * acq.chirp.bandwidth());
-                let islr_cell = aim_dsp::focus::islr_cell_db(&col, pr, cell_m / w.dy());
+                let islr_cell = aim_dsp::metrics::islr_cell_db(&col, pr, cell_m / w.dy());
                 truth = json!({"width_x_m": p.width_x_m, "width_y_m": p.width_y_m, "peak_m": p.peak_m,
                     "peak_error_m": e, "pslr_db": p.pslr_db, "islr_y_db": p.islr_y_db,
                     "islr_cell_y_db": islr_cell});

@@ -4,7 +4,7 @@
 //! (bilinear) onto it, a pixel is object where it is at least 0.3 of the maximum.
 use crate::geometry::Window;
 use crate::image::Image;
-use crate::m;
+use crate::{m, C64};
 use alloc::vec::Vec;
 
 /// The paper's metric grid: 160 x 120 pixels over x in [-0.2, 0.2], y in r0 +- 0.125.
@@ -192,4 +192,25 @@ pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Integrated sidelobe ratio of a magnitude profile, "beyond one range cell": energy farther than
+/// `cell_px` samples from `peak` over the energy within, dB.
+pub fn islr_cell_db(profile: &[f64], peak: usize, cell_px: f64) -> f64 {
+    let (mut inside, mut outside) = (0.0, 0.0);
+    for (i, v) in profile.iter().enumerate() {
+        let d = m::fabs(i as f64 - peak as f64);
+        if d <= cell_px {
+            inside += v * v;
+        } else {
+            outside += v * v;
+        }
+    }
+    10.0 * m::log10((outside / inside.max(1e-300)).max(1e-12))
+}
+
+/// ISLR (beyond one range cell) of a kernel, dB.
+pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f64) -> f64 {
+    let mag: Vec<f64> = kernel.iter().map(|v| v.norm()).collect();
+    islr_cell_db(&mag, centre, c / (2.0 * band_hz.max(1.0)) / dy)
 }

@@ -9,8 +9,9 @@
 //! own pixel, not the first row above the threshold, which is what keeps oversampled grids (adjacent
 //! rows nearly collinear) from splitting the point. It stops when the largest violation is at most
 //! `kkt_tol * lambda`: the stop rule is optimality itself.
-use super::{check_shape, lambda_abs, soft_threshold, LassoOptions, LassoStats, PointOperator};
-use crate::{DspError, C64};
+use super::fista::residual_energy;
+use super::{l1, soft_threshold, LassoOptions, LassoStats, LinOp, PointOperator};
+use crate::C64;
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -87,19 +88,18 @@ fn violation(q: C64, x: C64, lambda: f64) -> f64 {
     }
 }
 
-/// Solves every column; `iterations` counts coordinate updates (the most in a column), and
+/// Solves every column of `image` (checked by `focus`, as are `op`'s `kernel` and `centre`) for
+/// the absolute `lambda`; `iterations` counts coordinate updates (the most in a column), and
 /// `column_iterations` their sum over the columns.
 pub(super) fn focus_cd(
+    op: &mut PointOperator,
     image: &[C64],
-    rows: usize,
-    cols: usize,
     kernel: &[C64],
     centre: usize,
+    lambda: f64,
     opts: &LassoOptions,
-) -> Result<(Vec<C64>, LassoStats), DspError> {
-    check_shape(rows, cols, kernel, centre)?;
-    let lambda = lambda_abs(image, opts.lambda_rel);
-    let mut op = PointOperator::new(rows, cols, kernel, centre)?;
+) -> (Vec<C64>, LassoStats) {
+    let (rows, cols) = op.shape();
     let lip = op.lipschitz();
     let mut b = vec![C64::new(0.0, 0.0); image.len()];
     op.adjoint(image, &mut b);
@@ -169,8 +169,8 @@ pub(super) fn focus_cd(
     }
     let mut rx = vec![C64::new(0.0, 0.0); image.len()];
     op.apply(&x, &mut rx);
-    stats.objective = super::residual_energy(image, &rx) + lambda * super::l1(&x);
-    Ok((x, stats))
+    stats.objective = residual_energy(image, &rx) + lambda * l1(&x);
+    (x, stats)
 }
 
 /// The Gram matrix as a dense `rows x rows` row-major matrix (tests).

@@ -3,7 +3,8 @@
 //! (similarity, noise floor outside the target); the focus stage's time; and a picture of the bar.
 //! Usage: cargo run --release -p aim-lab --bin focus_figures [-- --png docs/img] [--no-shapes]
 //! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD`.
-use aim_dsp::focus::{islr_cell_db, FocusConfig, FocusMethod, KernelMode, Restore};
+use aim_dsp::focus::{FocusConfig, FocusMethod, KernelMode, Restore};
+use aim_dsp::metrics::islr_cell_db;
 use aim_dsp::image::Image;
 use aim_dsp::metrics::{outside_fraction, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Output};

@@ -3,17 +3,11 @@
 //! Row index = y ascending (near to far), column index = x ascending (docs/architecture.md section 3).
 use crate::geometry::Window;
 use crate::interp::bilinear;
-use crate::C64;
 use alloc::vec::Vec;
 
-/// A complex image on a window, row-major.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ComplexImage {
-    /// Where the pixel centres lie.
-    pub window: Window,
-    /// rows * cols values.
-    pub data: Vec<C64>,
-}
+mod complex;
+
+pub use complex::ComplexImage;
 
 /// A magnitude image on a window, row-major, normalised to a maximum of 1 (unless all zero).
 #[derive(Debug, Clone, PartialEq)]
@@ -22,18 +16,6 @@ pub struct Image {
     pub window: Window,
     /// rows * cols values.
     pub data: Vec<f64>,
-}
-
-impl ComplexImage {
-    /// The magnitude image, normalised to max 1.
-    pub fn magnitude(&self) -> Image {
-        let mut im = Image {
-            window: self.window,
-            data: self.data.iter().map(|v| v.norm()).collect(),
-        };
-        im.normalise();
-        im
-    }
 }
 
 impl Image {

@@ -50,6 +50,16 @@ pub use pipeline::{run, Config, Former, Output, Report};
 pub use response::{Parametric, Response};
 pub use spectra::RangeSpectra;
 
+/// Research-only items for crates/aim-lab (the figure scripts), not part of the product API: the
+/// Lasso stage's 2-D kernel and output form ([`FocusConfig::research_mut`]), the 2-D operator,
+/// and the synthetic autofocus data the tests use.
+#[cfg(feature = "experimental")]
+pub mod experimental {
+    pub use crate::autofocus::testdata;
+    pub use crate::focus::{FocusResearch, KernelMode, Restore};
+    pub use crate::lasso::{Kernel2d, PointOperator2d};
+}
+
 /// e^{j ph}: the unit phasor every stage builds its phase factors from.
 pub fn cis(ph: f64) -> C64 {
     C64::new(m::cos(ph), m::sin(ph))

@@ -235,6 +235,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     if let Some(method) = cfg.autofocus {
         let opts = AutofocusOptions {
             quantisation: cfg.autofocus_quantisation,
+            #[cfg(feature = "experimental")]
             bands: cfg.autofocus_bands,
             space_variant_bands: cfg.autofocus_space_variant_bands,
             ..AutofocusOptions::new(method)
@@ -398,7 +399,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
             crate::focus::clean_stage(&spectra, acq, &complex, fc, form_look, point)?
         };
         image.data = data;
-        let per_look = fc.per_look && fc.method == crate::focus::FocusMethod::Lasso;
+        let per_look = fc.research.per_look && fc.method == crate::focus::FocusMethod::Lasso;
         report.looks = if per_look { report.looks } else { 1 };
         report.focus = Some(crate::focus::FocusReport {
             reason: reason.clone(),

@@ -15,8 +15,6 @@ pub mod reproject;
 
 /// The repository's root (the scripts read `fixtures/` and write `docs/img/` there).
 pub const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-#[cfg(test)]
-mod testdata;
 
 use aim_dsp::autofocus::AutofocusReport;
 use aim_dsp::autofocus::{autofocus_with, remove_poly, AutofocusMethod, AutofocusOptions};

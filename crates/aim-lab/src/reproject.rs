@@ -292,8 +292,8 @@ pub fn refine(ifm: &mut IfMatrix, g: &Geometry, opts: &RefineOptions, fft: &mut 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testdata::{motion, rms, synthetic};
     use aim_dsp::autofocus::{mpga, MpgaOptions};
+    use aim_dsp::experimental::testdata::{motion, rms, synthetic};
     use aim_dsp::geometry::{Acquisition, Window};
 
     const C: f64 = 343.0;

@@ -6,8 +6,8 @@ pub mod pga;
 pub mod shared;
 pub mod space_variant;
 pub mod subband;
-#[cfg(test)]
-pub(crate) mod testdata;
+#[cfg(any(test, feature = "experimental"))]
+pub mod testdata;
 
 pub use mpga::{mpga, theorem1, MpgaOptions, MpgaResult, QuantisationTable};
 pub use pga::{pga, PgaResult};
@@ -42,9 +42,13 @@ pub struct AutofocusOptions {
     pub quantisation: bool,
     /// Most estimate-and-correct rounds.
     pub max_iterations: usize,
-    /// MPGA: azimuth sub-bands of Theorem 1 (1 = the paper's single sum).
+    /// MPGA: azimuth sub-bands of Theorem 1 (1 = the paper's single sum). Research only (the
+    /// `experimental` feature, crates/aim-lab): no CLI flag or bar's test uses it.
+    #[cfg(feature = "experimental")]
     pub bands: usize,
-    /// MPGA: combine the sub-bands by a line in range rate read at the scene centre.
+    /// MPGA: combine the sub-bands by a line in range rate read at the scene centre. Research
+    /// only, as `bands`.
+    #[cfg(feature = "experimental")]
     pub fit_slope: bool,
     /// MPGA: sub-bands of the space-variant stage after Theorem 1, each corrected with its own
     /// range error (0 or 1 = off: the paper's MPGA alone).
@@ -53,16 +57,29 @@ pub struct AutofocusOptions {
     pub space_variant_rounds: usize,
 }
 
+/// Theorem 1's azimuth sub-bands by default. Measured (docs/motion.md): 3 sub-bands take the
+/// median phase error from 0.254 to 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's
+/// single sum stays the default (and the only choice without the `experimental` feature).
+const THEOREM1_BANDS: usize = 1;
+
 impl AutofocusOptions {
+    /// Theorem 1's sub-bands and whether to fit their slope: the research knobs where enabled.
+    fn sub_bands(&self) -> (usize, bool) {
+        #[cfg(feature = "experimental")]
+        return (self.bands, self.fit_slope);
+        #[cfg(not(feature = "experimental"))]
+        (THEOREM1_BANDS, false)
+    }
+
     /// The defaults of a method.
     pub fn new(method: AutofocusMethod) -> Self {
         AutofocusOptions {
             method,
             quantisation: true,
             max_iterations: 6,
-            // Measured (docs/motion.md): 3 sub-bands take the median phase error from 0.254 to
-            // 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's single sum stays default.
-            bands: 1,
+            #[cfg(feature = "experimental")]
+            bands: THEOREM1_BANDS,
+            #[cfg(feature = "experimental")]
             fit_slope: false,
             // Measured (docs/motion.md): 3 strips corrected on their own take the hollow
             // rectangle under jitter from 0.744 to 0.824 similarity (ideal 0.842, 10 seeds);
@@ -134,12 +151,12 @@ pub fn autofocus_with(
                 &MpgaOptions {
                     quantisation: opts.quantisation,
                     max_iterations: opts.max_iterations,
-                    bands: opts.bands,
+                    bands: opts.sub_bands().0,
                     // The window's widest x offset from its centre, as a range rate per chirp.
                     rate_span_m: 0.5 * (window.x_m[1] - window.x_m[0]) * acq.aperture_m
                         / (acq.n_chirps.max(2) - 1) as f64
                         / acq.range_m,
-                    fit_slope: opts.fit_slope,
+                    fit_slope: opts.sub_bands().1,
                     space_variant_bands: opts.space_variant_bands,
                     space_variant_rounds: opts.space_variant_rounds,
                     ..MpgaOptions::default()

@@ -1,4 +1,6 @@
-//! Synthetic IF matrices and seeded draws for the autofocus tests (test builds only).
+//! Synthetic IF matrices and seeded draws for the autofocus tests (test builds, and crates/aim-lab
+//! through the `experimental` feature: one copy of the fixtures).
+#![cfg_attr(not(feature = "experimental"), allow(unreachable_pub))]
 use super::shared::remove_poly;
 use crate::dechirp::{DechirpMode, IfMatrix};
 use crate::geometry::Acquisition;
@@ -11,7 +13,7 @@ use core::f64::consts::PI;
 const C: f64 = 343.0;
 
 /// A smooth, zero-trend motion error of `n` chirps (a few cycles), m.
-pub(crate) fn motion(n: usize, amp: f64) -> Vec<f64> {
+pub fn motion(n: usize, amp: f64) -> Vec<f64> {
     let r: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / n as f64;
@@ -23,7 +25,7 @@ pub(crate) fn motion(n: usize, amp: f64) -> Vec<f64> {
 
 /// The IF matrix of point scatterers (x, y, a) with range error `re` on the default geometry:
 /// s(n, k) = sum a e^{-j 2 pi f_k (2 (R_i(n) - R_c(n)) / c)} e^{-j K_R^k re(n)}.
-pub(crate) fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
+pub fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
     let acq = Acquisition::default();
     let (nc, nf) = (acq.n_chirps, 481);
     let (f0, df) = (10_000.0, 25.0);
@@ -60,22 +62,23 @@ pub(crate) fn synthetic(points: &[(f64, f64, f64)], re: &[f64]) -> IfMatrix {
 }
 
 /// A seeded uniform value in [0, 1) (64-bit LCG, top 53 bits), advancing `state`.
-pub(crate) fn uniform(state: &mut u64) -> f64 {
+pub fn uniform(state: &mut u64) -> f64 {
     *state = state
         .wrapping_mul(6_364_136_223_846_793_005)
         .wrapping_add(1_442_695_040_888_963_407);
     (*state >> 11) as f64 / (1u64 << 53) as f64
 }
 
-pub(crate) fn rms(a: &[f64]) -> f64 {
+/// Root mean square of a slice.
+pub fn rms(a: &[f64]) -> f64 {
     m::sqrt(a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64)
 }
 
 /// The default acquisition's chirp spacing times the window half-width over the range.
-pub(crate) const SPAN: f64 = 0.2 * (0.25 / 49.0) / 0.4;
+pub const SPAN: f64 = 0.2 * (0.25 / 49.0) / 0.4;
 
 /// IF data of points (x, y) seen from x_n + dx_n (dechirped on the nominal positions).
-pub(crate) fn along_track(points: &[(f64, f64)], dx: &[f64]) -> IfMatrix {
+pub fn along_track(points: &[(f64, f64)], dx: &[f64]) -> IfMatrix {
     let mut ifm = synthetic(&[], &[0.0; 50]);
     let acq = crate::geometry::Acquisition::default();
     let s = &mut ifm.spectra;
@@ -98,7 +101,7 @@ pub(crate) fn along_track(points: &[(f64, f64)], dx: &[f64]) -> IfMatrix {
 
 /// How well the data focus on a point: |sum_n c_n| / sum_n |c_n|, c_n the chirp's match with
 /// the point's ideal echo (1 when every chirp's echo is in phase with the ideal one).
-pub(crate) fn focus_on(ifm: &IfMatrix, p: (f64, f64)) -> f64 {
+pub fn focus_on(ifm: &IfMatrix, p: (f64, f64)) -> f64 {
     let ideal = along_track(&[p], &[0.0; 50]);
     let (mut sum, mut mag) = (C64::new(0.0, 0.0), 0.0);
     for n in 0..50 {

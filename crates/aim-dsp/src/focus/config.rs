@@ -77,13 +77,6 @@ pub struct FocusConfig {
     /// Half length of the point response, in range cells c / 2B of the imaged band (default 5); in
     /// 2-D mode also its half width along x, in the same metres.
     pub half_cells: f64,
-    /// Point-response model (default the 1-D column).
-    pub kernel: KernelMode,
-    /// Output form (default: restored with the clean beam).
-    pub restore: Restore,
-    /// Focus every speckle look before the incoherent mean (true) or the full-band single look
-    /// only, which then replaces the multi-look image (false, the default: see docs/focus.md).
-    pub per_look: bool,
     /// Lasso (the paper's) or spectral equalisation (ours, for extended targets).
     pub method: FocusMethod,
     /// Equalisation's regulariser, relative to the median |H|^2 over the band (default 1e-3: up
@@ -91,6 +84,24 @@ pub struct FocusConfig {
     pub equalise_rel: f64,
     /// CLEAN settings (the default's sparse refinement).
     pub clean: CleanOptions,
+    /// The research-only settings (aim-lab's figures), not a product knob: set through
+    /// [`FocusConfig::research_mut`] with the `experimental` feature.
+    pub(crate) research: FocusResearch,
+}
+
+/// Research-only settings of the Lasso stage, which no CLI flag or bar's test uses: the figures
+/// of docs/focus.md compare them (crates/aim-lab, through the `experimental` feature).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(not(feature = "experimental"), allow(unreachable_pub))]
+pub struct FocusResearch {
+    /// Point-response model (default the 1-D column).
+    pub kernel: KernelMode,
+    /// Output form (default: restored with the clean beam).
+    pub restore: Restore,
+    /// Focus every speckle look before the incoherent mean (true) or the full-band single look
+    /// only, which then replaces the multi-look image (false, the default: see docs/focus.md).
+    pub per_look: bool,
 }
 
 impl FocusConfig {
@@ -100,13 +111,17 @@ impl FocusConfig {
             response,
             lasso: LassoOptions::default(),
             half_cells: 5.0,
-            kernel: KernelMode::Column,
-            restore: Restore::Beam,
-            per_look: false,
             method: FocusMethod::Auto,
             equalise_rel: EQUALISE_REL,
             clean: CleanOptions::default(),
+            research: FocusResearch::default(),
         }
+    }
+
+    /// The research-only settings (the `experimental` feature, for crates/aim-lab).
+    #[cfg(feature = "experimental")]
+    pub fn research_mut(&mut self) -> &mut FocusResearch {
+        &mut self.research
     }
 }
 

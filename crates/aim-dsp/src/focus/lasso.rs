@@ -52,7 +52,7 @@ pub fn focus_image_with(
             &cfg.lasso,
         )?,
     };
-    let data = match cfg.restore {
+    let data = match cfg.research.restore {
         Restore::Sparse => x,
         Restore::Beam => {
             let fwhm = 0.886 * c / (2.0 * band_hz.max(1.0));

@@ -27,7 +27,7 @@ mod stage;
 #[cfg(test)]
 mod tests;
 
-pub use config::{FocusConfig, FocusMethod, FocusReport, KernelMode, Restore};
+pub use config::{FocusConfig, FocusMethod, FocusReport, FocusResearch, KernelMode, Restore};
 pub use equalise::{equalise, inversion_warnings, EQUALISE_REL};
 pub use lasso::{focus_image, focus_image_with, Focused};
 pub use point::{

@@ -255,7 +255,7 @@ pub fn point_kernel(
     taps: usize,
     cfg: &FocusConfig,
 ) -> Result<PointKernel, DspError> {
-    match cfg.kernel {
+    match cfg.research.kernel {
         KernelMode::Column => {
             let (k, c) = kernel_of(point_image, taps)?;
             Ok(PointKernel::Column(k, c))

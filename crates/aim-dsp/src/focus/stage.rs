@@ -182,16 +182,16 @@ where
     let mut report = FocusReport {
         applied: true,
         method: cfg.method.name(),
-        mode: if cfg.per_look {
+        mode: if cfg.research.per_look {
             "per_look"
         } else {
             "full_band"
         },
-        restore: match cfg.restore {
+        restore: match cfg.research.restore {
             Restore::Beam => "beam",
             Restore::Sparse => "sparse",
         },
-        kernel: match cfg.kernel {
+        kernel: match cfg.research.kernel {
             KernelMode::TwoD => "2d",
             KernelMode::Column => "column",
         },
@@ -211,7 +211,7 @@ where
         r.column_iterations += st.column_iterations;
         r.converged &= st.converged;
     };
-    if !cfg.per_look || looks.0 * looks.1 <= 1 {
+    if !cfg.research.per_look || looks.0 * looks.1 <= 1 {
         let full = focus_image_with(complex, &pk, band, c, cfg)?;
         note(&full.stats, &mut report);
         let e_in: f64 = complex.data.iter().map(|v| v.norm_sqr()).sum();

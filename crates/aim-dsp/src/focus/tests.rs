@@ -82,9 +82,9 @@ fn two_d_kernel_is_the_point_image_around_its_peak_and_focuses() {
     let im = point_image(&resp, at);
     let taps = taps_for(12e3, 343.0, window().dy(), 2.0, 81);
     let mut cfg = FocusConfig::new(resp.clone());
-    cfg.kernel = KernelMode::TwoD;
+    cfg.research.kernel = KernelMode::TwoD;
     cfg.lasso.max_iter = 100;
-    cfg.restore = Restore::Sparse;
+    cfg.research.restore = Restore::Sparse;
     let pk = point_kernel(&im, taps, &cfg).unwrap();
     let PointKernel::TwoD(k2) = &pk else {
         panic!("not 2-D")

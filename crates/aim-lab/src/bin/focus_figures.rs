@@ -2,10 +2,11 @@
 //! and without focus and with a flat response for reference; the five shapes and the bar
 //! (similarity, noise floor outside the target); the focus stage's time; and a picture of the bar.
 //! Usage: cargo run --release -p aim-lab --bin focus_figures [-- --png docs/img] [--no-shapes]
-//! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD`.
-use aim_dsp::focus::{FocusConfig, FocusMethod, KernelMode, Restore};
-use aim_dsp::metrics::islr_cell_db;
+//! (`--no-shapes` skips the slow shapes table.) Rows marked "2-D kernel" use `KernelMode::TwoD` (aim-dsp's `experimental` feature).
+use aim_dsp::experimental::{KernelMode, Restore};
+use aim_dsp::focus::{FocusConfig, FocusMethod};
 use aim_dsp::image::Image;
+use aim_dsp::metrics::islr_cell_db;
 use aim_dsp::metrics::{outside_fraction, point_score, shape_score};
 use aim_dsp::pipeline::{run, Config, Output};
 use aim_dsp::response::{Parametric, Response};
@@ -34,8 +35,8 @@ fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
         Mode::Plain(l) => (l, None),
         Mode::Focus(restore, per_look, l) => {
             let mut f = FocusConfig::new(resp.clone());
-            f.restore = restore;
-            f.per_look = per_look;
+            f.research_mut().restore = restore;
+            f.research_mut().per_look = per_look;
             (l, Some(f))
         }
         Mode::Equalise(l) => {
@@ -45,8 +46,8 @@ fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
         }
         Mode::Focus2d(restore) => {
             let mut f = FocusConfig::new(resp.clone());
-            f.restore = restore;
-            f.kernel = KernelMode::TwoD;
+            f.research_mut().restore = restore;
+            f.research_mut().kernel = KernelMode::TwoD;
             (1, Some(f))
         }
     };

@@ -9,6 +9,7 @@ pub mod occluder;
 pub mod polygon;
 pub mod render;
 pub mod response_fx;
+pub mod room;
 pub mod scene;
 pub mod shapes;
 pub mod truth;

@@ -137,6 +137,12 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &mut samples,
     )?;
     let echo_power = crate::ambient::active_power(&samples);
+    // The room's echoes of the device's own chirps (before the AGC and noise of `interference`).
+    if let Some(spec) = &scene.room {
+        let room = crate::room::resolve(spec, &acq)?;
+        let a1 = crate::ambient::speaker_at_1m(scene.interference.direct.as_ref(), &acq);
+        crate::room::render(&room, &acq, start, &positions, a1, scene.seed, &mut samples);
+    }
     crate::interference::add(
         &scene.interference,
         &acq,

@@ -33,6 +33,8 @@ pub struct Scene {
     pub occluders: Vec<crate::occluder::OccluderSpec>,
     /// Ambient noise sources: speech, music, in-band white noise (see `ambient`).
     pub ambient: Vec<crate::ambient::AmbientSpec>,
+    /// A reverberant room around the device (see `room`).
+    pub room: Option<crate::room::RoomSpec>,
 }
 
 /// Acquisition overrides (SI units; chirp length in ms as on the CLI).

@@ -10,6 +10,7 @@
 pub mod align;
 pub mod stage1;
 pub mod stage2;
+pub mod tails;
 
 use crate::cancel::stage1::stage1;
 use crate::cancel::stage2::{ChannelFilter, GUARD, LAMBDA_REL};

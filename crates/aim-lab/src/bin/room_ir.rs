@@ -1,8 +1,8 @@
 //! The room model's impulse response and early arrivals, for `scripts/room/check_pra.py`.
 //! Usage: cargo run --release -p aim-lab --bin room_ir -- size=4,5,2.7 device=2,1.5,1.2
 //!   (rt60=0.5 | absorption=0.2) [mic=0.005,0] [fs=48000] [length=0.6] [seed=1] out=PREFIX
-//! Writes PREFIX.ir.txt (one sample a line, speaker amplitude 1 / (4 pi) at 1 m, as
-//! pyroomacoustics' 1 / (4 pi r); no direct path) and PREFIX.early.txt (delay s, amplitude,
+//! Writes PREFIX.ir.txt (one sample a line, speaker amplitude 1 at 1 m, as pyroomacoustics'
+//! beta^k / r; no direct path) and PREFIX.early.txt (delay s, amplitude,
 //! reflections of every image under `early_ms`, 20 ms).
 use aim_dsp::geometry::Acquisition;
 use aim_sim::room::{early_arrivals, impulse_response, resolve, RoomSpec};
@@ -45,7 +45,7 @@ fn main() {
     acq.aperture_m = 0.0;
     acq.range_m = 0.01;
     let room = resolve(&spec, &acq).unwrap_or_else(|e| panic!("{e}"));
-    let a1 = 1.0 / (4.0 * std::f64::consts::PI);
+    let a1 = 1.0;
     let h = impulse_response(&room, &acq, a1, seed);
     let mut s = String::new();
     for v in &h {

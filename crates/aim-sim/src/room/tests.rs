@@ -105,10 +105,7 @@ fn the_tails_energy_is_the_diffuse_fields() {
             // (20 dB per 0.1 s at 0.3 s) leaves an effective T of about 20 ms, so 1 / sqrt(240),
             // 6.5 %; 3 sigma.
             let r = energy(&h, fs, t0, t1) / want;
-            assert!(
-                (r - 1.0).abs() < 0.2,
-                "seed {seed} [{t0}, {t1}]: ratio {r}"
-            );
+            assert!((r - 1.0).abs() < 0.2, "seed {seed} [{t0}, {t1}]: ratio {r}");
         }
     }
 }
@@ -150,4 +147,39 @@ fn bad_rooms_are_errors() {
     let mut s = spec(0.5);
     s.length_s = Some(0.001);
     assert!(resolve(&s, &a).is_err());
+}
+
+/// A short train in a room, a second recorded after it.
+fn room_trace(rt60: f64, seed: u64) -> crate::Simulated {
+    let text = format!(
+        "seed = {seed}\n[acquisition]\nn_chirps = 10\ntail_s = 1.0\n[[point]]\nx = 0.0\ny = 0.4\n\
+         [interference.direct]\nlevel_db = 90.0\ndistance_m = 0.005\n\
+         [room]\nsize_m = [4.0, 5.0, 2.7]\ndevice_m = [1.8, 1.4, 1.0]\nrt60_s = {rt60}\n"
+    );
+    crate::simulate(&crate::parse_scene(&text).unwrap()).unwrap()
+}
+
+#[test]
+fn the_recordings_decay_gives_the_rooms_reverberation_time() {
+    use aim_dsp::cancel::tails::measure;
+    use aim_dsp::geometry::Window;
+    let mut fft = Fft::new();
+    for (rt, seed) in [(0.3, 1), (0.5, 2), (0.8, 3)] {
+        let sim = room_trace(rt, seed);
+        let w = Window::default_for(sim.acq.range_m);
+        let est = measure(
+            &sim.samples,
+            &sim.acq,
+            sim.acq.start_s.unwrap(),
+            &w,
+            &mut fft,
+        )
+        .unwrap();
+        let t = est.rt60_s.unwrap();
+        // The diffuse tail's randomness and its early specular start bend a fit over 30 dB by a
+        // few per cent (the model test above holds it to 10 %); 15 % here, 16-bit quantised.
+        assert!((t / rt - 1.0).abs() < 0.15, "RT60 {rt}: estimated {t}");
+        // One period later the tail is still there, and weaker in a drier room.
+        assert!(est.tail_db.unwrap() < 0.0, "{est:?}");
+    }
 }

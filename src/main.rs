@@ -4,6 +4,7 @@
 mod batch;
 mod bench_cmd;
 mod calibrate_cmd;
+mod calibrate_room;
 mod capture_cmd;
 mod demo_cmd;
 mod eval;
@@ -60,6 +61,8 @@ enum CalibrateCmd {
     Response(response_cmd::ResponseArgs),
     /// Record (or simulate with --scene) the clean-space direct path for `aim process --direct`.
     Direct(calibrate_cmd::DirectArgs),
+    /// How reverberant the room is: RT60, the earlier chirps' tail level, a period to use.
+    Room(calibrate_room::RoomArgs),
 }
 
 /// `aim capture`, then `aim process` on the result when --process is given.
@@ -101,6 +104,7 @@ fn main() {
         Cmd::Chirp(a) => capture_cmd::run_chirp(a).map(|_| ()),
         Cmd::Calibrate(CalibrateCmd::Response(a)) => response_cmd::run_calibrate_response(a),
         Cmd::Calibrate(CalibrateCmd::Direct(a)) => calibrate_cmd::run_calibrate_direct(a),
+        Cmd::Calibrate(CalibrateCmd::Room(a)) => calibrate_room::run_calibrate_room(a),
         Cmd::View(a) => view_cmd::run_view(a),
     };
     if let Err(e) = res {

@@ -1,0 +1,123 @@
+//! `aim calibrate room TRACE.wav | --scene S.toml`: how reverberant the room is for the chirp
+//! train (issue 18): its reverberation time, the level at which the earlier chirps' tails land on
+//! the object one period later, and the period to use.
+//!
+//! From a recording (its sidecar or the acquisition flags give the train; sync finds it) the decay
+//! after the last chirp is what is measured, so record a second of silence after the train
+//! (`aim capture` records 0.1 s: the estimate then rests on little decay and says so). With
+//! `--scene` the scene is simulated with a second of recording after its train.
+use aim_dsp::cancel::tails::{measure, recommend_period};
+use aim_dsp::fft::Fft;
+use aim_dsp::geometry::Window;
+use std::path::PathBuf;
+
+/// The tail level against the echo region that costs the five shapes nothing measurable, dB
+/// (docs/room.md: -31.9 dB, the 0.3 s room at 100 ms, lost 0.002; -26 dB, the 0.8 s room at
+/// 200 ms, lost 0.05). The echo region holds the direct path's range sidelobes, so the figure is
+/// for the project's paper-setting direct path (90 dB over a unit point at 5 mm).
+pub const TAIL_TARGET_DB: f64 = -31.0;
+
+/// Flags of `aim calibrate room`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RoomArgs {
+    /// A recording of the chirp train in the room (WAV or any decodable file, with its sidecar).
+    pub trace: Option<PathBuf>,
+    /// Simulate the room of this scene instead (its `[room]`, one second recorded after the train).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Tail level to reach one period later, dB under the echo region.
+    #[arg(long, default_value_t = TAIL_TARGET_DB, allow_negative_numbers = true)]
+    pub target_db: f64,
+}
+
+/// Runs `aim calibrate room`.
+pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
+    let (samples, acq, found_by) = match (&a.trace, &a.scene) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err("give a recording or --scene (not both)".into())
+        }
+        (None, Some(p)) => {
+            let mut scene = crate::simulate_cmd::load_scene(p)?;
+            if scene.room.is_none() {
+                return Err(format!("{}: the scene has no [room]", p.display()));
+            }
+            scene.acquisition.tail_s = Some(scene.acquisition.tail_s.unwrap_or(0.1).max(1.0));
+            let sim = aim_sim::simulate(&scene)?;
+            (sim.samples, sim.acq, "the scene")
+        }
+        (Some(p), None) => {
+            let d =
+                aim_audio::decode::read_audio(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let x = d
+                .wav
+                .channel(0)
+                .map_err(|e| format!("{}: {e}", p.display()))?
+                .to_vec();
+            let side = aim_audio::sidecar::Sidecar::load_for(p).map_err(|e| e.to_string())?;
+            let mut acq = side.map(|s| s.acquisition).unwrap_or_default();
+            acq.sample_rate = d.wav.sample_rate as f64;
+            acq.start_s = None;
+            (x, acq, "sync")
+        }
+    };
+    if !(a.target_db.is_finite() && a.target_db < 0.0) {
+        return Err(format!(
+            "--target-db must be negative (got {})",
+            a.target_db
+        ));
+    }
+    let mut fft = Fft::new();
+    let start = match acq.start_s {
+        Some(s) => s,
+        None => {
+            let off = acq.mic_offset_m;
+            let dd = (off[0] * off[0] + off[1] * off[1]).sqrt() / acq.sound_speed;
+            aim_dsp::sync::find_start(&samples, &acq, dd, &mut fft)
+                .map_err(|e| e.to_string())?
+                .start_s
+        }
+    };
+    let window = Window::default_for(acq.range_m);
+    let est = measure(&samples, &acq, start, &window, &mut fft).map_err(|e| e.to_string())?;
+    let end = samples.len() as f64 / acq.sample_rate;
+    let after = end - start - (acq.n_chirps - 1) as f64 * acq.period_s;
+    println!(
+        "chirp train: {} chirps every {:.0} ms from {start:.4} s ({found_by}); {after:.2} s recorded after the last",
+        acq.n_chirps,
+        acq.period_s * 1e3
+    );
+    match est.rt60_s {
+        Some(t) => println!(
+            "reverberation time: {t:.2} s (Schroeder, fitted over {:.0} dB of decay{})",
+            est.fit_range_db,
+            if est.fit_range_db < 20.0 {
+                "; under 20 dB: record longer after the train for a firmer figure"
+            } else {
+                ""
+            }
+        ),
+        None => println!("reverberation time: not measurable (no decay after the last chirp)"),
+    }
+    match est.tail_db {
+        Some(l) => println!(
+            "tail one period later: {l:+.1} dB against the echo region (the object's delays)"
+        ),
+        None => println!("tail one period later: not measurable (the recording ends within a period of the last chirp)"),
+    }
+    match recommend_period(&est, acq.period_s, a.target_db) {
+        Some(p) if p <= acq.period_s + 1e-9 => println!(
+            "recommended: keep the period of {:.0} ms (the tail is {:.0} dB or more under the echo region)",
+            acq.period_s * 1e3,
+            -a.target_db
+        ),
+        Some(p) => println!(
+            "recommended: a period of {:.0} ms (aim capture --period-ms {:.0}; the swipe then takes {:.1} s)",
+            p * 1e3,
+            p * 1e3,
+            p * acq.n_chirps as f64
+        ),
+        None => println!("recommended: no period up to 1 s brings the tail {:.0} dB under; image in a drier space", -a.target_db),
+    }
+    println!("waveform: the single up-chirp (waveform diversity across chirps is not implemented)");
+    Ok(())
+}

@@ -165,6 +165,25 @@ pub fn dechirp_with(
     mode: DechirpMode,
     fft: &mut Fft,
 ) -> Result<IfMatrix, DspError> {
+    let rows = 0..positions.len();
+    dechirp_rows(rec, 0, acq, start_s, positions, window, mode, rows, fft)
+}
+
+/// [`dechirp_with`] for the chirps `rows` only, from a piece of the recording that starts at
+/// sample `offset` of it (the per-period stream processor): each row is the same as the whole
+/// dechirp's, provided the piece holds every sample the row reads.
+#[allow(clippy::too_many_arguments)]
+pub fn dechirp_rows(
+    rec: &[f64],
+    offset: usize,
+    acq: &Acquisition,
+    start_s: f64,
+    positions: &[[f64; 2]],
+    window: &Window,
+    mode: DechirpMode,
+    rows: core::ops::Range<usize>,
+    fft: &mut Fft,
+) -> Result<IfMatrix, DspError> {
     acq.validate()?;
     window.validate()?;
     crate::error::check_finite(rec)?;
@@ -191,8 +210,9 @@ pub fn dechirp_with(
     let n_t = m::floor(ch.duration_s * fs) as usize + 1;
     let n_w = n_t + 2 * margin;
     let n_fft = (n_w + 2 * margin).next_power_of_two();
-    let last_needed = start_s + (acq.n_chirps - 1) as f64 * acq.period_s + ch.duration_s;
-    if (rec.len() as f64) < last_needed * fs || rec.is_empty() {
+    let last = rows.end.min(acq.n_chirps).max(1) - 1;
+    let last_needed = start_s + last as f64 * acq.period_s + ch.duration_s;
+    if ((offset + rec.len()) as f64) < last_needed * fs || rec.is_empty() {
         return Err(DspError::TooShort(format!(
             "the recording lasts {:.2} s but {} chirps from {:.2} s need {:.2} s",
             rec.len() as f64 / fs,
@@ -235,14 +255,14 @@ pub fn dechirp_with(
         .map(|i| 0.5 * (1.0 - m::cos(PI * (i as f64 + 0.5) / pad as f64)))
         .collect();
     let mut seg = vec![C64::new(0.0, 0.0); n_seg];
-    for (n, &p) in positions.iter().enumerate() {
+    for (n, &p) in positions.iter().enumerate().take(rows.end).skip(rows.start) {
         let t_emit = start_s + n as f64 * acq.period_s;
         let tau_nom = two_way(p, acq.mic_offset_m, centre) / acq.sound_speed;
         let i_a = m::round((t_emit + tau_nom) * fs) as i64;
         let applied = i_a as f64 / fs - t_emit;
         sample_shift.push(applied);
         nominal.push(tau_nom);
-        let first = i_a - margin as i64 - pad as i64;
+        let first = i_a - margin as i64 - pad as i64 - offset as i64;
         for (i, v) in seg.iter_mut().enumerate() {
             let j = first + i as i64;
             let x = if j >= 0 && (j as usize) < rec.len() && i < n_w + 2 * pad {
@@ -280,7 +300,7 @@ pub fn dechirp_with(
         data.extend_from_slice(row);
     }
     let spectra = RangeSpectra {
-        n_chirps: acq.n_chirps,
+        n_chirps: sample_shift.len(),
         n_freq: n_t,
         f_start: ch.f0,
         df: k_rate / fs,

@@ -30,6 +30,8 @@ pub mod quality;
 pub mod response;
 pub mod rma;
 pub mod spectra;
+#[cfg(feature = "std")]
+pub mod stream;
 pub mod sync;
 
 pub use error::DspError;

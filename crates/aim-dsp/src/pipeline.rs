@@ -220,7 +220,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         None => rec,
     };
     let positions = acq.nominal_positions();
-    let mut ifm = dechirp_with(
+    let ifm = dechirp_with(
         rec,
         acq,
         start,
@@ -232,6 +232,23 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     report.lpf_hz = ifm.lpf_hz;
     report.chirps = acq.n_chirps;
     lap(&mut t, &mut report, "dechirp");
+    run_from_if(ifm, rec.len(), start, report, cfg, fft, t)
+}
+
+/// The chain after dechirp (autofocus, former, looks, focus) on an IF matrix whose first chirp was
+/// emitted at `start` in a recording of `rec_len` samples: what [`run`] does, for callers that
+/// dechirp themselves (the per-period stream processor, `stream`).
+pub fn run_from_if(
+    mut ifm: crate::dechirp::IfMatrix,
+    rec_len: usize,
+    start: f64,
+    mut report: Report,
+    cfg: &Config,
+    mut fft: Fft,
+    mut t: Instant,
+) -> Result<Output, DspError> {
+    let acq = &cfg.acq;
+    let positions = acq.nominal_positions();
     if let Some(method) = cfg.autofocus {
         let opts = AutofocusOptions {
             quantisation: cfg.autofocus_quantisation,
@@ -371,7 +388,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
                 return crate::focus::point_spectra(&fc.response, acq, &spectra, at);
             }
             let r =
-                crate::focus::point_recording(&fc.response, acq, start, &positions, at, rec.len())?;
+                crate::focus::point_recording(&fc.response, acq, start, &positions, at, rec_len)?;
             dechirp_with(
                 &r,
                 acq,

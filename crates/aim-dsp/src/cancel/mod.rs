@@ -97,22 +97,43 @@ pub fn stage2(
     window: &Window,
     fft: &mut Fft,
 ) -> Result<(), DspError> {
+    stage2_rows(rec, 0, acq, start_s, window, 0..acq.n_chirps, fft)
+}
+
+/// Samples of each period stage 2 models, from [`GUARD`] before the emission.
+pub fn stage2_segment_len(acq: &Acquisition) -> usize {
     let fs = acq.sample_rate;
     let p = m::floor(acq.period_s * fs) as usize;
     // The model spans 40 ms of delay (6.8 m of path: table, walls, furniture); later echoes are
     // far outside any echo window and would only double the FFTs.
     let lc = acq.chirp.len_samples(fs);
-    let seg_len = p
-        .saturating_sub(2 * GUARD)
+    p.saturating_sub(2 * GUARD)
         .min(lc + m::ceil(0.04 * fs) as usize)
-        .max(lc + 2 * GUARD);
+        .max(lc + 2 * GUARD)
+}
+
+/// [`stage2`] over the chirps `rows` only, on a piece of the recording that starts at sample
+/// `offset` of it (the per-period stream processor): the same per chirp, provided the piece holds
+/// each chirp's whole segment.
+pub fn stage2_rows(
+    rec: &mut [f64],
+    offset: usize,
+    acq: &Acquisition,
+    start_s: f64,
+    window: &Window,
+    rows: core::ops::Range<usize>,
+    fft: &mut Fft,
+) -> Result<(), DspError> {
+    let fs = acq.sample_rate;
+    let seg_len = stage2_segment_len(acq);
     let f = ChannelFilter::new(acq, seg_len, LAMBDA_REL, fft);
     let guard = 3.0 / acq.chirp.bandwidth() * fs;
     let (mut buf, mut h) = (Vec::new(), Vec::new());
     let mut seg = alloc::vec![0.0; seg_len];
-    for (n, pos) in acq.nominal_positions().into_iter().enumerate() {
+    let positions = acq.nominal_positions();
+    for (n, &pos) in positions.iter().enumerate().take(rows.end).skip(rows.start) {
         let t = (start_s + n as f64 * acq.period_s) * fs;
-        let i0 = m::floor(t) as i64 - GUARD as i64;
+        let i0 = m::floor(t) as i64 - GUARD as i64 - offset as i64;
         let frac = t - m::floor(t);
         for (j, v) in seg.iter_mut().enumerate() {
             let k = i0 + j as i64;

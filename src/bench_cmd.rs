@@ -46,6 +46,10 @@ pub struct BenchArgs {
     #[arg(long)]
     pub baseline: Option<PathBuf>,
     /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
+    /// Peak resident memory of `aim process` (whole) and `aim process --stream` on recordings
+    /// of the 5 s swipe after a lead-in of noise, lasting these minutes (e.g. `--memory 1,10`).
+    #[arg(long, value_delimiter = ',', value_name = "MINUTES")]
+    pub memory: Vec<f64>,
     #[arg(last = true)]
     pub process_args: Vec<String>,
 }
@@ -169,6 +173,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let scene = aim_sim::default_scene();
     write_trace(&scene, &trace, false)?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    if !a.memory.is_empty() {
+        return run_memory_bench(a, &exe, &trace);
+    }
     // 1. Whole process as a user runs it, and each stage as its report times it.
     let mut whole = Vec::new();
     let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
@@ -471,5 +478,76 @@ fn run_batch_bench(a: &BenchArgs, exe: &Path, trace: &Path, runs: usize) -> Resu
         per_s(ma),
         m1 / ma.max(1e-9)
     );
+    Ok(())
+}
+
+/// `--memory`: the bench trace after a lead-in of quiet noise, so that it lasts each given number
+/// of minutes (16-bit, sidecar without a start: sync finds the swipe); the child's peak RSS (VmHWM)
+/// for the whole read and for `--stream`, against the size of the recording as f64.
+fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), String> {
+    use aim_audio::{read_wav, write_wav, SampleFormat, Sidecar, Wav};
+    let wav = read_wav(trace).map_err(|e| e.0)?;
+    let fs = wav.sample_rate;
+    let rec = wav.channel(0).map_err(|e| e.0)?;
+    let mut side = Sidecar::load_for(trace)
+        .map_err(|e| e.to_string())?
+        .ok_or("the bench trace has no sidecar")?;
+    side.acquisition.start_s = None;
+    side.truth = None;
+    println!("peak resident memory (VmHWM of the child), default chain, 3x3 looks");
+    println!(
+        "| recording | samples as f64 MiB | aim process MiB | aim process --stream MiB | stream kept samples |"
+    );
+    println!("|---|---|---|---|---|");
+    for &min in &a.memory {
+        if !(min.is_finite() && min > 0.0 && min <= 60.0) {
+            return Err(format!("--memory: minutes in (0, 60] (got {min})"));
+        }
+        let total = (min * 60.0 * f64::from(fs)) as usize;
+        if total < rec.len() {
+            return Err(format!("--memory {min}: shorter than the 5 s trace"));
+        }
+        // Deterministic low noise (an LCG: no dependency), 60 dB under the chirps.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut long: Vec<f64> = (0..total - rec.len())
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-3
+            })
+            .collect();
+        long.extend_from_slice(rec);
+        let p = a.dir.join(format!("memory-{min}min.wav"));
+        write_wav(
+            &p,
+            &Wav {
+                sample_rate: fs,
+                channels: vec![long],
+            },
+            SampleFormat::Int16,
+        )
+        .map_err(|e| e.0)?;
+        side.save_for(&p).map_err(|e| e.to_string())?;
+        let mut row = Vec::new();
+        for extra in [&[][..], &["--stream".to_string()][..]] {
+            let mut args = a.process_args.clone();
+            args.extend_from_slice(extra);
+            let (_, rep) = process_child(exe, &p, &a.dir, &a.looks, &args)?;
+            row.push((
+                rep["peak_rss_mib"].as_f64(),
+                rep["samples_kept_max"].as_u64(),
+            ));
+        }
+        let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.1}"));
+        println!(
+            "| {min} min ({total} frames) | {:.1} | {} | {} | {} |",
+            total as f64 * 8.0 / 1048576.0,
+            f(row[0].0),
+            f(row[1].0),
+            row[1].1.map_or("-".into(), |v| v.to_string())
+        );
+        let _ = std::fs::remove_file(&p);
+    }
     Ok(())
 }

@@ -203,6 +203,16 @@ fn summary(r: &CaptureReport) {
 /// Opens the devices (errors before any countdown), counts down, runs the capture with a progress
 /// line, prints a summary. An interrupted capture keeps its WAV and sidecar and is an error.
 fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport, String> {
+    run_live_tapped(cfg, count, guide, &mut |_| None)
+}
+
+/// [`run_live`], with `tap` asked (once the devices are open) for a channel that gets every block.
+fn run_live_tapped(
+    cfg: CaptureConfig,
+    count: u32,
+    guide: bool,
+    tap: &mut dyn FnMut(&Capture) -> Option<std::sync::mpsc::Sender<Vec<f32>>>,
+) -> Result<CaptureReport, String> {
     let cap = Capture::open(cfg).map_err(|e| e.0)?;
     // Ctrl-C stops the capture cleanly while the guard lives; afterwards it simply exits.
     let guard = InterruptGuard::new().map_err(|e| e.0)?;
@@ -229,10 +239,15 @@ fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport
         );
     }
     let mut line = ProgressLine::new(guide);
-    let r = cap.run(stop, &mut |p| {
-        line.draw(p);
-        crate::view_cmd::live_progress(p);
-    });
+    let tx = tap(&cap);
+    let r = cap.run_tapped(
+        stop,
+        &mut |p| {
+            line.draw(p);
+            crate::view_cmd::live_progress(p);
+        },
+        tx,
+    );
     drop(guard);
     line.end();
     let r = r.map_err(|e| e.0)?;
@@ -275,6 +290,47 @@ fn config(
 
 /// `aim capture`: returns the WAV written (the caller images it when `--process` is given).
 pub fn run_capture(a: &CaptureArgs) -> Result<PathBuf, String> {
+    let c = capture_config(a)?;
+    run_live(c, a.countdown, true).map(|r| r.wav)
+}
+
+/// `aim capture --process`: images each period as it is recorded (src/capture_process.rs) and
+/// writes the PNG, npy and report the moment the swipe's rows are in; prints how long after the
+/// last chirp's period the image was written.
+pub fn run_capture_process(a: &CaptureArgs) -> Result<(), String> {
+    let c = capture_config(a)?;
+    let wav = c.output_path.clone();
+    let mut worker = None;
+    let r = run_live_tapped(c, a.countdown, true, &mut |cap| {
+        let fs = f64::from(cap.sample_rate());
+        let (tx, h) = crate::capture_process::spawn(&cap.config().acquisition, fs, &wav);
+        worker = Some(h);
+        Some(tx)
+    });
+    let streamed = worker.map(|h| {
+        h.join()
+            .unwrap_or_else(|_| Err("the stream thread panicked".into()))
+    });
+    r?;
+    match streamed {
+        Some(Ok(s)) => {
+            let names: Vec<String> = s.wrote.iter().map(|p| p.display().to_string()).collect();
+            eprintln!(
+                "image written {:.1} ms after the last chirp's period ended ({:.1} ms after the block of {} frames that completed it); wrote {}",
+                s.after_train_end_ms,
+                s.after_last_block_ms,
+                s.last_block_frames,
+                names.join(", ")
+            );
+            Ok(())
+        }
+        Some(Err(e)) => Err(format!("{}: streamed imaging failed: {e}", wav.display())),
+        None => Err("the capture did not start".into()),
+    }
+}
+
+/// The capture's configuration from the flags.
+fn capture_config(a: &CaptureArgs) -> Result<CaptureConfig, String> {
     let mut c = config(
         &a.output,
         a.seconds,
@@ -304,7 +360,7 @@ pub fn run_capture(a: &CaptureArgs) -> Result<PathBuf, String> {
         c.acquisition.mic_offset_m = off;
     }
     c.speaker = a.geometry.speaker.into();
-    run_live(c, a.countdown, true).map(|r| r.wav)
+    Ok(c)
 }
 
 /// A clean-space recording of the direct path (speaker to mic, nothing in front) for

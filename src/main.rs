@@ -5,12 +5,14 @@ mod batch;
 mod bench_cmd;
 mod calibrate_cmd;
 mod capture_cmd;
+mod capture_process;
 mod demo_cmd;
 mod eval;
 mod geometry_args;
 mod picture;
 mod plot;
 mod process_cmd;
+mod process_stream;
 mod recording_check;
 mod response_cmd;
 mod simulate_cmd;
@@ -62,19 +64,15 @@ enum CalibrateCmd {
     Direct(calibrate_cmd::DirectArgs),
 }
 
-/// `aim capture`, then `aim process` on the result when --process is given.
+/// `aim capture`; with --process the image is formed while recording (src/capture_process.rs).
 fn capture_then_process(a: &capture_cmd::CaptureArgs) -> Result<(), String> {
     if a.view {
         return view_cmd::run_capture_view(a);
     }
-    let wav = capture_cmd::run_capture(a)?;
     if a.process {
-        let mut pa = process_cmd::ProcessArgs::defaults(wav.clone());
-        pa.png = Some(wav.with_extension("png"));
-        pa.report = Some(wav.with_extension("report.json"));
-        process_cmd::process(&pa)?;
+        return capture_cmd::run_capture_process(a);
     }
-    Ok(())
+    capture_cmd::run_capture(a).map(|_| ())
 }
 
 fn main() {

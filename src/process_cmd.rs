@@ -215,6 +215,10 @@ pub struct ProcessArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Read the WAV in chunks and image it period by period (flat memory for a long recording;
+    /// cancellation stage 2 only, no focus stage): src/process_stream.rs.
+    #[arg(long)]
+    pub stream: bool,
 }
 
 impl ProcessArgs {
@@ -496,7 +500,11 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
             ));
         }
     }
-    let mut done = compute(a)?;
+    let mut done = if a.stream {
+        crate::process_stream::compute(a)?
+    } else {
+        compute(a)?
+    };
     let t0 = Instant::now();
     let im = &done.image;
     let w = &im.window;

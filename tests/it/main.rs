@@ -10,4 +10,5 @@ mod imaging;
 mod interference;
 mod motion;
 mod phone;
+mod stream;
 mod util;

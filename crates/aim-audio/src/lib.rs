@@ -9,6 +9,7 @@ pub mod npy;
 pub mod presets;
 pub mod sidecar;
 pub mod wav;
+pub mod wav_chunks;
 
 #[cfg(feature = "capture")]
 pub use capture::devices::{find_device, list_devices, CaptureError, Direction};

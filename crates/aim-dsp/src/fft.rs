@@ -10,6 +10,9 @@ pub struct Fft {
     planner: rustfft::FftPlanner<f64>,
     #[cfg(feature = "std")]
     scratch: Vec<C64>,
+    /// Real-input plans (realfft: half the work of a complex FFT on real data).
+    #[cfg(feature = "std")]
+    real: realfft::RealFftPlanner<f64>,
 }
 
 impl Default for Fft {
@@ -26,6 +29,62 @@ impl Fft {
             planner: rustfft::FftPlanner::new(),
             #[cfg(feature = "std")]
             scratch: Vec::new(),
+            #[cfg(feature = "std")]
+            real: realfft::RealFftPlanner::new(),
+        }
+    }
+
+    /// Forward transform of the real `x` (even length n, used as scratch): the n/2 + 1 bins
+    /// 0..=n/2 into `out`, as [`Fft::forward`] would give them.
+    pub fn forward_real(&mut self, x: &mut [f64], out: &mut [C64]) {
+        let n = x.len();
+        debug_assert!(n.is_multiple_of(2) && out.len() == n / 2 + 1);
+        #[cfg(feature = "std")]
+        {
+            let plan = self.real.plan_fft_forward(n);
+            let need = plan.get_scratch_len();
+            if self.scratch.len() < need {
+                self.scratch.resize(need, C64::new(0.0, 0.0));
+            }
+            // Lengths are checked above; realfft reports nothing else.
+            let _ = plan.process_with_scratch(x, out, &mut self.scratch[..need]);
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            let mut z: Vec<C64> = x.iter().map(|&v| C64::new(v, 0.0)).collect();
+            self.forward(&mut z);
+            out.copy_from_slice(&z[..n / 2 + 1]);
+        }
+    }
+
+    /// Inverse of [`Fft::forward_real`] without the 1/n factor: the real signal whose spectrum
+    /// has bins 0..=n/2 `spec` (Hermitian; used as scratch, the imaginary parts of bins 0 and n/2
+    /// are taken as zero) into `out` (length n).
+    pub fn inverse_real(&mut self, spec: &mut [C64], out: &mut [f64]) {
+        let n = out.len();
+        debug_assert!(n.is_multiple_of(2) && spec.len() == n / 2 + 1);
+        spec[0].im = 0.0;
+        spec[n / 2].im = 0.0;
+        #[cfg(feature = "std")]
+        {
+            let plan = self.real.plan_fft_inverse(n);
+            let need = plan.get_scratch_len();
+            if self.scratch.len() < need {
+                self.scratch.resize(need, C64::new(0.0, 0.0));
+            }
+            let _ = plan.process_with_scratch(spec, out, &mut self.scratch[..need]);
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            let mut z = alloc::vec![C64::new(0.0, 0.0); n];
+            z[..n / 2 + 1].copy_from_slice(spec);
+            for k in 1..n / 2 {
+                z[n - k] = spec[k].conj();
+            }
+            self.inverse(&mut z);
+            for (o, v) in out.iter_mut().zip(&z) {
+                *o = v.re;
+            }
         }
     }
 
@@ -250,6 +309,26 @@ mod tests {
                 fallback::fft(&mut got, inverse);
                 assert!(max_err(&got, &want) < 1e-10 * n as f64, "n={n}");
             }
+        }
+    }
+
+    #[test]
+    fn real_transforms_match_the_complex_ones() {
+        for n in [2usize, 16, 4096, 4800] {
+            let x: Vec<f64> = random(n, n as u64).iter().map(|v| v.re).collect();
+            let mut z: Vec<C64> = x.iter().map(|&v| C64::new(v, 0.0)).collect();
+            let mut f = Fft::new();
+            f.forward(&mut z);
+            let mut half = vec![C64::new(0.0, 0.0); n / 2 + 1];
+            f.forward_real(&mut x.clone(), &mut half);
+            assert!(max_err(&half, &z[..n / 2 + 1]) < 1e-9 * n as f64, "n {n}");
+            let mut back = vec![0.0; n];
+            f.inverse_real(&mut half, &mut back);
+            let e = back
+                .iter()
+                .zip(&x)
+                .fold(0.0f64, |m, (b, x)| m.max((b / n as f64 - x).abs()));
+            assert!(e < 1e-12, "n {n}: round trip error {e}");
         }
     }
 

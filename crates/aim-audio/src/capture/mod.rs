@@ -328,9 +328,20 @@ impl Capture {
     /// about 20 times a second. An interrupted capture still finalises the WAV and writes the
     /// sidecar, and returns `Ok` with `interrupted` set.
     pub fn run(
+        self,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<CaptureReport, CaptureError> {
+        self.run_tapped(stop, progress, None)
+    }
+
+    /// [`Capture::run`], also sending every recorded block, as it arrives, to `tap` (the channel
+    /// closes when the recording ends): what `aim capture --process` images while recording.
+    pub fn run_tapped(
         mut self,
         stop: &AtomicBool,
         progress: &mut dyn FnMut(&Progress),
+        tap: Option<std::sync::mpsc::Sender<Vec<f32>>>,
     ) -> Result<CaptureReport, CaptureError> {
         // About 20 s of callbacks: far more than the writer ever lags, small in memory.
         let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f32>>(4096);
@@ -358,6 +369,7 @@ impl Capture {
             rx,
             self.total,
             self.writer.clone(),
+            tap,
         )?;
         let result = self.stream_loop(&ins, &outs, stop, progress);
         // Stop the input first: its callback holds the channel's sender, so the writer then

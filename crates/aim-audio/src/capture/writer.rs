@@ -4,7 +4,7 @@
 use crate::capture::devices::CaptureError;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -20,13 +20,15 @@ pub struct WriterState {
 
 /// Opens `path` for a mono float32 WAV at `rate` and starts the thread; it ends after `total`
 /// frames, when the channel closes (the input stream was dropped), or when `state.stop` is set.
-/// The thread returns the number of frames in the finalised file.
+/// The thread returns the number of frames in the finalised file. Each block also goes to `tap`,
+/// when given, before it is written (the stream processor of `aim capture --process`).
 pub fn spawn_writer(
     path: &Path,
     rate: u32,
     rx: Receiver<Vec<f32>>,
     total: u64,
     state: Arc<WriterState>,
+    tap: Option<Sender<Vec<f32>>>,
 ) -> Result<JoinHandle<Result<u64, CaptureError>>, CaptureError> {
     let spec = hound::WavSpec {
         channels: 1,
@@ -46,6 +48,11 @@ pub fn spawn_writer(
             while written < total {
                 match rx.recv_timeout(Duration::from_millis(50)) {
                     Ok(block) => {
+                        if let Some(t) = &tap {
+                            let keep = block.len().min((total - written) as usize);
+                            // A processor that has finished (or failed) no longer listens.
+                            let _ = t.send(block[..keep].to_vec());
+                        }
                         for s in block.into_iter().take((total - written) as usize) {
                             w.write_sample(s).map_err(&err)?;
                             written += 1;
@@ -67,6 +74,9 @@ pub fn spawn_writer(
             }
             // Drain whatever the callback had already queued when we were told to stop.
             while let Ok(block) = rx.try_recv() {
+                if let Some(t) = &tap {
+                    let _ = t.send(block[..block.len().min((total - written) as usize)].to_vec());
+                }
                 for s in block.into_iter().take((total - written) as usize) {
                     w.write_sample(s).map_err(&err)?;
                     written += 1;

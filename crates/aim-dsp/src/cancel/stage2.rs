@@ -95,35 +95,34 @@ impl ChannelFilter {
         buf: &mut Vec<C64>,
         h: &mut Vec<C64>,
     ) {
+        // Every signal here is real (the segment, the taps, what is subtracted): real-input FFTs
+        // over the n / 2 + 1 non-negative bins, half the work of complex ones.
         let n = self.n;
+        let nh = n / 2 + 1;
+        let mut r = vec![0.0; n];
+        r[..seg.len().min(n)].copy_from_slice(&seg[..seg.len().min(n)]);
         buf.clear();
-        buf.resize(n, C64::new(0.0, 0.0));
-        for (b, &v) in buf.iter_mut().zip(seg.iter()) {
-            b.re = v;
-        }
-        fft.forward(buf);
+        buf.resize(nh, C64::new(0.0, 0.0));
+        fft.forward_real(&mut r, buf);
         // Channel estimate (real taps, times n from the unnormalised inverse).
         h.clear();
         h.extend(buf.iter().zip(&self.inv).map(|(y, f)| *y * *f));
-        fft.inverse(h);
-        // Keep only the U2 taps (outside the target span), real, which is what we subtract.
-        for v in h.iter_mut() {
-            v.im = 0.0;
-        }
+        fft.inverse_real(h, &mut r);
+        // Keep only the U2 taps (outside the target span), which is what we subtract.
         let lo = m::ceil(keep_lo).max(0.0) as usize;
         let hi = (m::floor(keep_hi).max(-1.0) + 1.0) as usize;
-        for v in h.iter_mut().take(hi.min(n)).skip(lo.min(n)) {
-            *v = C64::new(0.0, 0.0);
+        for v in r.iter_mut().take(hi.min(n)).skip(lo.min(n)) {
+            *v = 0.0;
         }
-        fft.forward(h);
+        fft.forward_real(&mut r, h);
         // y - x * h_U2, with the 1 / n of both inverses.
         let scale = 1.0 / (n as f64 * n as f64);
         for (b, (x, hk)) in buf.iter_mut().zip(self.x.iter().zip(h.iter())) {
             *b = *x * *hk * scale;
         }
-        fft.inverse(buf);
-        for (s, b) in seg.iter_mut().zip(buf.iter()) {
-            *s -= b.re;
+        fft.inverse_real(buf, &mut r);
+        for (s, b) in seg.iter_mut().zip(r.iter()) {
+            *s -= b;
         }
     }
 }

@@ -70,6 +70,8 @@ pub struct StreamProcessor {
     energy: (f64, f64),
     ms: (f64, f64, f64),
     last_sync_try: usize,
+    /// Where the gate last saw a chirp-like arrival (absolute sample).
+    seen_at: Option<usize>,
     peak_kept: usize,
     /// Fixed per trace: stage 2's segment, the dechirp's margin and row length, samples.
     seg_len: usize,
@@ -148,6 +150,7 @@ impl StreamProcessor {
             energy: (0.0, 0.0),
             ms: (0.0, 0.0, 0.0),
             last_sync_try: 0,
+            seen_at: None,
             peak_kept: 0,
             cfg,
         })
@@ -231,14 +234,26 @@ impl StreamProcessor {
             return Ok(());
         }
         self.last_sync_try = self.received;
-        if !self.buf.iter().any(|&v| v != 0.0) {
-            return Ok(());
-        }
         let t0 = Instant::now();
         let sub = Acquisition {
             n_chirps: k,
             ..acq.clone()
         };
+        // A cheap gate first (one short correlation of what is new): during a long lead-in of
+        // silence or noise the whole sync does not run every half period.
+        let new_from = self.buf.len().saturating_sub(p / 2 + lc);
+        let env = correlation_envelope(&self.buf[new_from..], &sub, &mut self.fft);
+        let mut sorted = env.clone();
+        sorted.sort_by(f64::total_cmp);
+        let peak = sorted.last().copied().unwrap_or(0.0);
+        if peak > 0.0 && peak >= 8.0 * sorted[sorted.len() / 2] {
+            self.seen_at = Some(self.base + new_from);
+        }
+        self.ms.0 += t0.elapsed().as_secs_f64() * 1e3;
+        if self.seen_at.is_none_or(|s| s < self.base) {
+            return Ok(());
+        }
+        let t0 = Instant::now();
         let off = acq.mic_offset_m;
         let direct = m::sqrt(off[0] * off[0] + off[1] * off[1]) / acq.sound_speed;
         let r = match find_start(&self.buf, &sub, direct, &mut self.fft) {

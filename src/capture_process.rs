@@ -1,0 +1,122 @@
+//! `aim capture --process`: images the swipe while it is recorded. The capture's writer hands every
+//! block to a thread running `aim_dsp::stream::StreamProcessor` (sync on the first chirps, then
+//! cancellation and dechirp per period); after the last chirp's rows it forms the image with the
+//! default chain of `aim process` and writes the PNG, the npy and a report, while the capture is
+//! still recording its tail. It prints how long after the end of the last chirp's period the image
+//! was on disk.
+use aim_dsp::geometry::Acquisition;
+use aim_dsp::pipeline::Config;
+use aim_dsp::stream::{StreamOptions, StreamProcessor};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+/// What the streamed processing did, for the summary line.
+pub struct Streamed {
+    /// The files written (PNG, npy, report).
+    pub wrote: Vec<PathBuf>,
+    /// Wall time from the end of the last chirp's period (the recording's clock, extrapolated from
+    /// the arrival of the block that completed the rows) to the image on disk, ms.
+    pub after_train_end_ms: f64,
+    /// Wall time from the arrival of that block to the image on disk, ms.
+    pub after_last_block_ms: f64,
+    /// Frames in the block that completed the rows.
+    pub last_block_frames: usize,
+}
+
+/// Starts the processing thread for a capture at `fs`; returns the tap to give the capture.
+pub fn spawn(
+    acq: &Acquisition,
+    fs: f64,
+    wav: &Path,
+) -> (Sender<Vec<f32>>, JoinHandle<Result<Streamed, String>>) {
+    let (tx, rx) = channel::<Vec<f32>>();
+    let mut acq = acq.clone();
+    acq.sample_rate = fs;
+    acq.start_s = None;
+    let wav = wav.to_path_buf();
+    let h = std::thread::Builder::new()
+        .name("aim-stream".into())
+        .spawn(move || run(Config::new(acq), rx, &wav))
+        .expect("spawn the stream thread");
+    (tx, h)
+}
+
+fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Streamed, String> {
+    let fs = cfg.acq.sample_rate;
+    let mut sp = StreamProcessor::new(cfg, StreamOptions::default()).map_err(|e| e.to_string())?;
+    let mut block64 = Vec::new();
+    let mut last = None;
+    for block in rx.iter() {
+        let arrived = Instant::now();
+        block64.clear();
+        block64.extend(block.iter().map(|&v| f64::from(v)));
+        sp.push(&block64).map_err(|e| e.to_string())?;
+        if sp.is_complete() {
+            last = Some((arrived, block.len()));
+            break;
+        }
+    }
+    // A recording that ended before the rows did (interrupted): image what is there, as offline.
+    let (arrived, frames) = last.unwrap_or((Instant::now(), 0));
+    let received = sp.received();
+    let train_end = sp.train_end_sample();
+    let peak_kept = sp.peak_samples_kept();
+    let out = sp.finish().map_err(|e| e.to_string())?;
+    let png = wav.with_extension("png");
+    let npy = wav.with_extension("npy");
+    let rep = wav.with_extension("report.json");
+    write_atomic(&png, |p| crate::picture::write_png(p, &out.image, false))?;
+    let w = &out.image.window;
+    let data: Vec<f32> = out.image.data.iter().map(|&v| v as f32).collect();
+    write_atomic(&npy, |p| {
+        aim_audio::npy::write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())
+    })?;
+    let done = Instant::now();
+    let after_last_block_ms = (done - arrived).as_secs_f64() * 1e3;
+    // The block's last frame is `received`; the train ended (received - end) / fs before it.
+    let after_train_end_ms =
+        after_last_block_ms + train_end.map_or(0.0, |e| (received as f64 - e) / fs * 1e3);
+    let r = &out.report;
+    let timings: serde_json::Map<String, serde_json::Value> = r
+        .timings_ms
+        .iter()
+        .map(|(k, v)| (k.clone(), json!(v)))
+        .collect();
+    let report = json!({
+        "trace": wav.display().to_string(),
+        "streamed": true,
+        "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols, "looks": r.looks},
+        "chirps": r.chirps,
+        "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio,
+                 "chirps_found": r.sync_chirps_found, "residual_rms_us": r.sync_residual_rms_us},
+        "cancel": serde_json::to_value(&r.cancel).unwrap_or_default(),
+        "autofocus": serde_json::to_value(&r.autofocus).unwrap_or_default(),
+        "latency_ms": {"after_train_end": after_train_end_ms, "after_last_block": after_last_block_ms,
+                       "last_block_frames": frames},
+        "samples_kept_max": peak_kept,
+        "timings_ms": timings,
+        "warnings": r.warnings,
+    });
+    write_atomic(&rep, |p| {
+        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
+            .map_err(|e| format!("{}: {e}", p.display()))
+    })?;
+    Ok(Streamed {
+        wrote: vec![png, npy, rep],
+        after_train_end_ms,
+        after_last_block_ms,
+        last_block_frames: frames,
+    })
+}
+
+/// Writes through `f` to a temporary name beside `path`, then renames it into place.
+fn write_atomic(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), String> {
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string());
+    // The extension stays last: the PNG encoder is chosen by it.
+    let tmp = path.with_file_name(format!(".tmp-{}", name.unwrap_or_default()));
+    f(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,143 @@
+//! `aim process --stream`: the WAV read in chunks (aim_audio::wav_chunks) and fed to the
+//! per-period stream processor (aim_dsp::stream), so a long recording (a 10-minute one holding
+//! a 5 s swipe) is imaged in memory that does not grow with its length. Same chain and defaults as
+//! `aim process`; the options that need the whole recording are refused with one line.
+use crate::process_cmd::{AutofocusArg, CancelArg, DechirpArg, FormerArg, ProcessArgs, Processed};
+use aim_audio::wav_chunks::WavChunks;
+use aim_audio::Sidecar;
+use aim_dsp::autofocus::AutofocusMethod;
+use aim_dsp::cancel::CancelMethod;
+use aim_dsp::dechirp::DechirpMode;
+use aim_dsp::pipeline::{Config, Former};
+use aim_dsp::stream::{StreamOptions, StreamProcessor};
+use serde_json::{json, Value};
+use std::time::Instant;
+
+/// Frames read per chunk (about 85 ms at 48 kHz).
+const CHUNK_FRAMES: usize = 4096;
+
+fn config(a: &ProcessArgs, fs: f64) -> Result<Config, String> {
+    if a.direct.is_some() {
+        return Err(
+            "--stream runs cancellation stage 2 only: --direct (stage 1) needs the whole trace"
+                .into(),
+        );
+    }
+    if a.response.is_some() && !a.no_focus {
+        return Err(
+            "--stream does not run the focus stage: leave out --response (or add --no-focus)"
+                .into(),
+        );
+    }
+    let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+    let mut acq = sidecar.map(|s| s.acquisition).unwrap_or_default();
+    acq.sample_rate = fs;
+    let mut acq = a.acq.apply(acq);
+    if let Some(off) = a.geometry.mic_offset()? {
+        acq.mic_offset_m = off;
+    }
+    acq.validate()
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let mut cfg = Config::new(acq);
+    if let Some(w) = &a.window {
+        cfg.window.x_m = [w[0], w[1]];
+        cfg.window.y_m = [w[2], w[3]];
+    }
+    if let Some(g) = &a.grid {
+        let (c, r) = g
+            .split_once('x')
+            .and_then(|(c, r)| Some((c.parse().ok()?, r.parse().ok()?)))
+            .ok_or_else(|| format!("--grid {g}: expected COLSxROWS"))?;
+        cfg.window.cols = c;
+        cfg.window.rows = r;
+    }
+    cfg.window.validate().map_err(|e| e.to_string())?;
+    let (lb, la) = crate::process_cmd::parse_looks(&a.looks)?;
+    cfg.looks = lb;
+    cfg.aperture_looks = la;
+    cfg.former = match a.former {
+        FormerArg::Rma => Former::Rma,
+        FormerArg::Bp => Former::Bp,
+    };
+    cfg.bistatic_exact = !a.rma_midpoint;
+    cfg.cancel = (!a.no_cancel).then(|| match a.cancel.unwrap_or(CancelArg::S1s2) {
+        CancelArg::Sub => CancelMethod::Sub,
+        CancelArg::Ce => CancelMethod::Ce,
+        CancelArg::S1 => CancelMethod::S1,
+        CancelArg::S1s2 => CancelMethod::S1S2,
+    });
+    cfg.dechirp = match a.dechirp {
+        DechirpArg::Exact => DechirpMode::Exact,
+        DechirpArg::Paper => DechirpMode::Paper,
+    };
+    cfg.autofocus_quantisation = !a.no_quantisation_compensation;
+    cfg.autofocus_space_variant_bands = a.space_variant_bands as usize;
+    cfg.autofocus = (!a.no_autofocus).then(|| match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
+        AutofocusArg::Pga => AutofocusMethod::Pga,
+        AutofocusArg::Mpga => AutofocusMethod::Mpga,
+    });
+    Ok(cfg)
+}
+
+/// Reads `a.trace` in chunks through the stream processor; the image and report as `compute`
+/// gives them (`samples` is empty: the recording is never held whole).
+pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
+    let t_all = Instant::now();
+    let mut r = WavChunks::open(&a.trace, a.channel).map_err(|e| e.to_string())?;
+    let fs = f64::from(r.sample_rate());
+    let cfg = config(a, fs)?;
+    let mut sp = StreamProcessor::new(cfg.clone(), StreamOptions::default())
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let mut buf = Vec::with_capacity(CHUNK_FRAMES);
+    let mut read_ms = 0.0;
+    loop {
+        let t = Instant::now();
+        let n = r
+            .next_chunk(CHUNK_FRAMES, &mut buf)
+            .map_err(|e| e.to_string())?;
+        read_ms += t.elapsed().as_secs_f64() * 1e3;
+        if n == 0 {
+            break;
+        }
+        sp.push(&buf)
+            .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    }
+    let kept = sp.peak_samples_kept();
+    let out = sp
+        .finish()
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let rep = &out.report;
+    let w = &out.image.window;
+    let mut timings = serde_json::Map::new();
+    timings.insert("read".into(), json!(read_ms));
+    for (k, v) in &rep.timings_ms {
+        timings.insert(k.clone(), json!(v));
+    }
+    timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
+    let report = json!({
+        "trace": a.trace.display().to_string(),
+        "streamed": true,
+        "frames": r.frames(),
+        "samples_kept_max": kept,
+        "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols,
+                  "former": format!("{:?}", a.former).to_lowercase(), "looks": {"total": rep.looks}},
+        "chirps": rep.chirps,
+        "sample_rate": fs,
+        "acquisition": cfg.acq,
+        "sync": {"start_s": rep.start_s, "source": rep.start_source, "peak_ratio": rep.sync_peak_ratio,
+                 "chirps_found": rep.sync_chirps_found, "residual_rms_us": rep.sync_residual_rms_us},
+        "dechirp": {"lpf_hz": rep.lpf_hz},
+        "cancel": serde_json::to_value(&rep.cancel).unwrap_or(Value::Null),
+        "autofocus": serde_json::to_value(&rep.autofocus).unwrap_or(Value::Null),
+        "timings_ms": timings,
+        "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),
+        "warnings": rep.warnings,
+    });
+    Ok(Processed {
+        report,
+        image: out.image,
+        samples: Vec::new(),
+        sample_rate: fs,
+        truth_mask: None,
+    })
+}

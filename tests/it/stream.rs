@@ -1,0 +1,186 @@
+//! The streamed chain end to end: `aim process --stream` (chunked WAV, per-period processor)
+//! against the offline `aim process` of the same file, on a short trace and on the same swipe
+//! after a long lead-in; and `aim capture --process` through the PulseAudio loopback against the
+//! offline processing of the WAV it captured.
+use crate::util::{aim, fixture, scratch};
+use aim_audio::{read_wav, write_wav, SampleFormat, Sidecar, Wav};
+use std::path::{Path, PathBuf};
+
+fn npy(p: &Path) -> Vec<f32> {
+    aim_audio::npy::read_npy_f32(p).unwrap().2
+}
+
+/// Pearson correlation of two images.
+fn corr(a: &[f32], b: &[f32]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let n = a.len() as f64;
+    let ma = a.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let mb = b.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        let (x, y) = (x as f64 - ma, y as f64 - mb);
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    ab / (aa * bb).sqrt()
+}
+
+fn process(trace: &Path, npy_out: &Path, extra: &[&str]) -> serde_json::Value {
+    let rep = npy_out.with_extension("json");
+    let mut args = vec![
+        "process",
+        trace.to_str().unwrap(),
+        "--npy",
+        npy_out.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = aim(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap()
+}
+
+fn simulate(d: &Path, scene: &str) -> PathBuf {
+    let wav = d.join(format!("{scene}.wav"));
+    let sc = fixture(&format!("scenes/{scene}.toml"));
+    let o = aim(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    wav
+}
+
+#[test]
+fn process_stream_equals_offline_short_and_after_a_long_lead_in() {
+    let d = scratch("stream");
+    for scene in ["point", "rectangle"] {
+        let t = simulate(&d, scene);
+        let off = d.join("off.npy");
+        let st = d.join("st.npy");
+        process(&t, &off, &[]);
+        let r = process(&t, &st, &["--stream"]);
+        assert_eq!(r["streamed"], true);
+        // The sidecar gives the start: the same rows and chain, equal to float32 rounding.
+        let c = corr(&npy(&off), &npy(&st));
+        assert!(c >= 0.99999, "{scene}: streamed vs offline correlation {c}");
+
+        // The same swipe after 20 s of quiet noise, no start given: sync on the first chirps
+        // (stream) against sync on all of them (offline).
+        let wav = read_wav(&t).unwrap();
+        let rec = wav.channel(0).unwrap();
+        let mut x: u64 = 7;
+        let mut long: Vec<f64> = (0..20 * wav.sample_rate as usize)
+            .map(|_| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+                ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-3
+            })
+            .collect();
+        long.extend_from_slice(rec);
+        let lp = d.join(format!("{scene}-long.wav"));
+        let lw = Wav {
+            sample_rate: wav.sample_rate,
+            channels: vec![long],
+        };
+        write_wav(&lp, &lw, SampleFormat::Int16).unwrap();
+        let mut side = Sidecar::load_for(&t).unwrap().unwrap();
+        side.acquisition.start_s = None;
+        side.truth = None;
+        side.save_for(&lp).unwrap();
+        let ro = process(&lp, &off, &[]);
+        let rs = process(&lp, &st, &["--stream"]);
+        assert_eq!(rs["sync"]["source"], "sync");
+        let fs = f64::from(wav.sample_rate);
+        let ds = (ro["sync"]["start_s"].as_f64().unwrap()
+            - rs["sync"]["start_s"].as_f64().unwrap())
+        .abs()
+            * fs;
+        assert!(ds < 0.05, "{scene}: start differs by {ds} samples");
+        let c = corr(&npy(&off), &npy(&st));
+        assert!(c >= 0.999, "{scene} after a lead-in: correlation {c}");
+        // Flat: the processor held a few periods, not the 25 s.
+        let kept = rs["samples_kept_max"].as_u64().unwrap();
+        assert!(kept < 16 * 4800, "kept {kept} samples");
+    }
+}
+
+#[test]
+fn process_stream_refuses_what_it_cannot_do() {
+    let d = scratch("stream-bad");
+    let t = simulate(&d, "point");
+    let o = aim(&[
+        "process",
+        t.to_str().unwrap(),
+        "--stream",
+        "--direct",
+        t.to_str().unwrap(),
+    ]);
+    crate::util::assert_clean_failure(&o, "stage 1");
+    let o = aim(&["process", d.join("none.wav").to_str().unwrap(), "--stream"]);
+    crate::util::assert_clean_failure(&o, "no such file");
+}
+
+/// True when a loopback capture can be opened; panics instead when AIM_REQUIRE_LOOPBACK=1.
+fn server_or_skip(d: &Path) -> bool {
+    match aim_audio::Capture::open(aim_audio::CaptureConfig::new(d.join("probe.wav"))) {
+        Ok(_) => true,
+        Err(e) => {
+            if std::env::var("AIM_REQUIRE_LOOPBACK").is_ok_and(|v| v == "1") {
+                panic!("AIM_REQUIRE_LOOPBACK=1 but no loopback capture can be opened: {e}");
+            }
+            eprintln!("skipped: no sound server ({e})");
+            false
+        }
+    }
+}
+
+#[test]
+fn capture_process_streams_the_image_equal_to_offline() {
+    let d = scratch("capture-stream");
+    if !server_or_skip(&d) {
+        return;
+    }
+    let wav = d.join("cap.wav");
+    let o = aim(&[
+        "capture",
+        "-o",
+        wav.to_str().unwrap(),
+        "--countdown",
+        "0",
+        "--seconds",
+        "3",
+        "--process",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("image written"))
+        .unwrap_or_else(|| panic!("no latency line: {err}"));
+    // The latency is printed, not asserted (no timed test): shown with --nocapture.
+    eprintln!("{line}");
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(wav.with_extension("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(rep["streamed"], true);
+    assert!(rep["latency_ms"]["after_train_end"].as_f64().is_some());
+    let streamed = npy(&wav.with_extension("npy"));
+    // Offline on the captured WAV: its sidecar's start (the capture's alignment on all chirps),
+    // and with the start the stream found (the same rows, so only the chain is compared).
+    let off = d.join("off.npy");
+    process(&wav, &off, &[]);
+    let c_side = corr(&npy(&off), &streamed);
+    let start = rep["sync"]["start_s"].as_f64().unwrap().to_string();
+    process(&wav, &off, &["--start-s", &start]);
+    let c_same = corr(&npy(&off), &streamed);
+    eprintln!(
+        "loopback: streamed vs offline correlation {c_side} (sidecar start), {c_same} (same start)"
+    );
+    assert!(c_same >= 0.999, "same start: correlation {c_same}");
+    assert!(c_side >= 0.999, "sidecar start: correlation {c_side}");
+}

@@ -56,57 +56,84 @@ fn simulate(d: &Path, scene: &str) -> PathBuf {
     wav
 }
 
+/// `trace` after 20 s of quiet noise, its sidecar without a start; returns the path and the
+/// start the original sidecar gives, moved by the lead-in.
+fn after_lead_in(d: &Path, trace: &Path) -> (PathBuf, Option<f64>) {
+    let wav = read_wav(trace).unwrap();
+    let rec = wav.channel(0).unwrap();
+    let lead = 20.0;
+    let mut x: u64 = 7;
+    let mut long: Vec<f64> = (0..(lead * wav.sample_rate as f64) as usize)
+        .map(|_| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-3
+        })
+        .collect();
+    long.extend_from_slice(rec);
+    let stem = trace.file_stem().unwrap().to_str().unwrap();
+    let lp = d.join(format!("{stem}-long.wav"));
+    let lw = Wav {
+        sample_rate: wav.sample_rate,
+        channels: vec![long],
+    };
+    write_wav(&lp, &lw, SampleFormat::Int16).unwrap();
+    let mut side = Sidecar::load_for(trace).unwrap().unwrap();
+    let start = side.acquisition.start_s.take().map(|s| s + lead);
+    side.truth = None;
+    side.save_for(&lp).unwrap();
+    (lp, start)
+}
+
 #[test]
 fn process_stream_equals_offline_short_and_after_a_long_lead_in() {
     let d = scratch("stream");
+    let off = d.join("off.npy");
+    let st = d.join("st.npy");
     for scene in ["point", "rectangle"] {
         let t = simulate(&d, scene);
-        let off = d.join("off.npy");
-        let st = d.join("st.npy");
         process(&t, &off, &[]);
         let r = process(&t, &st, &["--stream"]);
         assert_eq!(r["streamed"], true);
         // The sidecar gives the start: the same rows and chain, equal to float32 rounding.
         let c = corr(&npy(&off), &npy(&st));
         assert!(c >= 0.99999, "{scene}: streamed vs offline correlation {c}");
-
-        // The same swipe after 20 s of quiet noise, no start given: sync on the first chirps
-        // (stream) against sync on all of them (offline).
-        let wav = read_wav(&t).unwrap();
-        let rec = wav.channel(0).unwrap();
-        let mut x: u64 = 7;
-        let mut long: Vec<f64> = (0..20 * wav.sample_rate as usize)
-            .map(|_| {
-                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
-                ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-3
-            })
-            .collect();
-        long.extend_from_slice(rec);
-        let lp = d.join(format!("{scene}-long.wav"));
-        let lw = Wav {
-            sample_rate: wav.sample_rate,
-            channels: vec![long],
-        };
-        write_wav(&lp, &lw, SampleFormat::Int16).unwrap();
-        let mut side = Sidecar::load_for(&t).unwrap().unwrap();
-        side.acquisition.start_s = None;
-        side.truth = None;
-        side.save_for(&lp).unwrap();
-        let ro = process(&lp, &off, &[]);
-        let rs = process(&lp, &st, &["--stream"]);
-        assert_eq!(rs["sync"]["source"], "sync");
-        let fs = f64::from(wav.sample_rate);
-        let ds = (ro["sync"]["start_s"].as_f64().unwrap()
-            - rs["sync"]["start_s"].as_f64().unwrap())
-        .abs()
-            * fs;
-        assert!(ds < 0.05, "{scene}: start differs by {ds} samples");
+        // The same swipe after 20 s of noise, start given: the chunked reader and the flat buffer.
+        let (lp, start) = after_lead_in(&d, &t);
+        let s = start.unwrap().to_string();
+        process(&lp, &off, &["--start-s", &s]);
+        let rs = process(&lp, &st, &["--stream", "--start-s", &s]);
         let c = corr(&npy(&off), &npy(&st));
-        assert!(c >= 0.999, "{scene} after a lead-in: correlation {c}");
+        assert!(c >= 0.99999, "{scene} after a lead-in: correlation {c}");
         // Flat: the processor held a few periods, not the 25 s.
         let kept = rs["samples_kept_max"].as_u64().unwrap();
         assert!(kept < 16 * 4800, "kept {kept} samples");
     }
+}
+
+#[test]
+fn process_stream_sync_on_the_first_chirps_matches_offline_sync() {
+    // A scene with a direct path (what sync times; the echo-only scenes have none, and there
+    // both syncs time a moving echo instead), after 20 s of noise, no start given.
+    let d = scratch("stream-sync");
+    let t = simulate(&d, "circle_interference");
+    let (lp, truth) = after_lead_in(&d, &t);
+    let off = d.join("off.npy");
+    let st = d.join("st.npy");
+    let ro = process(&lp, &off, &[]);
+    let rs = process(&lp, &st, &["--stream"]);
+    assert_eq!(rs["sync"]["source"], "sync");
+    let fs = rs["sample_rate"].as_f64().unwrap();
+    let so = ro["sync"]["start_s"].as_f64().unwrap();
+    let ss = rs["sync"]["start_s"].as_f64().unwrap();
+    eprintln!("sync: offline {so}, stream {ss}, sidecar {truth:?}");
+    assert!(
+        (so - ss).abs() * fs < 0.05,
+        "start differs by {} samples",
+        (so - ss).abs() * fs
+    );
+    let c = corr(&npy(&off), &npy(&st));
+    eprintln!("sync after a lead-in: streamed vs offline correlation {c}");
+    assert!(c >= 0.999, "correlation {c}");
 }
 
 #[test]

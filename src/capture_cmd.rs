@@ -49,6 +49,9 @@ pub struct CaptureArgs {
     /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
     #[arg(long)]
     pub view: bool,
+    /// With --view: no window; once the trace is imaged, render the viewer offscreen to this PNG.
+    #[arg(long, value_name = "PNG", requires = "view")]
+    pub screenshot: Option<PathBuf>,
 }
 
 /// `aim devices`: list audio hosts and devices with the rates they support.

@@ -26,12 +26,14 @@ pub enum FormerArg {
     Bp,
 }
 
-/// Interference cancellation methods (the interference issue).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// Interference cancellation methods (the interference issue); the default is what runs
+/// without `--cancel` (`aim process` and the viewer both take it from here).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum CancelArg {
     Sub,
     Ce,
     S1,
+    #[default]
     S1s2,
 }
 
@@ -48,10 +50,11 @@ pub enum FocusArg {
     Clean,
 }
 
-/// Autofocus methods (the motion-error issue).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// Autofocus methods (the motion-error issue); the default is what runs without `--autofocus`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum AutofocusArg {
     Pga,
+    #[default]
     Mpga,
 }
 
@@ -349,7 +352,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     cfg.cancel = if a.no_cancel {
         None
     } else {
-        Some(match a.cancel.unwrap_or(CancelArg::S1s2) {
+        Some(match a.cancel.unwrap_or_default() {
             CancelArg::Sub => CancelMethod::Sub,
             CancelArg::Ce => CancelMethod::Ce,
             CancelArg::S1 => CancelMethod::S1,
@@ -381,7 +384,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     cfg.autofocus = if a.no_autofocus {
         None
     } else {
-        Some(match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
+        Some(match a.autofocus.unwrap_or_default() {
             AutofocusArg::Pga => AutofocusMethod::Pga,
             AutofocusArg::Mpga => AutofocusMethod::Mpga,
         })

@@ -72,6 +72,7 @@ mod with_viewer {
     use aim_view::settings::{Autofocus, Cancel, Dechirp, Focus, Former, Settings};
     use aim_view::{Backend, LiveEvent, LiveStatus, Options, Processed};
     use std::path::{Path, PathBuf};
+    use std::sync::atomic::AtomicBool;
     use std::sync::{Arc, OnceLock};
 
     /// The CLI's backend: `aim process`'s flags not in the stage panel (acquisition, channel)
@@ -146,12 +147,24 @@ mod with_viewer {
         Ok(v)
     }
 
+    /// One imaging run of the viewer: `aim process`'s own computation. `cancel` rises when a
+    /// newer change supersedes the run (the viewer throws the result away then); the pipeline
+    /// has no cancellation points yet, so it is not passed on: this is the one place where it
+    /// goes into the pipeline's cancellation context once aim-dsp has one.
+    pub fn run_job(
+        cfg: &ProcessArgs,
+        cancel: &Arc<AtomicBool>,
+    ) -> Result<process_cmd::Processed, String> {
+        let _ = cancel;
+        process_cmd::compute(cfg)
+    }
+
     impl Backend for CliBackend {
-        fn process(&self, s: &Settings) -> Result<Processed, String> {
+        fn process(&self, s: &Settings, cancel: &Arc<AtomicBool>) -> Result<Processed, String> {
             if s.is_image() {
                 return self.read_image(&s.trace, s);
             }
-            let p = process_cmd::compute(&self.args(s)?)?;
+            let p = run_job(&self.args(s)?, cancel)?;
             Ok(Processed {
                 image: p.image,
                 report: p.report,
@@ -172,6 +185,10 @@ mod with_viewer {
 
         fn colour(&self, v: f64, gray: bool) -> [u8; 3] {
             crate::picture::colour(v, gray)
+        }
+
+        fn defaults(&self) -> Settings {
+            settings_of(&ProcessArgs::defaults(PathBuf::new()))
         }
     }
 
@@ -217,7 +234,7 @@ mod with_viewer {
     }
 
     /// `aim process` flags from one string, parsed by `aim process`'s own parser.
-    fn parse_flags(trace: &Path, flags: &[&str]) -> Result<ProcessArgs, String> {
+    pub fn parse_flags(trace: &Path, flags: &[&str]) -> Result<ProcessArgs, String> {
         use clap::{Args, FromArgMatches};
         let cmd = ProcessArgs::augment_args(clap::Command::new("process").no_binary_name(true))
             .args_override_self(true);
@@ -239,13 +256,28 @@ mod with_viewer {
             .to_string()
     }
 
-    /// The viewer's settings of `aim process` arguments.
+    /// The viewer's settings of `aim process` arguments (of its defaults: the viewer's defaults).
     pub fn settings_of(a: &ProcessArgs) -> Settings {
-        let mut s = Settings::new(a.trace.clone());
+        let mut s = Settings {
+            trace: a.trace.clone(),
+            cancel: Cancel::Off,
+            direct: String::new(),
+            dechirp: Dechirp::Exact,
+            quantisation_compensation: true,
+            autofocus: Autofocus::Off,
+            strips: 0,
+            former: Former::Rma,
+            looks: String::new(),
+            focus: Focus::Off,
+            response: String::new(),
+            window: String::new(),
+            grid: String::new(),
+        };
+        // Every field below comes from the parsed flags (the placeholders above never survive).
         s.cancel = if a.no_cancel {
             Cancel::Off
         } else {
-            match a.cancel.unwrap_or(CancelArg::S1s2) {
+            match a.cancel.unwrap_or_default() {
                 CancelArg::Sub => Cancel::Sub,
                 CancelArg::Ce => Cancel::Ce,
                 CancelArg::S1 => Cancel::S1,
@@ -265,7 +297,7 @@ mod with_viewer {
         s.autofocus = if a.no_autofocus {
             Autofocus::Off
         } else {
-            match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
+            match a.autofocus.unwrap_or_default() {
                 AutofocusArg::Pga => Autofocus::Pga,
                 AutofocusArg::Mpga => Autofocus::Mpga,
             }
@@ -399,6 +431,14 @@ mod with_viewer {
 
     /// `aim capture --view`: the capture in a thread, the viewer following it, then the image.
     pub fn run_capture_view(a: &crate::capture_cmd::CaptureArgs) -> Result<(), String> {
+        if let Some(out) = &a.screenshot {
+            if out == &a.output {
+                return Err(format!(
+                    "{}: the screenshot would overwrite the recording",
+                    out.display()
+                ));
+            }
+        }
         let status = LIVE.get_or_init(|| Arc::new(LiveStatus::default())).clone();
         let cap = a.clone();
         let st = status.clone();
@@ -411,7 +451,15 @@ mod with_viewer {
         let base = ProcessArgs::defaults(a.output.clone());
         let mut opts = Options::new(settings_of(&base));
         opts.live = Some(status);
-        aim_view::run_window(Arc::new(CliBackend { base }), opts)
+        let backend = Arc::new(CliBackend { base });
+        match &a.screenshot {
+            Some(out) => {
+                aim_view::screenshot(backend, opts, out, false)?;
+                eprintln!("wrote {}", out.display());
+                Ok(())
+            }
+            None => aim_view::run_window(backend, opts),
+        }
     }
 }
 
@@ -419,8 +467,9 @@ mod with_viewer {
 /// toggle a stage and wait for the re-process, bad input, snapshots of the main states.
 #[cfg(all(test, feature = "viewer"))]
 mod tests {
-    use super::with_viewer::{setup, CliBackend};
+    use super::with_viewer::{parse_flags, settings_of, setup, CliBackend};
     use super::ViewArgs;
+    use crate::process_cmd::ProcessArgs;
     use aim_view::egui_kittest::kittest::Queryable;
     use aim_view::egui_kittest::{self, Harness, SnapshotOptions};
     use aim_view::headless::{harness, run_until_complete, Lazy};
@@ -515,6 +564,77 @@ mod tests {
         let app = h.state_mut().app();
         assert_eq!(app.a.image().unwrap().data, img0.data);
         assert_eq!(app.a.report().unwrap()["autofocus"], rep0["autofocus"]);
+    }
+
+    /// `aim process` flags through the viewer and back, with the defaults resolved (what
+    /// `aim process` runs when --cancel or --autofocus is absent) and `quiet` (the viewer's own).
+    fn round_trip(a: &ProcessArgs) -> (String, String) {
+        fn norm(mut a: ProcessArgs) -> String {
+            if !a.no_cancel {
+                a.cancel = Some(a.cancel.unwrap_or_default());
+            }
+            if !a.no_autofocus {
+                a.autofocus = Some(a.autofocus.unwrap_or_default());
+            }
+            a.quiet = false;
+            format!("{a:?}")
+        }
+        let b = CliBackend { base: a.clone() };
+        let back = b.args(&settings_of(a)).unwrap();
+        (norm(back), norm(a.clone()))
+    }
+
+    #[test]
+    fn viewer_defaults_are_aim_process_defaults() {
+        let d = ProcessArgs::defaults(PathBuf::from("t.wav"));
+        let (back, d_norm) = round_trip(&d);
+        assert_eq!(back, d_norm);
+        let b = CliBackend { base: d.clone() };
+        let vd = aim_view::Backend::defaults(&b);
+        assert_eq!(vd, settings_of(&d).with_trace(""));
+        assert_eq!(
+            vd.with_trace("t.wav").command_line(&vd),
+            "aim process t.wav"
+        );
+        // The app starts from them and prints them as the plain command.
+        let (_, o) = setup(&args(PathBuf::from("t.wav"))).unwrap();
+        assert_eq!(o.settings, vd.with_trace("t.wav"));
+    }
+
+    /// Whatever `aim process`'s defaults become, the viewer holds them: every switch's other
+    /// values (a changed default) map to the viewer's settings and back unchanged.
+    #[test]
+    fn viewer_follows_any_default_of_aim_process() {
+        for flags in [
+            "--no-cancel",
+            "--cancel sub",
+            "--cancel ce",
+            "--cancel s1",
+            "--direct d.wav",
+            "--dechirp paper",
+            "--dechirp paper --no-quantisation-compensation",
+            "--no-autofocus",
+            "--autofocus pga",
+            "--space-variant-bands 0",
+            "--former bp",
+            "--looks 1",
+            "--looks 3",
+            "--no-focus",
+            "--focus lasso --response r.csv",
+            "--focus equalise",
+            "--focus clean",
+            "--window -0.1 0.1 0.3 0.5",
+            "--grid 81x51",
+        ] {
+            let a = parse_flags(std::path::Path::new("t.wav"), &[flags]).unwrap();
+            let (back, a_norm) = round_trip(&a);
+            assert_eq!(back, a_norm, "{flags}");
+            // The command line names exactly the switches that differ from the defaults.
+            let d = settings_of(&ProcessArgs::defaults(PathBuf::new()));
+            let cl = settings_of(&a).command_line(&d);
+            let want = format!("aim process t.wav {flags}");
+            assert_eq!(cl, want, "{flags}");
+        }
     }
 
     #[test]

@@ -81,3 +81,86 @@ fn screenshot_of_bad_input_is_one_error_line() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: --size"));
 }
+
+/// True when a loopback capture can be opened (scripts/test starts the PulseAudio loopback:
+/// .ci/pulse-setup.sh); fails instead under AIM_REQUIRE_LOOPBACK=1, as the capture tests do.
+fn loopback_or_skip() -> bool {
+    let probe = std::env::temp_dir().join(format!("aim-view-probe-{}.wav", std::process::id()));
+    match aim_audio::capture::Capture::open(aim_audio::capture::CaptureConfig::new(probe)) {
+        Ok(_) => true,
+        Err(e) => {
+            if std::env::var("AIM_REQUIRE_LOOPBACK").is_ok_and(|v| v == "1") {
+                panic!("AIM_REQUIRE_LOOPBACK=1 but no loopback capture can be opened: {e}");
+            }
+            eprintln!("skipped: no sound server ({e})");
+            false
+        }
+    }
+}
+
+/// `aim capture --view --screenshot` for real: the chirps through the loopback, the viewer
+/// following the capture headless, the recording imaged and the window rendered once it is.
+#[test]
+fn capture_view_screenshot_through_the_loopback() {
+    if !loopback_or_skip() {
+        return;
+    }
+    let d = scratch("capture");
+    let wav = d.join("cap.wav");
+    let png = d.join("cap-view.png");
+    let out = aim(&[
+        "capture",
+        "-o",
+        wav.to_str().unwrap(),
+        "--seconds",
+        "2",
+        "--countdown",
+        "1",
+        "--view",
+        "--screenshot",
+        png.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("starting in 1..."), "{err}");
+    assert!(err.contains(&format!("wrote {}", png.display())), "{err}");
+    let rec = aim_audio::read_wav(&wav).expect("the capture's WAV");
+    assert!(rec.frames() > 2 * 44_100, "{} frames", rec.frames());
+    assert!(wav.with_extension("json").exists(), "no sidecar");
+    let img = image::open(&png).expect("a PNG").to_rgb8();
+    assert_eq!((img.width(), img.height()), (1280, 800));
+    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 200, "only {} colours", colours.len());
+}
+
+/// A capture that cannot start ends a headless live view with its one error line, no PNG.
+#[test]
+fn capture_view_of_a_missing_device_is_one_error_line() {
+    let d = scratch("capture-bad");
+    let png = d.join("shot.png");
+    let out = aim(&[
+        "capture",
+        "-o",
+        d.join("cap.wav").to_str().unwrap(),
+        "--input",
+        "no-such-device-aim-test",
+        "--countdown",
+        "0",
+        "--view",
+        "--screenshot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let last = err.lines().last().unwrap_or_default();
+    assert!(last.starts_with("error: "), "{err}");
+    // The graphics stack may log its own lines; aim's error is the last and the only one.
+    assert!(last.contains("no-such-device-aim-test"), "{err}");
+    assert_eq!(err.matches("no-such-device-aim-test").count(), 1, "{err}");
+    assert!(!png.exists());
+    // --screenshot belongs to --view.
+    let out = aim(&["capture", "-o", "x.wav", "--screenshot", "s.png"]);
+    assert!(!out.status.success());
+}

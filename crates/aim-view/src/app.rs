@@ -170,6 +170,8 @@ impl Side {
 /// The whole viewer; the same value drives the window, the headless screenshot and the tests.
 pub struct ViewerApp {
     backend: Arc<dyn Backend>,
+    /// The backend's defaults of every switch (`aim process`'s, from its own parser).
+    pub defaults: Settings,
     /// Configuration A, and B while comparing.
     pub a: Side,
     pub b: Option<Side>,
@@ -210,6 +212,7 @@ impl ViewerApp {
         let a = Side::new(opts.settings, backend.clone(), ctx);
         let b = opts.compare.map(|s| Side::new(s, backend.clone(), ctx));
         let mut app = ViewerApp {
+            defaults: backend.defaults(),
             backend,
             a,
             b,
@@ -243,8 +246,12 @@ impl ViewerApp {
         self.a.busy() || self.b.as_ref().is_some_and(|b| b.busy())
     }
 
-    /// True once every configuration has shown a result (an image or an error).
+    /// True once every configuration has shown a result (an image or an error), or the live
+    /// capture failed (nothing to image then).
     pub fn complete(&self) -> bool {
+        if let Some(LiveEvent::Failed(_)) = self.live.as_ref().map(|l| l.get().0) {
+            return true;
+        }
         !self.busy()
             && self.a.results > 0
             && self.b.as_ref().is_none_or(|b| b.results > 0)
@@ -252,6 +259,14 @@ impl ViewerApp {
                 .live
                 .as_ref()
                 .is_none_or(|l| matches!(l.get().0, LiveEvent::Done(_) | LiveEvent::Failed(_)))
+    }
+
+    /// The live capture's failure, if it failed.
+    pub fn live_failure(&self) -> Option<String> {
+        match self.live.as_ref().map(|l| l.get().0) {
+            Some(LiveEvent::Failed(e)) => Some(e),
+            _ => None,
+        }
     }
 
     /// Opens another trace or image in A (as the Trace field's Enter does).
@@ -300,10 +315,11 @@ impl ViewerApp {
             Tab::Motion => self.motion(ui),
             Tab::Report => self.report_tab(ui),
         });
+        // A live view images once the recording is written (never a failed capture's nothing).
         if self
             .live
             .as_ref()
-            .is_none_or(|l| matches!(l.get().0, LiveEvent::Done(_) | LiveEvent::Failed(_)))
+            .is_none_or(|l| matches!(l.get().0, LiveEvent::Done(_)))
         {
             self.submit_all();
         }
@@ -369,10 +385,7 @@ impl ViewerApp {
                 if ui.checkbox(&mut cmp, "Compare").changed() {
                     if cmp {
                         let mut s = self.a.settings.clone();
-                        s.autofocus = match s.autofocus {
-                            Autofocus::Off => Autofocus::Mpga,
-                            _ => Autofocus::Off,
-                        };
+                        s.autofocus = flip_autofocus(s.autofocus, &self.defaults);
                         self.b = Some(Side::new(s, self.backend.clone(), ui.ctx()));
                     } else {
                         self.b = None;
@@ -515,7 +528,7 @@ impl ViewerApp {
             ui.label("An image file: shown as it is, no stages to switch.");
             return;
         }
-        stages(ui, side, self.stable);
+        stages(ui, side, &self.defaults, self.stable);
     }
 
     fn ensure_textures(&mut self, ctx: &egui::Context) {
@@ -555,7 +568,13 @@ impl ViewerApp {
                 let Some(side) = side else { continue };
                 match &side.shown {
                     Some(sh) => {
-                        let title = title_of(&sh.settings, &sh.out.processed.report, name, n > 1.0);
+                        let title = title_of(
+                            &sh.settings,
+                            &self.defaults,
+                            &sh.out.processed.report,
+                            name,
+                            n > 1.0,
+                        );
                         let truth = sh.out.processed.truth_mask.as_ref();
                         let tex = sh.image.as_ref().expect("texture made above");
                         let o = image_panel(
@@ -681,7 +700,7 @@ impl ViewerApp {
                     ))
                     .strong(),
                 );
-                ui.monospace(side.settings.command_line());
+                ui.monospace(side.settings.command_line(&self.defaults));
                 match side.report() {
                     Some(r) => {
                         ui.monospace(serde_json::to_string_pretty(r).unwrap_or_default());
@@ -702,8 +721,14 @@ impl eframe::App for ViewerApp {
 }
 
 /// The panel title: the switches that differ from the defaults, and the similarity to the truth.
-fn title_of(s: &Settings, report: &serde_json::Value, name: &str, compare: bool) -> String {
-    let cmd = s.command_line();
+fn title_of(
+    s: &Settings,
+    defaults: &Settings,
+    report: &serde_json::Value,
+    name: &str,
+    compare: bool,
+) -> String {
+    let cmd = s.command_line(defaults);
     let flags = cmd.split_once(".wav").map_or("", |(_, f)| f).trim();
     let mut t = if compare {
         format!(
@@ -724,7 +749,7 @@ fn title_of(s: &Settings, report: &serde_json::Value, name: &str, compare: bool)
 
 /// The stage panel of one configuration: every switch of `aim process`, each stage's time and
 /// figures from the report under it.
-fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
+fn stages(ui: &mut egui::Ui, side: &mut Side, defaults: &Settings, stable: bool) {
     let report = side.shown.as_ref().map(|s| s.out.processed.report.clone());
     let r = report.as_ref();
     let time = |key: &str| -> String {
@@ -755,7 +780,11 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
     stage_head(ui, "2 Interference cancellation", &time("cancel"));
     let mut on = s.cancel != Cancel::Off;
     if ui.checkbox(&mut on, "Cancel interference").changed() {
-        s.cancel = if on { Cancel::S1s2 } else { Cancel::Off };
+        s.cancel = if on {
+            Settings::on_or(defaults.cancel, Cancel::Off, Cancel::S1s2)
+        } else {
+            Cancel::Off
+        };
     }
     ui.add_enabled_ui(on, |ui| {
         egui::ComboBox::from_label("Cancel method")
@@ -799,7 +828,11 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
     stage_head(ui, "4 Autofocus", &time("autofocus"));
     let mut af = s.autofocus != Autofocus::Off;
     if ui.checkbox(&mut af, "Autofocus").changed() {
-        s.autofocus = if af { Autofocus::Mpga } else { Autofocus::Off };
+        s.autofocus = if af {
+            Settings::on_or(defaults.autofocus, Autofocus::Off, Autofocus::Mpga)
+        } else {
+            Autofocus::Off
+        };
     }
     ui.add_enabled_ui(af, |ui| {
         egui::ComboBox::from_label("Autofocus method")
@@ -850,7 +883,11 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
     stage_head(ui, "6 Focus", &time("focus"));
     let mut fo = s.focus != Focus::Off;
     if ui.checkbox(&mut fo, "Focus and denoise").changed() {
-        s.focus = if fo { Focus::Auto } else { Focus::Off };
+        s.focus = if fo {
+            Settings::on_or(defaults.focus, Focus::Off, Focus::Auto)
+        } else {
+            Focus::Off
+        };
     }
     ui.add_enabled_ui(fo, |ui| {
         egui::ComboBox::from_label("Focus method")
@@ -881,7 +918,15 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, stable: bool) {
             ui.label(format!("  {k}: {} ms", num(v, 1)));
         }
     }
-    ui.small(side.settings.command_line());
+    ui.small(side.settings.command_line(defaults));
+}
+
+/// Autofocus flipped: off when on, else the default method (compare's B, the `--timings` toggle).
+pub fn flip_autofocus(a: Autofocus, defaults: &Settings) -> Autofocus {
+    match a {
+        Autofocus::Off => Settings::on_or(defaults.autofocus, Autofocus::Off, Autofocus::Mpga),
+        _ => Autofocus::Off,
+    }
 }
 
 fn stage_head(ui: &mut egui::Ui, name: &str, time: &str) {

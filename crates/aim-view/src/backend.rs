@@ -4,6 +4,8 @@ use crate::settings::Settings;
 use aim_dsp::geometry::Window;
 use aim_dsp::image::Image;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// One run's result.
 #[derive(Debug, Clone)]
@@ -23,7 +25,12 @@ pub struct Processed {
 /// The command line's side of the viewer (implemented in the `aim` binary).
 pub trait Backend: Send + Sync + 'static {
     /// Images a trace with these settings, or reads an image file; one-line error otherwise.
-    fn process(&self, s: &Settings) -> Result<Processed, String>;
+    /// `cancel` turns true when a newer run supersedes this one: a backend that checks it may
+    /// stop early (its result is thrown away either way).
+    fn process(&self, s: &Settings, cancel: &Arc<AtomicBool>) -> Result<Processed, String>;
+    /// The switches' defaults (the command line's own, so the viewer never keeps a copy); the
+    /// trace is empty.
+    fn defaults(&self) -> Settings;
     /// Writes the image as `aim process --png` does (`gray`: the grayscale map).
     fn write_png(&self, path: &Path, image: &Image, gray: bool) -> Result<(), String>;
     /// The colour of a value in 0..1 under `aim process`'s map (`gray` or the perceptual one).

@@ -1,9 +1,8 @@
 //! The viewer without a display: the same [`ViewerApp`] in an egui_kittest harness rendered with
 //! wgpu offscreen (a software Vulkan driver such as Mesa's lavapipe does). `aim view --screenshot`
 //! and `--timings`, and the UI tests, go through here.
-use crate::app::{Options, ViewerApp};
+use crate::app::{flip_autofocus, Options, ViewerApp};
 use crate::backend::Backend;
-use crate::settings::Autofocus;
 use egui_kittest::Harness;
 use std::path::Path;
 use std::sync::Arc;
@@ -145,6 +144,9 @@ pub fn screenshot(
     let first_image_ms = t0.elapsed().as_secs_f64() * 1e3;
     {
         let app = h.state_mut().app();
+        if let Some(e) = app.live_failure() {
+            return Err(e);
+        }
         for side in std::iter::once(&app.a).chain(app.b.as_ref()) {
             if let Some(e) = &side.error {
                 return Err(e.clone());
@@ -188,11 +190,8 @@ fn measure_toggle(h: &mut Harness<'_, Lazy>) -> Result<ToggleTimings, String> {
     let before = h.state_mut().app().a.results;
     let t = Instant::now();
     {
-        let s = &mut h.state_mut().app().a.settings;
-        s.autofocus = match s.autofocus {
-            Autofocus::Off => Autofocus::Mpga,
-            _ => Autofocus::Off,
-        };
+        let app = h.state_mut().app();
+        app.a.settings.autofocus = flip_autofocus(app.a.settings.autofocus, &app.defaults);
     }
     let (mut bu, mut br) = (Vec::new(), Vec::new());
     loop {

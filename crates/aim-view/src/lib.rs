@@ -6,6 +6,8 @@ pub mod backend;
 pub mod colour;
 pub mod headless;
 pub mod live;
+#[cfg(test)]
+mod live_tests;
 pub mod plots;
 pub mod settings;
 pub mod spectrogram;

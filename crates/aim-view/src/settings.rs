@@ -73,10 +73,99 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// `aim process`'s defaults for one trace.
-    pub fn new(trace: impl Into<PathBuf>) -> Self {
+    /// The same switches on another trace (how the viewer starts from the backend's defaults).
+    pub fn with_trace(&self, trace: impl Into<PathBuf>) -> Self {
         Settings {
             trace: trace.into(),
+            ..self.clone()
+        }
+    }
+
+    /// True for an image file (.npy), which is shown as it is, without processing.
+    pub fn is_image(&self) -> bool {
+        self.trace
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    }
+
+    /// The equivalent `aim process` command line (shown in the panel, so a view can be
+    /// reproduced): the switches that differ from `defaults` (the backend's, i.e. `aim process`'s).
+    pub fn command_line(&self, defaults: &Settings) -> String {
+        let d = defaults;
+        let mut c = format!("aim process {}", self.trace.display());
+        if self.cancel != d.cancel {
+            match self.cancel {
+                Cancel::Off => c += " --no-cancel",
+                m => c += &format!(" --cancel {}", format!("{m:?}").to_lowercase()),
+            }
+        }
+        if !self.direct.trim().is_empty() {
+            c += &format!(" --direct {}", self.direct.trim());
+        }
+        if self.dechirp != d.dechirp {
+            c += &format!(
+                " --dechirp {}",
+                format!("{:?}", self.dechirp).to_lowercase()
+            );
+        }
+        if !self.quantisation_compensation && d.quantisation_compensation {
+            c += " --no-quantisation-compensation";
+        }
+        if self.autofocus != d.autofocus {
+            match self.autofocus {
+                Autofocus::Off => c += " --no-autofocus",
+                m => c += &format!(" --autofocus {}", format!("{m:?}").to_lowercase()),
+            }
+        }
+        if self.strips != d.strips {
+            c += &format!(" --space-variant-bands {}", self.strips);
+        }
+        if self.former != d.former {
+            c += &format!(" --former {}", format!("{:?}", self.former).to_lowercase());
+        }
+        if self.looks.trim() != d.looks.trim() {
+            c += &format!(" --looks {}", self.looks.trim());
+        }
+        if self.focus != d.focus {
+            match self.focus {
+                Focus::Off => c += " --no-focus",
+                m => c += &format!(" --focus {}", format!("{m:?}").to_lowercase()),
+            }
+        }
+        if !self.response.trim().is_empty() {
+            c += &format!(" --response {}", self.response.trim());
+        }
+        if !self.window.trim().is_empty() {
+            // Space-separated: clap's `--window` takes four values (the comma form fails there).
+            let w: Vec<&str> = self.window.split(',').map(str::trim).collect();
+            c += &format!(" --window {}", w.join(" "));
+        }
+        if !self.grid.trim().is_empty() {
+            c += &format!(" --grid {}", self.grid.trim());
+        }
+        c
+    }
+
+    /// The method a stage's on switch turns on: the default's, or `fallback` when the default
+    /// is off (so the switch always does something).
+    pub fn on_or<T: PartialEq + Copy>(default: T, off: T, fallback: T) -> T {
+        if default == off {
+            fallback
+        } else {
+            default
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Some backend's defaults, for the crate's own tests (the `aim` binary's come from
+    /// `aim process`'s parser: src/view_cmd.rs).
+    pub(crate) fn defaults() -> Settings {
+        Settings {
+            trace: PathBuf::new(),
             cancel: Cancel::S1s2,
             direct: String::new(),
             dechirp: Dechirp::Exact,
@@ -92,78 +181,34 @@ impl Settings {
         }
     }
 
-    /// True for an image file (.npy), which is shown as it is, without processing.
-    pub fn is_image(&self) -> bool {
-        self.trace
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
-    }
-
-    /// The equivalent `aim process` command line (shown in the panel, so a view can be reproduced).
-    pub fn command_line(&self) -> String {
-        let mut c = format!("aim process {}", self.trace.display());
-        match self.cancel {
-            Cancel::Off => c += " --no-cancel",
-            Cancel::S1s2 => {}
-            m => c += &format!(" --cancel {}", format!("{m:?}").to_lowercase()),
-        }
-        if !self.direct.trim().is_empty() {
-            c += &format!(" --direct {}", self.direct.trim());
-        }
-        if self.dechirp == Dechirp::Paper {
-            c += " --dechirp paper";
-        }
-        if !self.quantisation_compensation {
-            c += " --no-quantisation-compensation";
-        }
-        match self.autofocus {
-            Autofocus::Off => c += " --no-autofocus",
-            Autofocus::Pga => c += " --autofocus pga",
-            Autofocus::Mpga => {}
-        }
-        if self.strips != 3 {
-            c += &format!(" --space-variant-bands {}", self.strips);
-        }
-        if self.former == Former::Bp {
-            c += " --former bp";
-        }
-        if self.looks.trim() != "3x3" {
-            c += &format!(" --looks {}", self.looks.trim());
-        }
-        match self.focus {
-            Focus::Off => c += " --no-focus",
-            Focus::Equalise => c += " --focus equalise",
-            Focus::Lasso => c += " --focus lasso",
-            Focus::Clean => c += " --focus clean",
-            Focus::Auto => {}
-        }
-        if !self.response.trim().is_empty() {
-            c += &format!(" --response {}", self.response.trim());
-        }
-        if !self.window.trim().is_empty() {
-            c += &format!(" --window={}", self.window.trim());
-        }
-        if !self.grid.trim().is_empty() {
-            c += &format!(" --grid {}", self.grid.trim());
-        }
-        c
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
     #[test]
-    fn defaults_are_the_plain_command() {
-        assert_eq!(Settings::new("t.wav").command_line(), "aim process t.wav");
-        let mut s = Settings::new("t.wav");
+    fn command_line_names_what_differs_from_the_defaults() {
+        let d = defaults();
+        let s = d.with_trace("t.wav");
+        assert_eq!(s.command_line(&d), "aim process t.wav");
+        let mut s = d.with_trace("t.wav");
         s.autofocus = Autofocus::Off;
         s.cancel = Cancel::Ce;
         assert_eq!(
-            s.command_line(),
+            s.command_line(&d),
             "aim process t.wav --cancel ce --no-autofocus"
         );
-        assert!(Settings::new("a.NPY").is_image());
+        // Other defaults: the same settings print the flags that now differ.
+        let mut d2 = d.clone();
+        d2.cancel = Cancel::Ce;
+        d2.looks = "1".into();
+        assert_eq!(
+            s.command_line(&d2),
+            "aim process t.wav --no-autofocus --looks 3x3"
+        );
+        assert!(d.with_trace("a.NPY").is_image());
+        assert_eq!(
+            Settings::on_or(Cancel::Off, Cancel::Off, Cancel::Sub),
+            Cancel::Sub
+        );
+        assert_eq!(
+            Settings::on_or(Cancel::Ce, Cancel::Off, Cancel::Sub),
+            Cancel::Ce
+        );
     }
 }

@@ -43,6 +43,18 @@ pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
         }
     }
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    // No trace's images may land on any trace or sidecar of the batch (each run checks its own).
+    let mut outs = crate::outputs::Outputs::new();
+    for t in &traces {
+        outs.input(t).input(&aim_audio::sidecar::sidecar_path(t));
+    }
+    for t in &traces {
+        let stem = t.file_stem().unwrap_or_default().to_string_lossy();
+        for ext in ["npy", "png", "report.json"] {
+            outs.plan(&dir.join(format!("{stem}.{ext}")))?;
+        }
+    }
+    drop(outs);
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {

@@ -52,6 +52,9 @@ pub fn run_calibrate_direct(a: &DirectArgs) -> Result<(), String> {
         eprintln!("wrote the direct path to {}", p.display());
         return Ok(());
     };
+    let mut outs = crate::outputs::Outputs::new();
+    outs.input(scene_path);
+    outs.plan(&a.output)?;
     let mut scene = crate::simulate_cmd::load_scene(scene_path)?;
     if scene.interference.direct.is_none() {
         return Err(format!(
@@ -78,7 +81,8 @@ pub fn run_calibrate_direct(a: &DirectArgs) -> Result<(), String> {
         sample_rate: sim.acq.sample_rate.round() as u32,
         channels: vec![cal],
     };
-    write_wav(&a.output, &w, format).map_err(|e| e.to_string())?;
+    outs.write(&a.output, |t| write_wav(t, &w, format))?;
+    outs.commit()?;
     eprintln!(
         "simulated the clean-space direct path of '{}' to {}",
         scene.name,

@@ -247,15 +247,12 @@ fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport
     Ok(r)
 }
 
+/// The recording and its sidecar may be written (crate::outputs: a folder that exists, not a
+/// folder, not the same file twice).
 fn check_out(path: &Path) -> Result<(), String> {
-    match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => Err(format!(
-            "{}: the folder {} does not exist",
-            path.display(),
-            d.display()
-        )),
-        _ => Ok(()),
-    }
+    let mut outs = crate::outputs::Outputs::new();
+    outs.plan(path)?;
+    outs.plan(&aim_audio::sidecar::sidecar_path(path))
 }
 
 fn config(
@@ -359,15 +356,14 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
     let mut s = transmit_signal(&c.acquisition, fs, a.lead_in, a.volume);
     s.resize(s.len() + (0.5 * fs) as usize, 0.0);
     let n = s.len();
-    write_wav(
-        &a.output,
-        &Wav {
-            sample_rate: a.rate,
-            channels: vec![s],
-        },
-        SampleFormat::Int16,
-    )
-    .map_err(|e| e.0)?;
+    let mut outs = crate::outputs::Outputs::new();
+    let sp = aim_audio::sidecar::sidecar_path(&a.output);
+    outs.plan_all([a.output.as_path(), sp.as_path()])?;
+    let train = Wav {
+        sample_rate: a.rate,
+        channels: vec![s],
+    };
+    outs.write(&a.output, |t| write_wav(t, &train, SampleFormat::Int16))?;
     let acq = Acquisition {
         sample_rate: fs,
         start_s: Some(a.lead_in),
@@ -387,7 +383,8 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
         truth: None,
         extra,
     };
-    let sp = side.save_for(&a.output).map_err(|e| e.0)?;
+    outs.write(&sp, |t| side.save(t))?;
+    outs.commit()?;
     eprintln!(
         "wrote {} ({} chirps over {:.1} s, {:.2} s in all at {} Hz, 16-bit) and {}",
         a.output.display(),

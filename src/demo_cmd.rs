@@ -1,7 +1,7 @@
 //! `aim demo`: simulate the built-in scene (the paper's rectangle at 0.40 m), image it, write a PNG,
 //! print the similarity and each stage's time. Nothing to set up.
 use crate::process_cmd::{process, ProcessArgs};
-use crate::simulate_cmd::{load_scene, write_trace};
+use crate::simulate_cmd::{load_scene, write_trace_from};
 use std::path::PathBuf;
 
 /// Flags of `aim demo`.
@@ -27,7 +27,8 @@ pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
     };
     let wav = a.out.join("aim-demo.wav");
     let t = std::time::Instant::now();
-    write_trace(&scene, &wav, false)?;
+    let inputs: Vec<&std::path::Path> = a.scene.iter().map(|p| p.as_path()).collect();
+    write_trace_from(&scene, &wav, false, &inputs)?;
     let t_sim = t.elapsed().as_secs_f64() * 1e3;
     let png = a.out.join("aim-demo.png");
     let mut pa = ProcessArgs::defaults(wav.clone());

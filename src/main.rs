@@ -8,6 +8,8 @@ mod capture_cmd;
 mod demo_cmd;
 mod eval;
 mod geometry_args;
+mod limits;
+mod outputs;
 mod picture;
 mod plot;
 mod process_cmd;
@@ -77,6 +79,82 @@ fn capture_then_process(a: &capture_cmd::CaptureArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `--window x0,x1,y0,y1` (the documented comma form, also `--window=...`) as the four values
+/// `--window x0 x1 y0 y1` that clap takes (a delimited value counts as one of its four).
+fn split_window(args: impl Iterator<Item = std::ffi::OsString>) -> Vec<std::ffi::OsString> {
+    let mut out = Vec::new();
+    let mut next_is_window = false;
+    for a in args {
+        let s = a.to_string_lossy().into_owned();
+        let val = if next_is_window {
+            Some(s.as_str())
+        } else {
+            s.strip_prefix("--window=")
+        };
+        match val {
+            Some(v) if v.contains(',') => {
+                if !next_is_window {
+                    out.push("--window".into());
+                }
+                out.extend(v.split(',').map(std::ffi::OsString::from));
+            }
+            _ => out.push(a),
+        }
+        next_is_window = s == "--window";
+    }
+    out
+}
+
+/// clap's error as one `error:` line (with its tip, and where to look), exit 1; help and version
+/// print as clap prints them, exit 0.
+fn parse_error(e: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or("error: invalid arguments");
+    let first = first.strip_prefix("error:").unwrap_or(first).trim();
+    let mut msg = if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        "a command is needed".to_string()
+    } else {
+        first.to_string()
+    };
+    if let Some(tip) = text.lines().map(str::trim).find(|l| l.starts_with("tip:")) {
+        msg.push_str("; ");
+        msg.push_str(tip);
+    }
+    // The command the user typed, for the pointer to its help.
+    let words: Vec<String> = std::env::args()
+        .skip(1)
+        .take_while(|a| !a.starts_with('-'))
+        .take(2)
+        .collect();
+    let cmd = match words.first().map(String::as_str) {
+        Some("calibrate") => words.join(" "),
+        Some(w) if Cli::command_has(w) => w.to_string(),
+        _ => String::new(),
+    };
+    let cmd = if cmd.is_empty() {
+        String::new()
+    } else {
+        format!(" {cmd}")
+    };
+    eprintln!("error: {msg} (see `aim{cmd} --help`)");
+    std::process::exit(1);
+}
+
+impl Cli {
+    /// True when `name` is one of the subcommands.
+    fn command_has(name: &str) -> bool {
+        use clap::CommandFactory;
+        Cli::command()
+            .get_subcommands()
+            .any(|c| c.get_name() == name)
+    }
+}
+
 fn main() {
     // A bug must still end in one line, not a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -88,7 +166,10 @@ fn main() {
             .unwrap_or_default();
         eprintln!("error: internal error ({msg}); please report it");
     }));
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse_from(split_window(std::env::args_os())) {
+        Ok(c) => c,
+        Err(e) => parse_error(e),
+    };
     let res = match &cli.cmd {
         Cmd::Demo(a) => demo_cmd::run_demo(a),
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),

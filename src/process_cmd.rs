@@ -171,7 +171,7 @@ pub struct ProcessArgs {
     #[arg(long, value_delimiter = ',', num_args = 4, allow_hyphen_values = true)]
     pub window: Option<Vec<f64>>,
     /// Pixel grid as COLSxROWS [default 161x101, 0.25 cm].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub grid: Option<String>,
     /// Grayscale PNG (as the paper shows images) instead of a perceptual colour map.
     #[arg(long)]
@@ -305,8 +305,15 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     let mut cfg = Config::new(acq.clone());
     if let Some(w) = &a.window {
+        if w.len() != 4 {
+            return Err(format!(
+                "--window takes x0,x1,y0,y1 in m, 4 values (got {})",
+                w.len()
+            ));
+        }
         cfg.window.x_m = [w[0], w[1]];
         cfg.window.y_m = [w[2], w[3]];
     }
@@ -315,6 +322,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         cfg.window.cols = c;
         cfg.window.rows = r;
     }
+    crate::limits::check_window(&cfg.window, &acq)?;
     cfg.window.validate().map_err(|e| e.to_string())?;
     let (lb, la) = parse_looks(&a.looks)?;
     cfg.looks = lb;
@@ -357,6 +365,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         })
     };
     if let Some(d) = &a.direct {
+        crate::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
         let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
         if dw.sample_rate != wav.sample_rate {
             return Err(format!(
@@ -389,10 +398,10 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     if !a.no_focus {
         match &a.response {
             Some(p) => {
-                let text =
-                    std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+                let text = aim_audio::limits::read_text(p, "response CSV").map_err(|e| e.0)?;
                 let resp = aim_dsp::response::Response::parse_csv(&text)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
+                crate::recording_check::check_response(&resp, &acq, &mut warnings);
                 let mut fc = aim_dsp::focus::FocusConfig::new(resp);
                 fc.method = match a.focus {
                     FocusArg::Auto => aim_dsp::focus::FocusMethod::Auto,
@@ -487,32 +496,30 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
 /// Images a recording with the given arguments; writes the requested files.
 pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     let t_all = Instant::now();
-    let side = aim_audio::sidecar::sidecar_path(&a.trace);
-    for out in [&a.npy, &a.png, &a.report].into_iter().flatten() {
-        if out == &side || out == &a.trace {
-            return Err(format!(
-                "{}: writing there would overwrite the trace or its sidecar",
-                out.display()
-            ));
-        }
-    }
-    let mut done = compute(a)?;
-    let t0 = Instant::now();
-    let im = &done.image;
-    let w = &im.window;
-    let mut wrote = Vec::new();
-    if let Some(p) = &a.npy {
-        let data: Vec<f32> = im.data.iter().map(|&v| v as f32).collect();
-        write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())?;
-        wrote.push(p.clone());
-    }
     let png = a
         .png
         .clone()
         .or_else(|| (a.npy.is_none() && a.report.is_none()).then(|| a.trace.with_extension("png")));
+    let mut outs = crate::outputs::Outputs::new();
+    for i in crate::outputs::process_inputs(a) {
+        outs.input(&i);
+    }
+    outs.plan_all(
+        [&a.npy, &png, &a.report]
+            .into_iter()
+            .flatten()
+            .map(|p| p.as_path()),
+    )?;
+    let mut done = compute(a)?;
+    let t0 = Instant::now();
+    let im = &done.image;
+    let w = &im.window;
+    if let Some(p) = &a.npy {
+        let data: Vec<f32> = im.data.iter().map(|&v| v as f32).collect();
+        outs.write(p, |t| write_npy_f32(t, w.rows, w.cols, &data))?;
+    }
     if let Some(p) = &png {
-        write_png(p, im, a.gray)?;
-        wrote.push(p.clone());
+        outs.write(p, |t| write_png(t, im, a.gray))?;
     }
     let t_write = t0.elapsed().as_secs_f64() * 1e3;
     // The write and the whole command's time go last, after the stages.
@@ -527,10 +534,14 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
     }
     let report = &done.report;
     if let Some(p) = &a.report {
-        std::fs::write(p, serde_json::to_string_pretty(report).unwrap_or_default())
-            .map_err(|e| format!("{}: {e}", p.display()))?;
-        wrote.push(p.clone());
+        outs.write_bytes(
+            p,
+            serde_json::to_string_pretty(report)
+                .unwrap_or_default()
+                .as_bytes(),
+        )?;
     }
+    let wrote = outs.commit()?;
     if !a.quiet {
         for wmsg in report["warnings"].as_array().into_iter().flatten() {
             eprintln!("warning: {}", wmsg.as_str().unwrap_or_default());

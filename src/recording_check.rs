@@ -12,6 +12,39 @@ const WARN_BELOW_KEPT: f64 = 0.97;
 /// Share of the chirp band under which the recording is refused.
 const REFUSE_BELOW_KEPT: f64 = 0.5;
 
+/// Peak level under which a recording is silence: a 24-bit converter's least step (-144 dBFS);
+/// all-denormal or all-zero samples are far below it.
+const SILENT_PEAK: f64 = 1.0 / (1u64 << 24) as f64;
+
+/// Share of a recording's energy in the chirp band under which a given start is warned about:
+/// the direct path alone puts most of a chirp recording's energy there; white noise over a 24 kHz
+/// band puts half, DC, hum or another band almost none.
+const MIN_IN_BAND_SHARE: f64 = 0.1;
+
+/// The share of `rec`'s energy between f0 and f1 (one FFT of the whole recording, at most 2^22
+/// samples of it).
+fn in_band_share(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> f64 {
+    let x = &rec[..rec.len().min(1 << 22)];
+    let n = x.len().next_power_of_two().max(2);
+    let mut b: Vec<aim_dsp::C64> = x.iter().map(|&v| aim_dsp::C64::new(v, 0.0)).collect();
+    b.resize(n, aim_dsp::C64::new(0.0, 0.0));
+    fft.forward(&mut b);
+    let (mut inb, mut all) = (0.0, 0.0);
+    for (k, c) in b.iter().enumerate().take(n / 2 + 1) {
+        let f = k as f64 * fs / n as f64;
+        let p = c.norm_sqr();
+        all += p;
+        if f >= f0 && f <= f1 {
+            inb += p;
+        }
+    }
+    if all > 0.0 {
+        inb / all
+    } else {
+        0.0
+    }
+}
+
 fn db(x: f64) -> f64 {
     10.0 * x.max(1e-30).log10()
 }
@@ -30,6 +63,14 @@ pub fn check(
     info: &AudioInfo,
     warnings: &mut Vec<String>,
 ) -> Result<Checked, String> {
+    let peak = rec.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if peak.is_nan() || peak < SILENT_PEAK {
+        return Err(format!(
+            "the recording is silent: its peak is {:.0} dBFS, under a 24-bit step ({:.0} dBFS)",
+            20.0 * peak.max(1e-300).log10(),
+            20.0 * SILENT_PEAK.log10()
+        ));
+    }
     let mut fft = Fft::new();
     let (f0, f1) = (
         acq.chirp.f0.min(acq.chirp.f1),
@@ -65,7 +106,27 @@ pub fn check(
     let direct = off[0].hypot(off[1]) / acq.sound_speed;
     let first_echo = 2.0 * (acq.range_m - 0.125).max(0.05) / acq.sound_speed;
     let len = (((first_echo - direct) * acq.sample_rate) as usize).clamp(32, 256);
-    let sync = aim_dsp::sync::find_start(rec, acq, direct, &mut fft).ok();
+    let sync = aim_dsp::sync::find_start(rec, acq, direct, &mut fft);
+    if let (Err(e), Some(start)) = (&sync, acq.start_s) {
+        // Imaging from a given start would make a picture of noise without a word.
+        warnings.push(format!(
+            "the recording shows no chirp train ({e}); imaged from the given start {start} s anyway: is it a recording of the {:.0}-{:.0} kHz chirps?",
+            f0 / 1e3,
+            f1 / 1e3
+        ));
+    }
+    let sync = sync.ok();
+    if let (Some(_), Some(start)) = (&sync, acq.start_s) {
+        let share = in_band_share(rec, acq.sample_rate, f0, f1, &mut fft);
+        if share < MIN_IN_BAND_SHARE {
+            warnings.push(format!(
+                "only {:.1} % of the recording's energy lies in the chirp's {:.0}-{:.0} kHz band (DC, hum, or chirps in another band?); imaged from the given start {start} s anyway",
+                100.0 * share,
+                f0 / 1e3,
+                f1 / 1e3
+            ));
+        }
+    }
     let clock_ppm = sync
         .as_ref()
         .filter(|s| s.chirps_found >= 10)
@@ -116,4 +177,33 @@ pub fn check(
         "quantisation_floor_db": quant_db,
     });
     Ok(Checked { report, clock_ppm })
+}
+
+/// Warns when a response CSV does not cover the chirp band (focus would extrapolate its edges).
+pub fn check_response(
+    r: &aim_dsp::response::Response,
+    acq: &Acquisition,
+    warnings: &mut Vec<String>,
+) {
+    let (f0, f1) = (
+        acq.chirp.f0.min(acq.chirp.f1),
+        acq.chirp.f0.max(acq.chirp.f1),
+    );
+    let lo = r.freq_hz.first().copied().unwrap_or(f64::NAN);
+    let hi = r.freq_hz.last().copied().unwrap_or(f64::NAN);
+    // Within one smoothing band of the edges counts as covering them.
+    let step = if r.freq_hz.len() > 1 {
+        (hi - lo) / (r.freq_hz.len() - 1) as f64
+    } else {
+        0.0
+    };
+    if !(lo <= f0 + step && hi >= f1 - step) {
+        warnings.push(format!(
+            "the response covers {:.1}-{:.1} kHz, not the chirp's {:.1}-{:.1} kHz: focus extrapolates its edges",
+            lo / 1e3,
+            hi / 1e3,
+            f0 / 1e3,
+            f1 / 1e3
+        ));
+    }
 }

@@ -57,12 +57,22 @@ pub struct ResponseArgs {
 
 /// Runs `aim calibrate response`: estimate, write CSV and PNG, print a one-line summary.
 pub fn run_calibrate_response(a: &ResponseArgs) -> Result<(), String> {
-    let (resp, mode) = estimate(a)?;
-    let csv = std::fs::write(&a.output, resp.to_csv());
-    csv.map_err(|e| format!("{}: cannot write ({e})", a.output.display()))?;
     let png = a.output.with_extension("png");
+    let mut outs = crate::outputs::Outputs::new();
+    for i in [&a.with, &a.without, &a.played, &a.recorded]
+        .into_iter()
+        .flatten()
+    {
+        outs.input(i);
+    }
+    outs.plan_all([a.output.as_path(), png.as_path()])?;
+    let (resp, mode) = estimate(a)?;
+    outs.write_bytes(&a.output, resp.to_csv().as_bytes())?;
     let label = format!("measured ({mode})");
-    plot_png(&[(&resp, &label, [31, 119, 180])], a.f0, a.f1, &png)?;
+    outs.write(&png, |t| {
+        plot_png(&[(&resp, &label, [31, 119, 180])], a.f0, a.f1, t)
+    })?;
+    outs.commit()?;
     println!(
         "{}; wrote {} and {}",
         summary(&resp, mode, a),
@@ -72,8 +82,69 @@ pub fn run_calibrate_response(a: &ResponseArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// Bands of the smoothed response at most (a `--band-hz` of 1e-6 would make billions).
+const MAX_BANDS: f64 = 10_000.0;
+/// The played signal must stand this far (dB) out of the cross-correlation's median for the
+/// recording to count as containing it (white noise: about 12 dB; the phones: over 40 dB).
+pub const MIN_PLAYED_SNR_DB: f64 = 25.0;
+
+/// Checks the numeric flags before any file is read: finite, ordered, bounded work.
+fn check_flags(a: &ResponseArgs) -> Result<(), String> {
+    if !(a.f0.is_finite() && a.f1.is_finite() && a.f0 > 0.0 && a.f1 > a.f0 && a.f1 <= 200_000.0) {
+        return Err(format!(
+            "--f0 {} and --f1 {} must satisfy 0 < f0 < f1 <= 200000 Hz",
+            a.f0, a.f1
+        ));
+    }
+    let bands = (a.f1 - a.f0) / a.band_hz;
+    if !(a.band_hz.is_finite() && a.band_hz > 0.0 && bands <= MAX_BANDS) {
+        return Err(format!(
+            "--band-hz {} makes {bands:.3e} bands over {}-{} Hz, over the limit of {MAX_BANDS}",
+            a.band_hz, a.f0, a.f1
+        ));
+    }
+    for (name, v, lo, hi) in [
+        ("--chirp-ms", a.chirp_ms, 0.01, 10_000.0),
+        ("--period-ms", a.period_ms, 0.01, 10_000.0),
+        ("--plate-m", a.plate_m, 0.01, 50.0),
+        ("--sound-speed", a.sound_speed, 100.0, 2000.0),
+    ] {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(format!("{name} {v} is outside the accepted {lo} to {hi}"));
+        }
+    }
+    Ok(())
+}
+
+/// How far (dB) the strongest cross-correlation of `played` with `recorded` stands out of its
+/// median: a recording of the played signal shows a sharp peak, noise or another sound none.
+pub fn played_snr_db(played: &[f64], recorded: &[f64]) -> f64 {
+    use aim_dsp::fft::Fft;
+    use aim_dsp::C64;
+    let n = (played.len() + recorded.len()).next_power_of_two();
+    let spec = |x: &[f64], fft: &mut Fft| {
+        let mut b: Vec<C64> = x.iter().map(|&v| C64::new(v, 0.0)).collect();
+        b.resize(n, C64::new(0.0, 0.0));
+        fft.forward(&mut b);
+        b
+    };
+    let mut fft = Fft::new();
+    let p = spec(played, &mut fft);
+    let mut r = spec(recorded, &mut fft);
+    for (x, y) in r.iter_mut().zip(&p) {
+        *x *= y.conj();
+    }
+    fft.inverse(&mut r);
+    let mut mag: Vec<f64> = r.iter().map(|c| c.norm()).collect();
+    let peak = mag.iter().cloned().fold(0.0, f64::max);
+    let mid = mag.len() / 2;
+    let median = *mag.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    20.0 * (peak / median.max(1e-300)).max(1e-30).log10()
+}
+
 /// The estimate in the mode the arguments ask for, and the mode's name.
 pub fn estimate(a: &ResponseArgs) -> Result<(Response, &'static str), String> {
+    check_flags(a)?;
     let opts = EstimateOptions {
         f_lo: a.f0,
         f_hi: a.f1,
@@ -104,6 +175,13 @@ pub fn estimate(a: &ResponseArgs) -> Result<(Response, &'static str), String> {
             let (fs, played) = load(p, 0)?;
             let (fs2, recorded) = load(r, a.channel)?;
             same_rate(fs, fs2, p, r)?;
+            let snr = played_snr_db(&played, &recorded);
+            if snr.is_nan() || snr < MIN_PLAYED_SNR_DB {
+                return Err(format!(
+                    "{}: the played signal is not in this recording: its cross-correlation peak stands {snr:.1} dB over the median, under the {MIN_PLAYED_SNR_DB} dB a recording of it shows",
+                    r.display()
+                ));
+            }
             let resp = estimate_played_recorded(&played, &recorded, fs, &opts)
                 .map_err(|e| e.to_string())?;
             Ok((resp, "played/recorded"))

@@ -20,13 +20,36 @@ pub struct SimulateArgs {
 
 /// Reads a scene file with a one-line error.
 pub fn load_scene(path: &Path) -> Result<Scene, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = aim_audio::limits::read_text(path, "scene").map_err(|e| e.0)?;
     parse_scene(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Renders `scene` to `out` with sidecar and truth; returns the sidecar written.
 pub fn write_trace(scene: &Scene, out: &Path, force_float: bool) -> Result<Sidecar, String> {
+    write_trace_from(scene, out, force_float, &[])
+}
+
+/// [`write_trace`], refusing outputs that would land on one of `inputs` (the scene file); all
+/// files are committed together (crate::outputs).
+pub fn write_trace_from(
+    scene: &Scene,
+    out: &Path,
+    force_float: bool,
+    inputs: &[&Path],
+) -> Result<Sidecar, String> {
+    let mut outs = crate::outputs::Outputs::new();
+    for i in inputs {
+        outs.input(i);
+    }
+    let side = aim_audio::sidecar::sidecar_path(out);
+    let (mask_p, direct_p) = (
+        out.with_extension("truth.npy"),
+        out.with_extension("direct.wav"),
+    );
+    outs.plan(out)?;
+    outs.plan(&side)?;
     let sim = simulate(scene)?;
+    check_produced(&sim.samples)?;
     let format = match (force_float, scene.output.format.as_str()) {
         (true, _) | (_, "float32") => SampleFormat::Float32,
         (_, "int16") => SampleFormat::Int16,
@@ -40,24 +63,29 @@ pub fn write_trace(scene: &Scene, out: &Path, force_float: bool) -> Result<Sidec
         sample_rate: sim.acq.sample_rate.round() as u32,
         channels: vec![sim.samples.clone()],
     };
-    write_wav(out, &wav, format).map_err(|e| e.to_string())?;
+    if sim.mask.is_some() {
+        outs.plan(&mask_p)?;
+    }
+    if sim.calibration.is_some() {
+        outs.plan(&direct_p)?;
+    }
+    outs.write(out, |t| write_wav(t, &wav, format))?;
     let mask_npy = match &sim.mask {
         Some(mask) => {
-            let p = out.with_extension("truth.npy");
-            write_npy_f32(&p, sim.mask_window.rows, sim.mask_window.cols, mask)
-                .map_err(|e| e.to_string())?;
-            p.file_name().map(|n| n.to_string_lossy().into_owned())
+            let (r, c) = (sim.mask_window.rows, sim.mask_window.cols);
+            outs.write(&mask_p, |t| write_npy_f32(t, r, c, mask))?;
+            mask_p.file_name().map(|n| n.to_string_lossy().into_owned())
         }
         None => None,
     };
     let mut extra = serde_json::Map::new();
     if let Some(cal) = &sim.calibration {
-        let p = out.with_extension("direct.wav");
+        let p = &direct_p;
         let w = Wav {
             sample_rate: wav.sample_rate,
             channels: vec![cal.clone()],
         };
-        write_wav(&p, &w, format).map_err(|e| e.to_string())?;
+        outs.write(p, |t| write_wav(t, &w, format))?;
         extra.insert(
             "direct_wav".into(),
             serde_json::json!(p.file_name().map(|n| n.to_string_lossy())),
@@ -79,14 +107,32 @@ pub fn write_trace(scene: &Scene, out: &Path, force_float: bool) -> Result<Sidec
         }),
         extra,
     };
-    sc.save_for(out).map_err(|e| e.to_string())?;
+    outs.write(&side, |t| sc.save(t))?;
+    outs.commit()?;
     Ok(sc)
+}
+
+/// A rendered trace must hold something, and only finite samples: NaN or absurd scene values
+/// (a zero peak, a sound speed that puts every echo past the recording) would write silence.
+fn check_produced(samples: &[f64]) -> Result<(), String> {
+    if let Some(i) = samples.iter().position(|v| !v.is_finite()) {
+        return Err(format!(
+            "the scene renders a non-finite sample (sample {i}): check its values"
+        ));
+    }
+    if samples.iter().all(|&v| v == 0.0) {
+        return Err(
+            "the scene renders nothing but silence: no echo or effect reaches the recording (check ranges, sound_speed, reflectivity and output.peak)"
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 /// Runs `aim simulate`.
 pub fn run_simulate(a: &SimulateArgs) -> Result<(), String> {
     let scene = load_scene(&a.scene)?;
-    let sc = write_trace(&scene, &a.output, a.float)?;
+    let sc = write_trace_from(&scene, &a.output, a.float, &[&a.scene])?;
     let n = sc.truth.as_ref().map_or(0, |t| t.scatterers);
     eprintln!(
         "simulated '{}' ({} scatterers, {} chirps) to {} and {}",

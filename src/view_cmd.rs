@@ -167,7 +167,10 @@ mod with_viewer {
             image: &aim_dsp::image::Image,
             gray: bool,
         ) -> Result<(), String> {
-            crate::picture::write_png(path, image, gray)
+            let mut outs = crate::outputs::Outputs::new();
+            outs.plan(path)?;
+            outs.write(path, |t| crate::picture::write_png(t, image, gray))?;
+            outs.commit().map(|_| ())
         }
 
         fn colour(&self, v: f64, gray: bool) -> [u8; 3] {

@@ -53,12 +53,10 @@ fn bar(n: usize, what: &str) -> ProgressBar {
 
 /// Writes `text` to `path` through a temporary name.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().map_or("".into(), |e| e.to_string_lossy())
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    let mut outs = crate::outputs::Outputs::new();
+    outs.plan(path)?;
+    outs.write_bytes(path, bytes)?;
+    outs.commit().map(|_| ())
 }
 
 /// Simulated traces of a suite: (condition index, seed, trace path or error).

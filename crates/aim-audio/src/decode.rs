@@ -56,8 +56,22 @@ fn io_err(path: &Path, e: std::io::Error) -> AudioError {
 /// Reads a recording in any supported format; WAV goes to [`read_wav`], the rest to symphonia.
 pub fn read_audio(path: &Path) -> Result<Decoded, AudioError> {
     let meta = std::fs::metadata(path).map_err(|e| io_err(path, e))?;
-    if meta.len() == 0 {
+    if meta.is_dir() {
+        return Err(AudioError(format!(
+            "{}: is a folder, not a recording",
+            path.display()
+        )));
+    }
+    if meta.len() == 0 && meta.is_file() {
         return Err(AudioError(format!("{}: the file is empty", path.display())));
+    }
+    if meta.len() > crate::limits::MAX_AUDIO_BYTES {
+        return Err(AudioError(format!(
+            "{}: {} MiB is over the limit of {} MiB for a recording",
+            path.display(),
+            meta.len() >> 20,
+            crate::limits::MAX_AUDIO_BYTES >> 20
+        )));
     }
     let ext = path
         .extension()
@@ -158,6 +172,14 @@ fn decode_other(path: &Path, ext: Option<&str>, bytes: u64) -> Result<Decoded, A
             _ => buf.insert(SampleBuffer::new(cap, spec)),
         };
         b.copy_interleaved_ref(decoded);
+        if channels[0].len().saturating_add(b.samples().len() / nch) * nch
+            > crate::limits::MAX_SAMPLES
+        {
+            return Err(bad(format!(
+                "more than the limit of {} decoded samples",
+                crate::limits::MAX_SAMPLES
+            )));
+        }
         for frame in b.samples().chunks_exact(nch) {
             for (c, &v) in channels.iter_mut().zip(frame) {
                 c.push(f64::from(v));

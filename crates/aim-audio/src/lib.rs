@@ -5,6 +5,7 @@
 #[cfg(feature = "capture")]
 pub mod capture;
 pub mod decode;
+pub mod limits;
 pub mod npy;
 pub mod presets;
 pub mod sidecar;

@@ -9,7 +9,7 @@ pub fn write_npy_f32(
     cols: usize,
     data: &[f32],
 ) -> Result<(), AudioError> {
-    if data.len() != rows * cols {
+    if Some(data.len()) != rows.checked_mul(cols) {
         return Err(AudioError(format!(
             "npy: {} values for a {rows} x {cols} array",
             data.len()
@@ -35,7 +35,7 @@ pub fn write_npy_f32(
 /// Reads a 2-D float32 `.npy` written by [`write_npy_f32`] (or NumPy): (rows, cols, data).
 pub fn read_npy_f32(path: &Path) -> Result<(usize, usize, Vec<f32>), AudioError> {
     let err = |m: &str| AudioError(format!("{}: {m}", path.display()));
-    let b = std::fs::read(path).map_err(|e| err(&e.to_string()))?;
+    let b = crate::limits::read_bounded(path, crate::limits::MAX_AUDIO_BYTES, ".npy array")?;
     if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
         return Err(err("not a .npy file"));
     }
@@ -60,7 +60,8 @@ pub fn read_npy_f32(path: &Path) -> Result<(usize, usize, Vec<f32>), AudioError>
         return Err(err("expected a 2-D array"));
     }
     let body = &b[10 + hl..];
-    if body.len() != 4 * dims[0] * dims[1] {
+    let want = dims[0].checked_mul(dims[1]).and_then(|n| n.checked_mul(4));
+    if want != Some(body.len()) {
         return Err(err("data length does not match the shape"));
     }
     let data = body

@@ -84,8 +84,7 @@ fn user_file(explicit: Option<&Path>) -> Option<PathBuf> {
 pub fn load(explicit: Option<&Path>) -> Result<BTreeMap<String, Preset>, AudioError> {
     let mut all = parse(BUILTIN, "the built-in device table")?;
     if let Some(p) = user_file(explicit) {
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        let text = crate::limits::read_text(&p, "device table")?;
         all.extend(parse(&text, &p.display().to_string())?);
     }
     Ok(all)

@@ -49,8 +49,7 @@ impl Sidecar {
         if !p.exists() {
             return Ok(None);
         }
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        let text = crate::limits::read_text(&p, "sidecar")?;
         serde_json::from_str(&text)
             .map(Some)
             .map_err(|e| AudioError(format!("{}: not a valid sidecar ({e})", p.display())))
@@ -59,8 +58,13 @@ impl Sidecar {
     /// Writes the sidecar beside `trace`.
     pub fn save_for(&self, trace: &Path) -> Result<PathBuf, AudioError> {
         let p = sidecar_path(trace);
-        let text = serde_json::to_string_pretty(self).map_err(|e| AudioError(e.to_string()))?;
-        std::fs::write(&p, text).map_err(|e| AudioError(format!("{}: {e}", p.display())))?;
+        self.save(&p)?;
         Ok(p)
+    }
+
+    /// Writes the sidecar to `path` itself.
+    pub fn save(&self, path: &Path) -> Result<(), AudioError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| AudioError(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| AudioError(format!("{}: {e}", path.display())))
     }
 }

@@ -31,6 +31,7 @@ pub struct Simulated {
 
 /// Renders the scene. Fails with one line when the scene is inconsistent.
 pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
+    scene.validate().map_err(|e| e.to_string())?;
     let nominal = scene.acquisition();
     nominal.validate().map_err(|e| e.to_string())?;
     let ppm = scene.acquisition.clock_ppm.unwrap_or(0.0);

@@ -161,9 +161,203 @@ impl Scene {
     }
 }
 
-/// Parses a scene from TOML text; the error names the line and key.
+/// Limits on scene values, each with why: past them a scene would allocate without bound, run
+/// for hours, or render nothing.
+pub mod limits {
+    /// Sample rate, Hz: 8 kHz (a phone's lowest) to 384 kHz (the highest audio interfaces).
+    pub const SAMPLE_RATE_HZ: (f64, f64) = (8_000.0, 384_000.0);
+    /// Chirps per swipe (the CLI's limit too): 10 000 at 100 ms is a 17-minute swipe.
+    pub const MAX_CHIRPS: usize = 10_000;
+    /// Samples of the rendered recording: 2^27 (47 minutes at 48 kHz; 1 GiB as f64).
+    pub const MAX_SAMPLES: f64 = (1u64 << 27) as f64;
+    /// Scatterers in the scene: 10^6 (the paper's shapes at the default density hold about 500).
+    pub const MAX_SCATTERERS: f64 = 1e6;
+    /// Scatterer echoes rendered (scatterers x chirps): 2 10^7, each a chirp's worth of samples
+    /// (about a minute of rendering on one core).
+    pub const MAX_SCATTERER_ECHOES: f64 = 2e7;
+    /// Seconds before the first chirp and after the last one: up to 60 s each.
+    pub const MAX_PAD_S: f64 = 60.0;
+    /// Positions, sizes and ranges, m: within 50 m of the device.
+    pub const MAX_M: f64 = 50.0;
+    /// Speed of sound, m/s: 100 to 2000 (air 331 to 355, water 1480).
+    pub const SOUND_SPEED: (f64, f64) = (100.0, 2000.0);
+    /// Recorder clock offset, ppm: +-1000 (two audio clocks are within +-100 or so).
+    pub const MAX_CLOCK_PPM: f64 = 1000.0;
+    /// Smallest lattice pitch of an "array" surface, m (0.1 mm).
+    pub const MIN_PITCH_M: f64 = 1e-4;
+}
+
+/// Why a scene is refused; each names the key, the value and the limit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SceneError {
+    /// The TOML does not parse or names an unknown key.
+    Parse(String),
+    /// A value is outside its accepted range: (key, value, what is accepted).
+    OutOfRange(String, f64, String),
+    /// The scene as a whole is too big to render: (what, amount, limit).
+    TooBig(String, f64, f64),
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SceneError::Parse(m) => write!(f, "invalid scene: {m}"),
+            SceneError::OutOfRange(k, v, ok) => write!(f, "invalid scene: {k} = {v}: {ok}"),
+            SceneError::TooBig(what, n, lim) => {
+                write!(
+                    f,
+                    "scene too big: {what} is {n:.3e}, over the limit of {lim:.3e}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn range_check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(SceneError::OutOfRange(
+            key.into(),
+            v,
+            format!("must be within {lo} to {hi}"),
+        ))
+    }
+}
+
+impl Scene {
+    /// Checks every value against [`limits`] before anything is allocated: ranges, sizes, and
+    /// the render's total work (samples, scatterers, scatterer echoes).
+    pub fn validate(&self) -> Result<(), SceneError> {
+        use limits::*;
+        let a = self.acquisition();
+        let s = &self.acquisition;
+        range_check(
+            "acquisition.sample_rate",
+            a.sample_rate,
+            SAMPLE_RATE_HZ.0,
+            SAMPLE_RATE_HZ.1,
+        )?;
+        range_check(
+            "acquisition.n_chirps",
+            a.n_chirps as f64,
+            2.0,
+            MAX_CHIRPS as f64,
+        )?;
+        range_check("acquisition.chirp_ms", a.chirp.duration_s * 1e3, 1e-3, 1e4)?;
+        range_check("acquisition.period_ms", a.period_s * 1e3, 1e-3, 1e4)?;
+        range_check("acquisition.aperture_m", a.aperture_m, 1e-3, MAX_M)?;
+        range_check("acquisition.range_m", a.range_m, 1e-3, MAX_M)?;
+        range_check(
+            "acquisition.sound_speed",
+            a.sound_speed,
+            SOUND_SPEED.0,
+            SOUND_SPEED.1,
+        )?;
+        range_check(
+            "acquisition.start_s",
+            a.start_s.unwrap_or(0.2),
+            0.0,
+            MAX_PAD_S,
+        )?;
+        range_check(
+            "acquisition.tail_s",
+            s.tail_s.unwrap_or(0.1),
+            0.0,
+            MAX_PAD_S,
+        )?;
+        let ppm = s.clock_ppm.unwrap_or(0.0);
+        range_check("acquisition.clock_ppm", ppm, -MAX_CLOCK_PPM, MAX_CLOCK_PPM)?;
+        for (i, v) in a.mic_offset_m.iter().enumerate() {
+            range_check(&format!("acquisition.mic_offset_m[{i}]"), *v, -2.0, 2.0)?;
+        }
+        range_check("output.peak", self.output.peak, 1e-6, 1.0)?;
+        let total_s =
+            a.start_s.unwrap_or(0.2) + a.n_chirps as f64 * a.period_s + s.tail_s.unwrap_or(0.1);
+        let samples = total_s * a.sample_rate * (1.0 + ppm * 1e-6);
+        if samples > MAX_SAMPLES {
+            return Err(SceneError::TooBig(
+                "the recording's samples".into(),
+                samples,
+                MAX_SAMPLES,
+            ));
+        }
+        let mut scatterers = self.points.len() as f64;
+        for (i, p) in self.points.iter().enumerate() {
+            range_check(&format!("point[{i}].x"), p.x, -MAX_M, MAX_M)?;
+            range_check(&format!("point[{i}].y"), p.y, 0.0, MAX_M)?;
+            range_check(
+                &format!("point[{i}].reflectivity"),
+                p.reflectivity,
+                -1e6,
+                1e6,
+            )?;
+        }
+        for (i, sh) in self.shapes.iter().enumerate() {
+            let k = |f: &str| format!("shape[{i}].{f}");
+            for (name, v) in [
+                ("width", sh.width),
+                ("height", sh.height),
+                ("thickness", sh.thickness),
+            ] {
+                if let Some(v) = v {
+                    range_check(&k(name), v, 0.0, MAX_M)?;
+                }
+            }
+            if let Some(c) = sh.center {
+                range_check(&k("center[0]"), c[0], -MAX_M, MAX_M)?;
+                range_check(&k("center[1]"), c[1], 0.0, MAX_M)?;
+            }
+            if let Some(r) = sh.reflectivity {
+                range_check(&k("reflectivity"), r, -1e9, 1e9)?;
+            }
+            let density = sh.density_per_cm2.unwrap_or(1.0);
+            range_check(&k("density_per_cm2"), density, 1e-6, 1e4)?;
+            // The bounding box bounds the area of every kind; defaults are under 0.5 m a side.
+            let (w, h) = (sh.width.unwrap_or(0.5), sh.height.unwrap_or(0.5));
+            let n = match sh.surface.as_deref() {
+                Some("array") => {
+                    let pitch = sh.pitch_m.unwrap_or(0.0025);
+                    range_check(&k("pitch_m"), pitch, MIN_PITCH_M, MAX_M)?;
+                    (w / pitch + 1.0) * (h / pitch + 1.0)
+                }
+                _ => w * h * 1e4 * density,
+            };
+            scatterers += n;
+        }
+        if scatterers > MAX_SCATTERERS {
+            return Err(SceneError::TooBig(
+                "the scatterer count".into(),
+                scatterers,
+                MAX_SCATTERERS,
+            ));
+        }
+        let echoes = scatterers * a.n_chirps as f64;
+        if echoes > MAX_SCATTERER_ECHOES {
+            return Err(SceneError::TooBig(
+                "scatterers x chirps".into(),
+                echoes,
+                MAX_SCATTERER_ECHOES,
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Parses a scene from TOML text and validates it ([`Scene::validate`]); the error names the
+/// line and key, or the value and its limit.
 pub fn parse_scene(text: &str) -> Result<Scene, String> {
-    toml::from_str(text).map_err(|e| format!("invalid scene: {}", e.to_string().replace('\n', " ")))
+    parse_scene_typed(text).map_err(|e| e.to_string())
+}
+
+/// [`parse_scene`] with a typed error.
+pub fn parse_scene_typed(text: &str) -> Result<Scene, SceneError> {
+    let s: Scene =
+        toml::from_str(text).map_err(|e| SceneError::Parse(e.to_string().replace('\n', " ")))?;
+    s.validate()?;
+    Ok(s)
 }
 
 /// The built-in default: the paper's rectangle (25 x 18 cm) at 0.40 m, seed 1.

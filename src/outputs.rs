@@ -1,0 +1,290 @@
+//! Every file a command writes goes through [`Outputs`]: planned first (refused when it resolves to
+//! an input or to another output of the same run), written to a temporary name in its own folder,
+//! and renamed into place only when every output of the run was written. A failure leaves the
+//! previous files untouched and no temporaries behind.
+use std::fs;
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Where a path lands on disk: its canonical form (links followed; a file that would be created
+/// resolved through its parent) and, for an existing file, its (device, inode) (hard links).
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Resolved {
+    path: PathBuf,
+    id: Option<(u64, u64)>,
+}
+
+impl Resolved {
+    fn same(&self, o: &Resolved) -> bool {
+        self.path == o.path || matches!((self.id, o.id), (Some(a), Some(b)) if a == b)
+    }
+}
+
+/// Resolves an existing path, or one that would be created in an existing folder.
+fn resolve(p: &Path) -> Result<Resolved, String> {
+    if let Ok(path) = fs::canonicalize(p) {
+        let id = fs::metadata(&path).ok().map(|m| (m.dev(), m.ino()));
+        return Ok(Resolved { path, id });
+    }
+    let name = p
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file name", p.display()))?;
+    let parent = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if fs::symlink_metadata(p).is_ok() {
+        return Err(format!(
+            "{}: a symbolic link to nothing: name an ordinary file",
+            p.display()
+        ));
+    }
+    let dir = fs::canonicalize(parent)
+        .map_err(|_| format!("{}: no such folder for {}", parent.display(), p.display()))?;
+    Ok(Resolved {
+        path: dir.join(name),
+        id: None,
+    })
+}
+
+/// One planned output.
+struct Item {
+    dest: PathBuf,
+    tmp: PathBuf,
+    resolved: Resolved,
+    written: bool,
+}
+
+/// The outputs of one run (see the module doc). Dropping it uncommitted removes its temporaries.
+#[derive(Default)]
+pub struct Outputs {
+    inputs: Vec<(PathBuf, Resolved)>,
+    items: Vec<Item>,
+}
+
+static SERIAL: AtomicUsize = AtomicUsize::new(0);
+
+/// The temporary beside `dest`: hidden, unique to this process, keeping the extension (the image
+/// writer picks the format from it).
+fn temp_for(dest: &Path) -> PathBuf {
+    let n = SERIAL.fetch_add(1, Ordering::Relaxed);
+    let stem = dest.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = dest
+        .extension()
+        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
+    dest.with_file_name(format!(".{stem}.aim-tmp-{}-{n}{ext}", std::process::id()))
+}
+
+impl Outputs {
+    /// No inputs, no outputs yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Records an input the outputs must not land on; a path that does not exist is ignored
+    /// (it cannot be overwritten).
+    pub fn input(&mut self, p: &Path) -> &mut Self {
+        if let Ok(r) = fs::canonicalize(p).map(|path| {
+            let id = fs::metadata(&path).ok().map(|m| (m.dev(), m.ino()));
+            Resolved { path, id }
+        }) {
+            self.inputs.push((p.to_path_buf(), r));
+        }
+        self
+    }
+
+    /// Plans `dest`: refused when it is a folder, resolves to an input or to an output already
+    /// planned, or its folder does not exist. Nothing is written yet.
+    pub fn plan(&mut self, dest: &Path) -> Result<(), String> {
+        if dest.is_dir() {
+            return Err(format!(
+                "{}: is a folder: name the file to write",
+                dest.display()
+            ));
+        }
+        let r = resolve(dest)?;
+        if let Some((p, _)) = self.inputs.iter().find(|(_, i)| i.same(&r)) {
+            return Err(format!(
+                "{}: writing there would overwrite the input {}",
+                dest.display(),
+                p.display()
+            ));
+        }
+        if let Some(o) = self.items.iter().find(|o| o.resolved.same(&r)) {
+            return Err(format!(
+                "{}: the same file as the output {}: give each output its own name",
+                dest.display(),
+                o.dest.display()
+            ));
+        }
+        self.items.push(Item {
+            dest: dest.to_path_buf(),
+            tmp: temp_for(dest),
+            resolved: r,
+            written: false,
+        });
+        Ok(())
+    }
+
+    /// Plans every path of `dests` (see [`Outputs::plan`]).
+    pub fn plan_all<'a>(
+        &mut self,
+        dests: impl IntoIterator<Item = &'a Path>,
+    ) -> Result<(), String> {
+        dests.into_iter().try_for_each(|d| self.plan(d))
+    }
+
+    /// Writes the planned `dest` through `write`, which is handed the temporary path; the file is
+    /// flushed to disk before it counts as written.
+    pub fn write<E: std::fmt::Display>(
+        &mut self,
+        dest: &Path,
+        write: impl FnOnce(&Path) -> Result<(), E>,
+    ) -> Result<(), String> {
+        let item = self
+            .items
+            .iter_mut()
+            .find(|o| o.dest == dest)
+            .ok_or_else(|| format!("{}: output written without being planned", dest.display()))?;
+        item.written = true; // from here on the temporary may exist: Drop removes it
+        write(&item.tmp).map_err(|e| {
+            let m = e.to_string();
+            let t = item.tmp.display().to_string();
+            // Errors name the file the user asked for, not the temporary.
+            m.replace(&t, &dest.display().to_string())
+        })?;
+        fs::File::open(&item.tmp)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| format!("{}: {e}", dest.display()))
+    }
+
+    /// Writes `bytes` to the planned `dest`.
+    pub fn write_bytes(&mut self, dest: &Path, bytes: &[u8]) -> Result<(), String> {
+        self.write(dest, |t| {
+            fs::write(t, bytes).map_err(|e| format!("{}: {e}", dest.display()))
+        })
+    }
+
+    /// Renames every output into place, when all planned outputs were written; returns them.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, String> {
+        if let Some(o) = self.items.iter().find(|o| !o.written) {
+            return Err(format!("{}: planned but never written", o.dest.display()));
+        }
+        let items = std::mem::take(&mut self.items);
+        let mut done = Vec::new();
+        for (i, o) in items.iter().enumerate() {
+            if let Err(e) = fs::rename(&o.tmp, &o.dest) {
+                for rest in &items[i..] {
+                    let _ = fs::remove_file(&rest.tmp);
+                }
+                return Err(format!("{}: {e}", o.dest.display()));
+            }
+            done.push(o.dest.clone());
+        }
+        Ok(done)
+    }
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        for o in self.items.iter().filter(|o| o.written) {
+            let _ = fs::remove_file(&o.tmp);
+        }
+    }
+}
+
+/// An error `why` when `a` and `b` are the same file (links and hard links followed).
+pub fn refuse_same(a: &Path, b: &Path, why: &str) -> Result<(), String> {
+    match (resolve(a), resolve(b)) {
+        (Ok(x), Ok(y)) if x.same(&y) => Err(format!("{}: {why}", a.display())),
+        _ => Ok(()),
+    }
+}
+
+/// The inputs of `aim process` beyond the trace: its sidecar, the truth mask the sidecar names,
+/// --direct, --response and --devices.
+pub fn process_inputs(a: &crate::process_cmd::ProcessArgs) -> Vec<PathBuf> {
+    let side = aim_audio::sidecar::sidecar_path(&a.trace);
+    let mut v = vec![a.trace.clone(), side];
+    if let Ok(Some(sc)) = aim_audio::Sidecar::load_for(&a.trace) {
+        if let Some(m) = sc.truth.and_then(|t| t.mask_npy) {
+            v.push(a.trace.parent().unwrap_or(Path::new(".")).join(m));
+        }
+        if let Some(d) = sc.extra.get("direct_wav").and_then(|d| d.as_str()) {
+            v.push(a.trace.parent().unwrap_or(Path::new(".")).join(d));
+        }
+    }
+    v.extend(a.direct.iter().cloned());
+    v.extend(a.response.iter().cloned());
+    v.extend(a.geometry.devices.iter().cloned());
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("aim-outputs-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn listing(d: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn commits_all_or_nothing() {
+        let d = dir("commit");
+        let (a, b) = (d.join("a.npy"), d.join("b.json"));
+        fs::write(&a, "old a").unwrap();
+        let mut o = Outputs::new();
+        o.plan_all([a.as_path(), b.as_path()]).unwrap();
+        o.write_bytes(&a, b"new a").unwrap();
+        let e = o.write(&b, |_| Err::<(), _>("disk full")).unwrap_err();
+        assert_eq!(e, "disk full");
+        drop(o);
+        assert_eq!(fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(listing(&d), vec!["a.npy"]);
+        let mut o = Outputs::new();
+        o.plan_all([a.as_path(), b.as_path()]).unwrap();
+        o.write_bytes(&a, b"new a").unwrap();
+        o.write_bytes(&b, b"new b").unwrap();
+        assert_eq!(o.commit().unwrap().len(), 2);
+        assert_eq!(fs::read_to_string(&a).unwrap(), "new a");
+        assert_eq!(listing(&d), vec!["a.npy", "b.json"]);
+    }
+
+    #[test]
+    fn refuses_aliases_of_inputs_and_outputs() {
+        let d = dir("alias");
+        let t = d.join("t.wav");
+        fs::write(&t, "trace").unwrap();
+        std::os::unix::fs::symlink(&t, d.join("link.png")).unwrap();
+        fs::hard_link(&t, d.join("hard.png")).unwrap();
+        fs::create_dir(d.join("sub")).unwrap();
+        let mut o = Outputs::new();
+        o.input(&t);
+        for bad in ["t.wav", "link.png", "hard.png", "sub/../t.wav", "./t.wav"] {
+            let e = o.plan(&d.join(bad)).unwrap_err();
+            assert!(e.contains("overwrite the input"), "{bad}: {e}");
+        }
+        assert!(o.plan(&d.join("sub")).unwrap_err().contains("is a folder"));
+        assert!(o
+            .plan(&d.join("nowhere/x.png"))
+            .unwrap_err()
+            .contains("no such folder"));
+        o.plan(&d.join("x.npy")).unwrap();
+        let e = o.plan(&d.join("sub/../x.npy")).unwrap_err();
+        assert!(e.contains("same file as the output"), "{e}");
+        assert_eq!(fs::read_to_string(&t).unwrap(), "trace");
+    }
+}

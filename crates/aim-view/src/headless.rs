@@ -116,7 +116,7 @@ pub struct ToggleTimings {
     pub busy_ui_ms: [f64; 2],
     /// Offscreen render of one frame (software rasteriser): median and max, ms, idle.
     pub idle_render_ms: [f64; 2],
-    /// The same while re-processing.
+    /// The same while re-processing (every tenth frame is rendered).
     pub busy_render_ms: [f64; 2],
     pub idle_frames: usize,
     pub busy_frames: usize,
@@ -195,13 +195,23 @@ fn measure_toggle(h: &mut Harness<'_, Lazy>) -> Result<ToggleTimings, String> {
     }
     let (mut bu, mut br) = (Vec::new(), Vec::new());
     loop {
-        let (u, r) = timed_frame(h)?;
+        // The egui pass every frame; the software render (far slower than a GPU's) only every
+        // tenth, so the UI's own frames while the worker images are many, not one per render.
+        let (u, r) = if bu.len() % 10 == 9 {
+            timed_frame(h)?
+        } else {
+            let t = Instant::now();
+            h.step();
+            (t.elapsed().as_secs_f64() * 1e3, 0.0)
+        };
         let app = h.state_mut().app();
         if app.a.results > before && !app.busy() {
             break;
         }
         bu.push(u);
-        br.push(r);
+        if r > 0.0 {
+            br.push(r);
+        }
         if t.elapsed() > TIMEOUT {
             return Err("re-processing did not finish".into());
         }

@@ -29,7 +29,8 @@ pub struct CaptureArgs {
     /// Seconds of countdown before the chirps start.
     #[arg(long, default_value_t = 3)]
     pub countdown: u32,
-    /// Image the trace at once and write the PNG beside it.
+    /// Image the swipe while recording (sync, cancellation, dechirp per period) and write the PNG,
+    /// npy and report beside the WAV the moment its last chirp's rows are in.
     #[arg(long)]
     pub process: bool,
     /// Sample rate to try first, Hz (default: 48000, then 44100).

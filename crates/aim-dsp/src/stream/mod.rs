@@ -58,7 +58,7 @@ pub struct StreamProcessor {
     stage2: bool,
     next_s2: usize,
     next_dc: usize,
-    /// Samples before the train start offline reads as zeros; the same here.
+    /// The IF rows formed so far (row-major, `n_freq` each) and their delays.
     rows: Vec<C64>,
     n_freq: usize,
     f_start: f64,

@@ -143,10 +143,14 @@ pub fn resolve(spec: &RoomSpec, acq: &Acquisition) -> Result<Room, String> {
     room.length_s = spec
         .length_s
         .unwrap_or_else(|| room.rt60_eyring(c).min(MAX_LENGTH_S));
-    if !(early_s.is_finite() && early_s >= 0.0)
-        || !(density.is_finite() && density >= 100.0)
-        || !(room.length_s.is_finite() && room.length_s > early_s && room.length_s <= 10.0)
-    {
+    let valid = early_s.is_finite()
+        && early_s >= 0.0
+        && density.is_finite()
+        && density >= 100.0
+        && room.length_s.is_finite()
+        && room.length_s > early_s
+        && room.length_s <= 10.0;
+    if !valid {
         return Err(
             "[room] needs early_ms >= 0, length_s in (early_ms, 10 s] and density_per_s >= 100"
                 .into(),

@@ -185,7 +185,7 @@ mod tests {
         assert!(check_acquisition(&a, 48_000 * 60)
             .unwrap_err()
             .contains("--start-s NaN"));
-        let mut w = Window::default();
+        let mut w = Window::default_for(0.4);
         w.cols = usize::MAX / 2 + 1;
         w.rows = 2;
         assert!(check_window(&w, &Acquisition::default()).is_err());
@@ -193,7 +193,7 @@ mod tests {
             aperture_m: 1e-9,
             ..Acquisition::default()
         };
-        assert!(check_window(&Window::default(), &a).is_err());
-        assert!(check_window(&Window::default(), &Acquisition::default()).is_ok());
+        assert!(check_window(&Window::default_for(0.4), &a).is_err());
+        assert!(check_window(&Window::default_for(0.4), &Acquisition::default()).is_ok());
     }
 }

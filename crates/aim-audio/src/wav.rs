@@ -236,10 +236,10 @@ fn parse_riff<'a>(bytes: &'a [u8], path: &Path) -> Result<(Fmt, &'a [u8]), Audio
     Ok((fmt, &bytes[body..body + declared / fmt.channels * frame]))
 }
 
-/// Whether integer samples with padding bits under the valid ones are stored right-justified
-/// (sign-extended into the top bits, as some writers do) instead of the standard left-justified
-/// (valid bits on top, zero padding below): only when some padding is non-zero and every sample
-/// fits sign-extended in the valid bits.
+/// Whether integer samples with padding bits are stored right-justified (the valid bits at the
+/// bottom, the top bits zero or sign-extended, as some writers store them) instead of the
+/// standard left-justified (valid bits on top, zero padding below): only when some sample's low
+/// padding is non-zero and every sample's top bits are zero or its sign.
 fn right_justified(data: &[u8], w: usize, valid: usize) -> bool {
     let pad = 8 * w - valid;
     if pad == 0 {
@@ -247,16 +247,27 @@ fn right_justified(data: &[u8], w: usize, valid: usize) -> bool {
     }
     let mut any_low = false;
     for s in data.chunks_exact(w) {
-        let v = int_le(s, w);
+        let v = int_le(s, w) & ((1i64 << (8 * w)) - 1);
         if v & ((1i64 << pad) - 1) != 0 {
             any_low = true;
         }
-        let lim = 1i64 << (valid - 1);
-        if v < -lim || v >= lim {
+        let top = v >> valid;
+        let sign = (v >> (valid - 1)) & 1;
+        if top != 0 && !(sign == 1 && top == (1i64 << pad) - 1) {
             return false;
         }
     }
     any_low
+}
+
+/// The low `valid` bits of a container, sign-extended.
+fn low_bits(v: i64, valid: usize) -> i64 {
+    let m = v & ((1i64 << valid) - 1);
+    if m >= 1i64 << (valid - 1) {
+        m - (1i64 << valid)
+    } else {
+        m
+    }
 }
 
 /// A little-endian signed integer of `w` bytes (8-bit WAV is unsigned: offset by 128).
@@ -285,12 +296,28 @@ pub fn read_wav_bytes(bytes: &[u8], path: &Path) -> Result<Wav, AudioError> {
         check_finite(&ch, path)?;
         ch
     } else {
-        let bits = if right_justified(data, w, fmt.valid_bits) {
-            fmt.valid_bits
-        } else {
-            8 * w
-        };
-        let scale = 1.0 / (1u64 << (bits - 1)) as f64;
+        if right_justified(data, w, fmt.valid_bits) {
+            let v = fmt.valid_bits;
+            let scale = 1.0 / (1u64 << (v - 1)) as f64;
+            return Ok(Wav {
+                sample_rate: fmt.rate,
+                channels: match w {
+                    1 => {
+                        deinterleave::<1>(data, nch, |b| low_bits(int_le(&b, 1), v) as f64 * scale)
+                    }
+                    2 => {
+                        deinterleave::<2>(data, nch, |b| low_bits(int_le(&b, 2), v) as f64 * scale)
+                    }
+                    3 => {
+                        deinterleave::<3>(data, nch, |b| low_bits(int_le(&b, 3), v) as f64 * scale)
+                    }
+                    _ => {
+                        deinterleave::<4>(data, nch, |b| low_bits(int_le(&b, 4), v) as f64 * scale)
+                    }
+                },
+            });
+        }
+        let scale = 1.0 / (1u64 << (8 * w - 1)) as f64;
         match w {
             1 => deinterleave::<1>(data, nch, |b| int_le(&b, 1) as f64 * scale),
             2 => deinterleave::<2>(data, nch, |b| i16::from_le_bytes(b) as f64 * scale),

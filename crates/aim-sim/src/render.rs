@@ -269,7 +269,9 @@ mod tests {
     fn bad_surface_settings_are_errors() {
         let e = simulate(&shape_scene("surface = \"smooth\"", 1)).unwrap_err();
         assert!(e.contains("surface must be"), "{e}");
-        let e = simulate(&shape_scene("surface = \"array\"\npitch_m = 0.0", 1)).unwrap_err();
+        // A zero pitch is refused when the scene is parsed (Scene::validate), before rendering.
+        let e = parse_scene("[[shape]]\nkind = \"rectangle\"\nsurface = \"array\"\npitch_m = 0.0")
+            .unwrap_err();
         assert!(e.contains("pitch_m"), "{e}");
     }
 }

@@ -305,7 +305,6 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     let mut cfg = Config::new(acq.clone());
     if let Some(w) = &a.window {
         if w.len() != 4 {
@@ -327,6 +326,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     let (lb, la) = parse_looks(&a.looks)?;
     cfg.looks = lb;
     cfg.aperture_looks = la;
+    warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     cfg.former = match a.former {
         FormerArg::Rma => Former::Rma,
         FormerArg::Bp => Former::Bp,

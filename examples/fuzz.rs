@@ -49,8 +49,14 @@ fn mutate(seed: &[u8], other: &[u8], r: &mut Rng) -> Vec<u8> {
             r.below(len)
         };
         match r.below(7) {
-            0 if !b.is_empty() => b[pos.min(b.len() - 1)] ^= 1 << r.below(8),
-            1 if !b.is_empty() => b[pos.min(b.len() - 1)] = r.next() as u8,
+            0 if !b.is_empty() => {
+                let i = pos.min(b.len() - 1);
+                b[i] ^= 1 << r.below(8)
+            }
+            1 if !b.is_empty() => {
+                let i = pos.min(b.len() - 1);
+                b[i] = r.next() as u8
+            }
             2 => {
                 let v = INTERESTING[r.below(INTERESTING.len())].to_le_bytes();
                 for (i, x) in v.iter().enumerate() {

@@ -142,7 +142,7 @@ fn parse_fmt(b: &[u8], path: &Path) -> Result<Fmt, AudioError> {
     if rate == 0 {
         return Err(bad("the sample rate is 0 Hz"));
     }
-    if block_align == 0 || block_align % channels != 0 {
+    if block_align == 0 || !block_align.is_multiple_of(channels) {
         return Err(bad(
             "the block alignment is not a whole number of bytes per channel",
         ));

@@ -7,8 +7,9 @@ use aim_dsp::geometry::Window;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// The embedded label font (DejaVu Sans Mono, Bitstream Vera licence: src/eval/font/LICENSE).
-const FONT: &[u8] = include_bytes!("font/DejaVuSansMono.ttf");
+/// The embedded label font: the one DejaVu Sans the plots use (Bitstream Vera licence:
+/// src/fonts/DejaVuSans-LICENSE.txt).
+const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 
 /// Registers the font with plotters once.
 pub fn register_font() {

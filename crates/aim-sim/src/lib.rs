@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 
 pub mod ambient;
+mod echo;
 pub mod interference;
 pub mod motion;
 pub mod occluder;

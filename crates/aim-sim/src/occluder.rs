@@ -10,7 +10,7 @@
 //! H(f) = t(f)^(2 layers), applied exactly in the frequency domain. The layer's own echo is a rough
 //! strip (width x thickness) of random scatterers with `reflectivity_per_cm2` (units of a
 //! `[[shape]]` rough surface, 1 per cm^2 for cardboard).
-use crate::render::render_echoes;
+use crate::echo::render_echoes;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::response::{apply_response, Response};
 use aim_dsp::C64;

@@ -4,14 +4,14 @@
 //! The vertices are relative to the shape's `center`; they are shifted so that their bounding box is
 //! centred there, and scaled to `width` x `height` when those are given. The polygon must be simple
 //! (edges do not cross); inside is decided by the even-odd rule, the area by the shoelace formula.
-use crate::shapes::Shape;
-
-/// Builds the shape from a scene's vertices: (shape with centred vertices, width, height).
-pub fn shape(
+/// Checks a scene's vertices and centres them (scaled to `width` x `height` when given): (the
+/// centred vertices, width, height). `render` makes them a `Shape::Polygon`, so this module needs
+/// nothing of `shapes` (which uses it: no import circle).
+pub fn centred(
     vertices: Option<&[[f64; 2]]>,
     width: Option<f64>,
     height: Option<f64>,
-) -> Result<(Shape, f64, f64), String> {
+) -> Result<(Vec<[f64; 2]>, f64, f64), String> {
     let v = vertices.ok_or("a polygon shape needs vertices = [[x, y], ...] (m)")?;
     if v.len() < 3 || v.iter().flatten().any(|c| !c.is_finite()) {
         return Err("a polygon needs at least 3 finite vertices".into());
@@ -34,7 +34,7 @@ pub fn shape(
         .iter()
         .map(|p| [(p[0] - mid[0]) * sx, (p[1] - mid[1]) * sy])
         .collect();
-    Ok((Shape::Polygon { vertices }, w, h))
+    Ok((vertices, w, h))
 }
 
 /// True when (x, y) lies inside (even-odd rule; points on an edge may fall either way).
@@ -66,6 +66,16 @@ pub fn area(v: &[[f64; 2]]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shapes::Shape;
+
+    /// The polygon shape of `vertices` (as the renderer builds it).
+    fn shape(
+        v: Option<&[[f64; 2]]>,
+        w: Option<f64>,
+        h: Option<f64>,
+    ) -> Result<(Shape, f64, f64), String> {
+        centred(v, w, h).map(|(vertices, w, h)| (Shape::Polygon { vertices }, w, h))
+    }
     use crate::shapes::Placed;
 
     #[test]

@@ -90,8 +90,8 @@ fn bistatic_rma_matches_backprojection_on_shapes() {
     );
 }
 
-/// Widths of the bistatic theory (aim_dsp::bistatic::resolution): k (sin a_t + sin a_r) over the
-/// swipe, k (cos a_t + cos a_r) over the band.
+/// Widths of the bistatic theory (aim_dsp::bistatic::resolution: the annular sector the
+/// wavenumber 2 k cos(beta/2) u_b covers, cut along x and y through its tilt).
 fn theory(off: [f64; 2], p: [f64; 2]) -> (f64, f64) {
     let acq = aim_dsp::geometry::Acquisition {
         mic_offset_m: off,
@@ -108,9 +108,16 @@ fn bistatic_point_peak_and_widths() {
     let rep = d.join("rep.json");
     let p = [0.03, 0.42];
     let mut mono = (0.0, 0.0);
-    for (i, off) in [[0.0, 0.0], [0.35, 0.0], [0.0, 0.10], [-0.30, 0.08]]
-        .iter()
-        .enumerate()
+    for (i, off) in [
+        [0.0, 0.0],
+        [0.35, 0.0],
+        [0.20, 0.0],
+        [0.0, 0.10],
+        [-0.30, 0.08],
+        [0.35, 0.10],
+    ]
+    .iter()
+    .enumerate()
     {
         let sc = scene_with(
             &d,
@@ -145,11 +152,9 @@ fn bistatic_point_peak_and_widths() {
             "point {off:?}: peak error {:.2} mm, widths {:.2} x {:.2} cm (BP {:.2} x {:.2}), theory {:.2} x {:.2} cm",
             err * 1e3, wx * 100.0, wy * 100.0, bx * 100.0, by * 100.0, ex * 100.0, ey * 100.0
         );
-        // Along x the simple formula ignores the tilt and weighting of a bistatic point response
-        // (RMA and BP both come out 6 to 12 % narrower): checked against BP above, not asserted here.
         assert!(
-            (wy / ey - 1.0).abs() < 0.05,
-            "{off:?}: y width {wy} vs theory {ey}"
+            (wx / ex - 1.0).abs() < 0.05 && (wy / ey - 1.0).abs() < 0.05,
+            "{off:?}: widths {wx} x {wy} vs theory {ex} x {ey}"
         );
     }
 }
@@ -294,6 +299,52 @@ fn two_device_clock_offset_is_measured_and_corrected() {
         assert!((got - ppm).abs() < 1.0, "{ppm}: measured {got}");
         let s = sim(&r);
         eprintln!("clock {ppm:+} ppm: measured {got:+.4}, similarity {s:.3}");
+        match one_clock {
+            None => one_clock = Some(s),
+            Some(s0) => assert!((s - s0).abs() < 0.02, "{ppm}: {s:.3} vs one clock {s0:.3}"),
+        }
+    }
+}
+
+/// Two devices with stage 1: the laptop plays, the phone records both the clean-space direct path
+/// (`aim calibrate direct`, the fixture's 20-chirp calibration, on the phone's clock and 20 ppm
+/// further off) and the swipe, its clock +-50 and +-100 ppm off the player's, the start unknown.
+/// Stage 1 runs against the direct recording; the recorder's offset is measured within 1 ppm and
+/// the image stays within 0.02 of the one-clock case.
+#[test]
+fn two_device_stage1_with_a_direct_recording() {
+    let d = scratch("phone-clock-stage1");
+    let rep = d.join("rep.json");
+    let mut one_clock = None;
+    for ppm in [0.0, 50.0, -50.0, 100.0, -100.0] {
+        let sc = scene_with(
+            &d,
+            "rectangle_interference.toml",
+            "ck",
+            &format!("clock_ppm = {ppm}\nstart_s = 0.3137"),
+        );
+        let wav = d.join("ck.wav");
+        simulate(&sc, &wav);
+        let sp = d.join("ck.json");
+        let mut s: Value = serde_json::from_str(&std::fs::read_to_string(&sp).unwrap()).unwrap();
+        s["acquisition"].as_object_mut().unwrap().remove("start_s");
+        std::fs::write(&sp, s.to_string()).unwrap();
+        let direct = d.join("ck.direct.wav");
+        let r = process(&wav, &rep, &["--direct", direct.to_str().unwrap()]);
+        assert_eq!(
+            r["cancel"]["stage1"].as_bool(),
+            Some(true),
+            "{ppm}: {}",
+            r["cancel"]
+        );
+        let got = r["clock"]["ppm"].as_f64().unwrap();
+        assert!((got - ppm).abs() < 1.0, "{ppm}: measured {got}");
+        let s = sim(&r);
+        eprintln!(
+            "stage 1, clock {ppm:+} ppm: measured {got:+.4}, direct recording {:+.2} ppm off the trace, cancellation {:.1} dB, similarity {s:.3}",
+            r["cancel"]["clock_offset_ppm"].as_f64().unwrap_or(f64::NAN),
+            r["cancel"]["cancellation_db"].as_f64().unwrap_or(f64::NAN)
+        );
         match one_clock {
             None => one_clock = Some(s),
             Some(s0) => assert!((s - s0).abs() < 0.02, "{ppm}: {s:.3} vs one clock {s0:.3}"),

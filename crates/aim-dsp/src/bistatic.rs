@@ -131,6 +131,111 @@ pub fn phase_and_ky(kx: f64, k: f64, off: [f64; 2], y: f64) -> Option<(f64, f64)
     Some((phi, ky))
 }
 
+/// Nodes of a strip's [`SlopeTable`] over (-s_max, s_max): with exact slopes the cubic Hermite
+/// error is below 1e-6 rad of phase at the top of the band (test `slope_table_matches_the_solve`).
+pub const TABLE_NODES: usize = 1024;
+
+/// The bistatic phase and range wavenumber scale with k at fixed s = kx / k: Phi = k phi(s; y) with
+/// phi = -(R_t + R_r + s u*), ky = k psi(s; y) with psi = y / R_t + (y - dy) / R_r. One strip's phi
+/// and psi on a uniform grid in s, with their exact slopes (phi' = -u* by the envelope theorem,
+/// psi' = psi_u du*/ds, du*/ds = -1 / g_u), evaluated by cubic Hermite interpolation.
+#[derive(Debug, Clone)]
+pub struct SlopeTable {
+    s0: f64,
+    ds: f64,
+    /// (phi, phi', psi, psi') per node; NaN where the geometry has no stationary point.
+    nodes: Vec<[f64; 4]>,
+}
+
+impl SlopeTable {
+    /// The table of range `y` for the pair `off` over |s| <= `s_max`, `n` nodes (at least 2).
+    pub fn new(off: [f64; 2], y: f64, s_max: f64, n: usize) -> Self {
+        let n = n.max(2);
+        let (s0, ds) = (-s_max, 2.0 * s_max / (n - 1) as f64);
+        let (dx, yr) = (off[0], y - off[1]);
+        let mut guess = f64::NAN;
+        let nodes = (0..n)
+            .map(|i| {
+                let s = s0 + ds * i as f64;
+                let Some(st) = stationary_near(s, off, y, guess) else {
+                    return [f64::NAN; 4];
+                };
+                guess = st.u;
+                let (u, rt, rr) = (st.u, st.r_t, st.r_r);
+                let (rt3, rr3) = (rt * rt * rt, rr * rr * rr);
+                let g_u = y * y / rt3 + yr * yr / rr3;
+                let psi_u = -y * u / rt3 - yr * (u + dx) / rr3;
+                [-(rt + rr + s * u), -u, y / rt + yr / rr, -psi_u / g_u]
+            })
+            .collect();
+        SlopeTable { s0, ds, nodes }
+    }
+
+    /// The k > 0 where k psi(kx / k) = `ky`, by Newton from `k_start` (d/dk of k psi(kx/k) is
+    /// psi - s psi' > 0, so the root is unique); None when it leaves the table.
+    pub fn solve_k(&self, kx: f64, ky: f64, k_start: f64) -> Option<f64> {
+        // A step that leaves the table (the root nearer the evanescent edge) is halved back
+        // towards the last k inside it.
+        let (mut k, mut inside) = (k_start, f64::NAN);
+        for _ in 0..60 {
+            let s = kx / k;
+            let Some((psi, dpsi)) = self.psi_and_slope(s) else {
+                if !inside.is_finite() {
+                    return None;
+                }
+                k = 0.5 * (k + inside);
+                continue;
+            };
+            inside = k;
+            let f = k * psi - ky;
+            let d = psi - s * dpsi;
+            if !(d > 0.0) {
+                return None;
+            }
+            let next = k - f / d;
+            if m::fabs(next - k) <= 1e-12 * k {
+                return Some(next);
+            }
+            k = if next > 0.0 { next } else { 0.5 * k };
+        }
+        None
+    }
+
+    /// psi and (linearly interpolated) psi' at `s`, for [`SlopeTable::solve_k`]'s Newton steps.
+    fn psi_and_slope(&self, s: f64) -> Option<(f64, f64)> {
+        let (_, psi) = self.eval(s)?;
+        let t = (s - self.s0) / self.ds;
+        let i = (t as usize).min(self.nodes.len() - 2);
+        let w = t - i as f64;
+        let d = self.nodes[i][3] * (1.0 - w) + self.nodes[i + 1][3] * w;
+        d.is_finite().then_some((psi, d))
+    }
+
+    /// (phi, psi) at `s`; None outside the table or next to a node without a solution.
+    pub fn eval(&self, s: f64) -> Option<(f64, f64)> {
+        let t = (s - self.s0) / self.ds;
+        if !(t >= 0.0) {
+            return None;
+        }
+        let i = (t as usize).min(self.nodes.len() - 2);
+        let w = t - i as f64;
+        if w > 1.0 + 1e-9 {
+            return None;
+        }
+        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        // Cubic Hermite basis on [0, 1], slopes scaled by the node spacing.
+        let (w2, w3) = (w * w, w * w * w);
+        let h00 = 2.0 * w3 - 3.0 * w2 + 1.0;
+        let h10 = w3 - 2.0 * w2 + w;
+        let h01 = -2.0 * w3 + 3.0 * w2;
+        let h11 = w3 - w2;
+        let h = self.ds;
+        let phi = h00 * a[0] + h10 * h * a[1] + h01 * b[0] + h11 * h * b[1];
+        let psi = h00 * a[2] + h10 * h * a[3] + h01 * b[2] + h11 * h * b[3];
+        (phi.is_finite() && psi.is_finite()).then_some((phi, psi))
+    }
+}
+
 /// Range strips [row_start, row_end) with their centre y, few enough to be cheap, enough for the
 /// second-order residual to stay under `STRIP_PHASE_TOL` at the highest frequency and widest angle.
 fn strips(window: &Window, off: [f64; 2], k_hi: f64, s_max: f64) -> Vec<(usize, usize, f64)> {
@@ -202,32 +307,19 @@ pub fn rma_bistatic(
     let s_max = (2.0 * sin_max * 1.02).min(1.999);
     let strips = strips(window, off, k_hi, 0.5 * s_max);
     let nf = s.n_freq;
-    // Phase and ky of every (p, k) for every strip, then one ky grid for all strips.
-    let mut tables: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(strips.len());
+    let k_last = k0 + dk * (nf - 1) as f64;
+    // One table in s = kx / k per strip (a Newton solve per node, not per (kx, k)); the ky grid
+    // spans every strip's psi over the band.
+    let tabs: Vec<SlopeTable> = strips
+        .iter()
+        .map(|&(_, _, yc)| SlopeTable::new(off, yc, s_max, TABLE_NODES))
+        .collect();
     let (mut ky_lo, mut ky_hi) = (f64::INFINITY, 0.0f64);
-    for &(_, _, yc) in &strips {
-        let mut phi = vec![f64::NAN; nx * nf];
-        let mut ky = vec![f64::NAN; nx * nf];
-        for p in 0..nx {
-            let mut guess = f64::NAN;
-            for k in 0..nf {
-                let kk = k0 + dk * k as f64;
-                if m::fabs(kx[p]) >= s_max * kk {
-                    continue;
-                }
-                let Some(st) = stationary_near(kx[p] / kk, off, yc, guess) else {
-                    continue;
-                };
-                guess = st.u;
-                let ph = -(kk * (st.r_t + st.r_r) + kx[p] * st.u);
-                let q = kk * (yc / st.r_t + (yc - off[1]) / st.r_r);
-                phi[p * nf + k] = ph;
-                ky[p * nf + k] = q;
-                ky_lo = ky_lo.min(q);
-                ky_hi = ky_hi.max(q);
-            }
+    for t in &tabs {
+        for nd in t.nodes.iter().filter(|nd| nd[2].is_finite()) {
+            ky_lo = ky_lo.min(k0 * nd[2]);
+            ky_hi = ky_hi.max(k_last * nd[2]);
         }
-        tables.push((phi, ky));
     }
     if !(ky_hi > ky_lo) {
         return Err(DspError::NoSignal(
@@ -240,7 +332,7 @@ pub fn rma_bistatic(
     let half = nx / 2;
     let mut t = vec![C64::new(0.0, 0.0); window.rows * nx];
     let mut st = vec![C64::new(0.0, 0.0); nky];
-    for (&(ra, rb, yc), (phi, ky)) in strips.iter().zip(&tables) {
+    for (&(ra, rb, yc), tab) in strips.iter().zip(&tabs) {
         // e^{j ky_q (y_r - y_j)} for the strip's rows: a direct sum, as strips hold few rows.
         let nr = rb - ra;
         let ev: Vec<C64> = (0..nr)
@@ -250,29 +342,30 @@ pub fn rma_bistatic(
             })
             .collect();
         for p in 0..nx {
-            // Generalised Stolt: for each uniform ky, the fractional frequency index where this
-            // column's ky(k) (increasing in k) reaches it; the matched phase -Phi interpolated there.
+            // Generalised Stolt: for each uniform ky, the k where k psi(kx / k) reaches it (Newton
+            // from the previous ky's k: ky increases with k), the data interpolated there and the
+            // exact phase k phi(kx / k) matched out.
             st.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
             let row = &a[p * nf..(p + 1) * nf];
-            let (ph, kyr) = (&phi[p * nf..(p + 1) * nf], &ky[p * nf..(p + 1) * nf]);
-            let mut k = 0usize;
+            let kxp = kx[p];
+            let mut kk = k_last;
             let mut any = false;
             for (q, v) in st.iter_mut().enumerate() {
                 let target = ky_lo + dky * q as f64;
-                while k + 1 < nf && !(kyr[k + 1] >= target && kyr[k].is_finite()) {
-                    k += 1;
-                }
-                if k + 1 >= nf || !(kyr[k] <= target) || !kyr[k + 1].is_finite() {
+                let Some(k) = tab.solve_k(kxp, target, kk) else {
+                    continue;
+                };
+                kk = k;
+                let fi = (k - k0) / dk;
+                if !(fi >= 0.0 && fi <= (nf - 1) as f64) {
                     continue;
                 }
-                let span = kyr[k + 1] - kyr[k];
-                if !(span > 0.0) {
+                let Some((phi, _)) = tab.eval(kxp / k) else {
                     continue;
-                }
-                let w = (target - kyr[k]) / span;
-                let val = row[k] * (1.0 - w) + row[k + 1] * w;
-                let phase = ph[k] * (1.0 - w) + ph[k + 1] * w;
-                *v = val * cis(-phase);
+                };
+                let i = (fi as usize).min(nf - 2);
+                let w = fi - i as f64;
+                *v = (row[i] * (1.0 - w) + row[i + 1] * w) * cis(-k * phi);
                 any = true;
             }
             if !any {
@@ -292,26 +385,122 @@ pub fn rma_bistatic(
     })
 }
 
-/// -3 dB full widths (x, y) of a point's image at `p` for the pair's geometry: 0.886 2 pi over
-/// the spread of the wavenumber the aperture and the band cover, kx = k (sin a_t + sin a_r) over
-/// the swipe at the centre frequency and ky = k (cos a_t + cos a_r) over the band at the aperture
-/// centre (for no offset: c / 2B and lambda_c R / 2L, times 0.886).
+/// -3 dB full widths (x, y) of a point's image at `p` for the pair's geometry, from the bistatic
+/// resolution theory. The echo's phase k (R_t + R_r) has the wavenumber vector K = k (u_t + u_r) =
+/// 2 k cos(beta/2) u_b (u_t, u_r unit vectors from speaker and mic to the point, beta the bistatic
+/// angle between them, u_b their bisector). Over the band and the swipe K covers an annular sector:
+/// radially (along the bisector at the aperture centre, at angle theta_0 from y) an extent
+/// dK_r = 4 pi B cos(beta/2) / c, hence the range resolution c / (2 B cos(beta/2)); across it
+/// dK_a = K_c dtheta, with dtheta the span of the bisector's angle over the swipe (the bistatic
+/// cross-range resolution). The point response is sinc(dK_r rho_r / 2) sinc(dK_a rho_a / 2) in the
+/// sector's own frame; when the bisector is tilted (theta_0 != 0: the pair's midpoint is not
+/// abreast of the point), the x and y cuts the metrics measure mix the two, so the widths are
+/// those of the product along x (rho_r = x sin theta_0, rho_a = x cos theta_0) and along y. For
+/// no offset and a point abreast of the swipe: 0.886 c / 2B and 0.886 lambda_c R / 2L.
+/// [`ideal_psf_widths`] is the independent numerical check.
 pub fn resolution(acq: &Acquisition, p: [f64; 2]) -> (f64, f64) {
     let off = acq.mic_offset_m;
     let c = acq.sound_speed;
+    // Angles from +y of the rays speaker -> point and mic -> point, speaker at x = xs.
     let angles = |xs: f64| {
-        let (tx, ty) = (p[0] - xs, p[1]);
-        let (rx, ry) = (p[0] - xs - off[0], p[1] - off[1]);
-        let (rt, rr) = (m::sqrt(tx * tx + ty * ty), m::sqrt(rx * rx + ry * ry));
-        (tx / rt + rx / rr, ty / rt + ry / rr)
+        let a_t = m::atan2(p[0] - xs, p[1]);
+        let a_r = m::atan2(p[0] - xs - off[0], p[1] - off[1]);
+        (0.5 * (a_t + a_r), a_t - a_r)
     };
-    let kc = 2.0 * PI * acq.chirp.centre() / c;
-    let (s0, _) = angles(-0.5 * acq.aperture_m);
-    let (s1, _) = angles(0.5 * acq.aperture_m);
-    let (_, cmid) = angles(0.0);
-    let dkx = kc * m::fabs(s1 - s0);
-    let dky = 2.0 * PI * acq.chirp.bandwidth() / c * cmid;
-    (0.886 * 2.0 * PI / dkx, 0.886 * 2.0 * PI / dky)
+    let half = 0.5 * acq.aperture_m;
+    let (theta0, beta) = angles(0.0);
+    let span = m::fabs(angles(half).0 - angles(-half).0);
+    let cb = m::cos(0.5 * beta);
+    let dk_r = 4.0 * PI * acq.chirp.bandwidth() * cb / c;
+    let dk_a = 4.0 * PI * acq.chirp.centre() * cb / c * span;
+    let (st, ct) = (m::sin(theta0), m::cos(theta0));
+    let width = |a: f64, b: f64| {
+        // |sinc(a x / 2) sinc(b x / 2)| = 1/sqrt(2), the first crossing from the peak, by bisection.
+        let f = |x: f64| sinc(0.5 * a * x) * sinc(0.5 * b * x);
+        let target = core::f64::consts::FRAC_1_SQRT_2;
+        let mut hi = 2.8 / a.abs().max(b.abs()).max(1e-12);
+        while f(hi) > target {
+            hi *= 1.5;
+        }
+        let mut lo = 0.0;
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo + hi
+    };
+    (width(dk_r * st, dk_a * ct), width(dk_r * ct, dk_a * st))
+}
+
+/// sin(x) / x.
+fn sinc(x: f64) -> f64 {
+    if m::fabs(x) < 1e-8 {
+        1.0
+    } else {
+        m::sin(x) / x
+    }
+}
+
+/// -3 dB full widths (x, y) of the ideal bistatic point response at `p`, numerically: the
+/// magnitude of sum over chirps and frequencies of w_n e^{j k (L_n(p) - L_n(q))} (L_n the
+/// speaker -> q -> mic path of chirp n, w_n = 1 / (R_t R_r) the echo's spreading, a flat band of
+/// `n_freq` frequencies) along x and y through `p`. The matched filter with no dechirp, Stolt
+/// or window: the independent reference for [`resolution`].
+pub fn ideal_psf_widths(acq: &Acquisition, p: [f64; 2], n_freq: usize) -> (f64, f64) {
+    let off = acq.mic_offset_m;
+    let c = acq.sound_speed;
+    let nf = n_freq.max(2);
+    let ks: Vec<f64> = (0..nf)
+        .map(|i| {
+            let f = acq.chirp.f0 + (acq.chirp.f1 - acq.chirp.f0) * i as f64 / (nf - 1) as f64;
+            2.0 * PI * f / c
+        })
+        .collect();
+    let path = |xs: f64, q: [f64; 2]| {
+        let t = m::sqrt((q[0] - xs) * (q[0] - xs) + q[1] * q[1]);
+        let r = m::sqrt((q[0] - xs - off[0]).powi(2) + (q[1] - off[1]).powi(2));
+        (t + r, t * r)
+    };
+    let xs: Vec<f64> = (0..acq.n_chirps).map(|n| acq.nominal_x(n)).collect();
+    let amp = |q: [f64; 2]| {
+        let mut acc = C64::new(0.0, 0.0);
+        for &x in &xs {
+            let (l0, w) = path(x, p);
+            let (l1, _) = path(x, q);
+            for &k in &ks {
+                acc += cis(k * (l0 - l1)) / w;
+            }
+        }
+        acc.norm()
+    };
+    let peak = amp(p);
+    let cut = |dir: [f64; 2]| {
+        let at = |d: f64| amp([p[0] + dir[0] * d, p[1] + dir[1] * d]) / peak;
+        let target = core::f64::consts::FRAC_1_SQRT_2;
+        let side = |sgn: f64| {
+            // March out in 0.5 mm steps to the first crossing, then bisect.
+            let mut hi = 0.0005;
+            while at(sgn * hi) > target && hi < 0.2 {
+                hi += 0.0005;
+            }
+            let mut lo = hi - 0.0005;
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if at(sgn * mid) > target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        side(1.0) + side(-1.0)
+    };
+    (cut([1.0, 0.0]), cut([0.0, 1.0]))
 }
 
 #[cfg(test)]
@@ -340,6 +529,76 @@ mod tests {
         assert!(stationary(2.0, [0.3, 0.0], 0.4).is_none());
         assert!(stationary(f64::NAN, [0.3, 0.0], 0.4).is_none());
         assert!(stationary(0.5, [0.3, 0.4], 0.4).is_none());
+    }
+
+    #[test]
+    fn slope_table_matches_the_solve() {
+        // The table's phase k phi(s) and ky = k psi(s) against the per-point Newton solve, at the
+        // top of the band (k = 2 pi 22 kHz / c), across s up to the steepest angle the former
+        // uses, for laptop and extreme pairs.
+        let k = 2.0 * PI * 22_000.0 / 343.0;
+        for &(off, y) in &[([0.35, 0.0], 0.3), ([0.0, 0.10], 0.28), ([-0.3, 0.08], 0.5)] {
+            let s_max = 1.9;
+            let tab = SlopeTable::new(off, y, s_max, TABLE_NODES);
+            let mut worst = (0.0f64, 0.0f64);
+            for i in 0..=997 {
+                let s = -s_max + 2.0 * s_max * f64::from(i) / 997.0;
+                let (phi, ky) = phase_and_ky(s * k, k, off, y).unwrap();
+                let (tp, tq) = tab.eval(s).unwrap();
+                worst.0 = worst.0.max((k * tp - phi).abs());
+                worst.1 = worst.1.max((k * tq - ky).abs() / ky);
+            }
+            assert!(worst.0 < 1e-6 && worst.1 < 1e-9, "{off:?} {y}: {worst:?}");
+            assert!(tab.eval(s_max * 1.01).is_none() && tab.eval(-s_max * 1.01).is_none());
+        }
+    }
+
+    #[test]
+    fn resolution_theory_matches_the_ideal_kernel() {
+        // The closed-form widths against the numerical point response of the ideal bistatic
+        // kernel, over laptop and phone pairs and points abreast of and off the swipe's centre.
+        // Measured: the theory is 0 to 5.3 % wider along x (it takes the cross-range extent at
+        // the centre frequency, where the sector's kx projection is a trapezoid over the band)
+        // and within 2 % along y; bound 6 %.
+        let mut worst = 0.0f64;
+        for &off in &[
+            [0.0, 0.0],
+            [0.2, 0.0],
+            [0.35, 0.0],
+            [0.0, 0.10],
+            [-0.3, 0.08],
+            [0.35, 0.1],
+        ] {
+            for &p in &[[0.03, 0.42], [-0.1, 0.35], [0.12, 0.5]] {
+                let acq = Acquisition {
+                    mic_offset_m: off,
+                    ..Default::default()
+                };
+                let (tx, ty) = resolution(&acq, p);
+                let (nx, ny) = ideal_psf_widths(&acq, p, 64);
+                let e = (tx / nx - 1.0).abs().max((ty / ny - 1.0).abs());
+                worst = worst.max(e);
+                #[cfg(feature = "std")]
+                std::eprintln!(
+                    "{off:?} {p:?}: theory {:.2} x {:.2} cm, kernel {:.2} x {:.2} cm",
+                    tx * 100.0,
+                    ty * 100.0,
+                    nx * 100.0,
+                    ny * 100.0
+                );
+                assert!(
+                    e < 0.06,
+                    "{off:?} {p:?}: theory {tx} {ty}, kernel {nx} {ny}"
+                );
+            }
+        }
+        // No offset, a point abreast: the textbook 0.886 c / 2B and 0.886 lambda R / 2L.
+        let acq = Acquisition::default();
+        let (tx, ty) = resolution(&acq, [0.0, 0.4]);
+        assert!((ty / (0.886 * acq.range_resolution()) - 1.0).abs() < 1e-3);
+        let lr = 0.886 * acq.sound_speed / acq.chirp.centre() * 0.4 / (2.0 * acq.aperture_m);
+        assert!((tx / lr - 1.0).abs() < 0.02, "{tx} {lr}");
+        assert!(worst > 0.0);
     }
 
     #[test]

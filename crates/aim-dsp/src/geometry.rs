@@ -87,6 +87,15 @@ impl Acquisition {
         self.aperture_m / (self.n_chirps.max(2) - 1) as f64
     }
 
+    /// Two-way spreading R_t R_r of a point at `p` from the aperture centre: speaker at (0, 0),
+    /// mic at its offset (R^2 for a monostatic device). The echo's amplitude falls as 1 / (R_t R_r),
+    /// which the range gain undoes: referenced to the speaker alone it tilts a laptop's image
+    /// (0.30 m along x: the object's far side from the mic 1.34 times too dim).
+    pub fn spreading_m2(&self, p: [f64; 2]) -> f64 {
+        let (mx, my) = (p[0] - self.mic_offset_m[0], p[1] - self.mic_offset_m[1]);
+        crate::m::sqrt((p[0] * p[0] + p[1] * p[1]) * (mx * mx + my * my))
+    }
+
     /// Theoretical range resolution c / (2B), m.
     pub fn range_resolution(&self) -> f64 {
         self.sound_speed / (2.0 * self.chirp.bandwidth())

@@ -159,6 +159,18 @@ pub fn apply_range_gain(image: &mut Image, range_m: f64) {
     }
 }
 
+/// [`apply_range_gain`] for a bistatic pair: each pixel times R_t R_r / range^2, the distances
+/// from the aperture centre's speaker and mic ([`Acquisition::spreading_m2`]).
+pub fn apply_spreading_gain(image: &mut Image, acq: &Acquisition) {
+    let w = image.window;
+    let r2 = acq.range_m * acq.range_m;
+    for r in 0..w.rows {
+        for c in 0..w.cols {
+            image.data[r * w.cols + c] *= acq.spreading_m2([w.x(c), w.y(r)]) / r2;
+        }
+    }
+}
+
 /// Runs the chain on one channel of samples.
 pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     let mut report = Report {
@@ -418,7 +430,7 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
         t += d; // the former's lap below leaves the focus out
     }
     if cfg.range_gain {
-        apply_range_gain(&mut image, acq.range_m);
+        apply_spreading_gain(&mut image, acq);
     }
     if cfg.smooth_m > 0.0 {
         let w = &cfg.window;

@@ -597,7 +597,9 @@ mod tests {
         let (tx, ty) = resolution(&acq, [0.0, 0.4]);
         assert!((ty / (0.886 * acq.range_resolution()) - 1.0).abs() < 1e-3);
         let lr = 0.886 * acq.sound_speed / acq.chirp.centre() * 0.4 / (2.0 * acq.aperture_m);
-        assert!((tx / lr - 1.0).abs() < 0.02, "{tx} {lr}");
+        // The sector's span 2 atan(L / 2R) is 3 % under the small-angle L / R at 0.40 m.
+        let span = 2.0 * m::atan2(0.5 * acq.aperture_m, 0.4) / (acq.aperture_m / 0.4);
+        assert!((tx * span / lr - 1.0).abs() < 0.005, "{tx} {lr} {span}");
         assert!(worst > 0.0);
     }
 

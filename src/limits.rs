@@ -53,20 +53,14 @@ fn within(name: &str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<(), St
     }
 }
 
-fn check_chirps(acq: &Acquisition) -> Result<(), String> {
+/// The acquisition's values against their limits (no recording needed).
+fn check_values(acq: &Acquisition) -> Result<(), String> {
     if acq.n_chirps > MAX_CHIRPS {
         return Err(format!(
             "--chirps {} is over the limit of {MAX_CHIRPS} chirps",
             acq.n_chirps
         ));
     }
-    Ok(())
-}
-
-/// Checks the acquisition's sizes and values against the limits and the recording's length
-/// (`frames` samples); returns warnings for implausible but accepted values.
-pub fn check_acquisition(acq: &Acquisition, frames: usize) -> Result<Vec<String>, String> {
-    check_chirps(acq)?;
     within("--aperture-m", acq.aperture_m, APERTURE_M, "m")?;
     within("--range-m", acq.range_m, RANGE_M, "m")?;
     within("--sound-speed", acq.sound_speed, SOUND_SPEED, "m/s")?;
@@ -85,6 +79,13 @@ pub fn check_acquisition(acq: &Acquisition, frames: usize) -> Result<Vec<String>
     if let Some(s) = acq.start_s {
         within("--start-s", s, (0.0, MAX_START_S), "s")?;
     }
+    Ok(())
+}
+
+/// Checks the acquisition's sizes and values against the limits and the recording's length
+/// (`frames` samples); returns warnings for implausible but accepted values.
+pub fn check_acquisition(acq: &Acquisition, frames: usize) -> Result<Vec<String>, String> {
+    check_values(acq)?;
     // The whole train must be in the recording: checked here, before any stage runs.
     let fs = acq.sample_rate;
     let need_s = acq.start_s.unwrap_or(0.0)
@@ -133,7 +134,7 @@ pub fn check_acquisition(acq: &Acquisition, frames: usize) -> Result<Vec<String>
 
 /// Checks the image grid (checked arithmetic) and what the range former would allocate for it.
 pub fn check_window(w: &Window, acq: &Acquisition) -> Result<(), String> {
-    check_chirps(acq)?;
+    check_values(acq)?;
     let px = w.cols.checked_mul(w.rows).filter(|&p| p <= MAX_PIXELS);
     if px.is_none() || w.cols > MAX_GRID_SIDE || w.rows > MAX_GRID_SIDE {
         return Err(format!(

@@ -462,7 +462,8 @@ pub fn ideal_psf_widths(acq: &Acquisition, p: [f64; 2], n_freq: usize) -> (f64, 
         .collect();
     let path = |xs: f64, q: [f64; 2]| {
         let t = m::sqrt((q[0] - xs) * (q[0] - xs) + q[1] * q[1]);
-        let r = m::sqrt((q[0] - xs - off[0]).powi(2) + (q[1] - off[1]).powi(2));
+        let (u, v) = (q[0] - xs - off[0], q[1] - off[1]);
+        let r = m::sqrt(u * u + v * v);
         (t + r, t * r)
     };
     let xs: Vec<f64> = (0..acq.n_chirps).map(|n| acq.nominal_x(n)).collect();

@@ -171,6 +171,9 @@ fn main() {
         Ok(c) => c,
         Err(e) => parse_error(e),
     };
+    if matches!(&cli.cmd, Cmd::View(a) if a.screenshot.is_some()) {
+        quiet_display_probe();
+    }
     let res = match &cli.cmd {
         Cmd::Demo(a) => demo_cmd::run_demo(a),
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
@@ -189,5 +192,16 @@ fn main() {
     if let Err(e) = res {
         eprintln!("error: {e}");
         std::process::exit(1);
+    }
+}
+
+/// A headless `aim view --screenshot` needs no display, but the GPU stack probes for a Wayland
+/// one, and libwayland prints "error: XDG_RUNTIME_DIR is invalid or not set" when that variable is
+/// unset (CI, a root shell): a false error line on a run that succeeds. Pointing the variable at the
+/// temporary folder (no Wayland socket there) silences the probe. Only for `view`, which plays no
+/// sound (PulseAudio also reads it), and before any thread exists.
+fn quiet_display_probe() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
 }

@@ -49,22 +49,7 @@ fn simulate_and_process(d: &Path, scene: &Path, extra: &[&str]) -> Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rep = d.join("r.json");
-    let mut args = vec![
-        "process",
-        wav.to_str().unwrap(),
-        "--report",
-        rep.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    let out = aim(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap()
+    crate::util::process_report(&wav, &d.join("r.json"), extra)
 }
 
 fn run(scene: &str, name: &str) -> (Vec<f64>, Vec<f64>) {

@@ -29,21 +29,7 @@ fn simulate(scene: &Path, wav: &Path) {
 }
 
 fn process(wav: &Path, report: &Path, extra: &[&str]) -> Value {
-    let mut args = vec![
-        "process",
-        wav.to_str().unwrap(),
-        "--report",
-        report.to_str().unwrap(),
-        "-q",
-    ];
-    args.extend_from_slice(extra);
-    let out = aim(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
+    crate::util::process_report(wav, report, extra)
 }
 
 fn sim(v: &Value) -> f64 {

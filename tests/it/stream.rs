@@ -27,20 +27,9 @@ fn corr(a: &[f32], b: &[f32]) -> f64 {
 }
 
 fn process(trace: &Path, npy_out: &Path, extra: &[&str]) -> serde_json::Value {
-    let rep = npy_out.with_extension("json");
-    let mut args = vec![
-        "process",
-        trace.to_str().unwrap(),
-        "--npy",
-        npy_out.to_str().unwrap(),
-        "--report",
-        rep.to_str().unwrap(),
-        "--quiet",
-    ];
+    let mut args = vec!["--npy", npy_out.to_str().unwrap()];
     args.extend_from_slice(extra);
-    let o = aim(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap()
+    crate::util::process_report(trace, &npy_out.with_extension("json"), &args)
 }
 
 fn simulate(d: &Path, scene: &str) -> PathBuf {

@@ -18,6 +18,26 @@ pub fn aim(args: &[&str]) -> Output {
         .expect("aim runs")
 }
 
+/// Runs `aim process TRACE --report REPORT --quiet EXTRA...`, asserts it succeeded, and returns
+/// the report.
+pub fn process_report(trace: &Path, report: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "process",
+        trace.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let out = aim(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
+}
+
 /// The repository's fixtures directory.
 pub fn fixture(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

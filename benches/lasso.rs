@@ -5,7 +5,7 @@
 //! `cargo bench --bench lasso` prints, once per problem and method, the iterations, the objective
 //! and whether the stop rule fired, then criterion's timings.
 use aim_dsp::fft::Fft;
-use aim_dsp::focus::{clean_stage, equalise, point_spectra, FocusConfig};
+use aim_dsp::focus::{centre_pixel, clean_stage, equalise, point_spectra, FocusConfig};
 use aim_dsp::geometry::{Acquisition, Window};
 use aim_dsp::lasso::{focus, LassoOptions, Method, PointOperator};
 use aim_dsp::response::{range_kernel, Parametric};
@@ -157,7 +157,8 @@ fn bench_stage(c: &mut Criterion) {
             let mut s = raw.clone();
             equalise(&mut s, &resp, fc.equalise_rel).unwrap();
             let form = |sp: &RangeSpectra, _| rma(sp, &acq, &w, &RmaOptions::default(), fft);
-            let point = |at| point_spectra(&resp, &acq, &s, at);
+            let (_, _, at) = centre_pixel(&w);
+            let point = point_spectra(&resp, &acq, &s, at).unwrap();
             clean_stage(&s, &acq, &complex, &fc, form, point).unwrap()
         };
         let (_, rep) = run(&mut fft);

@@ -1,7 +1,8 @@
 //! `aim process A.wav B.wav ... --out-dir DIR`: many traces imaged in parallel across the cores
 //! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`] as a
-//! single `aim process`, writing DIR/STEM.png, DIR/STEM.npy and DIR/STEM.report.json.
-use crate::process_cmd::{process, ProcessArgs};
+//! single `aim process` (one pipeline `Context` per thread), writing DIR/STEM.png, DIR/STEM.npy and DIR/STEM.report.json.
+use crate::process_cmd::{process_in, ProcessArgs};
+use aim_dsp::pipeline::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::HashSet;
@@ -55,7 +56,8 @@ pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
     };
     let results: Vec<(PathBuf, Result<(), String>)> = traces
         .par_iter()
-        .map(|t| {
+        // One pipeline context per worker thread: its FFT plans and tables serve every trace it takes.
+        .map_init(Context::new, |ctx, t| {
             let stem = t.file_stem().unwrap_or_default().to_string_lossy();
             let one = ProcessArgs {
                 trace: t.clone(),
@@ -67,7 +69,7 @@ pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
                 quiet: true,
                 ..a.clone()
             };
-            let r = process(&one).map(|_| ());
+            let r = process_in(&one, ctx).map(|_| ());
             bar.inc(1);
             (t.clone(), r)
         })

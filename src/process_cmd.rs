@@ -7,7 +7,7 @@ use aim_dsp::cancel::CancelMethod;
 use aim_dsp::dechirp::DechirpMode;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::metrics::{metric_window, point_score, shape_score};
-use aim_dsp::pipeline::{run, Config, Former};
+use aim_dsp::pipeline::{Config, Context, Former};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -277,6 +277,11 @@ pub struct Processed {
 /// Reads and images a recording as `aim process` does and builds its report, writing nothing
 /// (the viewer calls this; "total" in the report's timings is this call's time).
 pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
+    compute_in(a, &mut Context::new())
+}
+
+/// [`compute`] in the caller's pipeline context (plans and tables kept between traces).
+pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, String> {
     let t_all = Instant::now();
     let decoded = read_audio(&a.trace).map_err(|e| e.to_string())?;
     let wav = decoded.wav;
@@ -408,7 +413,9 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     if sidecar.is_none() && a.acq.start_s.is_none() {
         warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
     }
-    let out = run(&samples, &cfg).map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let out = ctx
+        .run(&samples, &cfg)
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     warnings.extend(out.report.warnings.iter().cloned());
     let w = &out.image.window;
     let mut truth_mask = None;
@@ -486,6 +493,11 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
 
 /// Images a recording with the given arguments; writes the requested files.
 pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
+    process_in(a, &mut Context::new())
+}
+
+/// [`process`] in the caller's pipeline context (a batch keeps one per worker thread).
+pub fn process_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, String> {
     let t_all = Instant::now();
     let side = aim_audio::sidecar::sidecar_path(&a.trace);
     for out in [&a.npy, &a.png, &a.report].into_iter().flatten() {
@@ -496,7 +508,7 @@ pub fn process(a: &ProcessArgs) -> Result<Processed, String> {
             ));
         }
     }
-    let mut done = compute(a)?;
+    let mut done = compute_in(a, ctx)?;
     let t0 = Instant::now();
     let im = &done.image;
     let w = &im.window;

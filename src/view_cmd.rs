@@ -78,6 +78,18 @@ mod with_viewer {
     /// come from `base`; the panel's switches go on top; [`process_cmd::compute`] images.
     pub struct CliBackend {
         pub base: ProcessArgs,
+        /// The pipeline context the viewer's runs share (FFT plans, tables); a run that finds it
+        /// busy (a compare's second image) takes a fresh one rather than wait.
+        pub ctx: std::sync::Mutex<aim_dsp::pipeline::Context>,
+    }
+
+    impl From<ProcessArgs> for CliBackend {
+        fn from(base: ProcessArgs) -> Self {
+            CliBackend {
+                base,
+                ctx: Default::default(),
+            }
+        }
     }
 
     impl CliBackend {
@@ -151,7 +163,11 @@ mod with_viewer {
             if s.is_image() {
                 return self.read_image(&s.trace, s);
             }
-            let p = process_cmd::compute(&self.args(s)?)?;
+            let a = self.args(s)?;
+            let p = match self.ctx.try_lock() {
+                Ok(mut ctx) => process_cmd::compute_in(&a, &mut ctx)?,
+                Err(_) => process_cmd::compute(&a)?,
+            };
             Ok(Processed {
                 image: p.image,
                 report: p.report,
@@ -329,7 +345,7 @@ mod with_viewer {
         opts.size = parse_size(&a.size)?;
         opts.display.db = a.db;
         opts.display.gray = a.gray;
-        Ok((Arc::new(CliBackend { base }), opts))
+        Ok((Arc::new(CliBackend::from(base)), opts))
     }
 
     /// `aim view`.
@@ -411,7 +427,7 @@ mod with_viewer {
         let base = ProcessArgs::defaults(a.output.clone());
         let mut opts = Options::new(settings_of(&base));
         opts.live = Some(status);
-        aim_view::run_window(Arc::new(CliBackend { base }), opts)
+        aim_view::run_window(Arc::new(CliBackend::from(base)), opts)
     }
 }
 

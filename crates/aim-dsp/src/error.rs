@@ -13,6 +13,9 @@ pub enum DspError {
     TooShort(String),
     /// The recording holds no usable chirps.
     NoSignal(String),
+    /// The run was cancelled through its context's flag (`pipeline::Context::cancel_flag`): a
+    /// viewer interrupts a run its user superseded.
+    Cancelled,
 }
 
 impl fmt::Display for DspError {
@@ -22,6 +25,7 @@ impl fmt::Display for DspError {
             DspError::NonFinite => write!(f, "input holds NaN or infinite samples"),
             DspError::TooShort(s) => write!(f, "input too short: {s}"),
             DspError::NoSignal(s) => write!(f, "no signal: {s}"),
+            DspError::Cancelled => write!(f, "cancelled"),
         }
     }
 }

@@ -616,22 +616,21 @@ pub fn point_kernel(
 /// data when `cfg.method` equalises), restored with a Gaussian clean beam of the flat-response
 /// range width (0.886 c / 2B) and of the dirty beam's own -3 dB width along x, plus the residual.
 /// Returns the magnitude (not normalised) and the report.
-pub fn clean_stage<F, P>(
+pub fn clean_stage<F>(
     spectra: &RangeSpectra,
     acq: &Acquisition,
     complex: &ComplexImage,
     cfg: &FocusConfig,
     mut form: F,
-    mut point: P,
+    point: RangeSpectra,
 ) -> Result<(Vec<f64>, FocusReport), DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
-    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
     let w = complex.window;
     let c = acq.sound_speed;
-    let (r0, c0, at) = centre_pixel(&w);
-    let mut pt = point(at)?;
+    let (r0, c0, _) = centre_pixel(&w);
+    let mut pt = point;
     if pt.n_chirps != spectra.n_chirps || pt.n_freq != spectra.n_freq {
         return Err(DspError::InvalidParameter(
             "the point's spectra are not on the data's grid".into(),
@@ -763,8 +762,9 @@ pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f
 }
 
 /// The whole stage as the pipeline runs it. `form(spectra, first_chirp)` is the pipeline's image
-/// former and `point(at)` the range spectra of a unit point at `at` on the data's grid (the
-/// pipeline dechirps [`point_recording`]; [`point_spectra`] is the analytic shortcut), so the point
+/// former and `point` the range spectra of a unit point at [`centre_pixel`] on the data's grid,
+/// computed once beforehand (the pipeline dechirps [`point_recording`]; [`point_spectra`] is the
+/// analytic shortcut), so the point
 /// goes through the same chain as the data; `complex` is the data's full-band image from
 /// `spectra`. Returns the focused magnitude (not normalised) and the report.
 ///
@@ -774,7 +774,7 @@ pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f
 /// and for the point, focused with its own kernel and beam, and the magnitudes are averaged
 /// incoherently (`multilook::combine`).
 #[allow(clippy::too_many_arguments)]
-pub fn stage<F, P>(
+pub fn stage<F>(
     spectra: &RangeSpectra,
     acq: &Acquisition,
     complex: &ComplexImage,
@@ -782,17 +782,15 @@ pub fn stage<F, P>(
     overlap: f64,
     cfg: &FocusConfig,
     mut form: F,
-    mut point: P,
+    point: RangeSpectra,
 ) -> Result<(Vec<f64>, FocusReport), DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
-    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
     use crate::multilook::{combine, sub_apertures, sub_bands};
     let w = complex.window;
     let c = acq.sound_speed;
-    let (_, _, at) = centre_pixel(&w);
-    let mut point = point(at)?;
+    let mut point = point;
     if cfg.method.equalises() {
         // The data were equalised before forming: so is the point that models them.
         equalise(&mut point, &cfg.response, cfg.equalise_rel)?;

@@ -9,7 +9,9 @@ pub mod subband;
 #[cfg(test)]
 pub(crate) mod testdata;
 
-pub use mpga::{mpga, theorem1, MpgaOptions, MpgaResult, QuantisationTable};
+pub use mpga::{
+    mpga, mpga_cached, theorem1, MpgaOptions, MpgaResult, QuantisationCache, QuantisationTable,
+};
 pub use pga::{pga, PgaResult};
 pub use shared::{correct, poly_fit, remove_poly};
 pub use space_variant::SpaceVariantResult;
@@ -119,6 +121,25 @@ pub fn autofocus_with(
     opts: &AutofocusOptions,
     fft: &mut Fft,
 ) -> Result<AutofocusReport, DspError> {
+    autofocus_cached(
+        ifm,
+        acq,
+        window,
+        opts,
+        fft,
+        &mut QuantisationCache::default(),
+    )
+}
+
+/// [`autofocus_with`] keeping MPGA's quantisation table in the caller's `cache` between runs.
+pub fn autofocus_cached(
+    ifm: &mut IfMatrix,
+    acq: &Acquisition,
+    window: &Window,
+    opts: &AutofocusOptions,
+    fft: &mut Fft,
+    cache: &mut QuantisationCache,
+) -> Result<AutofocusReport, DspError> {
     acq.validate()?;
     let c = acq.sound_speed;
     let fc = acq.chirp.centre();
@@ -128,7 +149,7 @@ pub fn autofocus_with(
     };
     match opts.method {
         AutofocusMethod::Mpga => {
-            let r = mpga(
+            let r = mpga_cached(
                 ifm,
                 c,
                 &MpgaOptions {
@@ -144,6 +165,7 @@ pub fn autofocus_with(
                     space_variant_rounds: opts.space_variant_rounds,
                     ..MpgaOptions::default()
                 },
+                cache,
             )?;
             rep.motion_m = r.motion_m;
             rep.quantisation_phase_rad =

@@ -120,24 +120,28 @@ impl QuantisationTable {
     }
 }
 
-/// The table for `ifm`, from a one-entry cache per process when `std` is on (a trajectory is
-/// usually processed many times: looks, re-runs, benchmarks).
+/// The table for `ifm`, computed afresh (see [`QuantisationCache`] to keep it between runs).
 pub fn quantisation_table(ifm: &IfMatrix) -> QuantisationTable {
-    #[cfg(feature = "std")]
-    {
-        use std::sync::Mutex;
-        static CACHE: Mutex<Option<QuantisationTable>> = Mutex::new(None);
-        let key = QuantisationTable::key_of(ifm);
-        if let Ok(mut c) = CACHE.lock() {
-            if let Some(t) = c.as_ref().filter(|t| t.key == key) {
-                return t.clone();
-            }
-            let t = QuantisationTable::compute(ifm);
-            *c = Some(t.clone());
-            return t;
-        }
-    }
     QuantisationTable::compute(ifm)
+}
+
+/// A one-entry cache of the quantisation table, owned by the caller (the pipeline's `Context`):
+/// a trajectory is usually processed many times (looks, re-runs, benchmarks, the viewer).
+#[derive(Debug, Clone, Default)]
+pub struct QuantisationCache {
+    table: Option<QuantisationTable>,
+}
+
+impl QuantisationCache {
+    /// The table for `ifm`'s trajectory: the cached one when its key matches, else computed and kept.
+    pub fn table(&mut self, ifm: &IfMatrix) -> &QuantisationTable {
+        let key = QuantisationTable::key_of(ifm);
+        if !self.table.as_ref().is_some_and(|t| t.key == key) {
+            self.table = None;
+        }
+        self.table
+            .get_or_insert_with(|| QuantisationTable::compute(ifm))
+    }
 }
 
 /// Theorem 1's E(n) for the current IF matrix, m; `None` when no row has energy.
@@ -266,6 +270,16 @@ pub fn mpga(
     sound_speed: f64,
     opts: &MpgaOptions,
 ) -> Result<MpgaResult, DspError> {
+    mpga_cached(ifm, sound_speed, opts, &mut QuantisationCache::default())
+}
+
+/// [`mpga`] with the quantisation table taken from (and kept in) the caller's `cache`.
+pub fn mpga_cached(
+    ifm: &mut IfMatrix,
+    sound_speed: f64,
+    opts: &MpgaOptions,
+    cache: &mut QuantisationCache,
+) -> Result<MpgaResult, DspError> {
     if !(sound_speed.is_finite() && sound_speed > 0.0) {
         return Err(DspError::InvalidParameter(
             "the sound speed must be positive".into(),
@@ -286,11 +300,11 @@ pub fn mpga(
     }
     if ifm.mode == DechirpMode::Paper {
         if opts.quantisation && ifm.sample_shift_s.len() == nc && ifm.nominal_delay_s.len() == nc {
-            let t = quantisation_table(ifm);
+            let t = cache.table(ifm);
             for (v, p) in ifm.spectra.data.iter_mut().zip(&t.phase) {
                 *v *= p.conj();
             }
-            out.quantisation_s = t.delay_s;
+            out.quantisation_s = t.delay_s.clone();
         } else {
             out.warnings
                 .push("quantisation phase errors of the whole-sample dechirp left in".into());
@@ -485,11 +499,9 @@ pub(crate) mod tests {
         let mut pa2 =
             dechirp_with(&rec, &acq, 0.2, &pos, &win, DechirpMode::Paper, &mut fft).unwrap();
         let t = quantisation_table(&pa2);
-        assert_eq!(
-            t,
-            quantisation_table(&pa2),
-            "cached table is the computed one"
-        );
+        let mut cache = QuantisationCache::default();
+        assert_eq!(&t, cache.table(&pa2), "cached table is the computed one");
+        assert_eq!(&t, cache.table(&pa2), "and stays so when taken again");
         for (v, p) in pa2.spectra.data.iter_mut().zip(&t.phase) {
             *v *= p.conj();
         }

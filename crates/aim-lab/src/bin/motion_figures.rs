@@ -262,9 +262,11 @@ fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
     if let Some(b) = env_usize("AIM_MPGA_SV") {
         cfg.autofocus_space_variant_bands = b;
     }
+    cfg.complex = true;
     let out = run(&sim.samples, &cfg).expect("run");
     let peak = out
         .complex
+        .expect("asked for")
         .data
         .iter()
         .map(|v| v.norm())

@@ -1,0 +1,63 @@
+//! The state runs share, owned by the caller like RustFFT's `FftPlanner`: FFT plans, MPGA's
+//! quantisation table, and the flag that cancels a run between its steps.
+use super::{Config, Output};
+use crate::autofocus::QuantisationCache;
+use crate::fft::Fft;
+use crate::DspError;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// What repeated runs share. [`super::run`] makes a fresh one per call; a viewer or a batch keeps
+/// one and calls [`Context::run`], so plans and tables are built once.
+pub struct Context {
+    /// FFT plans (by length) shared by every stage of every run.
+    pub(super) fft: Fft,
+    /// Plans of the point response's own dechirp (kept apart so the data's plans stay hot).
+    pub(super) point_fft: Fft,
+    /// MPGA's quantisation table of the last trajectory.
+    pub(super) quantisation: QuantisationCache,
+    cancel: Arc<AtomicBool>,
+}
+
+impl Default for Context {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Context {
+    /// An empty context (plans and tables are made on first use), not cancelled.
+    pub fn new() -> Self {
+        Context {
+            fft: Fft::new(),
+            point_fft: Fft::new(),
+            quantisation: QuantisationCache::default(),
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The cancellation flag: storing `true` (from any thread) makes the running [`Context::run`]
+    /// return [`DspError::Cancelled`] at its next step; it stays set until [`Context::resume`].
+    pub fn cancel_flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.cancel)
+    }
+
+    /// Clears the cancellation flag, so the next run goes through.
+    pub fn resume(&self) {
+        self.cancel.store(false, Ordering::Relaxed);
+    }
+
+    /// `Err(Cancelled)` once the flag is set: called between steps.
+    pub(super) fn check(&self) -> Result<(), DspError> {
+        if self.cancel.load(Ordering::Relaxed) {
+            Err(DspError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Runs the chain on one channel of samples, reusing this context's plans and tables.
+    pub fn run(&mut self, rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
+        super::chain(self, rec, cfg)
+    }
+}

@@ -1,0 +1,115 @@
+//! Image formation: one former (RMA or back-projection) for any sub-aperture of the range
+//! spectra, and the looks it makes (the multi-look magnitude, and the full-band complex image when
+//! someone needs it).
+use super::{Config, Context, Former};
+use crate::backprojection::{backproject, BpMode};
+use crate::fft::Fft;
+use crate::geometry::Acquisition;
+use crate::image::{ComplexImage, Image};
+use crate::multilook::{combine, sub_apertures, sub_bands};
+use crate::rma::{rma, RmaOptions};
+use crate::spectra::RangeSpectra;
+use crate::DspError;
+use std::vec::Vec;
+
+/// The configured former over the nominal positions.
+pub(super) struct ImageFormer<'a> {
+    pub(super) cfg: &'a Config,
+    pub(super) positions: &'a [[f64; 2]],
+}
+
+impl ImageFormer<'_> {
+    /// The complex image of `s`, whose first chirp is chirp `n0` of the acquisition.
+    pub(super) fn form(
+        &self,
+        s: &RangeSpectra,
+        n0: usize,
+        fft: &mut Fft,
+    ) -> Result<ComplexImage, DspError> {
+        let (cfg, acq) = (self.cfg, &self.cfg.acq);
+        let n = s.n_chirps;
+        let sub = Acquisition {
+            n_chirps: n,
+            aperture_m: acq.spacing_m() * (n - 1) as f64,
+            ..acq.clone()
+        };
+        let x_offset_m = self.positions[n0][0] + 0.5 * sub.aperture_m;
+        match cfg.former {
+            Former::Rma => rma(
+                s,
+                &sub,
+                &cfg.window,
+                &RmaOptions {
+                    x_offset_m,
+                    bistatic_exact: cfg.bistatic_exact,
+                    ..RmaOptions::default()
+                },
+                fft,
+            ),
+            Former::Bp => backproject(
+                s,
+                &self.positions[n0..n0 + n],
+                acq.mic_offset_m,
+                acq.sound_speed,
+                &cfg.window,
+                BpMode::Oversampled(16),
+                fft,
+            ),
+        }
+    }
+}
+
+/// What the former made: the magnitude image (multi-look, or the full-band one for a single look)
+/// and, when asked for or needed, the full-band complex image.
+pub(super) struct Looks {
+    pub(super) image: Image,
+    pub(super) complex: Option<ComplexImage>,
+    pub(super) count: usize,
+}
+
+/// Forms the looks of `spectra`; the full-band complex image only when `full` (a single look
+/// needs it anyway). Checks the cancellation flag between looks.
+pub(super) fn looks(
+    spectra: &RangeSpectra,
+    former: &ImageFormer<'_>,
+    full: bool,
+    ctx: &mut Context,
+) -> Result<Looks, DspError> {
+    let cfg = former.cfg;
+    let multi = cfg.looks > 1 || cfg.aperture_looks > 1;
+    let complex = if full || !multi {
+        Some(former.form(spectra, 0, &mut ctx.fft)?)
+    } else {
+        None
+    };
+    if !multi {
+        let data = complex.as_ref().map_or_else(Vec::new, |c| {
+            c.data.iter().map(|v| v.norm()).collect::<Vec<f64>>()
+        });
+        return Ok(Looks {
+            image: Image {
+                window: cfg.window,
+                data,
+            },
+            complex,
+            count: 1,
+        });
+    }
+    let mut mags = Vec::new();
+    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+        let sa = spectra.sub_aperture(n0, n0 + len);
+        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+            ctx.check()?;
+            let im = former.form(&sb, n0, &mut ctx.fft)?;
+            mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
+        }
+    }
+    Ok(Looks {
+        image: Image {
+            window: cfg.window,
+            data: combine(&mags),
+        },
+        complex,
+        count: mags.len(),
+    })
+}

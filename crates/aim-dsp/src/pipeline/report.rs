@@ -1,0 +1,116 @@
+//! What a run measured ([`Report`]) and the per-stage laps that time it ([`Stage`], `Laps`).
+use crate::autofocus::AutofocusReport;
+use crate::cancel::CancelReport;
+use crate::focus::FocusReport;
+use std::string::String;
+use std::time::Instant;
+use std::vec::Vec;
+
+/// The timed stages, in the order the report lists them; each has its own lap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    /// Finding the start of the chirp train (only when the acquisition does not give it).
+    Sync,
+    /// Interference cancellation.
+    Cancel,
+    /// Dechirp to the IF matrix.
+    Dechirp,
+    /// Autofocus on the IF matrix.
+    Autofocus,
+    /// Focus and denoise: equalise, the point response, the CLEAN or Lasso refinement.
+    Focus,
+    /// Image formation with RMA, the looks and their combination.
+    Rma,
+    /// Image formation with back-projection, the looks and their combination.
+    Backprojection,
+}
+
+impl Stage {
+    /// The stage's key in the report's timings (`timings_ms`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Sync => "sync",
+            Stage::Cancel => "cancel",
+            Stage::Dechirp => "dechirp",
+            Stage::Autofocus => "autofocus",
+            Stage::Focus => "focus",
+            Stage::Rma => "rma",
+            Stage::Backprojection => "backprojection",
+        }
+    }
+}
+
+/// What the run measured.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    /// (stage, milliseconds) in [`Stage`] order, for the stages that ran.
+    pub timings_ms: Vec<(String, f64)>,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+    /// Chirps used.
+    pub chirps: usize,
+    /// Emission time of the first chirp, s.
+    pub start_s: f64,
+    /// Where `start_s` came from: "given" or "sync".
+    pub start_source: String,
+    /// Folded correlation peak over median, when sync ran.
+    pub sync_peak_ratio: Option<f64>,
+    /// Chirps sync found on the line through their arrivals, when sync ran.
+    pub sync_chirps_found: Option<usize>,
+    /// Chirps sync did not find (dropouts) or found off their slot.
+    pub sync_missing: Vec<usize>,
+    /// RMS of the chirps' arrival times about the fitted line, microseconds.
+    pub sync_residual_rms_us: Option<f64>,
+    /// Largest |arrival - line|, microseconds.
+    pub sync_residual_max_us: Option<f64>,
+    /// Fitted chirp period, s.
+    pub sync_period_s: Option<f64>,
+    /// Dechirp low-pass cut-off, Hz.
+    pub lpf_hz: f64,
+    /// Looks averaged.
+    pub looks: usize,
+    /// The cancellation stage's figures, when it ran.
+    pub cancel: Option<CancelReport>,
+    /// The autofocus stage's figures, when it ran.
+    pub autofocus: Option<AutofocusReport>,
+    /// The focus stage's figures, when it ran.
+    pub focus: Option<FocusReport>,
+}
+
+/// Wall-clock laps per stage: each step calls [`Laps::lap`] when it ends, which charges the time
+/// since the previous lap to its stage (a stage that runs in pieces, as focus does around the
+/// former, adds up its pieces).
+pub(super) struct Laps {
+    mark: Instant,
+    ms: Vec<(Stage, f64)>,
+}
+
+impl Laps {
+    /// Starts the clock.
+    pub(super) fn start() -> Self {
+        Laps {
+            mark: Instant::now(),
+            ms: Vec::new(),
+        }
+    }
+
+    /// Charges the time since the last lap to `stage`.
+    pub(super) fn lap(&mut self, stage: Stage) {
+        let now = Instant::now();
+        let d = (now - self.mark).as_secs_f64() * 1e3;
+        self.mark = now;
+        match self.ms.iter_mut().find(|(s, _)| *s == stage) {
+            Some((_, v)) => *v += d,
+            None => self.ms.push((stage, d)),
+        }
+    }
+
+    /// The laps as the report lists them: in [`Stage`] order, by name.
+    pub(super) fn into_timings(mut self) -> Vec<(String, f64)> {
+        self.ms.sort_by_key(|(s, _)| *s);
+        self.ms
+            .into_iter()
+            .map(|(s, v)| (s.name().into(), v))
+            .collect()
+    }
+}

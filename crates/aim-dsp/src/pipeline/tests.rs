@@ -1,0 +1,115 @@
+//! The chain's own contracts: a reused context gives what a fresh one gives, the cancellation
+//! flag stops a run with a typed error, the full-band complex image only when asked for, and the
+//! report's timing keys.
+use super::*;
+use crate::m;
+use std::sync::atomic::Ordering;
+
+/// A point at (2, 42) cm, each chirp's echo at its exact two-way delay (the mpga tests' scene).
+fn point_trace() -> (std::vec::Vec<f64>, Acquisition) {
+    let acq = Acquisition {
+        start_s: Some(0.2),
+        n_chirps: 24,
+        ..Acquisition::default()
+    };
+    let fs = acq.sample_rate;
+    let len = ((0.2 + acq.n_chirps as f64 * acq.period_s + 0.2) * fs) as usize;
+    let mut rec = vec![0.0; len];
+    for n in 0..acq.n_chirps {
+        let x = acq.nominal_x(n);
+        let r = m::sqrt((x - 0.02) * (x - 0.02) + 0.42 * 0.42);
+        let t = 0.2 + n as f64 * acq.period_s + 2.0 * r / acq.sound_speed;
+        acq.chirp.add_delayed(&mut rec, fs, t, 1.0);
+    }
+    (rec, acq)
+}
+
+fn config(acq: &Acquisition) -> Config {
+    let mut cfg = Config::new(acq.clone());
+    cfg.cancel = None;
+    cfg.window.cols = 41;
+    cfg.window.rows = 61;
+    cfg
+}
+
+#[test]
+fn a_reused_context_gives_the_fresh_runs_image() {
+    let (rec, acq) = point_trace();
+    let mut cfg = config(&acq);
+    cfg.dechirp = DechirpMode::Paper; // so MPGA's quantisation table is cached and reused
+    let fresh = run(&rec, &cfg).unwrap();
+    let mut ctx = Context::new();
+    let first = ctx.run(&rec, &cfg).unwrap();
+    let again = ctx.run(&rec, &cfg).unwrap();
+    assert_eq!(fresh.image, first.image);
+    assert_eq!(first.image, again.image);
+    // The image is of the point: its peak within a pixel of (2, 42) cm.
+    let p = again.image.peak_position();
+    let w = &cfg.window;
+    assert!(
+        (p[0] - 0.02).abs() <= w.dx() && (p[1] - 0.42).abs() <= w.dy(),
+        "{p:?}"
+    );
+}
+
+#[test]
+fn the_cancel_flag_stops_the_run_until_resumed() {
+    let (rec, acq) = point_trace();
+    let cfg = config(&acq);
+    let mut ctx = Context::new();
+    ctx.cancel_flag().store(true, Ordering::Relaxed);
+    assert_eq!(ctx.run(&rec, &cfg).unwrap_err(), DspError::Cancelled);
+    ctx.resume();
+    assert!(ctx.run(&rec, &cfg).is_ok());
+}
+
+#[test]
+fn the_flag_is_shared_with_other_threads() {
+    let (rec, acq) = point_trace();
+    let cfg = config(&acq);
+    let mut ctx = Context::new();
+    let flag = ctx.cancel_flag();
+    std::thread::spawn(move || flag.store(true, Ordering::Relaxed))
+        .join()
+        .unwrap();
+    assert_eq!(ctx.run(&rec, &cfg).unwrap_err(), DspError::Cancelled);
+}
+
+#[test]
+fn the_complex_image_only_when_asked_and_it_is_the_single_look() {
+    let (rec, acq) = point_trace();
+    let mut cfg = config(&acq);
+    assert!(run(&rec, &cfg).unwrap().complex.is_none());
+    cfg.complex = true;
+    let multi = run(&rec, &cfg).unwrap();
+    cfg.looks = 1;
+    cfg.aperture_looks = 1;
+    let single = run(&rec, &cfg).unwrap();
+    // The full-band image of a multi-look run is the single-look run's, whose magnitude it is.
+    assert_eq!(multi.complex, single.complex);
+    let mut mag = single.complex.unwrap().magnitude();
+    apply_range_gain(&mut mag, acq.range_m);
+    mag.normalise();
+    let err = mag
+        .data
+        .iter()
+        .zip(&single.image.data)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-12, "{err}");
+}
+
+#[test]
+fn timings_keep_their_names_in_stage_order() {
+    let (rec, mut acq) = point_trace();
+    acq.start_s = None; // sync runs
+    let cfg = config(&acq);
+    let names: std::vec::Vec<std::string::String> = run(&rec, &cfg)
+        .unwrap()
+        .report
+        .timings_ms
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(names, ["sync", "dechirp", "autofocus", "rma"]);
+}

@@ -13,7 +13,7 @@ fn stages(c: &mut Criterion) {
     let sim = aim_sim::simulate(&aim_sim::default_scene()).expect("default scene");
     let acq = sim.acq.clone();
     let mut cfg = Config::new(acq.clone());
-    cfg.cancel = None;
+    cfg.cancel.method = None;
     cfg.autofocus = None;
     let start = acq.start_s.unwrap_or(0.2);
     let pos = acq.nominal_positions();
@@ -39,8 +39,7 @@ fn stages(c: &mut Criterion) {
         b.iter(|| run(&sim.samples, &cfg).unwrap())
     });
     let mut one = cfg.clone();
-    one.looks = 1;
-    one.aperture_looks = 1;
+    one.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);
     c.bench_function("pipeline single look", |b| {
         b.iter(|| run(&sim.samples, &one).unwrap())
     });

@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ))?;
     let sim = aim_sim::simulate(&scene)?;
     let mut cfg = Config::new(sim.acq.clone());
-    (cfg.looks, cfg.aperture_looks) = (1, 1);
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);
     for focus in [
         None,
         Some(FocusConfig::new(notch.to_response(5e3, 25e3, 50.0)?)),

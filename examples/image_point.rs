@@ -1,13 +1,12 @@
 //! Image a simulated point in a few lines: build a scene, render it, run the pipeline, measure.
 use aim_dsp::metrics::point_score;
-use aim_dsp::pipeline::{run, Config};
+use aim_dsp::pipeline::{run, Config, LooksConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = aim_sim::parse_scene("name = \"point\"\n[[point]]\nx = 0.03\ny = 0.42\n")?;
     let sim = aim_sim::simulate(&scene)?;
     let mut cfg = Config::new(sim.acq.clone());
-    cfg.looks = 1; // full resolution: one look
-    cfg.aperture_looks = 1;
+    cfg.looks = LooksConfig::new(1, 1); // full resolution: one look
     let out = run(&sim.samples, &cfg)?;
     let p = point_score(&out.image);
     println!(

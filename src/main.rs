@@ -8,6 +8,7 @@ mod capture_cmd;
 mod demo_cmd;
 mod eval;
 mod geometry_args;
+mod hiargs;
 mod picture;
 mod plot;
 mod process_cmd;

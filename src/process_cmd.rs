@@ -2,12 +2,9 @@
 use crate::picture::write_png;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::{read_audio, Sidecar};
-use aim_dsp::autofocus::AutofocusMethod;
-use aim_dsp::cancel::CancelMethod;
-use aim_dsp::dechirp::DechirpMode;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::metrics::{metric_window, point_score, shape_score};
-use aim_dsp::pipeline::{Config, Context, Former};
+use aim_dsp::pipeline::Context;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -162,10 +159,10 @@ pub struct ProcessArgs {
     #[arg(long, default_value_t = 0)]
     pub channel: usize,
     /// Image former.
-    #[arg(long, value_enum, default_value_t = FormerArg::Rma)]
+    #[arg(long, value_enum, default_value_t = crate::hiargs::default_former())]
     pub former: FormerArg,
     /// Speckle looks: sub-bands x sub-apertures, e.g. "3x3" (default), "3", or "1" for full resolution.
-    #[arg(long, default_value = "3x3")]
+    #[arg(long, default_value_t = crate::hiargs::default_looks())]
     pub looks: String,
     /// Image window as x0,x1,y0,y1 in m [default: x -0.20..0.20, y range +- 0.125].
     #[arg(long, value_delimiter = ',', num_args = 4, allow_hyphen_values = true)]
@@ -194,10 +191,10 @@ pub struct ProcessArgs {
     /// MPGA's space-variant stage: strips of the scene in x, each corrected with its own range
     /// error (for along-track hand motion); 0 = the paper's MPGA alone; 2 to 4 strips (more
     /// measured worse: docs/motion.md).
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(0..=4))]
+    #[arg(long, default_value_t = crate::hiargs::default_space_variant_bands(), value_parser = clap::value_parser!(u16).range(0..=4))]
     pub space_variant_bands: u16,
     /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
-    #[arg(long, value_enum, default_value_t = DechirpArg::Exact)]
+    #[arg(long, value_enum, default_value_t = crate::hiargs::default_dechirp())]
     pub dechirp: DechirpArg,
     /// With --dechirp paper: skip MPGA's quantisation compensation (for comparison).
     #[arg(long)]
@@ -210,7 +207,7 @@ pub struct ProcessArgs {
     pub no_focus: bool,
     /// With --response: auto (equalise, plus CLEAN when the scene is point-like), the paper's
     /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
-    #[arg(long, value_enum, default_value_t = FocusArg::Auto)]
+    #[arg(long, value_enum, default_value_t = crate::hiargs::default_focus())]
     pub focus: FocusArg,
     /// Print nothing but errors.
     #[arg(long, short)]
@@ -250,7 +247,8 @@ pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
     }
 }
 
-fn parse_grid(s: &str) -> Result<(usize, usize), String> {
+/// Parses "COLSxROWS" into (cols, rows).
+pub fn parse_grid(s: &str) -> Result<(usize, usize), String> {
     let bad = || format!("--grid must be COLSxROWS, e.g. 161x101 (got '{s}')");
     let (c, r) = s.split_once('x').ok_or_else(bad)?;
     Ok((
@@ -310,25 +308,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    let mut cfg = Config::new(acq.clone());
-    if let Some(w) = &a.window {
-        cfg.window.x_m = [w[0], w[1]];
-        cfg.window.y_m = [w[2], w[3]];
-    }
-    if let Some(g) = &a.grid {
-        let (c, r) = parse_grid(g)?;
-        cfg.window.cols = c;
-        cfg.window.rows = r;
-    }
-    cfg.window.validate().map_err(|e| e.to_string())?;
-    let (lb, la) = parse_looks(&a.looks)?;
-    cfg.looks = lb;
-    cfg.aperture_looks = la;
-    cfg.former = match a.former {
-        FormerArg::Rma => Former::Rma,
-        FormerArg::Bp => Former::Bp,
-    };
-    cfg.bistatic_exact = !a.rma_midpoint;
+    let mut cfg = crate::hiargs::config(a, acq.clone())?;
     let mut warnings: Vec<String> = warnings_pre;
     let checked = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
     let recording = checked.report;
@@ -351,16 +331,6 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             ));
         }
     }
-    cfg.cancel = if a.no_cancel {
-        None
-    } else {
-        Some(match a.cancel.unwrap_or(CancelArg::S1s2) {
-            CancelArg::Sub => CancelMethod::Sub,
-            CancelArg::Ce => CancelMethod::Ce,
-            CancelArg::S1 => CancelMethod::S1,
-            CancelArg::S1s2 => CancelMethod::S1S2,
-        })
-    };
     if let Some(d) = &a.direct {
         let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
         if dw.sample_rate != wav.sample_rate {
@@ -371,26 +341,12 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                 wav.sample_rate
             ));
         }
-        cfg.direct = Some(
+        cfg.cancel.direct = Some(
             dw.channel(a.channel)
                 .map_err(|e| format!("{}: {e}", d.display()))?
                 .to_vec(),
         );
     }
-    cfg.dechirp = match a.dechirp {
-        DechirpArg::Exact => DechirpMode::Exact,
-        DechirpArg::Paper => DechirpMode::Paper,
-    };
-    cfg.autofocus_quantisation = !a.no_quantisation_compensation;
-    cfg.autofocus_space_variant_bands = a.space_variant_bands as usize;
-    cfg.autofocus = if a.no_autofocus {
-        None
-    } else {
-        Some(match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
-            AutofocusArg::Pga => AutofocusMethod::Pga,
-            AutofocusArg::Mpga => AutofocusMethod::Mpga,
-        })
-    };
     if !a.no_focus {
         match &a.response {
             Some(p) => {
@@ -398,14 +354,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                     std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
                 let resp = aim_dsp::response::Response::parse_csv(&text)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
-                let mut fc = aim_dsp::focus::FocusConfig::new(resp);
-                fc.method = match a.focus {
-                    FocusArg::Auto => aim_dsp::focus::FocusMethod::Auto,
-                    FocusArg::Lasso => aim_dsp::focus::FocusMethod::Lasso,
-                    FocusArg::Equalise => aim_dsp::focus::FocusMethod::Equalise,
-                    FocusArg::Clean => aim_dsp::focus::FocusMethod::Clean,
-                };
-                cfg.focus = Some(fc);
+                cfg.focus = Some(crate::hiargs::focus_config(a, resp));
             }
             None => warnings.push("no --response given: focus and denoise skipped".into()),
         }
@@ -452,31 +401,35 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             }
         }
     }
+    // The stages' part is the library's report as it serialises; the CLI adds its own fields.
+    let mut stages = serde_json::to_value(&out.report).map_err(|e| e.to_string())?;
+    let mut take = |k: &str| stages.get_mut(k).map(Value::take).unwrap_or(Value::Null);
     let mut timings = serde_json::Map::new();
     timings.insert("read".into(), json!(t_read));
-    for (k, v) in &out.report.timings_ms {
-        timings.insert(k.clone(), json!(v));
+    if let Value::Object(t) = take("timings_ms") {
+        timings.extend(t);
     }
     timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
-    let r = &out.report;
+    let focus = match take("focus") {
+        Value::Null => json!({"applied": false}),
+        f => f,
+    };
     let report = json!({
         "trace": a.trace.display().to_string(),
         "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols,
                    "former": format!("{:?}", a.former).to_lowercase(),
-                   "looks": {"sub_bands": lb, "sub_apertures": la, "total": r.looks, "overlap": cfg.look_overlap}},
-        "chirps": r.chirps,
+                   "looks": {"sub_bands": cfg.looks.sub_bands, "sub_apertures": cfg.looks.sub_apertures,
+                             "total": take("looks"), "overlap": cfg.looks.overlap}},
+        "chirps": take("chirps"),
         "sample_rate": acq.sample_rate,
         "acquisition": acq,
         "recording": recording,
         "clock": clock,
-        "sync": {"start_s": r.start_s, "source": r.start_source, "peak_ratio": r.sync_peak_ratio,
-                 "chirps_found": r.sync_chirps_found, "missing": r.sync_missing,
-                 "residual_rms_us": r.sync_residual_rms_us, "residual_max_us": r.sync_residual_max_us,
-                 "period_s": r.sync_period_s},
-        "dechirp": {"lpf_hz": r.lpf_hz},
-        "cancel": serde_json::to_value(&r.cancel).unwrap_or(Value::Null),
-        "autofocus": serde_json::to_value(&r.autofocus).unwrap_or(Value::Null),
-        "focus": r.focus.as_ref().map_or(json!({"applied": false}), |f| serde_json::to_value(f).unwrap_or(Value::Null)),
+        "sync": take("sync"),
+        "dechirp": take("dechirp"),
+        "cancel": take("cancel"),
+        "autofocus": take("autofocus"),
+        "focus": focus,
         "truth": truth,
         "timings_ms": timings,
         "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),

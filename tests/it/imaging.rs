@@ -134,8 +134,7 @@ fn point_resolution_meets_theory() {
     // Theory at 0.42 m: cross-range 0.886 * lambda_c R / (2L) ~ 1.6 cm, range 0.886 c / 2B = 1.27 cm.
     let sim = simulate(&scene(&[(0.03, 0.42, 1.0)])).unwrap();
     let mut cfg = Config::new(sim.acq.clone());
-    cfg.looks = 1;
-    cfg.aperture_looks = 1;
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);
     let out = run(&sim.samples, &cfg).unwrap();
     let p = point_score(&out.image);
     assert!(p.width_x_m <= 0.0170, "x width {}", p.width_x_m);
@@ -156,8 +155,7 @@ fn works_at_44100_hz() {
     s.acquisition.sample_rate = Some(44_100.0);
     let sim = simulate(&s).unwrap();
     let mut cfg = Config::new(sim.acq.clone());
-    cfg.looks = 1;
-    cfg.aperture_looks = 1;
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);
     let p = point_score(&run(&sim.samples, &cfg).unwrap().image);
     assert!(
         (p.peak_m[0]).abs() < 0.003 && (p.peak_m[1] - 0.40).abs() < 0.003,

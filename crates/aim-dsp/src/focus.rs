@@ -154,6 +154,7 @@ impl PointKernel {
 
 /// Settings of the focus stage.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FocusConfig {
     /// The measured combined speaker+mic response.
     pub response: Response,

@@ -37,6 +37,7 @@ pub enum AutofocusMethod {
 
 /// Autofocus knobs beyond the method.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AutofocusOptions {
     /// The method.
     pub method: AutofocusMethod,

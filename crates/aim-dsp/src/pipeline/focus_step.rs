@@ -152,13 +152,13 @@ pub(super) fn refine(
     };
     let form = |s: &RangeSpectra, n0: usize| former.form(s, n0, &mut ctx.fft);
     let (data, fr) = if fc.method == FocusMethod::Lasso {
-        let n_looks = (cfg.looks.max(1), cfg.aperture_looks.max(1));
+        let n_looks = (cfg.looks.sub_bands.max(1), cfg.looks.sub_apertures.max(1));
         focus::stage(
             spectra,
             &cfg.acq,
             complex,
             n_looks,
-            cfg.look_overlap,
+            cfg.looks.overlap,
             fc,
             form,
             point,

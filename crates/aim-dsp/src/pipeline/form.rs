@@ -34,14 +34,14 @@ impl ImageFormer<'_> {
             ..acq.clone()
         };
         let x_offset_m = self.positions[n0][0] + 0.5 * sub.aperture_m;
-        match cfg.former {
+        match cfg.former.method {
             Former::Rma => rma(
                 s,
                 &sub,
                 &cfg.window,
                 &RmaOptions {
                     x_offset_m,
-                    bistatic_exact: cfg.bistatic_exact,
+                    bistatic_exact: cfg.former.bistatic_exact,
                     ..RmaOptions::default()
                 },
                 fft,
@@ -76,7 +76,7 @@ pub(super) fn looks(
     ctx: &mut Context,
 ) -> Result<Looks, DspError> {
     let cfg = former.cfg;
-    let multi = cfg.looks > 1 || cfg.aperture_looks > 1;
+    let multi = cfg.looks.multi();
     let complex = if full || !multi {
         Some(former.form(spectra, 0, &mut ctx.fft)?)
     } else {
@@ -96,9 +96,10 @@ pub(super) fn looks(
         });
     }
     let mut mags = Vec::new();
-    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+    let l = &cfg.looks;
+    for (n0, len) in sub_apertures(spectra.n_chirps, l.sub_apertures, l.overlap) {
         let sa = spectra.sub_aperture(n0, n0 + len);
-        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+        for sb in sub_bands(&sa, l.sub_bands, l.overlap) {
             ctx.check()?;
             let im = former.form(&sb, n0, &mut ctx.fft)?;
             mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());

@@ -4,102 +4,20 @@
 //! what runs share (FFT plans, MPGA's quantisation table) and a cancellation flag checked between
 //! steps. The CLI, benchmarks and tests all go through [`run`] or [`Context::run`]; each stage's
 //! time and figures come back in the [`Report`].
+mod config;
 mod context;
 mod focus_step;
 mod form;
 mod report;
 mod steps;
 
+pub use config::{CancelConfig, Config, Former, FormerConfig, LooksConfig};
 pub use context::Context;
-pub use report::{Report, Stage};
+pub use report::{DechirpReport, Report, Stage, SyncReport};
 
-use crate::autofocus::AutofocusMethod;
-use crate::cancel::CancelMethod;
-use crate::dechirp::DechirpMode;
-use crate::geometry::{Acquisition, Window};
+use crate::geometry::Acquisition;
 use crate::image::{ComplexImage, Image};
-use crate::multilook::smooth;
 use crate::DspError;
-use std::vec::Vec;
-
-/// Which image former to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Former {
-    /// Range Migration Algorithm (fast, the default).
-    Rma,
-    /// Back-projection (exact reference, slower).
-    Bp,
-}
-
-/// Everything the pipeline needs besides the samples.
-#[derive(Debug, Clone)]
-pub struct Config {
-    /// Acquisition; `start_s: None` means find it with sync.
-    pub acq: Acquisition,
-    /// Output window and grid.
-    pub window: Window,
-    /// Image former.
-    pub former: Former,
-    /// Sub-band looks for speckle reduction (1 = single look, full resolution).
-    pub looks: usize,
-    /// Sub-aperture looks (1 = whole aperture); the looks are every sub-band x sub-aperture pair.
-    pub aperture_looks: usize,
-    /// Overlap of neighbouring sub-bands and sub-apertures (0..0.9).
-    pub look_overlap: f64,
-    /// Gaussian smoothing of the intensity, sigma in m (0 = none).
-    pub smooth_m: f64,
-    /// Interference cancellation (None = off).
-    pub cancel: Option<CancelMethod>,
-    /// Clean-space recording of the direct path, for stage 1 and SUB.
-    pub direct: Option<Vec<f64>>,
-    /// Autofocus (None = off).
-    pub autofocus: Option<AutofocusMethod>,
-    /// MPGA removes the quantisation phase errors of a `Paper` dechirp (off only for comparisons).
-    pub autofocus_quantisation: bool,
-    /// MPGA's azimuth sub-bands of Theorem 1 (1 = the paper's single sum).
-    pub autofocus_bands: usize,
-    /// Sub-bands of MPGA's space-variant stage (0 = off: the paper's MPGA alone; default 3).
-    pub autofocus_space_variant_bands: usize,
-    /// How dechirp applies the reference delay (`Exact` by default: docs/motion.md).
-    pub dechirp: DechirpMode,
-    /// Undo the 1/R^2 spreading loss (two-way, to the aperture centre) so near and far parts of an
-    /// object show at their reflectivity.
-    pub range_gain: bool,
-    /// Focus and denoise with a measured response (None = off; see `focus`).
-    pub focus: Option<crate::focus::FocusConfig>,
-    /// RMA with a mic offset: exact bistatic (default) or the midpoint approximation (comparisons).
-    pub bistatic_exact: bool,
-    /// Keep the full-band single-look complex image in [`Output::complex`] (off by default: with
-    /// several looks it is an extra image formation that only analysis uses).
-    pub complex: bool,
-}
-
-impl Config {
-    /// Defaults for an acquisition: the paper's window, RMA, 3 x 3 looks at 50 % overlap, range gain.
-    pub fn new(acq: Acquisition) -> Self {
-        let window = Window::default_for(acq.range_m);
-        Config {
-            acq,
-            window,
-            former: Former::Rma,
-            looks: 3,
-            aperture_looks: 3,
-            look_overlap: 0.5,
-            smooth_m: 0.0,
-            range_gain: true,
-            focus: None,
-            cancel: Some(CancelMethod::S1S2),
-            direct: None,
-            autofocus: Some(AutofocusMethod::Mpga),
-            autofocus_quantisation: true,
-            autofocus_bands: 1,
-            autofocus_space_variant_bands: 3,
-            dechirp: DechirpMode::Exact,
-            bistatic_exact: true,
-            complex: false,
-        }
-    }
-}
 
 /// The image (normalised magnitude), the full-band complex image when asked for, and the report.
 #[derive(Debug, Clone)]
@@ -144,7 +62,7 @@ fn chain(ctx: &mut Context, rec: &[f64], cfg: &Config) -> Result<Output, DspErro
     ctx.check()?;
     let ifm = steps::autofocus(ifm, cfg, ctx, &mut report, &mut laps)?;
     ctx.check()?;
-    let former_stage = match cfg.former {
+    let former_stage = match cfg.former.method {
         Former::Rma => Stage::Rma,
         Former::Bp => Stage::Backprojection,
     };
@@ -195,7 +113,10 @@ fn chain(ctx: &mut Context, rec: &[f64], cfg: &Config) -> Result<Output, DspErro
     }
     report.looks = looks.count;
     let mut image = looks.image;
-    finish(&mut image, cfg);
+    if cfg.range_gain {
+        apply_range_gain(&mut image, cfg.acq.range_m);
+    }
+    image.normalise();
     laps.lap(former_stage);
     report.timings_ms = laps.into_timings();
     if image.data.iter().any(|v| !v.is_finite()) {
@@ -206,26 +127,6 @@ fn chain(ctx: &mut Context, rec: &[f64], cfg: &Config) -> Result<Output, DspErro
         complex: if cfg.complex { looks.complex } else { None },
         report,
     })
-}
-
-/// The image's last touches: range gain, optional smoothing, normalised to a maximum of 1.
-fn finish(image: &mut Image, cfg: &Config) {
-    if cfg.range_gain {
-        apply_range_gain(image, cfg.acq.range_m);
-    }
-    if cfg.smooth_m > 0.0 {
-        let w = &cfg.window;
-        let inten: Vec<f64> = image.data.iter().map(|v| v * v).collect();
-        let sm = smooth(
-            &inten,
-            w.rows,
-            w.cols,
-            cfg.smooth_m / w.dy(),
-            cfg.smooth_m / w.dx(),
-        );
-        image.data = sm.into_iter().map(|v| v.max(0.0).sqrt()).collect();
-    }
-    image.normalise();
 }
 
 #[cfg(test)]

@@ -40,41 +40,66 @@ impl Stage {
     }
 }
 
-/// What the run measured.
-#[derive(Debug, Clone, Default)]
-pub struct Report {
-    /// (stage, milliseconds) in [`Stage`] order, for the stages that ran.
-    pub timings_ms: Vec<(String, f64)>,
-    /// Things the user should know.
-    pub warnings: Vec<String>,
-    /// Chirps used.
-    pub chirps: usize,
+/// Where the chirp train starts, and what sync found when it ran.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct SyncReport {
     /// Emission time of the first chirp, s.
     pub start_s: f64,
     /// Where `start_s` came from: "given" or "sync".
-    pub start_source: String,
+    pub source: String,
     /// Folded correlation peak over median, when sync ran.
-    pub sync_peak_ratio: Option<f64>,
+    pub peak_ratio: Option<f64>,
     /// Chirps sync found on the line through their arrivals, when sync ran.
-    pub sync_chirps_found: Option<usize>,
+    pub chirps_found: Option<usize>,
     /// Chirps sync did not find (dropouts) or found off their slot.
-    pub sync_missing: Vec<usize>,
+    pub missing: Vec<usize>,
     /// RMS of the chirps' arrival times about the fitted line, microseconds.
-    pub sync_residual_rms_us: Option<f64>,
+    pub residual_rms_us: Option<f64>,
     /// Largest |arrival - line|, microseconds.
-    pub sync_residual_max_us: Option<f64>,
+    pub residual_max_us: Option<f64>,
     /// Fitted chirp period, s.
-    pub sync_period_s: Option<f64>,
-    /// Dechirp low-pass cut-off, Hz.
+    pub period_s: Option<f64>,
+}
+
+/// The dechirp stage's figures.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct DechirpReport {
+    /// Low-pass cut-off, Hz.
     pub lpf_hz: f64,
-    /// Looks averaged.
-    pub looks: usize,
+}
+
+/// What the run measured; serialised, it is the stage part of `aim process --report`.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct Report {
+    /// Chirps used.
+    pub chirps: usize,
+    /// Start of the chirp train.
+    pub sync: SyncReport,
+    /// The dechirp stage's figures.
+    pub dechirp: DechirpReport,
     /// The cancellation stage's figures, when it ran.
     pub cancel: Option<CancelReport>,
     /// The autofocus stage's figures, when it ran.
     pub autofocus: Option<AutofocusReport>,
     /// The focus stage's figures, when it ran.
     pub focus: Option<FocusReport>,
+    /// Looks averaged.
+    pub looks: usize,
+    /// (stage, milliseconds) in [`Stage`] order, for the stages that ran (an object by name when
+    /// serialised).
+    #[cfg_attr(feature = "serde", serde(serialize_with = "as_map"))]
+    pub timings_ms: Vec<(String, f64)>,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+}
+
+/// Pairs as an object (in their order).
+#[cfg(feature = "serde")]
+fn as_map<S: serde::Serializer>(pairs: &[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_map(pairs.iter().map(|(k, v)| (k, v)))
 }
 
 /// Wall-clock laps per stage: each step calls [`Laps::lap`] when it ends, which charges the time

@@ -3,7 +3,7 @@
 //! the [`Cleaned`] samples, and the IF matrix (dechirped, then autofocused).
 use super::report::{Laps, Stage};
 use super::{Config, Context, Report};
-use crate::autofocus::{autofocus_cached, AutofocusOptions};
+use crate::autofocus::autofocus_cached;
 use crate::cancel::cancel;
 use crate::dechirp::{dechirp_with, IfMatrix};
 use crate::sync::find_start;
@@ -54,20 +54,20 @@ pub(super) fn sync<'a>(
     let acq = &cfg.acq;
     let start_s = match acq.start_s {
         Some(s) => {
-            report.start_source = "given".into();
+            report.sync.source = "given".into();
             s
         }
         None => {
             let off = acq.mic_offset_m;
             let direct = (off[0] * off[0] + off[1] * off[1]).sqrt() / acq.sound_speed;
             let r = find_start(rec.samples, acq, direct, &mut ctx.fft)?;
-            report.start_source = "sync".into();
-            report.sync_peak_ratio = Some(r.peak_ratio);
-            report.sync_chirps_found = Some(r.chirps_found);
-            report.sync_missing = r.missing.clone();
-            report.sync_residual_rms_us = Some(r.residual_rms_s * 1e6);
-            report.sync_residual_max_us = Some(r.residual_max_s * 1e6);
-            report.sync_period_s = Some(r.period_s);
+            report.sync.source = "sync".into();
+            report.sync.peak_ratio = Some(r.peak_ratio);
+            report.sync.chirps_found = Some(r.chirps_found);
+            report.sync.missing = r.missing.clone();
+            report.sync.residual_rms_us = Some(r.residual_rms_s * 1e6);
+            report.sync.residual_max_us = Some(r.residual_max_s * 1e6);
+            report.sync.period_s = Some(r.period_s);
             report.warnings.push(
                 "start of the chirp train found from the strongest arrival, taken as the direct path".into(),
             );
@@ -76,7 +76,7 @@ pub(super) fn sync<'a>(
             r.start_s
         }
     };
-    report.start_s = start_s;
+    report.sync.start_s = start_s;
     Ok(Periods {
         samples: rec.samples,
         start_s,
@@ -92,11 +92,11 @@ pub(super) fn clean<'a>(
     report: &mut Report,
     laps: &mut Laps,
 ) -> Result<Cleaned<'a>, DspError> {
-    let samples = match cfg.cancel {
+    let samples = match cfg.cancel.method {
         Some(method) => {
             let (clean, cr) = cancel(
                 p.samples,
-                cfg.direct.as_deref(),
+                cfg.cancel.direct.as_deref(),
                 &cfg.acq,
                 p.start_s,
                 &cfg.window,
@@ -134,7 +134,7 @@ pub(super) fn dechirp(
         cfg.dechirp,
         &mut ctx.fft,
     )?;
-    report.lpf_hz = ifm.lpf_hz;
+    report.dechirp.lpf_hz = ifm.lpf_hz;
     report.chirps = cfg.acq.n_chirps;
     laps.lap(Stage::Dechirp);
     Ok(ifm)
@@ -148,18 +148,12 @@ pub(super) fn autofocus(
     report: &mut Report,
     laps: &mut Laps,
 ) -> Result<IfMatrix, DspError> {
-    if let Some(method) = cfg.autofocus {
-        let opts = AutofocusOptions {
-            quantisation: cfg.autofocus_quantisation,
-            bands: cfg.autofocus_bands,
-            space_variant_bands: cfg.autofocus_space_variant_bands,
-            ..AutofocusOptions::new(method)
-        };
+    if let Some(opts) = &cfg.autofocus {
         let ar = autofocus_cached(
             &mut ifm,
             &cfg.acq,
             &cfg.window,
-            &opts,
+            opts,
             &mut ctx.fft,
             &mut ctx.quantisation,
         )?;

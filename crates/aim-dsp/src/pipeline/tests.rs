@@ -2,6 +2,8 @@
 //! flag stops a run with a typed error, the full-band complex image only when asked for, and the
 //! report's timing keys.
 use super::*;
+use crate::dechirp::DechirpMode;
+use crate::geometry::Acquisition;
 use crate::m;
 use std::sync::atomic::Ordering;
 
@@ -26,7 +28,7 @@ fn point_trace() -> (std::vec::Vec<f64>, Acquisition) {
 
 fn config(acq: &Acquisition) -> Config {
     let mut cfg = Config::new(acq.clone());
-    cfg.cancel = None;
+    cfg.cancel.method = None;
     cfg.window.cols = 41;
     cfg.window.rows = 61;
     cfg
@@ -82,8 +84,7 @@ fn the_complex_image_only_when_asked_and_it_is_the_single_look() {
     assert!(run(&rec, &cfg).unwrap().complex.is_none());
     cfg.complex = true;
     let multi = run(&rec, &cfg).unwrap();
-    cfg.looks = 1;
-    cfg.aperture_looks = 1;
+    cfg.looks = LooksConfig::new(1, 1);
     let single = run(&rec, &cfg).unwrap();
     // The full-band image of a multi-look run is the single-look run's, whose magnitude it is.
     assert_eq!(multi.complex, single.complex);

@@ -27,7 +27,7 @@ enum Mode {
 
 fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
     let mut cfg = Config::new(sim.acq.clone());
-    cfg.cancel = None;
+    cfg.cancel.method = None;
     cfg.autofocus = None;
     let (looks, focus) = match mode {
         Mode::Plain(l) => (l, None),
@@ -49,8 +49,7 @@ fn config(sim: &aim_sim::Simulated, mode: Mode, resp: &Response) -> Config {
             (1, Some(f))
         }
     };
-    cfg.looks = looks;
-    cfg.aperture_looks = looks;
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(looks, looks);
     cfg.focus = focus;
     cfg
 }

@@ -111,9 +111,11 @@ fn image(scene: &aim_sim::Scene) -> (f64, f64) {
         .ok()
         .and_then(|v| v.parse().ok())
     {
-        cfg.autofocus_space_variant_bands = b;
+        if let Some(o) = cfg.autofocus.as_mut() {
+            o.space_variant_bands = b;
+        }
     }
-    cfg.direct = sim.calibration.as_ref().map(|c| q16(c));
+    cfg.cancel.direct = sim.calibration.as_ref().map(|c| q16(c));
     let out = run(&rec, &cfg).unwrap();
     let mask = sim.mask.as_ref().unwrap();
     let s = shape_score(&out.image, mask, &sim.mask_window, 0.3).similarity;

@@ -254,13 +254,17 @@ fn phase_part(traces: u64) {
 fn image_of(sc: &Scene, autofocus: Option<AutofocusMethod>) -> (Image, f64) {
     let sim = simulate(sc).expect("sim");
     let mut cfg = Config::new(sim.acq.clone());
-    cfg.cancel = None;
-    cfg.autofocus = autofocus;
+    cfg.cancel.method = None;
+    cfg.set_autofocus(autofocus);
     if let Some(b) = env_usize("AIM_MPGA_BANDS") {
-        cfg.autofocus_bands = b;
+        if let Some(o) = cfg.autofocus.as_mut() {
+            o.bands = b;
+        }
     }
     if let Some(b) = env_usize("AIM_MPGA_SV") {
-        cfg.autofocus_space_variant_bands = b;
+        if let Some(o) = cfg.autofocus.as_mut() {
+            o.space_variant_bands = b;
+        }
     }
     cfg.complex = true;
     let out = run(&sim.samples, &cfg).expect("run");

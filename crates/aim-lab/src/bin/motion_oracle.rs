@@ -163,9 +163,9 @@ fn image_on(
     }
     let spectra = ifm.to_spectra();
     let mut mags = Vec::new();
-    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.looks.sub_apertures, cfg.looks.overlap) {
         let sa = spectra.sub_aperture(n0, n0 + len);
-        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+        for sb in sub_bands(&sa, cfg.looks.sub_bands, cfg.looks.overlap) {
             let im = match former {
                 Former::Rma => {
                     let sub = Acquisition {
@@ -578,9 +578,9 @@ fn image_of_ifm(sim: &Simulated, ifm: &aim_dsp::dechirp::IfMatrix) -> Image {
     let mut fft = Fft::new();
     let spectra = ifm.to_spectra();
     let mut mags = Vec::new();
-    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.aperture_looks, cfg.look_overlap) {
+    for (n0, len) in sub_apertures(spectra.n_chirps, cfg.looks.sub_apertures, cfg.looks.overlap) {
         let sa = spectra.sub_aperture(n0, n0 + len);
-        for sb in sub_bands(&sa, cfg.looks, cfg.look_overlap) {
+        for sb in sub_bands(&sa, cfg.looks.sub_bands, cfg.looks.overlap) {
             let sub = Acquisition {
                 n_chirps: len,
                 aperture_m: acq.spacing_m() * (len - 1) as f64,

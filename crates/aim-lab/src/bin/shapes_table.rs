@@ -14,9 +14,8 @@ fn looks(s: &str) -> (usize, usize) {
 
 fn config(acq: &aim_dsp::geometry::Acquisition, l: (usize, usize)) -> Config {
     let mut cfg = Config::new(acq.clone());
-    cfg.looks = l.0;
-    cfg.aperture_looks = l.1;
-    cfg.cancel = None;
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(l.0, l.1);
+    cfg.cancel.method = None;
     cfg.autofocus = None;
     cfg
 }

@@ -1,0 +1,267 @@
+//! ripgrep's low-args/high-args split for `aim process`: clap parses the flags into
+//! [`ProcessArgs`] (low args), and [`config`] turns them, with the acquisition, into the library's
+//! [`Config`] (high args), checking that no two flags contradict each other. Every default lives in
+//! `Config` (and `FocusConfig`): the clap defaults below are read from there.
+use crate::process_cmd::{
+    parse_grid, parse_looks, AutofocusArg, CancelArg, DechirpArg, FocusArg, FormerArg, ProcessArgs,
+};
+use aim_dsp::autofocus::AutofocusMethod;
+use aim_dsp::cancel::CancelMethod;
+use aim_dsp::dechirp::DechirpMode;
+use aim_dsp::focus::{FocusConfig, FocusMethod};
+use aim_dsp::geometry::Acquisition;
+use aim_dsp::pipeline::{Config, Former};
+use aim_dsp::response::Response;
+
+/// The library's defaults, where the flags' defaults come from.
+fn defaults() -> Config {
+    Config::new(Acquisition::default())
+}
+
+/// `--looks` default: `Config`'s sub-bands x sub-apertures ("3x3").
+pub fn default_looks() -> String {
+    let d = defaults();
+    format!("{}x{}", d.looks.sub_bands, d.looks.sub_apertures)
+}
+
+/// `--former` default: `Config`'s former.
+pub fn default_former() -> FormerArg {
+    match defaults().former.method {
+        Former::Rma => FormerArg::Rma,
+        Former::Bp => FormerArg::Bp,
+    }
+}
+
+/// `--space-variant-bands` default: `Config`'s.
+pub fn default_space_variant_bands() -> u16 {
+    defaults()
+        .autofocus
+        .map_or(0, |o| o.space_variant_bands as u16)
+}
+
+/// `--dechirp` default: `Config`'s.
+pub fn default_dechirp() -> DechirpArg {
+    match defaults().dechirp {
+        DechirpMode::Exact => DechirpArg::Exact,
+        DechirpMode::Paper => DechirpArg::Paper,
+    }
+}
+
+/// `--focus` default: `FocusConfig`'s method.
+pub fn default_focus() -> FocusArg {
+    match FocusMethod::default() {
+        FocusMethod::Auto => FocusArg::Auto,
+        FocusMethod::Lasso => FocusArg::Lasso,
+        FocusMethod::Equalise => FocusArg::Equalise,
+        FocusMethod::Clean => FocusArg::Clean,
+    }
+}
+
+/// Flags that say opposite things, as one error naming every pair given.
+fn contradictions(a: &ProcessArgs) -> Result<(), String> {
+    let mut bad = Vec::new();
+    if a.no_cancel && a.cancel.is_some() {
+        bad.push("--no-cancel with --cancel");
+    }
+    if a.no_autofocus && a.autofocus.is_some() {
+        bad.push("--no-autofocus with --autofocus");
+    }
+    if a.rma_midpoint && a.former == FormerArg::Bp {
+        bad.push("--rma-midpoint with --former bp");
+    }
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("contradictory flags: {}", bad.join(", ")))
+    }
+}
+
+/// The pipeline's configuration for these flags and acquisition (the direct-path recording and
+/// the response, which need files read, are set by the caller: see [`focus_config`]).
+pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
+    contradictions(a)?;
+    let mut cfg = Config::new(acq);
+    if let Some(w) = &a.window {
+        cfg.window.x_m = [w[0], w[1]];
+        cfg.window.y_m = [w[2], w[3]];
+    }
+    if let Some(g) = &a.grid {
+        let (c, r) = parse_grid(g)?;
+        cfg.window.cols = c;
+        cfg.window.rows = r;
+    }
+    cfg.window.validate().map_err(|e| e.to_string())?;
+    (cfg.looks.sub_bands, cfg.looks.sub_apertures) = parse_looks(&a.looks)?;
+    cfg.former.method = match a.former {
+        FormerArg::Rma => Former::Rma,
+        FormerArg::Bp => Former::Bp,
+    };
+    cfg.former.bistatic_exact = !a.rma_midpoint;
+    if a.no_cancel {
+        cfg.cancel.method = None;
+    } else if let Some(c) = a.cancel {
+        cfg.cancel.method = Some(match c {
+            CancelArg::Sub => CancelMethod::Sub,
+            CancelArg::Ce => CancelMethod::Ce,
+            CancelArg::S1 => CancelMethod::S1,
+            CancelArg::S1s2 => CancelMethod::S1S2,
+        });
+    }
+    cfg.dechirp = match a.dechirp {
+        DechirpArg::Exact => DechirpMode::Exact,
+        DechirpArg::Paper => DechirpMode::Paper,
+    };
+    if a.no_autofocus {
+        cfg.autofocus = None;
+    } else if let Some(m) = a.autofocus {
+        cfg.set_autofocus(Some(match m {
+            AutofocusArg::Pga => AutofocusMethod::Pga,
+            AutofocusArg::Mpga => AutofocusMethod::Mpga,
+        }));
+    }
+    if let Some(o) = cfg.autofocus.as_mut() {
+        o.quantisation = !a.no_quantisation_compensation;
+        o.space_variant_bands = a.space_variant_bands as usize;
+    }
+    Ok(cfg)
+}
+
+/// The focus stage's configuration for a measured response, with `--focus`'s method.
+pub fn focus_config(a: &ProcessArgs, response: Response) -> FocusConfig {
+    let mut fc = FocusConfig::new(response);
+    fc.method = match a.focus {
+        FocusArg::Auto => FocusMethod::Auto,
+        FocusArg::Lasso => FocusMethod::Lasso,
+        FocusArg::Equalise => FocusMethod::Equalise,
+        FocusArg::Clean => FocusMethod::Clean,
+    };
+    fc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aim_dsp::pipeline::LooksConfig;
+
+    fn args(flags: &[&str]) -> ProcessArgs {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Wrap {
+            #[command(flatten)]
+            a: ProcessArgs,
+        }
+        let all = ["process", "trace.wav"].iter().chain(flags);
+        Wrap::try_parse_from(all).unwrap().a
+    }
+
+    fn cfg(flags: &[&str]) -> Result<Config, String> {
+        config(&args(flags), Acquisition::default())
+    }
+
+    #[test]
+    fn no_flags_give_the_library_defaults() {
+        // Every field, the whole Config at once.
+        assert_eq!(cfg(&[]).unwrap(), defaults());
+        let fc = focus_config(&args(&[]), Response::flat());
+        assert_eq!(fc, FocusConfig::new(Response::flat()));
+    }
+
+    #[test]
+    fn each_flag_sets_its_field() {
+        let af = |flags: &[&str]| cfg(flags).unwrap().autofocus;
+        let c = cfg(&["--window", "-0.1,0.1,0.3,0.5", "--grid", "21x31"]).unwrap();
+        assert_eq!((c.window.x_m, c.window.y_m), ([-0.1, 0.1], [0.3, 0.5]));
+        assert_eq!((c.window.cols, c.window.rows), (21, 31));
+        let c = cfg(&["--looks", "2x1"]).unwrap();
+        assert_eq!((c.looks.sub_bands, c.looks.sub_apertures), (2, 1));
+        assert_eq!(c.looks.overlap, defaults().looks.overlap);
+        assert_eq!(
+            cfg(&["--looks", "4"]).unwrap().looks,
+            LooksConfig::new(4, 1)
+        );
+        assert_eq!(cfg(&["--former", "bp"]).unwrap().former.method, Former::Bp);
+        assert!(!cfg(&["--rma-midpoint"]).unwrap().former.bistatic_exact);
+        assert_eq!(cfg(&["--no-cancel"]).unwrap().cancel.method, None);
+        for (flag, m) in [
+            ("sub", CancelMethod::Sub),
+            ("ce", CancelMethod::Ce),
+            ("s1", CancelMethod::S1),
+            ("s1s2", CancelMethod::S1S2),
+        ] {
+            assert_eq!(cfg(&["--cancel", flag]).unwrap().cancel.method, Some(m));
+        }
+        assert_eq!(af(&["--no-autofocus"]), None);
+        assert_eq!(
+            af(&["--autofocus", "pga"]).unwrap().method,
+            AutofocusMethod::Pga
+        );
+        assert_eq!(
+            af(&["--autofocus", "mpga"]).unwrap().method,
+            AutofocusMethod::Mpga
+        );
+        let sv = af(&["--space-variant-bands", "0"]).unwrap();
+        assert_eq!(sv.space_variant_bands, 0);
+        let d = cfg(&["--dechirp", "paper"]).unwrap();
+        assert_eq!(d.dechirp, DechirpMode::Paper);
+        assert!(
+            af(&["--no-quantisation-compensation"])
+                .unwrap()
+                .quantisation
+                == false
+        );
+        for (flag, m) in [
+            ("lasso", FocusMethod::Lasso),
+            ("equalise", FocusMethod::Equalise),
+            ("clean", FocusMethod::Clean),
+            ("auto", FocusMethod::Auto),
+        ] {
+            assert_eq!(
+                focus_config(&args(&["--focus", flag]), Response::flat()).method,
+                m
+            );
+        }
+    }
+
+    #[test]
+    fn contradictory_flags_give_one_error_naming_them() {
+        for (flags, name) in [
+            (
+                &["--no-cancel", "--cancel", "ce"][..],
+                "--no-cancel with --cancel",
+            ),
+            (
+                &["--no-autofocus", "--autofocus", "pga"][..],
+                "--no-autofocus with --autofocus",
+            ),
+            (
+                &["--rma-midpoint", "--former", "bp"][..],
+                "--rma-midpoint with --former bp",
+            ),
+        ] {
+            let e = cfg(flags).unwrap_err();
+            assert!(
+                e.starts_with("contradictory flags: ") && e.contains(name),
+                "{e}"
+            );
+            assert_eq!(e.lines().count(), 1);
+        }
+        let e = cfg(&[
+            "--no-cancel",
+            "--cancel",
+            "ce",
+            "--no-autofocus",
+            "--autofocus",
+            "pga",
+        ])
+        .unwrap_err();
+        assert!(e.contains("--cancel") && e.contains("--autofocus"), "{e}");
+        assert_eq!(e.lines().count(), 1);
+    }
+
+    #[test]
+    fn bad_values_are_errors_not_panics() {
+        assert!(cfg(&["--looks", "0"]).is_err());
+        assert!(cfg(&["--grid", "ax3"]).is_err());
+        assert!(cfg(&["--window", "0.1,-0.1,0.3,0.5"]).is_err());
+    }
+}

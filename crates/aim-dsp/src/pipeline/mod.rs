@@ -15,7 +15,6 @@ pub use config::{CancelConfig, Config, Former, FormerConfig, LooksConfig};
 pub use context::Context;
 pub use report::{DechirpReport, Report, Stage, SyncReport};
 
-use crate::geometry::Acquisition;
 use crate::image::{ComplexImage, Image};
 use crate::DspError;
 

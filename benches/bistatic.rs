@@ -16,7 +16,7 @@ fn formers(c: &mut Criterion) {
         let sim = aim_sim::simulate(&scene).expect("default scene");
         let acq = sim.acq.clone();
         let mut cfg = Config::new(acq.clone());
-        cfg.cancel = None;
+        cfg.cancel.method = None;
         cfg.autofocus = None;
         let start = acq.start_s.unwrap_or(0.2);
         let pos = acq.nominal_positions();

@@ -10,6 +10,7 @@ mod capture_process;
 mod demo_cmd;
 mod eval;
 mod geometry_args;
+mod hiargs;
 mod limits;
 mod outputs;
 mod picture;

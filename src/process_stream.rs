@@ -2,13 +2,10 @@
 //! per-period stream processor (aim_dsp::stream), so a long recording (a 10-minute one holding
 //! a 5 s swipe) is imaged in memory that does not grow with its length. Same chain and defaults as
 //! `aim process`; the options that need the whole recording are refused with one line.
-use crate::process_cmd::{AutofocusArg, CancelArg, DechirpArg, FormerArg, ProcessArgs, Processed};
+use crate::process_cmd::{ProcessArgs, Processed};
 use aim_audio::wav_chunks::WavChunks;
 use aim_audio::Sidecar;
-use aim_dsp::autofocus::AutofocusMethod;
-use aim_dsp::cancel::CancelMethod;
-use aim_dsp::dechirp::DechirpMode;
-use aim_dsp::pipeline::{Config, Former};
+use aim_dsp::pipeline::Config;
 use aim_dsp::stream::{StreamOptions, StreamProcessor};
 use serde_json::{json, Value};
 use std::time::Instant;
@@ -38,45 +35,7 @@ fn config(a: &ProcessArgs, fs: f64) -> Result<Config, String> {
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    let mut cfg = Config::new(acq);
-    if let Some(w) = &a.window {
-        cfg.window.x_m = [w[0], w[1]];
-        cfg.window.y_m = [w[2], w[3]];
-    }
-    if let Some(g) = &a.grid {
-        let (c, r) = g
-            .split_once('x')
-            .and_then(|(c, r)| Some((c.parse().ok()?, r.parse().ok()?)))
-            .ok_or_else(|| format!("--grid {g}: expected COLSxROWS"))?;
-        cfg.window.cols = c;
-        cfg.window.rows = r;
-    }
-    cfg.window.validate().map_err(|e| e.to_string())?;
-    let (lb, la) = crate::process_cmd::parse_looks(&a.looks)?;
-    cfg.looks = lb;
-    cfg.aperture_looks = la;
-    cfg.former = match a.former {
-        FormerArg::Rma => Former::Rma,
-        FormerArg::Bp => Former::Bp,
-    };
-    cfg.bistatic_exact = !a.rma_midpoint;
-    cfg.cancel = (!a.no_cancel).then(|| match a.cancel.unwrap_or(CancelArg::S1s2) {
-        CancelArg::Sub => CancelMethod::Sub,
-        CancelArg::Ce => CancelMethod::Ce,
-        CancelArg::S1 => CancelMethod::S1,
-        CancelArg::S1s2 => CancelMethod::S1S2,
-    });
-    cfg.dechirp = match a.dechirp {
-        DechirpArg::Exact => DechirpMode::Exact,
-        DechirpArg::Paper => DechirpMode::Paper,
-    };
-    cfg.autofocus_quantisation = !a.no_quantisation_compensation;
-    cfg.autofocus_space_variant_bands = a.space_variant_bands as usize;
-    cfg.autofocus = (!a.no_autofocus).then(|| match a.autofocus.unwrap_or(AutofocusArg::Mpga) {
-        AutofocusArg::Pga => AutofocusMethod::Pga,
-        AutofocusArg::Mpga => AutofocusMethod::Mpga,
-    });
-    Ok(cfg)
+    crate::hiargs::config(a, acq)
 }
 
 /// Reads `a.trace` in chunks through the stream processor; the image and report as `compute`
@@ -124,9 +83,8 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         "chirps": rep.chirps,
         "sample_rate": fs,
         "acquisition": cfg.acq,
-        "sync": {"start_s": rep.start_s, "source": rep.start_source, "peak_ratio": rep.sync_peak_ratio,
-                 "chirps_found": rep.sync_chirps_found, "residual_rms_us": rep.sync_residual_rms_us},
-        "dechirp": {"lpf_hz": rep.lpf_hz},
+        "sync": serde_json::to_value(&rep.sync).unwrap_or(Value::Null),
+        "dechirp": serde_json::to_value(&rep.dechirp).unwrap_or(Value::Null),
         "cancel": serde_json::to_value(&rep.cancel).unwrap_or(Value::Null),
         "autofocus": serde_json::to_value(&rep.autofocus).unwrap_or(Value::Null),
         "timings_ms": timings,

@@ -1,5 +1,5 @@
 //! `aim view [TRACE.wav | IMAGE.npy]`: the egui viewer (crates/aim-view) over the very code
-//! `aim process` runs ([`crate::process_cmd::compute`]); `--screenshot` renders offscreen and exits.
+//! `aim process` runs ([`crate::process_cmd::compute_in`]); `--screenshot` renders offscreen and exits.
 //! Built only with the `viewer` feature (on by default); without it the command says so.
 use std::path::PathBuf;
 
@@ -76,9 +76,21 @@ mod with_viewer {
     use std::sync::{Arc, OnceLock};
 
     /// The CLI's backend: `aim process`'s flags not in the stage panel (acquisition, channel)
-    /// come from `base`; the panel's switches go on top; [`process_cmd::compute`] images.
+    /// come from `base`; the panel's switches go on top; [`process_cmd::compute_in`] images.
     pub struct CliBackend {
         pub base: ProcessArgs,
+        /// The pipeline context the viewer's runs share (FFT plans, tables); a run that finds it
+        /// busy (a compare's second image) takes a fresh one rather than wait.
+        pub ctx: std::sync::Mutex<aim_dsp::pipeline::Context>,
+    }
+
+    impl From<ProcessArgs> for CliBackend {
+        fn from(base: ProcessArgs) -> Self {
+            CliBackend {
+                base,
+                ctx: Default::default(),
+            }
+        }
     }
 
     impl CliBackend {
@@ -147,16 +159,26 @@ mod with_viewer {
         Ok(v)
     }
 
-    /// One imaging run of the viewer: `aim process`'s own computation. `cancel` rises when a
-    /// newer change supersedes the run (the viewer throws the result away then); the pipeline
-    /// has no cancellation points yet, so it is not passed on: this is the one place where it
-    /// goes into the pipeline's cancellation context once aim-dsp has one.
+    /// One imaging run of the viewer: `aim process`'s own computation in the backend's shared
+    /// context (a fresh one when a compare's second image finds it busy). `cancel` rises when a
+    /// newer change supersedes the run: it becomes the context's flag, so the pipeline stops at
+    /// its next step (the viewer throws the result away then).
     pub fn run_job(
+        ctx: &std::sync::Mutex<aim_dsp::pipeline::Context>,
         cfg: &ProcessArgs,
         cancel: &Arc<AtomicBool>,
     ) -> Result<process_cmd::Processed, String> {
-        let _ = cancel;
-        process_cmd::compute(cfg)
+        let mut fresh;
+        let mut guard = ctx.try_lock();
+        let ctx = match guard.as_deref_mut() {
+            Ok(ctx) => ctx,
+            Err(_) => {
+                fresh = aim_dsp::pipeline::Context::new();
+                &mut fresh
+            }
+        };
+        ctx.set_cancel_flag(Arc::clone(cancel));
+        process_cmd::compute_in(cfg, ctx)
     }
 
     impl Backend for CliBackend {
@@ -164,7 +186,7 @@ mod with_viewer {
             if s.is_image() {
                 return self.read_image(&s.trace, s);
             }
-            let p = run_job(&self.args(s)?, cancel)?;
+            let p = run_job(&self.ctx, &self.args(s)?, cancel)?;
             Ok(Processed {
                 image: p.image,
                 report: p.report,
@@ -364,7 +386,7 @@ mod with_viewer {
         opts.size = parse_size(&a.size)?;
         opts.display.db = a.db;
         opts.display.gray = a.gray;
-        Ok((Arc::new(CliBackend { base }), opts))
+        Ok((Arc::new(CliBackend::from(base)), opts))
     }
 
     /// `aim view`.
@@ -454,7 +476,7 @@ mod with_viewer {
         let base = ProcessArgs::defaults(a.output.clone());
         let mut opts = Options::new(settings_of(&base));
         opts.live = Some(status);
-        let backend = Arc::new(CliBackend { base });
+        let backend = Arc::new(CliBackend::from(base));
         match &a.screenshot {
             Some(out) => {
                 aim_view::screenshot(backend, opts, out, false)?;
@@ -582,7 +604,7 @@ mod tests {
             a.quiet = false;
             format!("{a:?}")
         }
-        let b = CliBackend { base: a.clone() };
+        let b = CliBackend::from(a.clone());
         let back = b.args(&settings_of(a)).unwrap();
         (norm(back), norm(a.clone()))
     }
@@ -592,7 +614,7 @@ mod tests {
         let d = ProcessArgs::defaults(PathBuf::from("t.wav"));
         let (back, d_norm) = round_trip(&d);
         assert_eq!(back, d_norm);
-        let b = CliBackend { base: d.clone() };
+        let b = CliBackend::from(d.clone());
         let vd = aim_view::Backend::defaults(&b);
         assert_eq!(vd, settings_of(&d).with_trace(""));
         assert_eq!(
@@ -645,7 +667,8 @@ mod tests {
         let mut h = open(&args(trace()));
         let mut pa = crate::process_cmd::ProcessArgs::defaults(trace());
         pa.quiet = true;
-        let cli = crate::process_cmd::compute(&pa).unwrap();
+        let cli =
+            crate::process_cmd::compute_in(&pa, &mut aim_dsp::pipeline::Context::new()).unwrap();
         let app = h.state_mut().app();
         assert_eq!(app.a.image().unwrap().data, cli.image.data);
         assert_eq!(app.a.report().unwrap()["truth"], cli.report["truth"]);

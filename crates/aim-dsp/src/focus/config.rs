@@ -69,6 +69,7 @@ impl FocusMethod {
 
 /// Settings of the focus stage.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FocusConfig {
     /// The measured combined speaker+mic response.
     pub response: Response,

@@ -24,20 +24,20 @@ struct CentrePoint {
     c0: usize,
 }
 
-/// [`CentrePoint`] from the pipeline's `point(at)` spectra and `form(spectra, first_chirp)`.
-fn centre_point<F, P>(
+/// [`CentrePoint`] from the point's spectra (computed once by the caller, at [`centre_pixel`])
+/// and the pipeline's `form(spectra, first_chirp)`.
+fn centre_point<F>(
     spectra: &RangeSpectra,
     w: &Window,
     cfg: &FocusConfig,
     form: &mut F,
-    point: &mut P,
+    point: RangeSpectra,
 ) -> Result<CentrePoint, DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
-    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
-    let (r0, c0, at) = centre_pixel(w);
-    let mut pt = point(at)?;
+    let (r0, c0, _) = centre_pixel(w);
+    let mut pt = point;
     if pt.n_chirps != spectra.n_chirps || pt.n_freq != spectra.n_freq {
         return Err(DspError::InvalidParameter(
             "the point's spectra are not on the data's grid".into(),
@@ -61,17 +61,16 @@ where
 /// data when `cfg.method` equalises), restored with a Gaussian clean beam of the flat-response
 /// range width (0.886 c / 2B) and of the dirty beam's own -3 dB width along x, plus the residual.
 /// Returns the magnitude (not normalised) and the report.
-pub fn clean_stage<F, P>(
+pub fn clean_stage<F>(
     spectra: &RangeSpectra,
     acq: &Acquisition,
     complex: &ComplexImage,
     cfg: &FocusConfig,
     mut form: F,
-    mut point: P,
+    point: RangeSpectra,
 ) -> Result<(Vec<f64>, FocusReport), DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
-    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
     let w = complex.window;
     let c = acq.sound_speed;
@@ -80,7 +79,7 @@ where
         r0,
         c0,
         ..
-    } = centre_point(spectra, &w, cfg, &mut form, &mut point)?;
+    } = centre_point(spectra, &w, cfg, &mut form, point)?;
     let band = band_of(spectra);
     // On magnitudes: the complex point image is not shift-invariant along x (a point off the
     // aperture's axis is seen squinted, its image carries a linear phase along x of about 0.7 rad
@@ -142,8 +141,9 @@ where
 }
 
 /// The whole stage as the pipeline runs it. `form(spectra, first_chirp)` is the pipeline's image
-/// former and `point(at)` the range spectra of a unit point at `at` on the data's grid (the
-/// pipeline dechirps [`point_recording`]; [`point_spectra`] is the analytic shortcut), so the point
+/// former and `point` the range spectra of a unit point at [`centre_pixel`] on the data's grid,
+/// computed once beforehand (the pipeline dechirps [`point_recording`]; [`point_spectra`] is the
+/// analytic shortcut), so the point
 /// goes through the same chain as the data; `complex` is the data's full-band image from
 /// `spectra`. Returns the focused magnitude (not normalised) and the report.
 ///
@@ -153,7 +153,7 @@ where
 /// and for the point, focused with its own kernel and beam, and the magnitudes are averaged
 /// incoherently (`multilook::combine`).
 #[allow(clippy::too_many_arguments)]
-pub fn stage<F, P>(
+pub fn stage<F>(
     spectra: &RangeSpectra,
     acq: &Acquisition,
     complex: &ComplexImage,
@@ -161,11 +161,10 @@ pub fn stage<F, P>(
     overlap: f64,
     cfg: &FocusConfig,
     mut form: F,
-    mut point: P,
+    point: RangeSpectra,
 ) -> Result<(Vec<f64>, FocusReport), DspError>
 where
     F: FnMut(&RangeSpectra, usize) -> Result<ComplexImage, DspError>,
-    P: FnMut([f64; 2]) -> Result<RangeSpectra, DspError>,
 {
     use crate::multilook::{combine, sub_apertures, sub_bands};
     let w = complex.window;
@@ -174,7 +173,7 @@ where
         spectra: point,
         image: full_point,
         ..
-    } = centre_point(spectra, &w, cfg, &mut form, &mut point)?;
+    } = centre_point(spectra, &w, cfg, &mut form, point)?;
     let band = band_of(spectra);
     let taps = taps_for(band, c, w.dy(), cfg.half_cells, w.rows);
     let pk = point_kernel(&full_point, taps, cfg)?;

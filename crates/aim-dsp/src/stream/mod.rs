@@ -7,7 +7,7 @@
 //! stage 2 of the cancellation on its segment ([`crate::cancel::stage2_rows`]), then its IF row
 //! ([`crate::dechirp::dechirp_rows`]), and the samples no later chirp reads are dropped. After the
 //! last row, [`StreamProcessor::finish`] runs autofocus, the former, the looks and focus exactly as
-//! offline ([`crate::pipeline::run_from_if`]).
+//! offline ([`crate::pipeline::Context::run_from_if`]).
 //!
 //! What differs from the offline [`crate::pipeline::run`] (docs/speed.md measures it):
 //! - sync fits the line through the first `sync_chirps` arrivals, not all of them, so a found start
@@ -17,9 +17,8 @@
 //!   Stage 2 is per chirp with a filter fixed per trace, so it is the offline one exactly.
 use crate::cancel::{stage2_rows, stage2_segment_len, window_delays, CancelMethod, CancelReport};
 use crate::dechirp::{dechirp_rows, residual_span_s, two_way};
-use crate::fft::Fft;
 use crate::geometry::Acquisition;
-use crate::pipeline::{run_from_if, Config, Output, Report};
+use crate::pipeline::{Config, Context, Output, Report, Stage, Train};
 use crate::spectra::RangeSpectra;
 use crate::sync::{correlation_envelope, find_start};
 use crate::{m, DspError, IfMatrix, C64};
@@ -47,7 +46,7 @@ const READ_SLACK: i64 = 264;
 pub struct StreamProcessor {
     cfg: Config,
     opts: StreamOptions,
-    fft: Fft,
+    ctx: Context,
     /// Samples from absolute index `base` on.
     buf: Vec<f64>,
     base: usize,
@@ -88,10 +87,10 @@ impl StreamProcessor {
         cfg.acq.validate()?;
         cfg.window.validate()?;
         let wants_s1 = matches!(
-            cfg.cancel,
+            cfg.cancel.method,
             Some(CancelMethod::Sub | CancelMethod::S1 | CancelMethod::S1S2)
         );
-        if wants_s1 && cfg.direct.is_some() {
+        if wants_s1 && cfg.cancel.direct.is_some() {
             return Err(DspError::InvalidParameter(
                 "the stream processor runs stage 2 only: stage 1 (a direct-path recording) needs the whole trace's chirp timing".into(),
             ));
@@ -105,12 +104,12 @@ impl StreamProcessor {
         let fs = acq.sample_rate;
         let positions = acq.nominal_positions();
         let span = residual_span_s(acq, &positions, &cfg.window);
-        let mut report = Report {
-            looks: cfg.looks.max(1),
-            ..Default::default()
-        };
-        let stage2 = matches!(cfg.cancel, Some(CancelMethod::Ce | CancelMethod::S1S2));
-        if let Some(method) = cfg.cancel {
+        let mut report = Report::default();
+        let stage2 = matches!(
+            cfg.cancel.method,
+            Some(CancelMethod::Ce | CancelMethod::S1S2)
+        );
+        if let Some(method) = cfg.cancel.method {
             let mut cr = CancelReport {
                 method: alloc::format!("{method:?}").to_lowercase(),
                 stage2,
@@ -130,7 +129,7 @@ impl StreamProcessor {
             n_t: m::floor(acq.chirp.duration_s * fs) as i64 + 1,
             start: acq.start_s,
             opts,
-            fft: Fft::new(),
+            ctx: Context::new(),
             buf: Vec::new(),
             base: 0,
             received: 0,
@@ -242,7 +241,7 @@ impl StreamProcessor {
         // A cheap gate first (one short correlation of what is new): during a long lead-in of
         // silence or noise the whole sync does not run every half period.
         let new_from = self.buf.len().saturating_sub(p / 2 + lc);
-        let env = correlation_envelope(&self.buf[new_from..], &sub, &mut self.fft);
+        let env = correlation_envelope(&self.buf[new_from..], &sub, &mut self.ctx.fft);
         let mut sorted = env.clone();
         sorted.sort_by(f64::total_cmp);
         let peak = sorted.last().copied().unwrap_or(0.0);
@@ -256,7 +255,7 @@ impl StreamProcessor {
         let t0 = Instant::now();
         let off = acq.mic_offset_m;
         let direct = m::sqrt(off[0] * off[0] + off[1] * off[1]) / acq.sound_speed;
-        let r = match find_start(&self.buf, &sub, direct, &mut self.fft) {
+        let r = match find_start(&self.buf, &sub, direct, &mut self.ctx.fft) {
             Ok(r) => r,
             Err(DspError::NoSignal(_) | DspError::TooShort(_)) => return Ok(()),
             Err(e) => return Err(e),
@@ -266,7 +265,7 @@ impl StreamProcessor {
         }
         let first = m::round((r.start_s + direct) * fs) as i64;
         if first >= p as i64 {
-            let env = correlation_envelope(&self.buf, &sub, &mut self.fft);
+            let env = correlation_envelope(&self.buf, &sub, &mut self.ctx.fft);
             let at = |c: i64| {
                 let (a, b) = ((c - 24).max(0) as usize, ((c + 25) as usize).min(env.len()));
                 env[a..b.max(a)].iter().fold(0.0f64, |x, &v| x.max(v))
@@ -277,13 +276,13 @@ impl StreamProcessor {
         }
         let start = r.start_s + self.base as f64 / fs;
         let rep = &mut self.report;
-        rep.start_source = "sync".into();
-        rep.sync_peak_ratio = Some(r.peak_ratio);
-        rep.sync_chirps_found = Some(r.chirps_found);
-        rep.sync_missing = r.missing.clone();
-        rep.sync_residual_rms_us = Some(r.residual_rms_s * 1e6);
-        rep.sync_residual_max_us = Some(r.residual_max_s * 1e6);
-        rep.sync_period_s = Some(r.period_s);
+        rep.sync.source = "sync".into();
+        rep.sync.peak_ratio = Some(r.peak_ratio);
+        rep.sync.chirps_found = Some(r.chirps_found);
+        rep.sync.missing = r.missing.clone();
+        rep.sync.residual_rms_us = Some(r.residual_rms_s * 1e6);
+        rep.sync.residual_max_us = Some(r.residual_max_s * 1e6);
+        rep.sync.period_s = Some(r.period_s);
         rep.warnings.push(alloc::format!(
             "start of the chirp train found from the strongest arrival, taken as the direct path (stream: the first {k} chirps)"
         ));
@@ -378,7 +377,7 @@ impl StreamProcessor {
             self.start.unwrap_or(0.0),
             &self.cfg.window,
             n..n + 1,
-            &mut self.fft,
+            &mut self.ctx.fft,
         )?;
         self.energy.1 += energy(&self.buf, self.base);
         if self.buf.iter().any(|v| !v.is_finite()) {
@@ -401,7 +400,7 @@ impl StreamProcessor {
             &self.cfg.window,
             self.cfg.dechirp,
             n..n + 1,
-            &mut self.fft,
+            &mut self.ctx.fft,
         )?;
         let s = &ifm.spectra;
         self.n_freq = s.n_freq;
@@ -442,13 +441,14 @@ impl StreamProcessor {
         self.advance(true)?;
         let acq = &self.cfg.acq;
         let mut report = core::mem::take(&mut self.report);
-        if report.start_source.is_empty() {
-            report.start_source = "given".into();
+        if report.sync.source.is_empty() {
+            report.sync.source = "given".into();
         }
-        report.start_s = start;
+        report.sync.start_s = start;
         let (sync_ms, cancel_ms, dechirp_ms) = self.ms;
-        if report.start_source == "sync" {
-            report.timings_ms.push(("sync".into(), sync_ms));
+        let mut laps = Vec::new();
+        if report.sync.source == "sync" {
+            laps.push((Stage::Sync, sync_ms));
         }
         if let Some(cr) = report.cancel.as_mut() {
             let (before, after) = self.energy;
@@ -456,10 +456,10 @@ impl StreamProcessor {
                 cr.cancellation_db = Some(10.0 * m::log10(before / after));
             }
             report.warnings.extend(cr.warnings.iter().cloned());
-            report.timings_ms.push(("cancel".into(), cancel_ms));
+            laps.push((Stage::Cancel, cancel_ms));
         }
-        report.timings_ms.push(("dechirp".into(), dechirp_ms));
-        report.lpf_hz = self.lpf_hz;
+        laps.push((Stage::Dechirp, dechirp_ms));
+        report.dechirp.lpf_hz = self.lpf_hz;
         report.chirps = acq.n_chirps;
         let ifm = IfMatrix {
             spectra: RangeSpectra {
@@ -476,15 +476,12 @@ impl StreamProcessor {
             lpf_hz: self.lpf_hz,
         };
         self.buf = Vec::new();
-        run_from_if(
-            ifm,
-            self.received,
-            start,
-            report,
-            &self.cfg,
-            self.fft,
-            Instant::now(),
-        )
+        let train = Train {
+            start_s: start,
+            positions: acq.nominal_positions(),
+            rec_len: self.received,
+        };
+        self.ctx.run_from_if(ifm, train, report, &laps, &self.cfg)
     }
 }
 

@@ -67,7 +67,7 @@ fn given_start_equals_offline_for_any_block_size() {
         // in the cancellation report).
         let d = max_rel_diff(&off.image.data, &out.image.data);
         assert!(d < 1e-9, "block {block}: max difference {d:e}");
-        assert_eq!(out.report.start_source, "given");
+        assert_eq!(out.report.sync.source, "given");
         let (a, b) = (
             off.report.cancel.as_ref().unwrap().cancellation_db.unwrap(),
             out.report.cancel.as_ref().unwrap().cancellation_db.unwrap(),
@@ -81,15 +81,14 @@ fn synced_start_matches_offline_sync() {
     for (seed, lead) in [(2, 0.5), (3, 1.27), (4, 0.05)] {
         let (acq, rec, truth) = trace(lead, 0.5, seed);
         let mut cfg = Config::new(acq);
-        cfg.looks = 1;
-        cfg.aperture_looks = 1;
+        cfg.looks = crate::pipeline::LooksConfig::new(1, 1);
         let off = crate::pipeline::run(&rec, &cfg).unwrap();
         for block in [4800, 1024, 7919] {
             let (out, _) = stream(&cfg, &rec, block);
-            assert_eq!(out.report.start_source, "sync");
-            let ds = (out.report.start_s - off.report.start_s).abs() * acq_fs();
+            assert_eq!(out.report.sync.source, "sync");
+            let ds = (out.report.sync.start_s - off.report.sync.start_s).abs() * acq_fs();
             assert!(ds < 0.05, "seed {seed}: start differs by {ds} samples");
-            assert!((out.report.start_s - truth).abs() * acq_fs() < 0.1);
+            assert!((out.report.sync.start_s - truth).abs() * acq_fs() < 0.1);
             let c = correlation(&off.image.data, &out.image.data);
             assert!(c >= 0.999, "seed {seed} block {block}: correlation {c}");
         }
@@ -141,6 +140,6 @@ fn silence_noise_and_short_input_are_errors() {
     let mut s = StreamProcessor::new(cfg.clone(), StreamOptions::default()).unwrap();
     assert!(s.push(&[0.0, f64::NAN]).is_err());
     let mut with_direct = cfg;
-    with_direct.direct = Some(vec![0.0; 10]);
+    with_direct.cancel.direct = Some(vec![0.0; 10]);
     assert!(StreamProcessor::new(with_direct, StreamOptions::default()).is_err());
 }

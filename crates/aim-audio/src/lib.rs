@@ -7,6 +7,8 @@ pub mod capture;
 pub mod decode;
 pub mod limits;
 pub mod npy;
+#[cfg(feature = "png")]
+pub mod png;
 pub mod presets;
 pub mod sidecar;
 pub mod wav;

@@ -1,87 +1,105 @@
-//! Minimal `.npy` (NumPy format 1.0) for 2-D little-endian float32 arrays: images and masks.
+//! `.npy` files of images and masks through `ndarray-npy` (NumPy's format, read by `numpy.load`):
+//! 2-D float32, C order. Reading is bounded ([`crate::limits::MAX_AUDIO_BYTES`]) and views the
+//! file's bytes before copying them, so a header that claims more data than the file holds is an
+//! error, never an allocation.
 use crate::wav::AudioError;
+use ndarray::{Array2, ArrayView2};
+use ndarray_npy::{ViewNpyError, ViewNpyExt, WriteNpyExt};
+use std::io::{BufWriter, Write};
 use std::path::Path;
 
-/// Writes a rows x cols row-major array as float32 `.npy`.
+/// Writes a rows x cols array as float32 `.npy`.
+pub fn write_npy(path: &Path, a: &ArrayView2<'_, f32>) -> Result<(), AudioError> {
+    let err = |e: &dyn std::fmt::Display| AudioError(format!("{}: {e}", path.display()));
+    let f = std::fs::File::create(path).map_err(|e| err(&e))?;
+    let mut w = BufWriter::new(f);
+    a.write_npy(&mut w).map_err(|e| err(&e))?;
+    w.flush().map_err(|e| err(&e))
+}
+
+/// Writes a rows x cols row-major slice as float32 `.npy` ([`write_npy`] of its view).
 pub fn write_npy_f32(
     path: &Path,
     rows: usize,
     cols: usize,
     data: &[f32],
 ) -> Result<(), AudioError> {
-    if Some(data.len()) != rows.checked_mul(cols) {
-        return Err(AudioError(format!(
+    let v = ArrayView2::from_shape((rows, cols), data).map_err(|_| {
+        AudioError(format!(
             "npy: {} values for a {rows} x {cols} array",
             data.len()
-        )));
-    }
-    let mut header =
-        format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    // Pad so that magic (6) + version (2) + length (2) + header + newline is a multiple of 64.
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + 4 * data.len());
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, out).map_err(|e| AudioError(format!("{}: {e}", path.display())))
+        ))
+    })?;
+    write_npy(path, &v)
 }
 
-/// Reads a 2-D float32 `.npy` written by [`write_npy_f32`] (or NumPy): (rows, cols, data).
-pub fn read_npy_f32(path: &Path) -> Result<(usize, usize, Vec<f32>), AudioError> {
-    let err = |m: &str| AudioError(format!("{}: {m}", path.display()));
+/// Reads a 2-D float32 `.npy` (ours or NumPy's, C or Fortran order).
+pub fn read_npy(path: &Path) -> Result<Array2<f32>, AudioError> {
+    let err = |m: &dyn std::fmt::Display| AudioError(format!("{}: {m}", path.display()));
     let b = crate::limits::read_bounded(path, crate::limits::MAX_AUDIO_BYTES, ".npy array")?;
-    if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
-        return Err(err("not a .npy file"));
+    match ArrayView2::<f32>::view_npy(&b) {
+        Ok(v) => Ok(v.to_owned()),
+        Err(ViewNpyError::MisalignedData) => {
+            // The data start must be 4-byte aligned to be viewed: copy to an aligned start.
+            let mut a: Vec<u8> = Vec::with_capacity(b.len() + 16);
+            let pad = (16 - (a.as_ptr() as usize + 10) % 16) % 16;
+            a.resize(pad, 0);
+            a.extend_from_slice(&b);
+            ArrayView2::<f32>::view_npy(&a[pad..])
+                .map(|v| v.to_owned())
+                .map_err(|e| err(&e))
+        }
+        Err(e) => Err(err(&e)),
     }
-    let hl = u16::from_le_bytes([b[8], b[9]]) as usize;
-    let header = std::str::from_utf8(b.get(10..10 + hl).ok_or_else(|| err("truncated header"))?)
-        .map_err(|_| err("bad header"))?;
-    if !header.contains("'<f4'") || header.contains("'fortran_order': True") {
-        return Err(err(
-            "only little-endian float32 C-order arrays are supported",
-        ));
-    }
-    let shape = header
-        .split("'shape': (")
-        .nth(1)
-        .and_then(|s| s.split(')').next())
-        .ok_or_else(|| err("no shape"))?;
-    let dims: Vec<usize> = shape
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
-    if dims.len() != 2 {
-        return Err(err("expected a 2-D array"));
-    }
-    let body = &b[10 + hl..];
-    let want = dims[0].checked_mul(dims[1]).and_then(|n| n.checked_mul(4));
-    if want != Some(body.len()) {
-        return Err(err("data length does not match the shape"));
-    }
-    let data = body
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    Ok((dims[0], dims[1], data))
+}
+
+/// [`read_npy`] as (rows, cols, row-major data).
+pub fn read_npy_f32(path: &Path) -> Result<(usize, usize, Vec<f32>), AudioError> {
+    let a = read_npy(path)?;
+    let (r, c) = a.dim();
+    let data = if a.is_standard_layout() {
+        a.into_raw_vec_and_offset().0
+    } else {
+        a.iter().copied().collect()
+    };
+    Ok((r, c, data))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn tmp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("aim-npy-{}-{name}.npy", std::process::id()))
+    }
+
     #[test]
     fn npy_round_trip() {
-        let p = std::env::temp_dir().join(format!("aim-npy-{}.npy", std::process::id()));
+        let p = tmp("rt");
         let data: Vec<f32> = (0..12).map(|i| i as f32 * 0.5).collect();
         write_npy_f32(&p, 3, 4, &data).unwrap();
         let b = std::fs::read(&p).unwrap();
-        assert_eq!((b.len() - 48) % 64, 0);
+        // NumPy's layout: magic, version 1.0, a header padded so the data start is aligned.
+        assert_eq!(&b[..8], b"\x93NUMPY\x01\x00");
+        assert_eq!((b.len() - 4 * 12) % 16, 0);
         assert_eq!(read_npy_f32(&p).unwrap(), (3, 4, data));
+        assert!(write_npy_f32(&p, 3, 5, &[0.0; 12]).is_err());
+        let _ = std::fs::remove_file(&p);
+    }
+
+    #[test]
+    fn a_header_claiming_more_than_the_file_is_an_error() {
+        let p = tmp("huge");
+        let h = "{'descr': '<f4', 'fortran_order': False, 'shape': (4000000000000000000, 2), }";
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        let pad = 64 - (10 + h.len() + 1) % 64;
+        let header = format!("{h}{}\n", " ".repeat(pad));
+        b.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        b.extend_from_slice(header.as_bytes());
+        b.extend_from_slice(&[0u8; 64]);
+        std::fs::write(&p, b).unwrap();
+        let e = read_npy_f32(&p).unwrap_err().to_string();
+        assert!(e.contains("aim-npy-"), "{e}");
+        let _ = std::fs::remove_file(&p);
     }
 }

@@ -1,11 +1,14 @@
-//! Images over a window: complex and magnitude grids, normalisation, resampling, peak finding.
+//! Images over a window: complex and magnitude grids, normalisation, resampling, peak finding;
+//! ndarray views of them, and their pictures ([`colormap`]).
 //!
 //! Row index = y ascending (near to far), column index = x ascending (docs/architecture.md section 3).
 use crate::geometry::Window;
 use crate::interp::bilinear;
 use alloc::vec::Vec;
 
+pub mod colormap;
 mod complex;
+mod views;
 
 pub use complex::ComplexImage;
 

@@ -5,6 +5,7 @@
 #[cfg(feature = "capture")]
 pub mod capture;
 pub mod decode;
+mod error;
 pub mod limits;
 pub mod npy;
 #[cfg(feature = "png")]

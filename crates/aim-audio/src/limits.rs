@@ -1,6 +1,6 @@
 //! Size limits of what aim-audio reads, and the bounded reads that enforce them (a link to
 //! `/dev/zero` or a multi-gigabyte file is one error line, never a memory blow-up).
-use crate::wav::AudioError;
+use crate::error::AudioError;
 use std::io::Read;
 use std::path::Path;
 

@@ -3,7 +3,6 @@
 //! 16-bit or float.
 //!
 //! Every failure is an [`AudioError`] with one line a user can act on; nothing here panics.
-use std::fmt;
 use std::path::Path;
 
 /// A decoded recording: samples as f64 in [-1, 1], one Vec per channel.
@@ -41,17 +40,7 @@ pub enum SampleFormat {
     Float32,
 }
 
-/// An audio error with a one-line message.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AudioError(pub String);
-
-impl fmt::Display for AudioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for AudioError {}
+pub use crate::error::AudioError;
 
 fn describe(path: &Path, e: hound::Error) -> AudioError {
     let p = path.display();

@@ -9,7 +9,6 @@ extern crate alloc;
 
 pub mod autofocus;
 pub mod backprojection;
-pub mod bistatic;
 pub mod cancel;
 pub mod chirp;
 pub mod czt;
@@ -35,7 +34,9 @@ pub mod stream;
 pub mod sync;
 
 pub use error::DspError;
+// The bistatic former lives beside the monostatic one (rma/), at its own path too.
 pub use num_complex::Complex64 as C64;
+pub use rma::bistatic;
 
 // The types a user of the library meets, at the crate root (the modules keep their full paths).
 pub use autofocus::{AutofocusMethod, AutofocusOptions, AutofocusReport};

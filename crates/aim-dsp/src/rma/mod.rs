@@ -4,8 +4,14 @@
 //! ky = sqrt(4k^2 - kx^2) (evanescent part dropped); Stolt interpolation onto a uniform ky grid; and a
 //! 2-D inverse transform, evaluated directly on the requested window's pixel centres (a separable DFT,
 //! so the output needs no further interpolation).
+mod azimuth;
+pub mod bistatic;
+mod options;
+
+pub use options::RmaOptions;
+
 use crate::czt::Czt;
-use crate::fft::{signed_bin, Fft};
+use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
 use crate::interp::linear_c;
@@ -13,32 +19,8 @@ use crate::spectra::RangeSpectra;
 use crate::{cis, m, DspError, C64};
 use alloc::vec;
 use alloc::vec::Vec;
+use azimuth::{azimuth_spectra, inverse_x, Azimuth};
 use core::f64::consts::PI;
-
-/// Knobs of the RMA; the defaults suit the paper's geometry.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RmaOptions {
-    /// Azimuth FFT length as a multiple of the aperture-plus-window extent (zero padding).
-    pub azimuth_pad: f64,
-    /// Unambiguous range extent of the Stolt grid, m (must exceed the span the low-pass keeps).
-    pub range_extent_m: f64,
-    /// Offset of the aperture centre along x, m (non-zero for a sub-aperture).
-    pub x_offset_m: f64,
-    /// With a mic offset: the exact bistatic former ([`crate::bistatic`]); false gives the
-    /// former midpoint approximation (the monostatic RMA at the speaker-mic midpoint), for comparison.
-    pub bistatic_exact: bool,
-}
-
-impl Default for RmaOptions {
-    fn default() -> Self {
-        RmaOptions {
-            azimuth_pad: 1.5,
-            range_extent_m: 1.2,
-            x_offset_m: 0.0,
-            bistatic_exact: true,
-        }
-    }
-}
 
 /// Forms the image of `s` (chirps evenly spaced from -L/2 to +L/2) on `window`.
 pub fn rma(
@@ -56,7 +38,7 @@ pub fn rma(
         ));
     }
     if acq.mic_offset_m != [0.0, 0.0] && opts.bistatic_exact {
-        return crate::bistatic::rma_bistatic(s, acq, window, opts, fft);
+        return bistatic::rma_bistatic(s, acq, window, opts, fft);
     }
     let c = acq.sound_speed;
     // Monostatic (or the midpoint approximation): the phase centre halfway between speaker and mic.
@@ -121,83 +103,4 @@ pub fn rma(
         window: *window,
         data,
     })
-}
-
-/// The azimuth spectra of every frequency column, referenced to the first chirp's x.
-pub(crate) struct Azimuth {
-    /// a[p * n_freq + k].
-    pub a: Vec<C64>,
-    /// Azimuth wavenumber of bin p, rad/m.
-    pub kx: Vec<f64>,
-    /// Azimuth FFT length.
-    pub nx: usize,
-    /// Chirp spacing, m.
-    pub dxa: f64,
-}
-
-/// Step 1 of the RMA: zero-padded azimuth FFT of each frequency column, phase-referenced to
-/// `x_first` (the x of chirp 0's phase centre).
-pub(crate) fn azimuth_spectra(
-    s: &RangeSpectra,
-    acq: &Acquisition,
-    window: &Window,
-    x_first: f64,
-    opts: &RmaOptions,
-    fft: &mut Fft,
-) -> Azimuth {
-    let dxa = acq.spacing_m();
-    let extent = (window.x_m[1] - window.x_m[0])
-        + acq.aperture_m
-        + 2.0 * m::fabs(window.x_m[0] + window.x_m[1]);
-    let nx = ((m::ceil(extent * opts.azimuth_pad / dxa)) as usize)
-        .max(s.n_chirps)
-        .next_power_of_two();
-    let kx: Vec<f64> = (0..nx)
-        .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
-        .collect();
-    let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
-    let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
-    let mut col = vec![C64::new(0.0, 0.0); nx];
-    for k in 0..s.n_freq {
-        col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for (n, v) in col.iter_mut().enumerate().take(s.n_chirps) {
-            *v = s.data[n * s.n_freq + k];
-        }
-        fft.forward(&mut col);
-        for p in 0..nx {
-            a[p * s.n_freq + k] = col[p] * shift_x[p];
-        }
-    }
-    Azimuth { a, kx, nx, dxa }
-}
-
-/// Last step: the inverse azimuth transform of `t` (rows x nx, kx centred at nx/2) straight onto
-/// the window's columns, normalised by 1 / (nx nky).
-pub(crate) fn inverse_x(
-    t: &[C64],
-    nx: usize,
-    dxa: f64,
-    window: &Window,
-    nky: usize,
-    fft: &mut Fft,
-) -> Vec<C64> {
-    let (rows, cols) = (window.rows, window.cols);
-    let half = nx / 2;
-    let mut work = Vec::new();
-    let dkx = 2.0 * PI / (nx as f64 * dxa);
-    let (x0, dxw) = (window.x(0), window.dx());
-    let czt_x = Czt::new(nx, cols, dkx * x0, dkx * dxw, fft);
-    let post_x: Vec<C64> = (0..cols)
-        .map(|c| cis(-(half as f64) * dkx * (x0 + dxw * c as f64)))
-        .collect();
-    let mut data = vec![C64::new(0.0, 0.0); rows * cols];
-    for r in 0..rows {
-        let out = czt_x.run(&t[r * nx..(r + 1) * nx], fft, &mut work);
-        for (c, v) in out.into_iter().enumerate() {
-            data[r * cols + c] = v * post_x[c];
-        }
-    }
-    let norm = 1.0 / (nx * nky) as f64;
-    data.iter_mut().for_each(|v| *v *= norm);
-    data
 }

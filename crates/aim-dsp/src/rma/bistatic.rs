@@ -8,10 +8,11 @@
 //! (y - dy)/R_r)) is the generalised Stolt variable, leaving only a second-order residual
 //! (1/2) Phi'' (y - y_j)^2 that the strip count keeps under [`STRIP_PHASE_TOL`]. With no offset it
 //! is the monostatic RMA exactly.
+use super::azimuth::{azimuth_spectra, inverse_x, Azimuth};
+use super::options::RmaOptions;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
-use crate::rma::{azimuth_spectra, inverse_x, Azimuth, RmaOptions};
 use crate::spectra::RangeSpectra;
 use crate::{cis, m, DspError, C64};
 use alloc::vec;
@@ -276,7 +277,7 @@ fn strips(window: &Window, off: [f64; 2], k_hi: f64, s_max: f64) -> Vec<(usize, 
     }
 }
 
-/// The RMA of [`crate::rma::rma`] for `acq.mic_offset_m` != 0 (speaker at the nominal positions).
+/// The RMA of [`super::rma`] for `acq.mic_offset_m` != 0 (speaker at the nominal positions).
 pub fn rma_bistatic(
     s: &RangeSpectra,
     acq: &Acquisition,

@@ -367,9 +367,12 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     if sidecar.is_none() && a.acq.start_s.is_none() {
         warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
     }
+    // Everything between the read and the chain: sidecar, recording check, flags, side files.
+    let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
     let out = ctx
         .run(&samples, &cfg)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let t_truth0 = Instant::now();
     warnings.extend(out.report.warnings.iter().cloned());
     let w = &out.image.window;
     let mut truth_mask = None;
@@ -406,14 +409,19 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             }
         }
     }
+    let t_truth = t_truth0.elapsed().as_secs_f64() * 1e3;
     // The stages' part is the library's report as it serialises; the CLI adds its own fields.
+    // Timings: read, check (sidecar, recording check, side files), the chain's stages, truth
+    // (scores against a simulated trace's ground truth), total; `process` adds write.
     let mut stages = serde_json::to_value(&out.report).map_err(|e| e.to_string())?;
     let mut take = |k: &str| stages.get_mut(k).map(Value::take).unwrap_or(Value::Null);
     let mut timings = serde_json::Map::new();
     timings.insert("read".into(), json!(t_read));
+    timings.insert("check".into(), json!(t_check));
     if let Value::Object(t) = take("timings_ms") {
         timings.extend(t);
     }
+    timings.insert("truth".into(), json!(t_truth));
     timings.insert("total".into(), json!(t_all.elapsed().as_secs_f64() * 1e3));
     let focus = match take("focus") {
         Value::Null => json!({"applied": false}),

@@ -45,6 +45,22 @@ fn point_end_to_end_report() {
     assert_eq!(r["image"]["x_m"][0].as_f64().unwrap(), -0.2);
     assert!(r["timings_ms"]["dechirp"].as_f64().is_some());
     assert!(r["timings_ms"]["rma"].as_f64().is_some());
+    // Every part of the command is timed, once: the parts are disjoint laps inside the total.
+    let tm = r["timings_ms"].as_object().unwrap();
+    for k in [
+        "read", "check", "cancel", "dechirp", "truth", "write", "total",
+    ] {
+        assert!(
+            tm.get(k).and_then(Value::as_f64).is_some(),
+            "no {k} in {tm:?}"
+        );
+    }
+    let parts: f64 = tm
+        .iter()
+        .filter(|(k, _)| *k != "total")
+        .map(|(_, v)| v.as_f64().unwrap())
+        .sum();
+    assert!(parts <= tm["total"].as_f64().unwrap() + 1e-6, "{tm:?}");
     assert!(r["warnings"].is_array());
     let t = &r["truth"];
     assert!(t["peak_error_m"].as_f64().unwrap() <= 0.003, "{t}");

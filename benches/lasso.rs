@@ -10,7 +10,7 @@ use aim_dsp::geometry::{Acquisition, Window};
 use aim_dsp::lasso::{focus, LassoOptions, LinOp, Method, PointOperator};
 use aim_dsp::response::{range_kernel, Parametric};
 use aim_dsp::rma::{rma, RmaOptions};
-use aim_dsp::spectra::RangeSpectra;
+use aim_dsp::RangeSpectra;
 use aim_dsp::C64;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

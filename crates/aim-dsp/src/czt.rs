@@ -7,7 +7,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 /// A planned zoom DFT for inputs of length n and outputs of length m with step `dtheta`.
-pub struct Czt {
+pub(crate) struct Czt {
     n: usize,
     m: usize,
     l: usize,
@@ -21,7 +21,7 @@ pub struct Czt {
 
 impl Czt {
     /// Plans the transform for a start angle `theta0` and step `dtheta`.
-    pub fn new(n: usize, m_out: usize, theta0: f64, dtheta: f64, fft: &mut Fft) -> Self {
+    pub(crate) fn new(n: usize, m_out: usize, theta0: f64, dtheta: f64, fft: &mut Fft) -> Self {
         let l = (n + m_out).next_power_of_two();
         let mut b = vec![C64::new(0.0, 0.0); l];
         for (k, v) in b.iter_mut().enumerate().take(m_out) {
@@ -51,7 +51,7 @@ impl Czt {
     }
 
     /// X_c = sum_p x_p e^{j p (theta0 + c dtheta)}; `x.len()` must equal the planned n.
-    pub fn run(&self, x: &[C64], fft: &mut Fft, work: &mut Vec<C64>) -> Vec<C64> {
+    pub(crate) fn run(&self, x: &[C64], fft: &mut Fft, work: &mut Vec<C64>) -> Vec<C64> {
         work.clear();
         work.resize(self.l, C64::new(0.0, 0.0));
         for ((w, &v), &e) in work.iter_mut().zip(x.iter().take(self.n)).zip(&self.pre) {

@@ -34,7 +34,7 @@ impl fmt::Display for DspError {
 impl std::error::Error for DspError {}
 
 /// Checks that every sample is finite.
-pub fn check_finite(x: &[f64]) -> Result<(), DspError> {
+pub(crate) fn check_finite(x: &[f64]) -> Result<(), DspError> {
     if x.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {

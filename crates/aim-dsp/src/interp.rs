@@ -2,7 +2,7 @@
 use crate::C64;
 
 /// Linear interpolation of uniformly sampled `y` (first sample at x0, spacing dx) at x; 0 outside.
-pub fn linear_c(y: &[C64], x0: f64, dx: f64, x: f64) -> C64 {
+pub(crate) fn linear_c(y: &[C64], x0: f64, dx: f64, x: f64) -> C64 {
     let u = (x - x0) / dx;
     if !(u >= 0.0) || u > (y.len() as f64 - 1.0) || y.is_empty() {
         return C64::new(0.0, 0.0);
@@ -16,7 +16,7 @@ pub fn linear_c(y: &[C64], x0: f64, dx: f64, x: f64) -> C64 {
 }
 
 /// Bilinear interpolation of a row-major grid (rows along y) at fractional (row, col); 0 outside.
-pub fn bilinear(grid: &[f64], rows: usize, cols: usize, r: f64, c: f64) -> f64 {
+pub(crate) fn bilinear(grid: &[f64], rows: usize, cols: usize, r: f64, c: f64) -> f64 {
     if rows == 0
         || cols == 0
         || !(r >= 0.0)

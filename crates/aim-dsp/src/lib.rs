@@ -2,6 +2,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+#![deny(unreachable_pub)]
 // `!(x > 0.0)` is meant: it also rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
@@ -11,14 +12,14 @@ pub mod autofocus;
 pub mod backprojection;
 pub mod cancel;
 pub mod chirp;
-pub mod czt;
+mod czt;
 pub mod dechirp;
-pub mod error;
+mod error;
 pub mod fft;
 pub mod focus;
 pub mod geometry;
 pub mod image;
-pub mod interp;
+mod interp;
 pub mod lasso;
 pub mod matched;
 pub mod metrics;
@@ -28,7 +29,7 @@ pub mod pipeline;
 pub mod quality;
 pub mod response;
 pub mod rma;
-pub mod spectra;
+mod spectra;
 #[cfg(feature = "std")]
 pub mod stream;
 pub mod sync;
@@ -72,14 +73,14 @@ pub fn cis(ph: f64) -> C64 {
 #[allow(unused_imports, dead_code)]
 pub(crate) mod m {
     #[cfg(not(feature = "std"))]
-    pub use libm::{atan2, ceil, cos, exp, fabs, floor, log10, round, sin, sqrt};
+    pub(crate) use libm::{atan2, ceil, cos, exp, fabs, floor, log10, round, sin, sqrt};
 
     #[cfg(feature = "std")]
     mod fast {
         macro_rules! f1 {
             ($($name:ident => $method:ident),*) => {$(
                 #[inline]
-                pub fn $name(x: f64) -> f64 {
+                pub(crate) fn $name(x: f64) -> f64 {
                     x.$method()
                 }
             )*};
@@ -87,10 +88,10 @@ pub(crate) mod m {
         f1!(ceil => ceil, cos => cos, exp => exp, fabs => abs, floor => floor, log10 => log10,
             round => round, sin => sin, sqrt => sqrt);
         #[inline]
-        pub fn atan2(y: f64, x: f64) -> f64 {
+        pub(crate) fn atan2(y: f64, x: f64) -> f64 {
             y.atan2(x)
         }
     }
     #[cfg(feature = "std")]
-    pub use fast::*;
+    pub(crate) use fast::*;
 }

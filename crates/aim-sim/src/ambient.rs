@@ -25,10 +25,13 @@ use serde::Deserialize;
 const SPEECH_WAV: &[u8] = include_bytes!("../audio/speech.wav");
 
 /// The direct path assumed when the scene has none: level over E_ref (dB) and distance (m).
-pub const DEFAULT_DIRECT: (f64, f64) = (90.0, 0.005);
+pub(crate) const DEFAULT_DIRECT: (f64, f64) = (90.0, 0.005);
 
 /// The speaker's chirp amplitude at 1 m in the units of the echoes (see the module doc).
-pub fn speaker_at_1m(direct: Option<&crate::interference::DirectSpec>, acq: &Acquisition) -> f64 {
+pub(crate) fn speaker_at_1m(
+    direct: Option<&crate::interference::DirectSpec>,
+    acq: &Acquisition,
+) -> f64 {
     let (l, d) = match direct {
         Some(ds) => (
             ds.level_db,
@@ -43,7 +46,7 @@ pub fn speaker_at_1m(direct: Option<&crate::interference::DirectSpec>, acq: &Acq
 }
 
 /// Highest harmonic of the synthetic music, Hz.
-pub const MUSIC_MAX_HZ: f64 = 12_000.0;
+pub(crate) const MUSIC_MAX_HZ: f64 = 12_000.0;
 
 /// One `[[ambient]]` table.
 #[derive(Debug, Clone, Deserialize, Default, PartialEq)]
@@ -62,7 +65,7 @@ pub struct AmbientSpec {
 }
 
 /// Mean power of the samples that are not exactly zero (the echoes of a fresh render).
-pub fn active_power(x: &[f64]) -> f64 {
+pub(crate) fn active_power(x: &[f64]) -> f64 {
     let (s, n) = x
         .iter()
         .filter(|v| **v != 0.0)
@@ -76,7 +79,7 @@ pub fn active_power(x: &[f64]) -> f64 {
 
 /// Adds every source to `out` (echo power `echo_power` sets the white noise's level, the direct
 /// path the speaker's level).
-pub fn add(
+pub(crate) fn add(
     specs: &[AmbientSpec],
     seed: u64,
     acq: &Acquisition,
@@ -154,7 +157,7 @@ pub fn add(
 }
 
 /// The first channel of a 16-bit PCM WAV as (rate, samples in -1..1).
-pub fn parse_wav16(b: &[u8]) -> Result<(f64, Vec<f64>), String> {
+pub(crate) fn parse_wav16(b: &[u8]) -> Result<(f64, Vec<f64>), String> {
     let bad = || "not a 16-bit PCM WAV".to_string();
     if b.len() < 12 || &b[0..4] != b"RIFF" || &b[8..12] != b"WAVE" {
         return Err(bad());
@@ -191,7 +194,7 @@ pub fn parse_wav16(b: &[u8]) -> Result<(f64, Vec<f64>), String> {
 
 /// Band-limited resampling by a Hann-windowed sinc (32 taps of the slower rate), cut-off at the
 /// lower of the two Nyquist frequencies.
-pub fn resample(x: &[f64], fs_in: f64, fs_out: f64) -> Vec<f64> {
+pub(crate) fn resample(x: &[f64], fs_in: f64, fs_out: f64) -> Vec<f64> {
     if x.is_empty() || fs_in == fs_out {
         return x.to_vec();
     }
@@ -232,7 +235,7 @@ fn looped(clip: &[f64], n: usize, rng: &mut SmallRng) -> Result<Vec<f64>, String
 /// notes a second each, every note a sum of its harmonics up to [`MUSIC_MAX_HZ`] at 1/k amplitude
 /// (a bright, sawtooth-like timbre), 10 ms linear attack and release, exponential decay (0.25 s),
 /// seeded.
-pub fn music(fs: f64, n: usize, rng: &mut SmallRng) -> Vec<f64> {
+pub(crate) fn music(fs: f64, n: usize, rng: &mut SmallRng) -> Vec<f64> {
     const SCALE: [f64; 5] = [0.0, 3.0, 5.0, 7.0, 10.0]; // semitones over A
     let note_s = 0.25;
     let note_len = (note_s * fs).round() as usize;

@@ -1,18 +1,19 @@
 #![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+#![deny(unreachable_pub)]
 
-pub mod ambient;
+mod ambient;
 mod echo;
 pub mod interference;
 pub mod motion;
-pub mod occluder;
-pub mod polygon;
-pub mod render;
+mod occluder;
+mod polygon;
+mod render;
 pub mod response_fx;
 pub mod room;
 pub mod scene;
-pub mod shapes;
+mod shapes;
 pub mod truth;
 
 pub use render::{simulate, Simulated};

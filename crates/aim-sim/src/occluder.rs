@@ -47,7 +47,7 @@ pub struct OccluderSpec {
 
 /// A resolved layer: the scene's `[[occluder]]` with its preset's values filled in.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Layer {
+pub(crate) struct Layer {
     /// Centre of the layer (x, y), m.
     pub center: [f64; 2],
     /// Extent along x, m.
@@ -71,7 +71,7 @@ impl Layer {
     /// cloth: cotton jersey of a hoodie, 0.25 kg/m^2, 500 Pa s/m; bag: a 25 um polyethylene bin
     /// bag, 0.023 kg/m^2, impermeable. The echo levels are our assumption (a diffuse fraction of
     /// |r|), not a measurement: docs/scenes.md.
-    pub fn preset(name: &str) -> Result<(f64, Option<f64>, f64), String> {
+    pub(crate) fn preset(name: &str) -> Result<(f64, Option<f64>, f64), String> {
         match name {
             "cloth" => Ok((0.25, Some(500.0), 0.1)),
             "bag" => Ok((0.023, None, 0.2)),
@@ -80,7 +80,7 @@ impl Layer {
     }
 
     /// Resolves a spec against its preset and the acquisition.
-    pub fn from_spec(s: &OccluderSpec, acq: &Acquisition) -> Result<Layer, String> {
+    pub(crate) fn from_spec(s: &OccluderSpec, acq: &Acquisition) -> Result<Layer, String> {
         let (m0, r0, e0) = match &s.preset {
             Some(p) => {
                 let (m, r, e) = Layer::preset(p)?;
@@ -136,14 +136,20 @@ impl Layer {
         z / (2.0 * RHO_AIR * c)
     }
 
-    /// One-way transmission through all its layers at f Hz.
-    pub fn transmission(&self, f: f64, c: f64) -> C64 {
-        let t1 = C64::new(1.0, 0.0) / (C64::new(1.0, 0.0) + self.q(f, c));
-        t1.powu(self.layers)
+    /// One layer's one-way transmission at f Hz (the render sums its dB and phase per layer).
+    fn t1(&self, f: f64, c: f64) -> C64 {
+        C64::new(1.0, 0.0) / (C64::new(1.0, 0.0) + self.q(f, c))
+    }
+
+    /// One-way transmission through all its layers at f Hz (the tests' closed form).
+    #[cfg(test)]
+    fn transmission(&self, f: f64, c: f64) -> C64 {
+        self.t1(f, c).powu(self.layers)
     }
 
     /// Two-way transmission loss, dB (positive), at f Hz.
-    pub fn two_way_loss_db(&self, f: f64, c: f64) -> f64 {
+    #[cfg(test)]
+    fn two_way_loss_db(&self, f: f64, c: f64) -> f64 {
         -40.0 * self.transmission(f, c).norm().log10()
     }
 
@@ -169,7 +175,7 @@ fn two_way_response(layers: &[Layer], mask: u32, acq: &Acquisition) -> Result<Re
         let (mut db, mut phase) = (0.0, 0.0);
         for (k, l) in layers.iter().enumerate() {
             if mask & (1 << k) != 0 {
-                let t1 = C64::new(1.0, 0.0) / (C64::new(1.0, 0.0) + l.q(fi, acq.sound_speed));
+                let t1 = l.t1(fi, acq.sound_speed);
                 db += 40.0 * l.layers as f64 * t1.norm().log10();
                 phase += 2.0 * l.layers as f64 * t1.arg();
             }
@@ -183,7 +189,7 @@ fn two_way_response(layers: &[Layer], mask: u32, acq: &Acquisition) -> Result<Re
 
 /// Renders every scatterer's echo into `out`, through the layers its path crosses, plus the
 /// layers' own echoes. Without occluders this is exactly [`render_echoes`].
-pub fn render(
+pub(crate) fn render(
     specs: &[OccluderSpec],
     seed: u64,
     acq: &Acquisition,

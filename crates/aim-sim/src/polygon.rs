@@ -7,7 +7,7 @@
 /// Checks a scene's vertices and centres them (scaled to `width` x `height` when given): (the
 /// centred vertices, width, height). `render` makes them a `Shape::Polygon`, so this module needs
 /// nothing of `shapes` (which uses it: no import circle).
-pub fn centred(
+pub(crate) fn centred(
     vertices: Option<&[[f64; 2]]>,
     width: Option<f64>,
     height: Option<f64>,
@@ -38,7 +38,7 @@ pub fn centred(
 }
 
 /// True when (x, y) lies inside (even-odd rule; points on an edge may fall either way).
-pub fn contains(v: &[[f64; 2]], x: f64, y: f64) -> bool {
+pub(crate) fn contains(v: &[[f64; 2]], x: f64, y: f64) -> bool {
     let mut inside = false;
     let mut j = v.len() - 1;
     for i in 0..v.len() {
@@ -52,7 +52,7 @@ pub fn contains(v: &[[f64; 2]], x: f64, y: f64) -> bool {
 }
 
 /// Enclosed area, m^2 (shoelace formula, either orientation).
-pub fn area(v: &[[f64; 2]]) -> f64 {
+pub(crate) fn area(v: &[[f64; 2]]) -> f64 {
     let n = v.len();
     let twice: f64 = (0..n)
         .map(|i| {

@@ -3,7 +3,7 @@ use rand::Rng;
 
 /// A shape placed in the x-y plane.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Shape {
+pub(crate) enum Shape {
     /// Axis-aligned rectangle.
     Rectangle,
     /// Isosceles triangle, base at the near edge, apex at the far edge.
@@ -26,7 +26,7 @@ pub enum Shape {
 
 /// A shape with its box: centre and full extents along x (width) and y (height).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Placed {
+pub(crate) struct Placed {
     /// The shape.
     pub shape: Shape,
     /// Centre of the box (x, y), m.
@@ -38,7 +38,7 @@ pub struct Placed {
 }
 
 /// The paper's default (width, height) in m for a kind, and the parsed shape.
-pub fn parse_kind(kind: &str, thickness: Option<f64>) -> Result<(Shape, f64, f64), String> {
+pub(crate) fn parse_kind(kind: &str, thickness: Option<f64>) -> Result<(Shape, f64, f64), String> {
     Ok(match kind {
         "rectangle" => (Shape::Rectangle, 0.25, 0.18),
         "triangle" => (Shape::Triangle, 0.24, 0.17),
@@ -56,7 +56,7 @@ pub fn parse_kind(kind: &str, thickness: Option<f64>) -> Result<(Shape, f64, f64
 
 impl Placed {
     /// True when (x, y) lies inside.
-    pub fn contains(&self, x: f64, y: f64) -> bool {
+    pub(crate) fn contains(&self, x: f64, y: f64) -> bool {
         let u = (x - self.center[0]) / (0.5 * self.width); // -1..1 across
         let v = (y - self.center[1]) / (0.5 * self.height); // -1 near .. 1 far
         if !(-1.0..=1.0).contains(&u) || !(-1.0..=1.0).contains(&v) {
@@ -80,7 +80,7 @@ impl Placed {
     }
 
     /// Area in m^2 (analytic).
-    pub fn area(&self) -> f64 {
+    pub(crate) fn area(&self) -> f64 {
         let (w, h) = (self.width, self.height);
         match &self.shape {
             Shape::Rectangle => w * h,
@@ -95,7 +95,7 @@ impl Placed {
 
     /// Array reflectors: the points of a square lattice at `pitch`, centred on the shape, that lie
     /// inside it (no randomness: a homogeneous surface).
-    pub fn lattice(&self, pitch: f64) -> Vec<[f64; 2]> {
+    pub(crate) fn lattice(&self, pitch: f64) -> Vec<[f64; 2]> {
         let nx = (0.5 * self.width / pitch).floor() as i64;
         let ny = (0.5 * self.height / pitch).floor() as i64;
         let mut out = Vec::new();
@@ -114,7 +114,7 @@ impl Placed {
     }
 
     /// Rough surface: `count` scatterers uniformly at random inside the shape (rejection sampling).
-    pub fn sample<R: Rng>(&self, count: usize, rng: &mut R) -> Vec<[f64; 2]> {
+    pub(crate) fn sample<R: Rng>(&self, count: usize, rng: &mut R) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(count);
         let mut tries = 0usize;
         while out.len() < count && tries < count * 1000 + 1000 {

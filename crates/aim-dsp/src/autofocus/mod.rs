@@ -1,11 +1,11 @@
 //! Autofocus on the IF matrix, before image formation: PGA (the baseline, section 4.1, in `pga`)
 //! and MPGA (section 4.3, the default, in `mpga`). Both report the motion error per chirp in the
 //! same units so that they compare.
-pub mod mpga;
-pub mod pga;
-pub mod shared;
-pub mod space_variant;
-pub mod subband;
+mod mpga;
+mod pga;
+mod shared;
+mod space_variant;
+mod subband;
 #[cfg(any(test, feature = "experimental"))]
 pub mod testdata;
 

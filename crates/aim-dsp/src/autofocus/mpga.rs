@@ -120,8 +120,10 @@ impl QuantisationTable {
     }
 }
 
-/// The table for `ifm`, computed afresh (see [`QuantisationCache`] to keep it between runs).
-pub fn quantisation_table(ifm: &IfMatrix) -> QuantisationTable {
+/// The table for `ifm`, computed afresh (the tests' reference; [`QuantisationCache`] keeps it
+/// between runs).
+#[cfg(test)]
+pub(super) fn quantisation_table(ifm: &IfMatrix) -> QuantisationTable {
     QuantisationTable::compute(ifm)
 }
 
@@ -185,7 +187,7 @@ pub fn theorem1(ifm: &IfMatrix, sound_speed: f64) -> Option<Vec<f64>> {
 /// rho = 0 of a weighted line). Scatterers at different x no longer beat against each other in
 /// one sum (speckle), and with the line the along-track jitter's space-variant part (range error
 /// ~ (x_n - p) dx / R) is read at the scene centre. `None` when no band has energy.
-pub fn theorem1_bands(
+pub(super) fn theorem1_bands(
     ifm: &IfMatrix,
     sound_speed: f64,
     bands: usize,

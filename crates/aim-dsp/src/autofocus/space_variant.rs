@@ -50,7 +50,7 @@ pub struct SpaceVariantResult {
 /// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps, no
 /// energy, a span that is not positive and finite, or a K_R that overflows leave the data
 /// untouched.
-pub fn space_variant(
+pub(super) fn space_variant(
     ifm: &mut IfMatrix,
     sound_speed: f64,
     part: &Partition,

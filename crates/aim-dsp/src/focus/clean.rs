@@ -44,7 +44,7 @@ impl Default for CleanOptions {
 
 /// What CLEAN did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CleanStats {
+pub(super) struct CleanStats {
     /// Components taken.
     pub iterations: usize,
     /// Brightest residual over the image's maximum at the end.
@@ -56,7 +56,7 @@ pub struct CleanStats {
 /// A dirty beam: the complex image of a unit point (same grid as the data), with the point's own
 /// pixel (`r0`, `c0`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Beam<'a> {
+pub(super) struct Beam<'a> {
     /// Row-major `rows x cols` complex point image.
     pub data: &'a [C64],
     /// Its point's row.
@@ -66,7 +66,7 @@ pub struct Beam<'a> {
 }
 
 /// Runs CLEAN on `image` (`rows x cols`, row-major); returns (components, residual, stats).
-pub fn clean(
+pub(super) fn clean(
     image: &[C64],
     rows: usize,
     cols: usize,
@@ -179,7 +179,7 @@ pub fn clean(
 
 /// `components` convolved with the separable real kernels `ky` (along rows) and `kx` (along
 /// columns), both odd and centred, plus `residual`.
-pub fn restore(
+pub(super) fn restore(
     components: &[C64],
     residual: &[C64],
     rows: usize,

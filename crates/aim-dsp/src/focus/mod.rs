@@ -17,7 +17,7 @@
 //! algorithms the paper cites restore their components with a "clean beam": the image then shows
 //! what a flat device would have shown, without the response's smear and with the noise the Lasso
 //! removed. [`Restore::Sparse`] returns |X| as it is.
-pub mod clean;
+mod clean;
 mod config;
 mod equalise;
 mod lasso;

@@ -329,7 +329,7 @@ fn strip_data(
     }
     let energy: f64 = data.iter().map(|v| v.norm_sqr()).sum();
     let strip = aim_dsp::dechirp::IfMatrix {
-        spectra: aim_dsp::spectra::RangeSpectra {
+        spectra: aim_dsp::RangeSpectra {
             n_chirps: nc,
             n_freq: nf,
             f_start: f0,

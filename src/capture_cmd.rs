@@ -207,10 +207,11 @@ fn summary(r: &CaptureReport) {
 /// Opens the devices (errors before any countdown), counts down, runs the capture with a progress
 /// line, prints a summary. An interrupted capture keeps its WAV and sidecar and is an error.
 fn run_live(cfg: CaptureConfig, count: u32, guide: bool) -> Result<CaptureReport, String> {
-    run_live_tapped(cfg, count, guide, &mut |_| None)
+    run_live_tapped(cfg, count, guide, &mut |_| None).and_then(unless_interrupted)
 }
 
-/// [`run_live`], with `tap` asked (once the devices are open) for a channel that gets every block.
+/// [`run_live`], with `tap` asked (once the devices are open) for a channel that gets every block;
+/// an interrupted capture is `Ok` here (its files were kept).
 fn run_live_tapped(
     cfg: CaptureConfig,
     count: u32,
@@ -256,6 +257,11 @@ fn run_live_tapped(
     line.end();
     let r = r.map_err(|e| e.0)?;
     summary(&r);
+    Ok(r)
+}
+
+/// An interrupted capture kept its WAV and sidecar, and is still an error (exit 1).
+fn unless_interrupted(r: CaptureReport) -> Result<CaptureReport, String> {
     if r.interrupted {
         return Err(format!(
             "interrupted: kept {:.2} s of audio in {} (a valid WAV, sidecar written)",
@@ -266,12 +272,26 @@ fn run_live_tapped(
     Ok(r)
 }
 
-/// The recording and its sidecar may be written (crate::outputs: a folder that exists, not a
-/// folder, not the same file twice).
-fn check_out(path: &Path) -> Result<(), String> {
+/// The recording, its sidecar and `more` (the images of `--process`, the screenshot of `--view`)
+/// may be written (crate::outputs: a folder that exists, not a folder, not an input such as the
+/// `--devices` table, not the same file twice). The capture itself writes them atomically.
+pub fn check_out(path: &Path, inputs: &[&Path], more: &[PathBuf]) -> Result<(), String> {
     let mut outs = crate::outputs::Outputs::new();
+    for i in inputs {
+        outs.input(i);
+    }
     outs.plan(path)?;
-    outs.plan(&aim_audio::sidecar::sidecar_path(path))
+    outs.plan(&aim_audio::sidecar::sidecar_path(path))?;
+    more.iter().try_for_each(|m| outs.plan(m))
+}
+
+/// The files `aim capture --process` writes beside the WAV: image, npy, report.
+pub fn process_outputs(wav: &Path) -> Vec<PathBuf> {
+    vec![
+        wav.with_extension("png"),
+        wav.with_extension("npy"),
+        wav.with_extension("report.json"),
+    ]
 }
 
 fn config(
@@ -280,7 +300,6 @@ fn config(
     input: Option<&str>,
     output: Option<&str>,
 ) -> Result<CaptureConfig, String> {
-    check_out(out)?;
     let mut c = CaptureConfig::new(out)
         .with_seconds(seconds)
         .map_err(|e| e.0)?;
@@ -312,26 +331,46 @@ pub fn run_capture_process(a: &CaptureArgs) -> Result<(), String> {
         h.join()
             .unwrap_or_else(|_| Err("the stream thread panicked".into()))
     });
-    r?;
-    match streamed {
-        Some(Ok(s)) => {
-            let names: Vec<String> = s.wrote.iter().map(|p| p.display().to_string()).collect();
-            eprintln!(
-                "image written {:.1} ms after the last chirp's period ended ({:.1} ms after the block of {} frames that completed it); wrote {}",
-                s.after_train_end_ms,
-                s.after_last_block_ms,
-                s.last_block_frames,
-                names.join(", ")
-            );
-            Ok(())
+    // The images were written to temporaries; they go into place only with a recording kept
+    // (a failed capture drops them, a Ctrl-C keeps the partial swipe's image with its WAV).
+    let r = r?;
+    let streamed = match streamed {
+        Some(Ok((s, outs))) => outs.commit().map(|_| s).map(Some),
+        Some(Err(e)) => Err(e),
+        None => Ok(None),
+    };
+    let r = unless_interrupted(r);
+    let s = match streamed {
+        Ok(Some(s)) => s,
+        // An interruption is the more useful message; imaging a cut swipe may fail.
+        Err(e) => {
+            return r.and(Err(format!(
+                "{}: streamed imaging failed: {e}",
+                wav.display()
+            )))
         }
-        Some(Err(e)) => Err(format!("{}: streamed imaging failed: {e}", wav.display())),
-        None => Err("the capture did not start".into()),
-    }
+        Ok(None) => return r.and(Err("the capture did not start".into())),
+    };
+    let names: Vec<String> = s.wrote.iter().map(|p| p.display().to_string()).collect();
+    eprintln!(
+        "image written {:.1} ms after the last chirp's period ended ({:.1} ms after the block of {} frames that completed it); wrote {}",
+        s.after_train_end_ms,
+        s.after_last_block_ms,
+        s.last_block_frames,
+        names.join(", ")
+    );
+    r.map(|_| ())
 }
 
 /// The capture's configuration from the flags.
 fn capture_config(a: &CaptureArgs) -> Result<CaptureConfig, String> {
+    let inputs: Vec<&Path> = a.geometry.devices.iter().map(PathBuf::as_path).collect();
+    let mut more = Vec::new();
+    if a.process {
+        more.extend(process_outputs(&a.output));
+    }
+    more.extend(a.screenshot.iter().cloned());
+    check_out(&a.output, &inputs, &more)?;
     let mut c = config(
         &a.output,
         a.seconds,
@@ -373,6 +412,8 @@ pub fn record_direct(
     output: Option<&str>,
     geometry: &crate::geometry_args::GeometryArgs,
 ) -> Result<PathBuf, String> {
+    let inputs: Vec<&Path> = geometry.devices.iter().map(PathBuf::as_path).collect();
+    check_out(out, &inputs, &[])?;
     let mut c = config(out, seconds, input, output)?;
     if let Some(off) = geometry.mic_offset()? {
         c.acquisition.mic_offset_m = off;
@@ -395,7 +436,8 @@ pub fn run_devices(_a: &DevicesArgs) -> Result<(), String> {
 
 /// `aim chirp`: writes the train (16-bit, `lead_in` of silence first and 0.5 s after) and a sidecar.
 pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
-    check_out(&a.output)?;
+    let inputs: Vec<&Path> = a.geometry.devices.iter().map(PathBuf::as_path).collect();
+    check_out(&a.output, &inputs, &[])?;
     if !(a.volume > 0.0 && a.volume <= 1.0) {
         return Err(format!("--volume must be in (0, 1] (got {})", a.volume));
     }

@@ -1,9 +1,11 @@
 //! `aim capture --process`: images the swipe while it is recorded. The capture's writer hands every
 //! block to a thread running `aim_dsp::stream::StreamProcessor` (sync on the first chirps, then
 //! cancellation and dechirp per period); after the last chirp's rows it forms the image with the
-//! default chain of `aim process` and writes the PNG, the npy and a report, while the capture is
+//! default chain of `aim process` and writes the PNG, the npy and a report (to temporaries, flushed,
+//! renamed into place with the WAV when the capture ends: crate::outputs), while the capture is
 //! still recording its tail. It prints how long after the end of the last chirp's period the image
 //! was on disk.
+use crate::outputs::Outputs;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::pipeline::Config;
 use aim_dsp::stream::{StreamOptions, StreamProcessor};
@@ -26,12 +28,16 @@ pub struct Streamed {
     pub last_block_frames: usize,
 }
 
+/// The streamed result with its files written to temporaries (crate::outputs), to be committed
+/// once the capture has kept its recording.
+pub type Written = (Streamed, Outputs);
+
 /// Starts the processing thread for a capture at `fs`; returns the tap to give the capture.
 pub fn spawn(
     acq: &Acquisition,
     fs: f64,
     wav: &Path,
-) -> (Sender<Vec<f32>>, JoinHandle<Result<Streamed, String>>) {
+) -> (Sender<Vec<f32>>, JoinHandle<Result<Written, String>>) {
     let (tx, rx) = channel::<Vec<f32>>();
     let mut acq = acq.clone();
     acq.sample_rate = fs;
@@ -44,7 +50,7 @@ pub fn spawn(
     (tx, h)
 }
 
-fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Streamed, String> {
+fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Written, String> {
     let fs = cfg.acq.sample_rate;
     let mut sp = StreamProcessor::new(cfg, StreamOptions::default()).map_err(|e| e.to_string())?;
     let mut block64 = Vec::new();
@@ -65,13 +71,15 @@ fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Streamed, Stri
     let train_end = sp.train_end_sample();
     let peak_kept = sp.peak_samples_kept();
     let out = sp.finish().map_err(|e| e.to_string())?;
-    let png = wav.with_extension("png");
-    let npy = wav.with_extension("npy");
-    let rep = wav.with_extension("report.json");
-    write_atomic(&png, |p| crate::picture::write_png(p, &out.image, false))?;
+    let paths = crate::capture_cmd::process_outputs(wav);
+    let (png, npy, rep) = (&paths[0], &paths[1], &paths[2]);
+    // Planned (and alias-checked with the WAV and sidecar) before the capture started.
+    let mut outs = Outputs::new();
+    outs.plan_all(paths.iter().map(PathBuf::as_path))?;
+    outs.write(png, |p| crate::picture::write_png(p, &out.image, false))?;
     let w = &out.image.window;
     let data: Vec<f32> = out.image.data.iter().map(|&v| v as f32).collect();
-    write_atomic(&npy, |p| {
+    outs.write(npy, |p| {
         aim_audio::npy::write_npy_f32(p, w.rows, w.cols, &data).map_err(|e| e.to_string())
     })?;
     let done = Instant::now();
@@ -100,23 +108,17 @@ fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Streamed, Stri
         "timings_ms": timings,
         "warnings": r.warnings,
     });
-    write_atomic(&rep, |p| {
-        std::fs::write(p, serde_json::to_string_pretty(&report).unwrap_or_default())
-            .map_err(|e| format!("{}: {e}", p.display()))
-    })?;
-    Ok(Streamed {
-        wrote: vec![png, npy, rep],
+    outs.write_bytes(
+        rep,
+        serde_json::to_string_pretty(&report)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
+    let s = Streamed {
+        wrote: paths.clone(),
         after_train_end_ms,
         after_last_block_ms,
         last_block_frames: frames,
-    })
-}
-
-/// Writes through `f` to a temporary name beside `path`, then renames it into place.
-fn write_atomic(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), String> {
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string());
-    // The extension stays last: the PNG encoder is chosen by it.
-    let tmp = path.with_file_name(format!(".tmp-{}", name.unwrap_or_default()));
-    f(&tmp)?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    Ok((s, outs))
 }

@@ -434,14 +434,11 @@ mod with_viewer {
 
     /// `aim capture --view`: the capture in a thread, the viewer following it, then the image.
     pub fn run_capture_view(a: &crate::capture_cmd::CaptureArgs) -> Result<(), String> {
-        if let Some(out) = &a.screenshot {
-            if out == &a.output {
-                return Err(format!(
-                    "{}: the screenshot would overwrite the recording",
-                    out.display()
-                ));
-            }
-        }
+        // The recording, its sidecar and the screenshot: alias-checked before anything starts.
+        let inputs: Vec<&std::path::Path> =
+            a.geometry.devices.iter().map(|p| p.as_path()).collect();
+        let shot: Vec<PathBuf> = a.screenshot.iter().cloned().collect();
+        crate::capture_cmd::check_out(&a.output, &inputs, &shot)?;
         let status = LIVE.get_or_init(|| Arc::new(LiveStatus::default())).clone();
         let cap = a.clone();
         let st = status.clone();
@@ -457,7 +454,12 @@ mod with_viewer {
         let backend = Arc::new(CliBackend { base });
         match &a.screenshot {
             Some(out) => {
-                aim_view::screenshot(backend, opts, out, false)?;
+                let mut outs = crate::outputs::Outputs::new();
+                outs.plan(out)?;
+                outs.write(out, |t| {
+                    aim_view::screenshot(backend, opts, t, false).map(|_| ())
+                })?;
+                outs.commit()?;
                 eprintln!("wrote {}", out.display());
                 Ok(())
             }

@@ -621,6 +621,49 @@ fn outputs_never_overwrite_inputs() {
         ],
         Expect::Fail("overwrite the input"),
     ));
+    // Capture: its WAV, sidecar, --process images and --view screenshot, checked before any
+    // device is opened (no sound server needed).
+    std::fs::copy(
+        fixture("../crates/aim-audio/devices.toml"),
+        d.join("dev.toml"),
+    )
+    .unwrap();
+    for (name, args, why) in [
+        (
+            "capture-over-devices-table",
+            vec!["capture", "-o", "dev.toml", "--devices", "dev.toml"],
+            "overwrite the input",
+        ),
+        (
+            "capture-wav-is-sidecar",
+            vec!["capture", "-o", "c.json"],
+            "same file",
+        ),
+        (
+            "capture-process-image-is-wav",
+            vec!["capture", "-o", "c.png", "--process"],
+            "same file",
+        ),
+        (
+            "capture-screenshot-is-sidecar",
+            vec![
+                "capture",
+                "-o",
+                "c.wav",
+                "--view",
+                "--screenshot",
+                "./c.json",
+            ],
+            "same file",
+        ),
+        (
+            "capture-to-folder",
+            vec!["capture", "-o", "sub", "--countdown", "0"],
+            "is a folder",
+        ),
+    ] {
+        cases.push(case(name, &args, Expect::Fail(why)));
+    }
     assert_all("alias", &d, cases);
 }
 
@@ -693,6 +736,22 @@ fn failures_leave_no_partial_output() {
     );
     efbig.shell = Some("trap '' XFSZ; ulimit -f 4;".into());
     cases.push(efbig);
+    // A capture from a device that does not exist leaves the previous recording of that name
+    // (the message names the device, or the sound server when none runs: either is one line).
+    cases.push(case(
+        "capture-no-such-device",
+        &[
+            "capture",
+            "-o",
+            "o.wav",
+            "--input",
+            "no-such-mic-3141",
+            "--countdown",
+            "0",
+        ],
+        Expect::Fail(""),
+    ));
+    std::fs::write(d.join("o.wav"), "previous good file").unwrap();
     assert_all("partial", &d, cases);
 }
 

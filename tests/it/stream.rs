@@ -199,4 +199,12 @@ fn capture_process_streams_the_image_equal_to_offline() {
     );
     assert!(c_same >= 0.999, "same start: correlation {c_same}");
     assert!(c_side >= 0.999, "sidecar start: correlation {c_side}");
+    // Everything was written under temporary names and renamed into place: none is left.
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".aim-tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
 }

@@ -218,9 +218,15 @@ fn sigint_to_a_capturing_process_leaves_a_valid_wav_and_sidecar() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until at least a second of audio is on disk (the writer flushes every 1/4 s).
+    // Wait until at least a second of audio is on disk (the writer flushes every 1/4 s), in the
+    // capture's temporary: the WAV itself appears only when the capture ends.
     let t0 = Instant::now();
-    while !wav_has_data(&path) {
+    let staged = || {
+        temporaries(path.parent().unwrap(), "sigint")
+            .into_iter()
+            .next()
+    };
+    while !staged().is_some_and(|t| wav_has_data(&t)) {
         assert!(
             t0.elapsed() < Duration::from_secs(10),
             "no audio written within 10 s"
@@ -229,7 +235,11 @@ fn sigint_to_a_capturing_process_leaves_a_valid_wav_and_sidecar() {
         std::thread::sleep(Duration::from_millis(20));
     }
     // The file is already a valid WAV while recording (header flushed).
-    let during = read_wav(&path).expect("valid WAV mid-capture");
+    assert!(
+        !path.exists(),
+        "the WAV is renamed into place only at the end"
+    );
+    let during = read_wav(&staged().unwrap()).expect("valid WAV mid-capture");
     assert!(during.frames() > 0);
     let st = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -256,6 +266,87 @@ fn sigint_to_a_capturing_process_leaves_a_valid_wav_and_sidecar() {
         .unwrap()
         .expect("sidecar after SIGINT");
     assert_eq!(side.extra["interrupted"], true);
+    assert_eq!(
+        temporaries(path.parent().unwrap(), "sigint"),
+        Vec::<PathBuf>::new()
+    );
+}
+
+/// The capture temporaries of `stem` in `dir` (`.STEM.aim-tmp-*`).
+fn temporaries(dir: &Path, stem: &str) -> Vec<PathBuf> {
+    let pre = format!(".{stem}.aim-tmp-");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&pre))
+        .map(|e| e.path())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_capture_replaces_the_previous_files_whole_and_leaves_no_temporary() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    let path = tmp("replace.wav");
+    std::fs::write(&path, "old recording").unwrap();
+    std::fs::write(path.with_extension("json"), "old sidecar").unwrap();
+    let stop = AtomicBool::new(false);
+    let r = run(CaptureConfig::new(&path).with_seconds(1.0).unwrap(), &stop);
+    assert_eq!(r.wav, path);
+    assert_eq!(r.sidecar, path.with_extension("json"));
+    assert_eq!(read_wav(&path).unwrap().frames() as u64, r.frames_written);
+    assert_eq!(Sidecar::load_for(&path).unwrap().unwrap().source, "capture");
+    assert_eq!(
+        temporaries(path.parent().unwrap(), "replace"),
+        Vec::<PathBuf>::new()
+    );
+}
+
+#[test]
+fn a_capture_that_cannot_write_leaves_the_previous_files() {
+    let _g = SINK.lock().unwrap_or_else(|e| e.into_inner());
+    if !server_or_skip() {
+        return;
+    }
+    // A file-size limit of 64 KiB (about 1/3 s of float32 at 48 kHz) with SIGXFSZ ignored: the
+    // write fails with EFBIG mid-capture, as on a full disk (root ignores a read-only folder).
+    let path = tmp("nowrite.wav");
+    std::fs::write(&path, "old recording").unwrap();
+    std::fs::write(path.with_extension("json"), "old sidecar").unwrap();
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f 64; exec '{BIN}' capture '{}' --seconds 2",
+            path.display()
+        ))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = wait_deadline(&mut child, Duration::from_secs(20));
+    let (_, err) = output_of(child);
+    assert_eq!(status.code(), Some(1), "stderr: {err}");
+    assert!(
+        err.contains("nowrite.wav"),
+        "the error names the file: {err}"
+    );
+    assert!(
+        !err.contains("aim-tmp"),
+        "the error names the file, not its temporary: {err}"
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old recording");
+    assert_eq!(
+        std::fs::read_to_string(path.with_extension("json")).unwrap(),
+        "old sidecar"
+    );
+    assert_eq!(
+        temporaries(path.parent().unwrap(), "nowrite"),
+        Vec::<PathBuf>::new()
+    );
 }
 
 fn has_sound_card() -> bool {
@@ -299,6 +390,7 @@ fn no_sound_server_is_one_clear_error_within_seconds() {
 #[test]
 fn missing_device_is_one_clear_error() {
     let path = tmp("nodevice.wav");
+    std::fs::write(&path, "old recording").unwrap();
     let mut child = Command::new(BIN)
         .args([
             "capture",
@@ -320,4 +412,9 @@ fn missing_device_is_one_clear_error() {
         "{err}"
     );
     assert!(!err.contains("panicked"));
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old recording");
+    assert_eq!(
+        temporaries(path.parent().unwrap(), "nodevice"),
+        Vec::<PathBuf>::new()
+    );
 }

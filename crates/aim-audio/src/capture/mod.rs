@@ -1,6 +1,7 @@
 //! Live capture: play the chirp train on an output device while recording an input device with
 //! cpal, write the recording to a WAV as it arrives, then align it on the direct path and write the
-//! sidecar (`source: "capture"`, `start_s` = measured emission time of the first chirp).
+//! sidecar (`source: "capture"`, `start_s` = measured emission time of the first chirp). Both are
+//! written under temporary names and renamed into place when the capture ends (module `staged`).
 //!
 //! Two streams, because cpal 0.18 has no duplex stream with one clock: the input starts first, the
 //! output once audio flows, and the correlation with the chirp tells afterwards how far apart they
@@ -8,11 +9,13 @@
 pub mod align;
 pub mod devices;
 pub mod signal;
+pub mod staged;
 pub mod stream;
 pub mod writer;
 
 use crate::capture::align::{align, Alignment};
 use crate::capture::devices::{device_id, device_name, find_device, CaptureError, Direction};
+use crate::capture::staged::{commit_all, Staged};
 use crate::capture::stream::{
     input_stream, instant_diff_s, negotiate, output_stream, Chosen, StreamShared,
 };
@@ -363,8 +366,13 @@ impl Capture {
             t,
             self.cfg.speaker,
         )?;
+        // Both files under temporary names until the capture ends: an error drops (removes) them
+        // and leaves any previous file of that name as it was.
+        let wav = Staged::new(&self.cfg.output_path);
+        let side = Staged::new(&crate::sidecar::sidecar_path(&self.cfg.output_path));
         let writer = spawn_writer(
-            &self.cfg.output_path,
+            wav.tmp(),
+            wav.dest(),
             self.rate,
             rx,
             self.total,
@@ -380,9 +388,10 @@ impl Capture {
             .join()
             .map_err(|_| CaptureError("the writer thread panicked".into()))?;
         drop(outs);
-        let (first_input_s, interrupted) = result?;
+        // A write error first: it is why the capture loop stopped.
         let written = written?;
-        self.finish(written, interrupted, first_input_s)
+        let (first_input_s, interrupted) = result?;
+        self.finish(written, interrupted, first_input_s, wav, side)
     }
 
     fn wait_for(
@@ -458,6 +467,9 @@ impl Capture {
             if let Some(e) = self.shared.fatal() {
                 return Err(CaptureError(e));
             }
+            if self.writer.failed.load(Ordering::SeqCst) {
+                return Err(CaptureError("the recording could not be written".into()));
+            }
             if stop.load(Ordering::SeqCst) {
                 return Ok((first_input_s, true));
             }
@@ -474,12 +486,14 @@ impl Capture {
         }
     }
 
-    /// Aligns the WAV on the direct path and writes the sidecar.
+    /// Aligns the WAV on the direct path, writes the sidecar, and renames both into place.
     fn finish(
         self,
         written: u64,
         interrupted: bool,
         first_input_s: f64,
+        wav: Staged,
+        side_file: Staged,
     ) -> Result<CaptureReport, CaptureError> {
         let fs = f64::from(self.rate);
         let acq0 = &self.cfg.acquisition;
@@ -498,9 +512,28 @@ impl Capture {
         if dropped > 0 {
             warnings.push(format!("{dropped} frames lost: the disk could not keep up"));
         }
-        let alignment = if written > 0 {
-            let wav = read_wav(&self.cfg.output_path)?;
-            let rec = wav.channel(0)?;
+        if written == 0 {
+            // Keep any previous file rather than replace it with an empty recording.
+            return Err(CaptureError(format!(
+                "nothing was recorded{}: {} not written",
+                if interrupted {
+                    " (stopped before audio arrived)"
+                } else {
+                    ""
+                },
+                self.cfg.output_path.display()
+            )));
+        }
+        let alignment = {
+            let named = |e: crate::AudioError| {
+                let m = e.to_string();
+                CaptureError(m.replace(
+                    &wav.tmp().display().to_string(),
+                    &wav.dest().display().to_string(),
+                ))
+            };
+            let rec = read_wav(wav.tmp()).map_err(named)?;
+            let rec = rec.channel(0).map_err(named)?;
             match align(
                 rec,
                 fs,
@@ -516,9 +549,6 @@ impl Capture {
                     None
                 }
             }
-        } else {
-            warnings.push("nothing was recorded".into());
-            None
         };
         let mut acq = acq0.clone();
         acq.sample_rate = fs;
@@ -595,7 +625,14 @@ impl Capture {
             truth: None,
             extra,
         };
-        let sidecar = side.save_for(&self.cfg.output_path)?;
+        side.save(side_file.tmp()).map_err(|e| {
+            CaptureError(e.to_string().replace(
+                &side_file.tmp().display().to_string(),
+                &side_file.dest().display().to_string(),
+            ))
+        })?;
+        let sidecar = side_file.dest().to_path_buf();
+        commit_all(vec![wav, side_file])?;
         Ok(CaptureReport {
             wav: self.cfg.output_path.clone(),
             sidecar,

@@ -4,6 +4,13 @@
 //! panic, no input changed (hashed before and after), no partial or temporary output left.
 //!
 //! Run with `cargo test --release --test hostile -- --nocapture` to see the per-class counts.
+//!
+//! Compare mode (scripts/hostile-compare): with `AIM_HOSTILE_BIN=PATH` the cases run against that
+//! binary (e.g. one built before the hardening) instead of this build's, each under a memory
+//! limit and a time limit (a hang or an abort counts as a failed case), inputs an earlier case
+//! changed are restored, and the classes print their counts instead of failing. The fixtures
+//! (traces, scenes) are still made by this build's binary.
+
 mod numerics;
 mod wavgen;
 
@@ -47,6 +54,17 @@ fn case(name: &str, args: &[&str], expect: Expect) -> Case {
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_aim")
 }
+
+/// The binary the cases run against: this build's, or `AIM_HOSTILE_BIN` in compare mode.
+fn under_test() -> Option<String> {
+    std::env::var("AIM_HOSTILE_BIN")
+        .ok()
+        .filter(|b| !b.is_empty())
+}
+
+/// Compare mode's limits per case: address space (KiB, for `ulimit -v`) and seconds.
+const COMPARE_VMEM_KIB: u64 = 3 << 20;
+const COMPARE_TIMEOUT_S: u32 = 20;
 
 /// A fresh directory for one class.
 fn scratch(name: &str) -> PathBuf {
@@ -117,6 +135,19 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, u64> {
 }
 
 fn run(c: &Case, dir: &Path) -> Output {
+    if let Some(b) = under_test() {
+        let quoted: Vec<String> = c.args.iter().map(|a| format!("'{a}'")).collect();
+        return Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "{} ulimit -v {COMPARE_VMEM_KIB}; exec timeout -s KILL {COMPARE_TIMEOUT_S} '{b}' {}",
+                c.shell.as_deref().unwrap_or(""),
+                quoted.join(" ")
+            ))
+            .current_dir(dir)
+            .output()
+            .unwrap();
+    }
     match &c.shell {
         Some(prefix) => {
             let quoted: Vec<String> = c.args.iter().map(|a| format!("'{a}'")).collect();
@@ -138,10 +169,15 @@ fn run(c: &Case, dir: &Path) -> Output {
 /// Runs every case in `dir`; returns the failures (empty: all held).
 fn check_cases(class: &str, dir: &Path, cases: &[Case]) -> Vec<String> {
     let mut bad = Vec::new();
+    let originals = under_test().map(|_| contents(dir));
     for c in cases {
         let before = snapshot(dir);
         let out = run(c, dir);
         let after = snapshot(dir);
+        // `timeout -s KILL` ends a hang with a signal: no exit code, counted as below.
+        if let Some(o) = &originals {
+            restore(o);
+        }
         let err = String::from_utf8_lossy(&out.stderr).to_string();
         let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
         let code = out.status.code();
@@ -222,8 +258,32 @@ fn check_cases(class: &str, dir: &Path, cases: &[Case]) -> Vec<String> {
     bad
 }
 
+/// The regular files under `dir` with their bytes (compare mode restores them after each case).
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    snapshot(dir)
+        .into_keys()
+        .filter(|p| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()))
+        .filter_map(|p| std::fs::read(&p).ok().map(|b| (p, b)))
+        .collect()
+}
+
+fn restore(files: &[(PathBuf, Vec<u8>)]) {
+    for (p, b) in files {
+        // Written in place, so a hard link of the suite stays one.
+        if std::fs::read(p).ok().as_deref() != Some(b.as_slice()) {
+            let _ = std::fs::write(p, b);
+        }
+    }
+}
+
 fn assert_all(class: &str, dir: &Path, cases: Vec<Case>) {
     let bad = check_cases(class, dir, &cases);
+    if under_test().is_some() {
+        for b in &bad {
+            eprintln!("hostile case failed: {}", b.lines().next().unwrap_or(""));
+        }
+        return;
+    }
     assert!(
         bad.is_empty(),
         "{} of {} failed:\n{}",
@@ -485,6 +545,26 @@ fn scenes_and_calibration_bounded() {
             &played,
             "--recorded",
             &s(&noise),
+            "-o",
+            &out,
+        ],
+        Expect::Fail("not in this recording"),
+    ));
+    // Regression: noise whose correlation with the 600 000-sample played file is just over 2^20
+    // long, so half the FFT was zero padding and the old median (padding included) was ~0: the
+    // figure was 314 dB and the noise taken for the played signal.
+    let noise2 = d.join("noise-9s.wav");
+    let len = (1 << 20) + 1000 - 600_000;
+    wavgen::write_pcm16(&noise2, 48_000, &wavgen::noise(len, 0.3, 8));
+    cases.push(case(
+        "calibrate-white-noise-half-padding",
+        &[
+            "calibrate",
+            "response",
+            "--played",
+            &played,
+            "--recorded",
+            &s(&noise2),
             "-o",
             &out,
         ],

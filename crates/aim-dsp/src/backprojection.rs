@@ -84,28 +84,31 @@ fn exact(
     data
 }
 
-/// Largest |x| for which [`cis_small::<9>`] is accurate to rounding (its series stops at x^17).
-const CIS_SMALL_MAX: f64 = 1.0;
+/// Largest |x| for which [`cis_series::<6>`] (to x^11) is accurate to f32 rounding: the first term
+/// left out is 1 / 12! = 2.1e-9 at |x| = 1.
+const CIS_SMALL_MAX: f32 = 1.0;
 
-/// Taylor coefficients of cos (k = 0..8: (-1)^k / (2k)!) and of sin / x ((-1)^k / (2k+1)!).
-const CIS_COEF: ([f64; 9], [f64; 9]) = {
-    let (mut c, mut s) = ([0.0; 9], [0.0; 9]);
-    let (mut k, mut f) = (0, 1.0); // f = (2k)!
-    while k < 9 {
+/// Largest |x| for which four terms ([`cis_series::<4>`], to x^7) stay under 1.7e-9 (0.3^8 / 8!).
+const CIS_SHORT_MAX: f32 = 0.3;
+
+/// Taylor coefficients of cos (k = 0..5: (-1)^k / (2k)!) and of sin / x ((-1)^k / (2k+1)!).
+const CIS_COEF: ([f32; 6], [f32; 6]) = {
+    let (mut c, mut s) = ([0.0; 6], [0.0; 6]);
+    let (mut k, mut f) = (0, 1.0f64); // f = (2k)!
+    while k < 6 {
         let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-        c[k] = sign / f;
-        s[k] = sign / (f * (2 * k + 1) as f64);
+        c[k] = (sign / f) as f32;
+        s[k] = (sign / (f * (2 * k + 1) as f64)) as f32;
         f *= ((2 * k + 1) * (2 * k + 2)) as f64;
         k += 1;
     }
     (c, s)
 };
 
-/// e^{j x} for |x| <= [`CIS_SMALL_MAX`] from the Taylor series of cos and sin to x^(2N-1)
-/// (N = 9: error below 1 / 18! at |x| = 1; N = 6: below 0.3^12 / 12! = 1.2e-15 for |x| <= 0.3): no branches, no
-/// table, so a loop over it vectorises.
+/// e^{j x} for |x| <= [`CIS_SMALL_MAX`] from the Taylor series of cos and sin to x^(2N-1), in f32:
+/// no branches, no table, so a loop over it vectorises.
 #[inline(always)]
-fn cis_small<const N: usize>(x: f64) -> (f64, f64) {
+fn cis_series<const N: usize>(x: f32) -> (f32, f32) {
     let x2 = x * x;
     let (cc, sc) = &CIS_COEF;
     let (mut c, mut s) = (cc[N - 1], sc[N - 1]);
@@ -116,23 +119,38 @@ fn cis_small<const N: usize>(x: f64) -> (f64, f64) {
     (c, x * s)
 }
 
-/// Largest |x| for which six terms of the series ([`cis_small::<6>`]) stay within 1.2e-15.
-const CIS_SHORT_MAX: f64 = 0.3;
-
-/// Per-chirp tables for the fast mode: the echo with its carrier folded in, as interleaved pairs
-/// (h[i], h[i+1] e^{-j theta}) so one gather reads both interpolation ends. Only the samples the
-/// window's delays reach are kept: `pairs[j]` is sample `lo + j` of the `n` pairs of the echo.
-struct Chirp {
-    pairs: Vec<[C64; 2]>,
-    lo: usize,
-    n: usize,
+/// Square root of an f32 (the platform's with `std`, libm's without).
+#[inline(always)]
+fn sqrtf(x: f32) -> f32 {
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrtf(x)
+    }
 }
 
-/// Geometry of one chirp: speaker and mic, and where the window's delays fall in its table.
-#[derive(Clone, Copy)]
+/// One chirp's oversampled echo around the window's delays, as f32 interpolation entries
+/// `[a.re, a.im, d.re, d.im]`: `e[j]` is echo sample `i = base + j` (a) and the step to sample
+/// i + 1 (d), so that a + t d is the linear interpolation at i + t. In the fast mode the carrier
+/// e^{j theta i} (and e^{j theta / 2}) is folded in. Entries outside the echo are zero, and so are
+/// the first and last whenever the echo ends inside the table, so a delay clamped to the table
+/// reads zero there as the plain interpolation does.
+struct Table {
+    e: Vec<[f32; 4]>,
+    base: i64,
+}
+
+/// Geometry of one chirp: speaker and mic, and the squared x distances from each to every column
+/// (f32, computed once per chirp and reused by every row).
 struct Look {
     p: [f64; 2],
     q: [f64; 2],
+    dxp: Vec<f32>,
+    /// None when the mic is at the speaker (the default): one root per pixel.
+    dxq: Option<Vec<f32>>,
 }
 
 /// Two-way path range [min, max] from `p` via any point of the window to `q`, m.
@@ -150,108 +168,133 @@ fn path_span(p: [f64; 2], q: [f64; 2], w: &Window) -> (f64, f64) {
     (near(p) + near(q), far(p) + far(q))
 }
 
-/// One image row for one chirp, accumulated into `out`: delays, then gathers, then interpolation
-/// times carrier. `N` is the carrier series' length (see [`cis_small`]).
-#[allow(clippy::too_many_arguments)]
-fn row_pass<const N: usize>(
-    out: &mut [C64],
-    xs: &[f64],
-    y: f64,
-    look: Look,
-    inv_dtau_c: f64,
-    ch: &Chirp,
-    (theta, half_re, half_im): (f64, f64, f64),
-    scratch: &mut Scratch,
-) {
-    let cols = xs.len();
-    scratch.resize(cols);
-    let (p, q) = (look.p, look.q);
-    let (dy1, dy2) = ((p[1] - y) * (p[1] - y), (q[1] - y) * (q[1] - y));
-    if p == q {
-        // Speaker and mic together (the default): one root, the same sum bit for bit.
-        for (u, &x) in scratch.u.iter_mut().zip(xs) {
-            let d = m::sqrt((p[0] - x) * (p[0] - x) + dy1);
-            *u = (d + d) * inv_dtau_c;
-        }
-    } else {
-        for (u, &x) in scratch.u.iter_mut().zip(xs) {
-            let d1 = m::sqrt((p[0] - x) * (p[0] - x) + dy1);
-            let d2 = m::sqrt((q[0] - x) * (q[0] - x) + dy2);
-            *u = (d1 + d2) * inv_dtau_c;
-        }
-    }
-    // The pairs cover u in [0, n] (the echo has n + 1 samples); outside it reads zero, as the
-    // plain linear interpolation does.
-    let (last, hi) = (ch.n as f64, ch.lo + ch.pairs.len() - 1);
-    for c in 0..cols {
-        let u = scratch.u[c];
-        let ok = u >= 0.0 && u <= last;
-        let i = if ok {
-            (u as usize).min(ch.n - 1)
-        } else {
-            ch.lo
-        };
-        let [h0, h1] = ch.pairs[i.clamp(ch.lo, hi) - ch.lo];
-        let zero = C64::new(0.0, 0.0);
-        scratch.t[c] = if ok { u - i as f64 } else { 0.0 };
-        scratch.a[c] = if ok { h0 } else { zero };
-        scratch.b[c] = if ok { h1 } else { zero };
-    }
-    let ends = scratch.t.iter().zip(&scratch.a).zip(&scratch.b);
-    for (o, ((&t, &a), &b)) in out.iter_mut().zip(ends) {
-        let re = a.re + t * (b.re - a.re);
-        let im = a.im + t * (b.im - a.im);
-        // e^{j theta t} = e^{j theta / 2} e^{j theta (t - 1/2)}, the second from the series.
-        let (cr, ci) = cis_small::<N>(theta * (t - 0.5));
-        let (er, ei) = (half_re * cr - half_im * ci, half_re * ci + half_im * cr);
-        o.re += re * er - im * ei;
-        o.im += re * ei + im * er;
-    }
-}
-
-/// Per-worker scratch of one row.
+/// Per-worker scratch of one row pass: the interpolation fraction, the table index and the
+/// gathered table entry of every column.
 #[derive(Default)]
 struct Scratch {
-    u: Vec<f64>,
-    t: Vec<f64>,
-    a: Vec<C64>,
-    b: Vec<C64>,
+    t: Vec<f32>,
+    idx: Vec<u32>,
+    e: Vec<[f32; 4]>,
 }
 
 impl Scratch {
     fn resize(&mut self, n: usize) {
-        self.u.resize(n, 0.0);
         self.t.resize(n, 0.0);
-        self.a.resize(n, C64::new(0.0, 0.0));
-        self.b.resize(n, C64::new(0.0, 0.0));
+        self.idx.resize(n, 0);
+        self.e.resize(n, [0.0; 4]);
     }
 }
 
-/// The echo of every chirp oversampled to `n_fft` samples (spacing 1 / (n_fft df)), but only at the
-/// samples [lo, hi + 1] the window's delays reach (`spans[n]` = (lo, hi) of chirp n): one chirp-z
-/// transform per chirp instead of an `n_fft`-point inverse FFT. The carrier e^{j theta i} is folded
-/// in when `carrier` (then `e_minus` = e^{-j theta}), as interpolation pairs.
+/// 1.5 * 2^23: adding it to an f32 in [-2^22, 2^22) lands in [2^23, 2^24), where f32 steps by
+/// one, so the sum is rounded to the nearest integer and its low mantissa bits hold that integer.
+const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// Largest table for the f32 fast path: positions below 2^22 round exactly through [`ROUND_MAGIC`].
+const TABLE_MAX: usize = 1 << 22;
+
+/// Delay-to-table constants of one chirp: samples per metre of path, the table's first sample
+/// and the largest position inside the table.
+#[derive(Clone, Copy)]
+struct Scale {
+    inv: f32,
+    base: f32,
+    umax: f32,
+}
+
+/// One image row for one chirp, added into (`re`, `im`): delays, then gathers, then interpolation
+/// times carrier, three loops over the columns. `N` is the carrier series' length.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn row_pass<const N: usize>(
+    re: &mut [f32],
+    im: &mut [f32],
+    look: &Look,
+    y: f64,
+    k: Scale,
+    tab: &[[f32; 4]],
+    theta: f32,
+    sc: &mut Scratch,
+) {
+    sc.resize(look.dxp.len());
+    let dyp = ((look.p[1] - y) * (look.p[1] - y)) as f32;
+    // v = position in the table, clamped to it; i = v - 1/2 rounded to the nearest integer (by
+    // the 2^23 trick, so the loop vectorises), which is floor(v) or, at an integer v, possibly
+    // v - 1: then t = 1, which reads the same value (a + d is the next entry's a).
+    let to_index = |u: f32, t: &mut f32, i: &mut u32| {
+        let v = (u * k.inv - k.base).max(0.0).min(k.umax);
+        let r = (v - 0.5) + ROUND_MAGIC;
+        *i = r.to_bits().wrapping_sub(ROUND_MAGIC.to_bits());
+        *t = v - (r - ROUND_MAGIC);
+    };
+    let ti = sc.t.iter_mut().zip(sc.idx.iter_mut());
+    match &look.dxq {
+        None => {
+            for ((t, i), &dx) in ti.zip(&look.dxp) {
+                let d = sqrtf(dx + dyp);
+                to_index(d + d, t, i);
+            }
+        }
+        Some(dxq) => {
+            let dyq = ((look.q[1] - y) * (look.q[1] - y)) as f32;
+            for ((t, i), (&dx, &dq)) in ti.zip(look.dxp.iter().zip(dxq)) {
+                to_index(sqrtf(dx + dyp) + sqrtf(dq + dyq), t, i);
+            }
+        }
+    }
+    let last = tab.len() - 1;
+    for (e, &i) in sc.e.iter_mut().zip(&sc.idx) {
+        *e = tab[(i as usize).min(last)];
+    }
+    for (((o_re, o_im), &t), &[ar, ai, dr, di]) in
+        re.iter_mut().zip(im.iter_mut()).zip(&sc.t).zip(&sc.e)
+    {
+        let (vr, vi) = (ar + t * dr, ai + t * di);
+        // e^{j theta t} = e^{j theta / 2} (in the table) e^{j theta (t - 1/2)} (the series).
+        let (cr, ci) = cis_series::<N>(theta * (t - 0.5));
+        *o_re += vr * cr - vi * ci;
+        *o_im += vr * ci + vi * cr;
+    }
+}
+
+/// The echo of every chirp oversampled to `n_fft` samples (spacing 1 / (n_fft df)), but only at
+/// the samples the window's delays reach (`spans[n]` = first and last table sample of chirp n, in
+/// [-1, n_fft]): one chirp-z transform per chirp instead of an `n_fft`-point inverse FFT. With
+/// `carrier` the carrier e^{j theta i} and e^{j theta / 2} are folded in (see [`Table`]).
 fn chirp_tables(
     s: &RangeSpectra,
     n_fft: usize,
-    spans: &[(usize, usize)],
+    spans: &[(i64, i64)],
     theta: f64,
     carrier: bool,
     fft: &mut Fft,
-) -> Vec<Chirp> {
+) -> Vec<Table> {
     let kc = s.n_freq / 2;
-    let l0 = spans.iter().map(|s| s.0).min().unwrap_or(0);
-    let l1 = spans.iter().map(|s| s.1 + 1).max().unwrap_or(0).max(l0);
+    let top = n_fft as i64 - 2; // the last sample with a successor
+    let l0 = spans.iter().map(|s| s.0).min().unwrap_or(0).max(0);
+    let l1 = spans
+        .iter()
+        .map(|s| s.1 + 1)
+        .max()
+        .unwrap_or(0)
+        .min(top + 1);
     let nf = n_fft as f64;
+    let empty = |&(lo, hi): &(i64, i64)| Table {
+        e: vec![[0.0; 4]; (hi - lo + 1) as usize],
+        base: lo,
+    };
+    if l1 <= l0 {
+        return spans.iter().map(empty).collect();
+    }
+    let (l0u, l1u) = (l0 as usize, l1 as usize);
     // g[i] = sum_k S_k e^{j 2 pi (k - kc) i / N} = e^{-j 2 pi kc i / N} czt_k(S)[i - l0].
     let czt = Czt::new(
         s.n_freq,
-        l1 - l0 + 1,
+        l1u - l0u + 1,
         2.0 * PI * l0 as f64 / nf,
         2.0 * PI / nf,
         fft,
     );
-    let factor: Vec<C64> = (l0..=l1)
+    let factor: Vec<C64> = (l0u..=l1u)
         .map(|i| {
             let wrap = ((i as u128 * kc as u128) % n_fft as u128) as f64;
             let shift = crate::cis(-2.0 * PI * wrap / nf);
@@ -262,10 +305,10 @@ fn chirp_tables(
             }
         })
         .collect();
-    let e_minus = if carrier {
-        crate::cis(-theta)
+    let (rot, e_minus) = if carrier {
+        (crate::cis(0.5 * theta), crate::cis(-theta))
     } else {
-        C64::new(1.0, 0.0)
+        (C64::new(1.0, 0.0), C64::new(1.0, 0.0))
     };
     let mut work = Vec::new();
     spans
@@ -273,12 +316,20 @@ fn chirp_tables(
         .enumerate()
         .map(|(n, &(lo, hi))| {
             let g = czt.run(s.row(n), fft, &mut work);
-            let h = |i: usize| g[i - l0] * factor[i - l0];
-            Chirp {
-                pairs: (lo..=hi).map(|i| [h(i), h(i + 1) * e_minus]).collect(),
-                lo,
-                n: n_fft - 1,
-            }
+            let h = |i: i64| g[(i - l0) as usize] * factor[(i - l0) as usize];
+            let e = (lo..=hi)
+                .map(|i| {
+                    if (0..=top).contains(&i) && i >= l0 && i < l1 {
+                        let a = h(i);
+                        let a_rot = a * rot;
+                        let d = (h(i + 1) * e_minus - a) * rot;
+                        [a_rot.re as f32, a_rot.im as f32, d.re as f32, d.im as f32]
+                    } else {
+                        [0.0; 4]
+                    }
+                })
+                .collect();
+            Table { e, base: lo }
         })
         .collect()
 }
@@ -286,8 +337,9 @@ fn chirp_tables(
 /// Rows per parallel task: a block reuses each chirp's table from cache across its rows.
 const ROW_BLOCK: usize = 4;
 
-/// The oversampled mode: per chirp an FFT to the delay domain, then the rows in blocks (in parallel
-/// with std), each block running every chirp.
+/// The oversampled mode: per chirp its table of the echo, then the rows in blocks (in parallel
+/// with std), each block running every chirp and accumulating in f32 (the tables' precision: the
+/// image is within about 1e-6 of the f64 form, see the tests).
 fn oversampled(
     s: &RangeSpectra,
     positions: &[[f64; 2]],
@@ -298,64 +350,93 @@ fn oversampled(
     fft: &mut Fft,
 ) -> Vec<C64> {
     let (rows, cols) = (window.rows, window.cols);
-    let mut data = vec![C64::new(0.0, 0.0); rows * cols];
     let kc = s.n_freq / 2;
     let fc = s.freq(kc);
     let n_fft = (s.n_freq * up.max(2)).next_power_of_two().max(2);
     let dtau = 1.0 / (n_fft as f64 * s.df);
     let theta = 2.0 * PI * fc * dtau;
-    let series = 0.5 * theta <= CIS_SMALL_MAX;
-    // The carrier table, each entry direct (no recurrence: its error stays at rounding); without
-    // the series (coarse oversampling) the carrier is applied per pixel instead.
+    // With the series the carrier's integer part is in the tables; without it (coarse
+    // oversampling) the carrier is applied per pixel instead.
+    let series = 0.5 * theta <= CIS_SMALL_MAX as f64 && n_fft < TABLE_MAX;
     let xs: Vec<f64> = (0..cols).map(|c| window.x(c)).collect();
     let inv = 1.0 / (sound_speed * dtau);
+    let sq = |a: f64| xs.iter().map(|&x| ((a - x) * (a - x)) as f32).collect();
     let looks: Vec<Look> = positions
         .iter()
-        .map(|&p| Look {
-            p,
-            q: [p[0] + off[0], p[1] + off[1]],
+        .map(|&p| {
+            let q = [p[0] + off[0], p[1] + off[1]];
+            Look {
+                p,
+                q,
+                dxp: sq(p[0]),
+                dxq: (q != p).then(|| sq(q[0])),
+            }
         })
         .collect();
-    let top = (n_fft - 2) as f64;
-    let spans: Vec<(usize, usize)> = looks
+    // Two samples of margin each side (the delays' f32 rounding is far below one), clamped to
+    // [-1, n_fft] where the entries are zero (the echo's samples are 0 to n_fft - 1, and the
+    // entry of n_fft - 1 is zero too, having no successor), so that a delay clamped to the table
+    // reads zero whichever way it rounds.
+    let edge = n_fft as i64;
+    let spans: Vec<(i64, i64)> = looks
         .iter()
         .map(|l| {
             let (a, b) = path_span(l.p, l.q, window);
-            let lo = (m::floor(a * inv) - 1.0).clamp(0.0, top) as usize;
-            let hi = (m::floor(b * inv) + 1.0).clamp(lo as f64, top) as usize;
+            let clampf = |v: f64| v.clamp(-2.0, edge as f64 + 2.0) as i64;
+            let hi = (clampf(m::floor(b * inv)) + 2).min(edge);
+            let lo = (clampf(m::floor(a * inv)) - 2).max(-1).min(hi);
             (lo, hi)
         })
         .collect();
     let tables = chirp_tables(s, n_fft, &spans, theta, series, fft);
+    let mut data = vec![C64::new(0.0, 0.0); rows * cols];
     if !series {
         for (r, out) in data.chunks_mut(cols).enumerate() {
-            for (l, ch) in looks.iter().zip(&tables) {
+            for (l, tab) in looks.iter().zip(&tables) {
                 for (c, o) in out.iter_mut().enumerate() {
                     let tau = two_way(l.p, off, [xs[c], window.y(r)]) / sound_speed;
-                    let u = tau / dtau;
-                    if u >= 0.0 && u <= ch.n as f64 {
-                        let i = (u as usize).min(ch.n - 1);
+                    let u = tau / dtau - tab.base as f64;
+                    if u >= 0.0 && u <= (tab.e.len() - 1) as f64 {
+                        let i = u as usize;
                         let t = u - i as f64;
-                        let [a, b] = ch.pairs[i.clamp(ch.lo, ch.lo + ch.pairs.len() - 1) - ch.lo];
-                        *o += (a * (1.0 - t) + b * t) * crate::cis(2.0 * PI * fc * tau);
+                        let [ar, ai, dr, di] = tab.e[i].map(f64::from);
+                        let v = C64::new(ar + t * dr, ai + t * di);
+                        *o += v * crate::cis(2.0 * PI * fc * tau);
                     }
                 }
             }
         }
         return data;
     }
-    let half = (theta, m::cos(0.5 * theta), m::sin(0.5 * theta));
-    let short = 0.5 * theta <= CIS_SHORT_MAX;
-    let block = |(bi, out): (usize, &mut [C64]), sc: &mut Scratch| {
-        for (l, ch) in looks.iter().zip(&tables) {
-            for (k, o) in out.chunks_mut(cols).enumerate() {
-                let y = window.y(bi * ROW_BLOCK + k);
+    let short = 0.5 * theta <= CIS_SHORT_MAX as f64;
+    let theta32 = theta as f32;
+    let scales: Vec<Scale> = tables
+        .iter()
+        .map(|t| Scale {
+            inv: inv as f32,
+            base: t.base as f32,
+            umax: (t.e.len() - 1) as f32,
+        })
+        .collect();
+    let block = |(bi, out): (usize, &mut [C64]), acc: &mut (Vec<f32>, Vec<f32>, Scratch)| {
+        let (re, im, sc) = acc;
+        re.clear();
+        re.resize(out.len(), 0.0);
+        im.clear();
+        im.resize(out.len(), 0.0);
+        for ((l, tab), &k) in looks.iter().zip(&tables).zip(&scales) {
+            let rows = re.chunks_mut(cols).zip(im.chunks_mut(cols));
+            for (r, (re, im)) in rows.enumerate() {
+                let y = window.y(bi * ROW_BLOCK + r);
                 if short {
-                    row_pass::<6>(o, &xs, y, *l, inv, ch, half, sc)
+                    row_pass::<4>(re, im, l, y, k, &tab.e, theta32, sc)
                 } else {
-                    row_pass::<9>(o, &xs, y, *l, inv, ch, half, sc)
+                    row_pass::<6>(re, im, l, y, k, &tab.e, theta32, sc)
                 }
             }
+        }
+        for ((o, &r), &i) in out.iter_mut().zip(re.iter()).zip(im.iter()) {
+            *o = C64::new(r as f64, i as f64);
         }
     };
     #[cfg(feature = "std")]
@@ -363,13 +444,13 @@ fn oversampled(
         use rayon::prelude::*;
         data.par_chunks_mut(cols * ROW_BLOCK)
             .enumerate()
-            .for_each_init(Scratch::default, |sc, bo| block(bo, sc));
+            .for_each_init(Default::default, |acc, bo| block(bo, acc));
     }
     #[cfg(not(feature = "std"))]
     {
-        let mut sc = Scratch::default();
+        let mut acc = Default::default();
         for bo in data.chunks_mut(cols * ROW_BLOCK).enumerate() {
-            block(bo, &mut sc);
+            block(bo, &mut acc);
         }
     }
     data
@@ -449,70 +530,132 @@ mod tests {
         dot.norm() / (na * nb).sqrt()
     }
 
-    fn case(off: [f64; 2], up: usize) -> (Vec<C64>, Vec<C64>) {
-        let pos: Vec<[f64; 2]> = (0..24).map(|n| [-0.12 + 0.01 * n as f64, 0.0]).collect();
-        let pts = [
-            ([0.02, 0.41], 1.0),
-            ([-0.07, 0.36], 0.6),
-            ([0.11, 0.48], 0.3),
-        ];
-        let s = spectra(&pts, &pos, off, 343.0);
-        let w = Window {
-            x_m: [-0.2, 0.2],
-            y_m: [0.3, 0.5],
-            cols: 41,
-            rows: 23,
+    /// A grid and the aperture that sees it: positions, points (position, amplitude), window.
+    struct Grid {
+        pos: Vec<[f64; 2]>,
+        pts: Vec<([f64; 2], f64)>,
+        w: Window,
+    }
+
+    /// A: a straight 24-chirp aperture, a 41 x 23 window from 0.3 to 0.5 m. B: a curved 30-chirp
+    /// aperture (the hand's arc), a 57 x 31 window off to one side from 0.6 to 0.9 m. C: the
+    /// window from 1.2 to 2.2 m, beyond the echo's unambiguous delay (1 / df = 3.43 m of path)
+    /// in its far part, where both forms read zero.
+    fn grids() -> [(&'static str, Grid); 3] {
+        let a = Grid {
+            pos: (0..24).map(|n| [-0.12 + 0.01 * n as f64, 0.0]).collect(),
+            pts: vec![
+                ([0.02, 0.41], 1.0),
+                ([-0.07, 0.36], 0.6),
+                ([0.11, 0.48], 0.3),
+            ],
+            w: Window {
+                x_m: [-0.2, 0.2],
+                y_m: [0.3, 0.5],
+                cols: 41,
+                rows: 23,
+            },
         };
+        let b = Grid {
+            pos: (0..30)
+                .map(|n| {
+                    let s = n as f64 / 29.0 - 0.5;
+                    [0.3 * s, 0.03 * (1.0 - 4.0 * s * s)]
+                })
+                .collect(),
+            pts: vec![([0.2, 0.7], 1.0), ([0.05, 0.85], 0.5), ([0.3, 0.62], 0.8)],
+            w: Window {
+                x_m: [-0.05, 0.35],
+                y_m: [0.6, 0.9],
+                cols: 57,
+                rows: 31,
+            },
+        };
+        let c = Grid {
+            pos: (0..20).map(|n| [-0.1 + 0.01 * n as f64, 0.0]).collect(),
+            pts: vec![([0.0, 1.4], 1.0), ([0.1, 1.6], 0.7)],
+            w: Window {
+                x_m: [-0.3, 0.3],
+                y_m: [1.2, 2.2],
+                cols: 31,
+                rows: 41,
+            },
+        };
+        [("A", a), ("B", b), ("C", c)]
+    }
+
+    /// The fast path and the per-pixel form on one grid, offset and oversampling.
+    fn case(g: &Grid, off: [f64; 2], up: usize) -> (Vec<C64>, Vec<C64>) {
+        let s = spectra(&g.pts, &g.pos, off, 343.0);
         let fast = backproject(
             &s,
-            &pos,
+            &g.pos,
             off,
             343.0,
-            &w,
+            &g.w,
             BpMode::Oversampled(up),
             &mut Fft::new(),
         )
         .unwrap();
-        (fast.data, naive(&s, &pos, off, 343.0, &w, up))
+        (fast.data, naive(&s, &g.pos, off, 343.0, &g.w, up))
     }
 
+    /// The fast path against the per-pixel f64 form on three grids, the mic at the speaker and
+    /// away from it (bistatic), and four oversamplings (x2 takes the per-pixel carrier path).
+    /// The fast path runs in f32 (tables, delays, accumulation): its error is a few f32 roundings
+    /// of each chirp's term plus the delay's rounding (2^-24 of up to n_fft samples, times the
+    /// carrier's theta <= 2 rad per sample), summed over at most 30 chirps: 30 * 2^-24 * 4096 * 2
+    /// = 1.5e-2 of one term in the worst case, 5e-4 of the peak; measured far below.
     #[test]
     fn fast_path_equals_the_per_pixel_form() {
-        for (off, up) in [
-            ([0.0, 0.0], 16),
-            ([0.3, 0.01], 16),
-            ([0.005, 0.0], 4),
-            ([0.0, 0.0], 2),
-        ] {
-            let (a, b) = case(off, up);
-            let c = corr(&a, &b);
-            let peak = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
-            let err = a
-                .iter()
-                .zip(&b)
-                .map(|(x, y)| (x - y).norm())
-                .fold(0.0, f64::max);
-            assert!(c >= 0.999_999, "offset {off:?} x{up}: correlation {c}");
-            assert!(
-                err <= 1e-9 * peak,
-                "offset {off:?} x{up}: max error {err} of peak {peak}"
-            );
+        for (name, g) in grids() {
+            for (off, up) in [
+                ([0.0, 0.0], 16),
+                ([0.3, 0.01], 16),
+                ([-0.05, 0.02], 8),
+                ([0.005, 0.0], 4),
+                ([0.0, 0.0], 2),
+            ] {
+                let (a, b) = case(&g, off, up);
+                let c = corr(&a, &b);
+                let peak = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let err = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).norm())
+                    .fold(0.0, f64::max);
+                std::println!(
+                    "grid {name} offset {off:?} x{up}: corr {c:.12}, max error {:.2e} of the peak",
+                    err / peak
+                );
+                assert!(
+                    c >= 0.999_999,
+                    "grid {name} offset {off:?} x{up}: correlation {c}"
+                );
+                assert!(
+                    err <= 5e-4 * peak,
+                    "grid {name} offset {off:?} x{up}: max error {err} of peak {peak}"
+                );
+            }
         }
     }
 
     #[test]
     fn series_carrier_matches_sin_cos() {
         for i in 0..=2000 {
-            let x = -CIS_SMALL_MAX + 2.0 * CIS_SMALL_MAX * i as f64 / 2000.0;
-            let (c, s) = cis_small::<9>(x);
-            let (c6, s6) = cis_small::<6>(x * CIS_SHORT_MAX / CIS_SMALL_MAX);
-            let x6 = x * CIS_SHORT_MAX / CIS_SMALL_MAX;
+            let x = -CIS_SMALL_MAX + 2.0 * CIS_SMALL_MAX * i as f32 / 2000.0;
+            let x4 = x * CIS_SHORT_MAX / CIS_SMALL_MAX;
+            let (c, s) = cis_series::<6>(x);
+            let (c4, s4) = cis_series::<4>(x4);
+            let (xd, x4d) = (f64::from(x), f64::from(x4));
+            // f32 rounding: a few ulps of 1 (1.2e-7 each) on top of the series' 2e-9.
+            let tol = 3.0 * f64::from(f32::EPSILON);
             assert!(
-                (c6 - x6.cos()).abs() < 1.3e-15 && (s6 - x6.sin()).abs() < 1.3e-15,
-                "x = {x6}"
+                (f64::from(c4) - x4d.cos()).abs() < tol && (f64::from(s4) - x4d.sin()).abs() < tol,
+                "x = {x4}"
             );
             assert!(
-                (c - x.cos()).abs() < 4e-16 && (s - x.sin()).abs() < 4e-16,
+                (f64::from(c) - xd.cos()).abs() < tol && (f64::from(s) - xd.sin()).abs() < tol,
                 "x = {x}"
             );
         }

@@ -45,11 +45,11 @@ pub struct BenchArgs {
     /// alternation with this one's, for a before/after table of the whole process and each stage.
     #[arg(long)]
     pub baseline: Option<PathBuf>,
-    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     /// Peak resident memory of `aim process` (whole) and `aim process --stream` on recordings
     /// of the 5 s swipe after a lead-in of noise, lasting these minutes (e.g. `--memory 1,10`).
     #[arg(long, value_delimiter = ',', value_name = "MINUTES")]
     pub memory: Vec<f64>,
+    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     #[arg(last = true)]
     pub process_args: Vec<String>,
 }
@@ -464,52 +464,105 @@ fn run_batch_bench(a: &BenchArgs, exe: &Path, trace: &Path, runs: usize) -> Resu
         Ok(t.elapsed().as_secs_f64() * 1e3)
     };
     let (mut one, mut all) = (Vec::new(), Vec::new());
+    let (mut cpu_one, mut cpu_all) = (Vec::new(), Vec::new());
     for _ in 0..runs {
+        let c = children_cpu_ms();
         one.push(run(Some("1"))?);
+        cpu_one.push(children_cpu_ms() - c);
+        let c = children_cpu_ms();
         all.push(run(None)?);
+        cpu_all.push(children_cpu_ms() - c);
     }
     let (m1, ma) = (median(&one), median(&all));
     let per_s = |ms: f64| a.batch as f64 / (ms / 1e3);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "  batch of {} traces (`aim process T1.wav ... --out-dir`, {runs} runs in alternation, median): one thread {m1:.0} ms ({:.1} traces/s), {} cores {ma:.0} ms ({:.1} traces/s); throughput {:.2}x",
+        "  batch of {} traces (`aim process T1.wav ... --out-dir`, {runs} runs in alternation, median): one thread {m1:.0} ms ({:.1} traces/s), {cores} cores {ma:.0} ms ({:.1} traces/s); throughput {:.2}x",
         a.batch,
         per_s(m1),
-        std::thread::available_parallelism().map_or(1, |n| n.get()),
         per_s(ma),
         m1 / ma.max(1e-9)
     );
+    // The CPU-time model: on `cores` idle cores the one-thread batch takes its CPU time, the
+    // parallel one at least its CPU time over the threads that share the traces (the busiest
+    // thread has ceil(N / P) of the N traces); the ratio is what an idle machine would give.
+    let (c1, ca) = (median(&cpu_one), median(&cpu_all));
+    if c1 > 0.0 && ca > 0.0 {
+        let p = cores.min(a.batch.max(1));
+        let busiest = a.batch.div_ceil(p) as f64 / a.batch.max(1) as f64;
+        println!(
+            "    CPU time of the children (user + sys, median): one thread {c1:.0} ms, {cores} cores {ca:.0} ms; wall/CPU {:.2} and {:.2} (above 1: waiting for a core, the machine is loaded: load average {}); predicted throughput on {p} idle cores {:.2}x",
+            m1 / c1,
+            ma / ca,
+            load_average(),
+            c1 / (ca * busiest)
+        );
+    }
     Ok(())
 }
 
-/// `--memory`: the bench trace after a lead-in of quiet noise, so that it lasts each given number
-/// of minutes (16-bit, sidecar without a start: sync finds the swipe); the child's peak RSS (VmHWM)
-/// for the whole read and for `--stream`, against the size of the recording as f64.
+/// CPU time (user + sys) of this process's waited-for children so far, ms (cutime + cstime of
+/// /proc/self/stat, in USER_HZ = 100 ticks a second; 0 off Linux).
+fn children_cpu_ms() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name in parentheses start at field 3; cutime is 16, cstime 17.
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(13) + tick(14)) * 10.0
+}
+
+/// The 1-minute load average ("-" off Linux).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "-".into())
+}
+
+/// `--memory`: the bench trace as it is (5 s) and after a lead-in of quiet noise, so that it lasts
+/// each given number of minutes (16-bit; the sidecar's start moved by the lead-in, so both runs
+/// skip sync: the stream's sync on the first chirps does not lock on this trace, see
+/// docs/speed.md); the child's peak RSS (VmHWM) for the whole read and for `--stream`, and from
+/// the longest and shortest rows the MiB each added MiB of recording (as f64) costs: the copies
+/// of the recording a run holds (0 = flat).
 fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), String> {
     use aim_audio::{read_wav, write_wav, SampleFormat, Sidecar, Wav};
     let wav = read_wav(trace).map_err(|e| e.0)?;
     let fs = wav.sample_rate;
     let rec = wav.channel(0).map_err(|e| e.0)?;
-    let mut side = Sidecar::load_for(trace)
+    let side = Sidecar::load_for(trace)
         .map_err(|e| e.to_string())?
         .ok_or("the bench trace has no sidecar")?;
-    side.acquisition.start_s = None;
-    side.truth = None;
-    println!("peak resident memory (VmHWM of the child), default chain, 3x3 looks");
+    let start = side.acquisition.start_s.unwrap_or(0.0);
+    println!(
+        "peak resident memory (VmHWM of the child), default chain, {} looks",
+        a.looks
+    );
     println!(
         "| recording | samples as f64 MiB | aim process MiB | aim process --stream MiB | stream kept samples |"
     );
     println!("|---|---|---|---|---|");
-    for &min in &a.memory {
-        if !(min.is_finite() && min > 0.0 && min <= 60.0) {
-            return Err(format!("--memory: minutes in (0, 60] (got {min})"));
-        }
-        let total = (min * 60.0 * f64::from(fs)) as usize;
+    let mut lengths = vec![None];
+    lengths.extend(a.memory.iter().map(|&m| Some(m)));
+    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+    for min in lengths {
+        let total = match min {
+            None => rec.len(),
+            Some(min) if min.is_finite() && min > 0.0 && min <= 60.0 => {
+                (min * 60.0 * f64::from(fs)) as usize
+            }
+            Some(min) => return Err(format!("--memory: minutes in (0, 60] (got {min})")),
+        };
         if total < rec.len() {
-            return Err(format!("--memory {min}: shorter than the 5 s trace"));
+            return Err(format!("--memory {min:?}: shorter than the 5 s trace"));
         }
+        let lead = total - rec.len();
         // Deterministic low noise (an LCG: no dependency), 60 dB under the chirps.
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut long: Vec<f64> = (0..total - rec.len())
+        let mut long: Vec<f64> = (0..lead)
             .map(|_| {
                 x = x
                     .wrapping_mul(6364136223846793005)
@@ -518,7 +571,8 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             })
             .collect();
         long.extend_from_slice(rec);
-        let p = a.dir.join(format!("memory-{min}min.wav"));
+        let label = min.map_or("5s".to_string(), |m| format!("{m}min"));
+        let p = a.dir.join(format!("memory-{label}.wav"));
         write_wav(
             &p,
             &Wav {
@@ -528,7 +582,10 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             SampleFormat::Int16,
         )
         .map_err(|e| e.0)?;
-        side.save_for(&p).map_err(|e| e.to_string())?;
+        let mut sc = side.clone();
+        sc.acquisition.start_s = Some(start + lead as f64 / f64::from(fs));
+        sc.truth = None;
+        sc.save_for(&p).map_err(|e| e.to_string())?;
         let mut row = Vec::new();
         for extra in [&[][..], &["--stream".to_string()][..]] {
             let mut args = a.process_args.clone();
@@ -540,14 +597,31 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             ));
         }
         let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.1}"));
+        let mib = total as f64 * 8.0 / 1048576.0;
         println!(
-            "| {min} min ({total} frames) | {:.1} | {} | {} | {} |",
-            total as f64 * 8.0 / 1048576.0,
+            "| {label} ({total} frames) | {mib:.1} | {} | {} | {} |",
             f(row[0].0),
             f(row[1].0),
             row[1].1.map_or("-".into(), |v| v.to_string())
         );
+        rows.push((mib, row[0].0, row[1].0));
         let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(p.with_extension("json"));
+    }
+    if let (Some(s), Some(l)) = (rows.first(), rows.last()) {
+        if l.0 > s.0 {
+            let slope = |a: Option<f64>, b: Option<f64>| {
+                a.zip(b)
+                    .map_or("-".into(), |(a, b)| format!("{:.2}", (b - a) / (l.0 - s.0)))
+            };
+            println!(
+                "  MiB of peak RSS per MiB of recording (as f64), {:.1} to {:.1} MiB: aim process {}, --stream {}",
+                s.0,
+                l.0,
+                slope(s.1, l.1),
+                slope(s.2, l.2)
+            );
+        }
     }
     Ok(())
 }

@@ -222,7 +222,11 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         .to_spectra();
     let (mut t_dechirp, mut t_rma, mut t_bp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut c_rma, mut c_bp) = (Vec::new(), Vec::new());
+    let mut t_read = Vec::new();
     for _ in 0..runs {
+        let t = Instant::now();
+        std::hint::black_box(aim_audio::read_wav(&trace).map_err(|e| e.to_string())?);
+        t_read.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         let sp = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
             .map_err(|e| e.to_string())?
@@ -292,6 +296,12 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         );
     }
     let (md, lo, hi) = stats(t_dechirp.clone());
+    let (mw, rlo, rhi) = stats(t_read);
+    let mb = std::fs::metadata(&trace).map_or(0.0, |m| m.len() as f64 / 1e6);
+    println!(
+        "  in process, read the WAV (aim_audio::read_wav, {mb:.2} MB): {mw:.2} ({rlo:.2}..{rhi:.2}), {:.0} MB/s",
+        mb / (mw / 1e3).max(1e-12)
+    );
     println!("  in process, dechirp to range spectra: {md:.2} ({lo:.2}..{hi:.2})");
     if let Some(b) = &a.baseline {
         println!(

@@ -77,6 +77,28 @@ fn push(series: &mut Vec<(String, Vec<f64>)>, k: &str, v: f64) {
     }
 }
 
+/// The series of a report's time that no stage accounts for (its "total" minus its stages).
+const UNTIMED: &str = "untimed (total - stages)";
+
+/// Appends a child report's `timings_ms`, and [`UNTIMED`]: what `aim process` does outside its
+/// timed stages (sidecar, the recording checks' sync on the whole recording, report building).
+fn push_timings(series: &mut Vec<(String, Vec<f64>)>, rep: &Value) {
+    let Some(t) = rep["timings_ms"].as_object() else {
+        return;
+    };
+    let mut sum = 0.0;
+    for (k, v) in t {
+        let v = v.as_f64().unwrap_or(f64::NAN);
+        push(series, k, v);
+        if k != "total" {
+            sum += v;
+        }
+    }
+    if let Some(total) = t.get("total").and_then(Value::as_f64) {
+        push(series, UNTIMED, total - sum);
+    }
+}
+
 /// One `aim process` child: wall time in ms and its parsed report.
 fn process_child(
     exe: &Path,
@@ -185,19 +207,11 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         if let Some(b) = &a.baseline {
             let (ms, rep) = process_child(b, &trace, &a.dir, &a.looks, &a.process_args)?;
             base_whole.push(ms);
-            if let Some(t) = rep["timings_ms"].as_object() {
-                for (k, v) in t {
-                    push(&mut base_stages, k, v.as_f64().unwrap_or(f64::NAN));
-                }
-            }
+            push_timings(&mut base_stages, &rep);
         }
         let (ms, rep) = process_child(&exe, &trace, &a.dir, &a.looks, &a.process_args)?;
         whole.push(ms);
-        if let Some(t) = rep["timings_ms"].as_object() {
-            for (k, v) in t {
-                push(&mut stages, k, v.as_f64().unwrap_or(f64::NAN));
-            }
-        }
+        push_timings(&mut stages, &rep);
         if let Some(m) = rep["peak_rss_mib"].as_f64() {
             rss.push(m);
         }
@@ -205,7 +219,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let chain: Vec<&str> = stages
         .iter()
         .map(|(k, _)| k.as_str())
-        .filter(|k| *k != "total")
+        .filter(|k| *k != "total" && *k != UNTIMED)
         .collect();
     // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
     let wav = aim_audio::read_wav(&trace).map_err(|e| e.to_string())?;
@@ -222,11 +236,25 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         .to_spectra();
     let (mut t_dechirp, mut t_rma, mut t_bp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut c_rma, mut c_bp) = (Vec::new(), Vec::new());
-    let mut t_read = Vec::new();
+    let (mut t_read, mut t_check, mut t_sync) = (Vec::new(), Vec::new(), Vec::new());
+    let info = aim_audio::read_audio(&trace)
+        .map_err(|e| e.to_string())?
+        .info;
     for _ in 0..runs {
         let t = Instant::now();
         std::hint::black_box(aim_audio::read_wav(&trace).map_err(|e| e.to_string())?);
         t_read.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let mut warnings = Vec::new();
+        crate::recording_check::check(&wav.channels[0], &acq, &info, &mut warnings)?;
+        t_check.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let direct = acq.mic_offset_m[0].hypot(acq.mic_offset_m[1]) / acq.sound_speed;
+        std::hint::black_box(
+            aim_dsp::sync::find_start(&wav.channels[0], &acq, direct, &mut fft)
+                .map_err(|e| e.to_string())?,
+        );
+        t_sync.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         let sp = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
             .map_err(|e| e.to_string())?
@@ -302,6 +330,12 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         "  in process, read the WAV (aim_audio::read_wav, {mb:.2} MB): {mw:.2} ({rlo:.2}..{rhi:.2}), {:.0} MB/s",
         mb / (mw / 1e3).max(1e-12)
     );
+    let (mc, clo, chi) = stats(t_check);
+    println!(
+        "  in process, the recording checks of `aim process` (untimed in its report: sync on the whole recording, in-band share, direct-path noise): {mc:.2} ({clo:.2}..{chi:.2})"
+    );
+    let (ms, slo, shi) = stats(t_sync);
+    println!("    of which sync on the whole recording (aim_dsp::sync::find_start): {ms:.2} ({slo:.2}..{shi:.2})");
     println!("  in process, dechirp to range spectra: {md:.2} ({lo:.2}..{hi:.2})");
     if let Some(b) = &a.baseline {
         println!(

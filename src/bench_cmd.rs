@@ -371,7 +371,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let (cr, cb) = (median(&c_rma), median(&c_bp));
     if cr > 0.0 {
         println!(
-            "    CPU time over all threads (schedstat), median: RMA {cr:.2}, back-projection {cb:.2}; {:.2}x",
+            "    CPU time over all threads (CLOCK_PROCESS_CPUTIME_ID), median: RMA {cr:.2}, back-projection {cb:.2}; {:.2}x",
             cb / cr
         );
     }
@@ -453,18 +453,19 @@ pub fn peak_rss_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
-/// CPU time this process's threads have run so far, ms (sum of /proc/self/task/*/schedstat; 0
-/// off Linux): unlike wall time, it does not count waiting for a core on a loaded machine.
+/// CPU time this process's threads have run so far, ms (CLOCK_PROCESS_CPUTIME_ID, exact to the
+/// nanosecond for running threads too; 0 off Unix): unlike wall time, it does not count waiting
+/// for a core on a loaded machine.
 fn cpu_ms() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
-        return 0.0;
-    };
-    tasks
-        .flatten()
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .sum::<f64>()
-        / 1e6
+    #[cfg(unix)]
+    {
+        let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
+        t.tv_sec as f64 * 1e3 + t.tv_nsec as f64 / 1e6
+    }
+    #[cfg(not(unix))]
+    {
+        0.0
+    }
 }
 
 /// Batch throughput: `aim process` over `a.batch` copies of the trace with `--out-dir`, with one

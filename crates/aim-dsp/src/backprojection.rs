@@ -4,9 +4,10 @@
 //!
 //! The fast mode carries no sine or cosine per pixel: the carrier e^{j 2 pi fc tau} is split into a
 //! per-sample table folded into the oversampled echo (`h[i] = g[i] e^{j theta i}`) and the fractional
-//! remainder e^{j theta t}, t in [0, 1), from a short even/odd polynomial. Each image row is three
-//! tight loops over the columns (delays, gathers, interpolation and carrier), and with `std` the rows
-//! run in parallel (rayon).
+//! remainder e^{j theta t}, t in [0, 1), from a short even/odd polynomial. It runs in f32 (tables,
+//! delays from per-chirp column distance tables, accumulation: 1e-5 of the peak, correlation 1 -
+//! 1e-9 against the f64 form), each image row as three loops over the columns (delays, gathers,
+//! interpolation and carrier) that vectorise 4 wide, and with `std` the rows run in parallel (rayon).
 use crate::czt::Czt;
 use crate::dechirp::two_way;
 use crate::fft::Fft;

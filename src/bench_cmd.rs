@@ -45,11 +45,11 @@ pub struct BenchArgs {
     /// alternation with this one's, for a before/after table of the whole process and each stage.
     #[arg(long)]
     pub baseline: Option<PathBuf>,
-    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     /// Peak resident memory of `aim process` (whole) and `aim process --stream` on recordings
     /// of the 5 s swipe after a lead-in of noise, lasting these minutes (e.g. `--memory 1,10`).
     #[arg(long, value_delimiter = ',', value_name = "MINUTES")]
     pub memory: Vec<f64>,
+    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
     #[arg(last = true)]
     pub process_args: Vec<String>,
 }
@@ -74,6 +74,28 @@ fn push(series: &mut Vec<(String, Vec<f64>)>, k: &str, v: f64) {
     match series.iter_mut().find(|(n, _)| n == k) {
         Some((_, l)) => l.push(v),
         None => series.push((k.to_string(), vec![v])),
+    }
+}
+
+/// The series of a report's time that no stage accounts for (its "total" minus its stages).
+const UNTIMED: &str = "untimed (total - stages)";
+
+/// Appends a child report's `timings_ms`, and [`UNTIMED`]: what `aim process` does outside its
+/// timed stages (sidecar, the recording checks' sync on the whole recording, report building).
+fn push_timings(series: &mut Vec<(String, Vec<f64>)>, rep: &Value) {
+    let Some(t) = rep["timings_ms"].as_object() else {
+        return;
+    };
+    let mut sum = 0.0;
+    for (k, v) in t {
+        let v = v.as_f64().unwrap_or(f64::NAN);
+        push(series, k, v);
+        if k != "total" {
+            sum += v;
+        }
+    }
+    if let Some(total) = t.get("total").and_then(Value::as_f64) {
+        push(series, UNTIMED, total - sum);
     }
 }
 
@@ -185,19 +207,11 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         if let Some(b) = &a.baseline {
             let (ms, rep) = process_child(b, &trace, &a.dir, &a.looks, &a.process_args)?;
             base_whole.push(ms);
-            if let Some(t) = rep["timings_ms"].as_object() {
-                for (k, v) in t {
-                    push(&mut base_stages, k, v.as_f64().unwrap_or(f64::NAN));
-                }
-            }
+            push_timings(&mut base_stages, &rep);
         }
         let (ms, rep) = process_child(&exe, &trace, &a.dir, &a.looks, &a.process_args)?;
         whole.push(ms);
-        if let Some(t) = rep["timings_ms"].as_object() {
-            for (k, v) in t {
-                push(&mut stages, k, v.as_f64().unwrap_or(f64::NAN));
-            }
-        }
+        push_timings(&mut stages, &rep);
         if let Some(m) = rep["peak_rss_mib"].as_f64() {
             rss.push(m);
         }
@@ -205,7 +219,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let chain: Vec<&str> = stages
         .iter()
         .map(|(k, _)| k.as_str())
-        .filter(|k| *k != "total")
+        .filter(|k| *k != "total" && *k != UNTIMED)
         .collect();
     // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
     let wav = aim_audio::read_wav(&trace).map_err(|e| e.to_string())?;
@@ -222,7 +236,25 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         .to_spectra();
     let (mut t_dechirp, mut t_rma, mut t_bp) = (Vec::new(), Vec::new(), Vec::new());
     let (mut c_rma, mut c_bp) = (Vec::new(), Vec::new());
+    let (mut t_read, mut t_check, mut t_sync) = (Vec::new(), Vec::new(), Vec::new());
+    let info = aim_audio::read_audio(&trace)
+        .map_err(|e| e.to_string())?
+        .info;
     for _ in 0..runs {
+        let t = Instant::now();
+        std::hint::black_box(aim_audio::read_wav(&trace).map_err(|e| e.to_string())?);
+        t_read.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let mut warnings = Vec::new();
+        crate::recording_check::check(&wav.channels[0], &acq, &info, &mut warnings)?;
+        t_check.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let direct = acq.mic_offset_m[0].hypot(acq.mic_offset_m[1]) / acq.sound_speed;
+        std::hint::black_box(
+            aim_dsp::sync::find_start(&wav.channels[0], &acq, direct, &mut fft)
+                .map_err(|e| e.to_string())?,
+        );
+        t_sync.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         let sp = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
             .map_err(|e| e.to_string())?
@@ -292,6 +324,18 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         );
     }
     let (md, lo, hi) = stats(t_dechirp.clone());
+    let (mw, rlo, rhi) = stats(t_read);
+    let mb = std::fs::metadata(&trace).map_or(0.0, |m| m.len() as f64 / 1e6);
+    println!(
+        "  in process, read the WAV (aim_audio::read_wav, {mb:.2} MB): {mw:.2} ({rlo:.2}..{rhi:.2}), {:.0} MB/s",
+        mb / (mw / 1e3).max(1e-12)
+    );
+    let (mc, clo, chi) = stats(t_check);
+    println!(
+        "  in process, the recording checks of `aim process` (untimed in its report: sync on the whole recording, in-band share, direct-path noise): {mc:.2} ({clo:.2}..{chi:.2})"
+    );
+    let (ms, slo, shi) = stats(t_sync);
+    println!("    of which sync on the whole recording (aim_dsp::sync::find_start): {ms:.2} ({slo:.2}..{shi:.2})");
     println!("  in process, dechirp to range spectra: {md:.2} ({lo:.2}..{hi:.2})");
     if let Some(b) = &a.baseline {
         println!(
@@ -327,7 +371,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let (cr, cb) = (median(&c_rma), median(&c_bp));
     if cr > 0.0 {
         println!(
-            "    CPU time over all threads (schedstat), median: RMA {cr:.2}, back-projection {cb:.2}; {:.2}x",
+            "    CPU time over all threads (CLOCK_PROCESS_CPUTIME_ID), median: RMA {cr:.2}, back-projection {cb:.2}; {:.2}x",
             cb / cr
         );
     }
@@ -409,18 +453,19 @@ pub fn peak_rss_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
-/// CPU time this process's threads have run so far, ms (sum of /proc/self/task/*/schedstat; 0
-/// off Linux): unlike wall time, it does not count waiting for a core on a loaded machine.
+/// CPU time this process's threads have run so far, ms (CLOCK_PROCESS_CPUTIME_ID, exact to the
+/// nanosecond for running threads too; 0 off Unix): unlike wall time, it does not count waiting
+/// for a core on a loaded machine.
 fn cpu_ms() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
-        return 0.0;
-    };
-    tasks
-        .flatten()
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .sum::<f64>()
-        / 1e6
+    #[cfg(unix)]
+    {
+        let t = rustix::time::clock_gettime(rustix::time::ClockId::ProcessCPUTime);
+        t.tv_sec as f64 * 1e3 + t.tv_nsec as f64 / 1e6
+    }
+    #[cfg(not(unix))]
+    {
+        0.0
+    }
 }
 
 /// Batch throughput: `aim process` over `a.batch` copies of the trace with `--out-dir`, with one
@@ -464,52 +509,105 @@ fn run_batch_bench(a: &BenchArgs, exe: &Path, trace: &Path, runs: usize) -> Resu
         Ok(t.elapsed().as_secs_f64() * 1e3)
     };
     let (mut one, mut all) = (Vec::new(), Vec::new());
+    let (mut cpu_one, mut cpu_all) = (Vec::new(), Vec::new());
     for _ in 0..runs {
+        let c = children_cpu_ms();
         one.push(run(Some("1"))?);
+        cpu_one.push(children_cpu_ms() - c);
+        let c = children_cpu_ms();
         all.push(run(None)?);
+        cpu_all.push(children_cpu_ms() - c);
     }
     let (m1, ma) = (median(&one), median(&all));
     let per_s = |ms: f64| a.batch as f64 / (ms / 1e3);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "  batch of {} traces (`aim process T1.wav ... --out-dir`, {runs} runs in alternation, median): one thread {m1:.0} ms ({:.1} traces/s), {} cores {ma:.0} ms ({:.1} traces/s); throughput {:.2}x",
+        "  batch of {} traces (`aim process T1.wav ... --out-dir`, {runs} runs in alternation, median): one thread {m1:.0} ms ({:.1} traces/s), {cores} cores {ma:.0} ms ({:.1} traces/s); throughput {:.2}x",
         a.batch,
         per_s(m1),
-        std::thread::available_parallelism().map_or(1, |n| n.get()),
         per_s(ma),
         m1 / ma.max(1e-9)
     );
+    // The CPU-time model: on `cores` idle cores the one-thread batch takes its CPU time, the
+    // parallel one at least its CPU time over the threads that share the traces (the busiest
+    // thread has ceil(N / P) of the N traces); the ratio is what an idle machine would give.
+    let (c1, ca) = (median(&cpu_one), median(&cpu_all));
+    if c1 > 0.0 && ca > 0.0 {
+        let p = cores.min(a.batch.max(1));
+        let busiest = a.batch.div_ceil(p) as f64 / a.batch.max(1) as f64;
+        println!(
+            "    CPU time of the children (user + sys, median): one thread {c1:.0} ms, {cores} cores {ca:.0} ms; wall/CPU {:.2} and {:.2} (above 1: waiting for a core, the machine is loaded: load average {}); predicted throughput on {p} idle cores {:.2}x",
+            m1 / c1,
+            ma / ca,
+            load_average(),
+            c1 / (ca * busiest)
+        );
+    }
     Ok(())
 }
 
-/// `--memory`: the bench trace after a lead-in of quiet noise, so that it lasts each given number
-/// of minutes (16-bit, sidecar without a start: sync finds the swipe); the child's peak RSS (VmHWM)
-/// for the whole read and for `--stream`, against the size of the recording as f64.
+/// CPU time (user + sys) of this process's waited-for children so far, ms (cutime + cstime of
+/// /proc/self/stat, in USER_HZ = 100 ticks a second; 0 off Linux).
+fn children_cpu_ms() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name in parentheses start at field 3; cutime is 16, cstime 17.
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(13) + tick(14)) * 10.0
+}
+
+/// The 1-minute load average ("-" off Linux).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "-".into())
+}
+
+/// `--memory`: the bench trace as it is (5 s) and after a lead-in of quiet noise, so that it lasts
+/// each given number of minutes (16-bit; the sidecar's start moved by the lead-in, so both runs
+/// skip sync: the stream's sync on the first chirps does not lock on this trace, see
+/// docs/speed.md); the child's peak RSS (VmHWM) for the whole read and for `--stream`, and from
+/// the longest and shortest rows the MiB each added MiB of recording (as f64) costs: the copies
+/// of the recording a run holds (0 = flat).
 fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), String> {
     use aim_audio::{read_wav, write_wav, SampleFormat, Sidecar, Wav};
     let wav = read_wav(trace).map_err(|e| e.0)?;
     let fs = wav.sample_rate;
     let rec = wav.channel(0).map_err(|e| e.0)?;
-    let mut side = Sidecar::load_for(trace)
+    let side = Sidecar::load_for(trace)
         .map_err(|e| e.to_string())?
         .ok_or("the bench trace has no sidecar")?;
-    side.acquisition.start_s = None;
-    side.truth = None;
-    println!("peak resident memory (VmHWM of the child), default chain, 3x3 looks");
+    let start = side.acquisition.start_s.unwrap_or(0.0);
+    println!(
+        "peak resident memory (VmHWM of the child), default chain, {} looks",
+        a.looks
+    );
     println!(
         "| recording | samples as f64 MiB | aim process MiB | aim process --stream MiB | stream kept samples |"
     );
     println!("|---|---|---|---|---|");
-    for &min in &a.memory {
-        if !(min.is_finite() && min > 0.0 && min <= 60.0) {
-            return Err(format!("--memory: minutes in (0, 60] (got {min})"));
-        }
-        let total = (min * 60.0 * f64::from(fs)) as usize;
+    let mut lengths = vec![None];
+    lengths.extend(a.memory.iter().map(|&m| Some(m)));
+    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+    for min in lengths {
+        let total = match min {
+            None => rec.len(),
+            Some(min) if min.is_finite() && min > 0.0 && min <= 60.0 => {
+                (min * 60.0 * f64::from(fs)) as usize
+            }
+            Some(min) => return Err(format!("--memory: minutes in (0, 60] (got {min})")),
+        };
         if total < rec.len() {
-            return Err(format!("--memory {min}: shorter than the 5 s trace"));
+            return Err(format!("--memory {min:?}: shorter than the 5 s trace"));
         }
+        let lead = total - rec.len();
         // Deterministic low noise (an LCG: no dependency), 60 dB under the chirps.
         let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut long: Vec<f64> = (0..total - rec.len())
+        let mut long: Vec<f64> = (0..lead)
             .map(|_| {
                 x = x
                     .wrapping_mul(6364136223846793005)
@@ -518,7 +616,8 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             })
             .collect();
         long.extend_from_slice(rec);
-        let p = a.dir.join(format!("memory-{min}min.wav"));
+        let label = min.map_or("5s".to_string(), |m| format!("{m}min"));
+        let p = a.dir.join(format!("memory-{label}.wav"));
         write_wav(
             &p,
             &Wav {
@@ -528,7 +627,10 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             SampleFormat::Int16,
         )
         .map_err(|e| e.0)?;
-        side.save_for(&p).map_err(|e| e.to_string())?;
+        let mut sc = side.clone();
+        sc.acquisition.start_s = Some(start + lead as f64 / f64::from(fs));
+        sc.truth = None;
+        sc.save_for(&p).map_err(|e| e.to_string())?;
         let mut row = Vec::new();
         for extra in [&[][..], &["--stream".to_string()][..]] {
             let mut args = a.process_args.clone();
@@ -540,14 +642,31 @@ fn run_memory_bench(a: &BenchArgs, exe: &Path, trace: &Path) -> Result<(), Strin
             ));
         }
         let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.1}"));
+        let mib = total as f64 * 8.0 / 1048576.0;
         println!(
-            "| {min} min ({total} frames) | {:.1} | {} | {} | {} |",
-            total as f64 * 8.0 / 1048576.0,
+            "| {label} ({total} frames) | {mib:.1} | {} | {} | {} |",
             f(row[0].0),
             f(row[1].0),
             row[1].1.map_or("-".into(), |v| v.to_string())
         );
+        rows.push((mib, row[0].0, row[1].0));
         let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(p.with_extension("json"));
+    }
+    if let (Some(s), Some(l)) = (rows.first(), rows.last()) {
+        if l.0 > s.0 {
+            let slope = |a: Option<f64>, b: Option<f64>| {
+                a.zip(b)
+                    .map_or("-".into(), |(a, b)| format!("{:.2}", (b - a) / (l.0 - s.0)))
+            };
+            println!(
+                "  MiB of peak RSS per MiB of recording (as f64), {:.1} to {:.1} MiB: aim process {}, --stream {}",
+                s.0,
+                l.0,
+                slope(s.1, l.1),
+                slope(s.2, l.2)
+            );
+        }
     }
     Ok(())
 }

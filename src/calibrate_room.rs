@@ -30,6 +30,18 @@ pub struct RoomArgs {
     pub target_db: f64,
 }
 
+/// The waveform to use, from docs/room.md's measurements: `up` in every room measured. Alternating
+/// sweeps (`updown`) leave the earlier chirp's tail mismatched to the current sweep, so stage 2
+/// (which removes every tap of the current sweep outside the object's delays) cannot take it out,
+/// and its energy from all delays spreads over the object's range bins: worse than `up`.
+pub fn waveform_advice(current: aim_dsp::chirp::Waveform) -> String {
+    let why = "alternating up/down sweeps measured worse in every simulated room (docs/room.md)";
+    match current {
+        aim_dsp::chirp::Waveform::Up => format!("waveform: keep up ({why})"),
+        w => format!("waveform: use up instead of {} ({why})", w.name()),
+    }
+}
+
 /// Runs `aim calibrate room`.
 pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
     let (samples, acq, found_by) = match (&a.trace, &a.scene) {
@@ -118,6 +130,6 @@ pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
         ),
         None => println!("recommended: no period up to 1 s brings the tail {:.0} dB under; image in a drier space", -a.target_db),
     }
-    println!("waveform: the single up-chirp (waveform diversity across chirps is not implemented)");
+    println!("{}", waveform_advice(acq.waveform));
     Ok(())
 }

@@ -5,6 +5,7 @@ use aim_audio::capture::devices::{format_listing, list_devices};
 use aim_audio::capture::signal::InterruptGuard;
 use aim_audio::capture::{transmit_signal, Capture, CaptureConfig, CaptureReport, Progress};
 use aim_audio::{write_wav, SampleFormat, Sidecar, Wav};
+use aim_dsp::chirp::Waveform;
 use aim_dsp::geometry::Acquisition;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -47,6 +48,10 @@ pub struct CaptureArgs {
     pub range_m: f64,
     #[command(flatten)]
     pub geometry: crate::geometry_args::GeometryArgs,
+    /// Sweep schedule: up (every chirp 10 to 22 kHz, the default), down, or updown (alternating;
+    /// docs/room.md measures it in reverberant rooms). Written to the sidecar.
+    #[arg(long, default_value = "up", value_parser = parse_waveform)]
+    pub waveform: Waveform,
     /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
     #[arg(long)]
     pub view: bool,
@@ -80,6 +85,15 @@ pub struct ChirpArgs {
     /// The geometry of the device that will play and record (written to the sidecar).
     #[command(flatten)]
     pub geometry: crate::geometry_args::GeometryArgs,
+    /// Sweep schedule: up (the default), down, or updown (alternating). Written to the sidecar,
+    /// so `aim process` of a recording of the file needs that sidecar (or `--waveform`).
+    #[arg(long, default_value = "up", value_parser = parse_waveform)]
+    pub waveform: Waveform,
+}
+
+/// `--waveform`'s parser: a name of [`Waveform::name`].
+pub fn parse_waveform(s: &str) -> Result<Waveform, String> {
+    Waveform::parse(s).map_err(|e| e.to_string())
 }
 
 /// Draws the progress of a capture on stderr: a bar redrawn in place on a terminal, a line a
@@ -357,6 +371,7 @@ fn capture_config(a: &CaptureArgs) -> Result<CaptureConfig, String> {
     c.buffer_frames = a.buffer_frames;
     c.amplitude = a.volume;
     c.acquisition.range_m = a.range_m;
+    c.acquisition.waveform = a.waveform;
     if let Some(off) = a.geometry.mic_offset()? {
         c.acquisition.mic_offset_m = off;
     }
@@ -405,9 +420,10 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
             a.lead_in
         ));
     }
-    let c = CaptureConfig::new(&a.output)
+    let mut c = CaptureConfig::new(&a.output)
         .with_seconds(a.seconds)
         .map_err(|e| e.0)?;
+    c.acquisition.waveform = a.waveform;
     let fs = f64::from(a.rate);
     c.acquisition
         .chirp
@@ -446,9 +462,10 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
     outs.write(&sp, |t| side.save(t))?;
     outs.commit()?;
     eprintln!(
-        "wrote {} ({} chirps over {:.1} s, {:.2} s in all at {} Hz, 16-bit) and {}",
+        "wrote {} ({} chirps ({}) over {:.1} s, {:.2} s in all at {} Hz, 16-bit) and {}",
         a.output.display(),
         c.acquisition.n_chirps,
+        a.waveform.name(),
         c.swipe_s(),
         n as f64 / fs,
         a.rate,

@@ -82,6 +82,9 @@ pub struct AcqArgs {
     /// Chirp period, ms [default 100].
     #[arg(long)]
     pub period_ms: Option<f64>,
+    /// Sweep schedule of the train: up, down or updown [default: the sidecar's, else up].
+    #[arg(long, value_parser = crate::capture_cmd::parse_waveform)]
+    pub waveform: Option<aim_dsp::chirp::Waveform>,
     /// Number of chirps in the swipe [default 50].
     #[arg(long)]
     pub chirps: Option<usize>,
@@ -113,6 +116,9 @@ impl AcqArgs {
         }
         if let Some(v) = self.period_ms {
             a.period_s = v * 1e-3;
+        }
+        if let Some(v) = self.waveform {
+            a.waveform = v;
         }
         if let Some(v) = self.chirps {
             a.n_chirps = v;

@@ -1,14 +1,103 @@
-//! The transmitted waveform: a linear up-chirp with raised-cosine tapers, and trains of it.
+//! The transmitted waveform: a linear up-chirp with raised-cosine tapers, its time reverse (the
+//! down sweep), and trains of them following a [`Waveform`] schedule.
 //!
 //! x(t) = w(t) cos(2 pi (f0 t + K t^2 / 2)), 0 <= t <= T, K = (f1 - f0) / T, w a 0.5 ms raised-cosine
-//! taper at each end (quieter clicks, cleaner spectrum). Evaluated analytically at any time, so the
-//! simulator can delay it exactly.
+//! taper at each end (quieter clicks, cleaner spectrum). The down sweep is x(T - t): the same
+//! spectrum magnitude, sweeping f1 to f0 (docs/room.md: why alternating them removes the earlier
+//! chirps' room tails). Evaluated analytically at any time, so the simulator can delay it exactly.
 use crate::m;
 use crate::DspError;
 use alloc::format;
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
+
+/// The direction of one chirp's sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sweep {
+    /// f0 to f1: x(t).
+    #[default]
+    Up,
+    /// f1 to f0: x(T - t), the up sweep time-reversed.
+    Down,
+}
+
+/// The schedule of sweeps over a train: which [`Sweep`] chirp n is.
+///
+/// `Up` is the paper's identical train; `UpDown` alternates (even chirps up, odd chirps down), so
+/// the room's tail of chirp n - 1, dechirped by chirp n's reference, spreads over every range bin
+/// (about 10 log10(B T) dB under a ghost) instead of lining up with the current chirp's echoes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum Waveform {
+    /// Every chirp sweeps up (the default; a sidecar without the field means this).
+    #[default]
+    Up,
+    /// Every chirp sweeps down (as `up`, time-reversed; also what stage 1 runs on the odd chirps
+    /// of `updown`).
+    Down,
+    /// Even chirps sweep up, odd chirps down.
+    UpDown,
+}
+
+impl Waveform {
+    /// Every schedule, in the order `--waveform` lists them.
+    pub const ALL: [Waveform; 3] = [Waveform::Up, Waveform::Down, Waveform::UpDown];
+
+    /// The sweep of chirp `n` (counted from the train's first chirp).
+    pub fn sweep(self, n: usize) -> Sweep {
+        match self {
+            Waveform::Up => Sweep::Up,
+            Waveform::Down => Sweep::Down,
+            Waveform::UpDown => {
+                if n % 2 == 0 {
+                    Sweep::Up
+                } else {
+                    Sweep::Down
+                }
+            }
+        }
+    }
+
+    /// The schedule of one sweep alone.
+    pub fn only(sweep: Sweep) -> Waveform {
+        match sweep {
+            Sweep::Up => Waveform::Up,
+            Sweep::Down => Waveform::Down,
+        }
+    }
+
+    /// The distinct sweeps the schedule uses.
+    pub fn sweeps(self) -> &'static [Sweep] {
+        match self {
+            Waveform::Up => &[Sweep::Up],
+            Waveform::Down => &[Sweep::Down],
+            Waveform::UpDown => &[Sweep::Up, Sweep::Down],
+        }
+    }
+
+    /// The name used by `--waveform`, scene files and the sidecar.
+    pub fn name(self) -> &'static str {
+        match self {
+            Waveform::Up => "up",
+            Waveform::Down => "down",
+            Waveform::UpDown => "updown",
+        }
+    }
+
+    /// Parses a name given by [`Waveform::name`].
+    pub fn parse(s: &str) -> Result<Waveform, DspError> {
+        Waveform::ALL
+            .into_iter()
+            .find(|w| w.name() == s)
+            .ok_or_else(|| {
+                DspError::InvalidParameter(format!(
+                    "unknown waveform '{s}' (expected up, down or updown)"
+                ))
+            })
+    }
+}
 
 /// One chirp's design; defaults are the paper's (10 to 22 kHz in 10 ms, 0.5 ms tapers).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,6 +176,33 @@ impl Chirp {
         2.0 * PI * (self.f0 * t + 0.5 * self.rate() * t * t)
     }
 
+    /// Phase of the analytic `sweep` at time t from its start, rad: the up sweep's [`Chirp::phase`],
+    /// or -phase(T - t) for the down sweep (so its real part is x(T - t)).
+    pub fn phase_as(&self, sweep: Sweep, t: f64) -> f64 {
+        match sweep {
+            Sweep::Up => self.phase(t),
+            Sweep::Down => -self.phase(self.duration_s - t),
+        }
+    }
+
+    /// Constant, linear and quadratic coefficients (c, a, b) of the phase c + 2 pi (a t + b t^2 / 2).
+    fn phase_poly(&self, sweep: Sweep) -> (f64, f64, f64) {
+        match sweep {
+            Sweep::Up => (0.0, self.f0, self.rate()),
+            Sweep::Down => (-self.phase(self.duration_s), self.f1, -self.rate()),
+        }
+    }
+
+    /// The real `sweep` at time t from its start.
+    pub fn value_as(&self, sweep: Sweep, t: f64) -> f64 {
+        let e = self.envelope(t);
+        if e == 0.0 {
+            0.0
+        } else {
+            e * m::cos(self.phase_as(sweep, t))
+        }
+    }
+
     /// Amplitude envelope: 0 outside [0, T], raised-cosine tapers at the ends.
     pub fn envelope(&self, t: f64) -> f64 {
         let tt = self.duration_s;
@@ -122,17 +238,22 @@ impl Chirp {
     /// sample index), so each sample costs a complex multiply instead of a cosine; the drift over a
     /// chirp is below 1e-12.
     pub fn add_delayed(&self, out: &mut [f64], fs: f64, t0: f64, amp: f64) {
+        self.add_delayed_as(Sweep::Up, out, fs, t0, amp);
+    }
+
+    /// [`Chirp::add_delayed`] for either sweep (the envelope is symmetric, the phase quadratic).
+    pub fn add_delayed_as(&self, sweep: Sweep, out: &mut [f64], fs: f64, t0: f64, amp: f64) {
         let i0 = m::ceil(t0 * fs).max(0.0) as usize;
         let i1 =
             ((m::floor((t0 + self.duration_s) * fs) as i64 + 1).max(0) as usize).min(out.len());
         if i0 >= i1 {
             return;
         }
-        let k = self.rate();
+        let (c0, fa, k) = self.phase_poly(sweep);
         let ts = i0 as f64 / fs - t0;
         let cis = |ph: f64| crate::C64::new(m::cos(ph), m::sin(ph));
-        let mut z = cis(self.phase(ts));
-        let mut w = cis(2.0 * PI * (self.f0 / fs + k * ts / fs + 0.5 * k / (fs * fs)));
+        let mut z = cis(c0 + 2.0 * PI * (fa * ts + 0.5 * k * ts * ts));
+        let mut w = cis(2.0 * PI * (fa / fs + k * ts / fs + 0.5 * k / (fs * fs)));
         let u = cis(2.0 * PI * k / (fs * fs));
         let tp = self.taper_s;
         for (j, o) in out[i0..i1].iter_mut().enumerate() {
@@ -155,8 +276,13 @@ impl Chirp {
 
     /// The chirp sampled at fs from t = 0.
     pub fn samples(&self, fs: f64) -> Vec<f64> {
+        self.samples_as(Sweep::Up, fs)
+    }
+
+    /// The `sweep` sampled at fs from t = 0.
+    pub fn samples_as(&self, sweep: Sweep, fs: f64) -> Vec<f64> {
         (0..self.len_samples(fs))
-            .map(|i| self.value(i as f64 / fs))
+            .map(|i| self.value_as(sweep, i as f64 / fs))
             .collect()
     }
 }
@@ -170,14 +296,36 @@ pub fn chirp_train(
     start_s: f64,
     total_s: f64,
 ) -> Vec<f64> {
+    chirp_train_with(
+        chirp,
+        Waveform::Up,
+        fs,
+        period_s,
+        n_chirps,
+        start_s,
+        total_s,
+    )
+}
+
+/// [`chirp_train`] with chirp n sweeping as `waveform.sweep(n)` says.
+pub fn chirp_train_with(
+    chirp: &Chirp,
+    waveform: Waveform,
+    fs: f64,
+    period_s: f64,
+    n_chirps: usize,
+    start_s: f64,
+    total_s: f64,
+) -> Vec<f64> {
     let len = m::ceil(total_s * fs).max(0.0) as usize;
     let mut out = vec![0.0; len];
     for n in 0..n_chirps {
         let t0 = start_s + n as f64 * period_s;
         let i0 = m::floor(t0 * fs).max(0.0) as usize;
         let i1 = ((m::ceil((t0 + chirp.duration_s) * fs) as usize) + 1).min(len);
+        let sw = waveform.sweep(n);
         for (i, o) in out.iter_mut().enumerate().take(i1).skip(i0) {
-            *o += chirp.value(i as f64 / fs - t0);
+            *o += chirp.value_as(sw, i as f64 / fs - t0);
         }
     }
     out
@@ -213,6 +361,47 @@ mod tests {
     }
 
     #[test]
+    fn down_sweep_is_the_up_sweep_reversed_and_its_recurrence_is_exact() {
+        let c = Chirp::default();
+        let fs = 48_000.0;
+        for t in [0.0, 0.0003, 0.0049, 0.0071, 0.01] {
+            let (d, u) = (c.value_as(Sweep::Down, t), c.value(c.duration_s - t));
+            assert!((d - u).abs() < 1e-9, "t {t}: {d} vs {u}");
+        }
+        // Instantaneous frequency f1 - K t.
+        let f = |t: f64| {
+            (c.phase_as(Sweep::Down, t + 1e-7) - c.phase_as(Sweep::Down, t - 1e-7))
+                / (2e-7 * 2.0 * PI)
+        };
+        assert!((f(0.0) - 22_000.0).abs() < 1e-3 && (f(0.010) - 10_000.0).abs() < 1e-3);
+        let t0 = 0.012_345_678;
+        let mut a = vec![0.0; 2000];
+        c.add_delayed_as(Sweep::Down, &mut a, fs, t0, 0.7);
+        for (i, v) in a.iter().enumerate() {
+            let want = 0.7 * c.value_as(Sweep::Down, i as f64 / fs - t0);
+            assert!((v - want).abs() < 1e-10, "sample {i}: {v} vs {want}");
+        }
+    }
+
+    #[test]
+    fn updown_alternates_and_names_round_trip() {
+        let w = Waveform::UpDown;
+        assert_eq!(w.sweep(0), Sweep::Up);
+        assert_eq!(w.sweep(1), Sweep::Down);
+        assert_eq!(w.sweep(50), Sweep::Up);
+        assert_eq!(Waveform::Up.sweep(7), Sweep::Up);
+        for w in Waveform::ALL {
+            assert_eq!(Waveform::parse(w.name()).unwrap(), w);
+        }
+        assert!(Waveform::parse("sideways").is_err());
+        let c = Chirp::default();
+        let x = chirp_train_with(&c, w, 48_000.0, 0.1, 2, 0.05, 0.3);
+        let i = (0.153 * 48_000.0) as usize;
+        let t0 = 0.05 + 0.1;
+        assert!((x[i] - c.value_as(Sweep::Down, i as f64 / 48_000.0 - t0)).abs() < 1e-9);
+    }
+
+    #[test]
     fn validate_rejects_8khz_for_a_22khz_chirp() {
         assert!(Chirp::default().validate(8000.0).is_err());
         assert!(Chirp::default().validate(48_000.0).is_ok());
@@ -230,3 +419,7 @@ mod tests {
         assert!(e(3000, 7100) == 0.0);
     }
 }
+
+#[cfg(all(test, feature = "std"))]
+#[path = "chirp_schedule_tests.rs"]
+mod schedule_tests;

@@ -5,6 +5,13 @@
 //! delay tau; the classic deskew filter H(f) = e^{-j pi f^2 / K} (applied in the same FFT as the
 //! low-pass) removes the residual video phase and aligns every echo to u in [0, T], so that IF
 //! sample k is the echo at frequency f_k = f0 + K k / fs.
+//!
+//! A down sweep's row (the `updown` schedule) is mixed with the down reference and deskewed by the
+//! conjugate filter e^{+j pi f^2 / K} (its beat frequency is +K tau), which leaves
+//! e^{-j 2 pi (f1 - K u) tau} on u in [0, T]; reversed in u it is the up row's
+//! e^{-j 2 pi (f0 + K u) tau}, so every later stage sees one layout. The reversal is exact when the
+//! chirp lasts a whole number of samples (the defaults: 480 at 48 kHz, 441 at 44.1 kHz).
+use crate::chirp::Sweep;
 use crate::fft::{signed_bin, Fft};
 use crate::geometry::{Acquisition, Window};
 use crate::spectra::RangeSpectra;
@@ -221,26 +228,46 @@ pub fn dechirp_rows(
             last_needed
         )));
     }
-    // Reference phase on the window u = (i - margin) / fs, shared by every chirp.
-    let lo: Vec<C64> = (0..n_w)
-        .map(|i| {
-            let u = (i as f64 - margin as f64) / fs;
-            let ph = -ch.phase(u);
-            C64::new(m::cos(ph), m::sin(ph))
-        })
-        .collect();
-    // Low-pass and deskew in one frequency-domain filter.
-    let filt: Vec<C64> = (0..n_fft)
-        .map(|b| {
-            let f = signed_bin(b, n_fft) * fs / n_fft as f64;
-            if m::fabs(f) > lpf {
-                C64::new(0.0, 0.0)
-            } else {
-                let ph = -PI * f * f / k_rate;
-                C64::new(m::cos(ph), m::sin(ph)) / n_fft as f64
-            }
-        })
-        .collect();
+    let uses_down = acq.waveform.sweeps().contains(&Sweep::Down);
+    if uses_down && m::fabs(ch.duration_s * fs - (n_t - 1) as f64) > 1e-6 {
+        return Err(DspError::InvalidParameter(format!(
+            "waveform {}: the chirp must last a whole number of samples ({} s at {fs} Hz is {:.3})",
+            acq.waveform.name(),
+            ch.duration_s,
+            ch.duration_s * fs
+        )));
+    }
+    // Reference phase on the window u = (i - margin) / fs, shared by every chirp of a sweep.
+    let reference = |sw: Sweep| -> Vec<C64> {
+        (0..n_w)
+            .map(|i| {
+                let u = (i as f64 - margin as f64) / fs;
+                let ph = -ch.phase_as(sw, u);
+                C64::new(m::cos(ph), m::sin(ph))
+            })
+            .collect()
+    };
+    // Low-pass and deskew in one frequency-domain filter (conjugate deskew for a down sweep).
+    let filter = |sw: Sweep| -> Vec<C64> {
+        let sign = if sw == Sweep::Up { -1.0 } else { 1.0 };
+        (0..n_fft)
+            .map(|b| {
+                let f = signed_bin(b, n_fft) * fs / n_fft as f64;
+                if m::fabs(f) > lpf {
+                    C64::new(0.0, 0.0)
+                } else {
+                    let ph = sign * PI * f * f / k_rate;
+                    C64::new(m::cos(ph), m::sin(ph)) / n_fft as f64
+                }
+            })
+            .collect()
+    };
+    let (lo_up, filt_up) = (reference(Sweep::Up), filter(Sweep::Up));
+    let (lo_down, filt_down) = if uses_down {
+        (reference(Sweep::Down), filter(Sweep::Down))
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let centre = [0.0, acq.range_m];
     let mut data = Vec::with_capacity(acq.n_chirps * n_t);
     let mut sample_shift = Vec::with_capacity(acq.n_chirps);
@@ -280,16 +307,25 @@ pub fn dechirp_rows(
             *v = C64::new(x * w, 0.0);
         }
         analytic_in_place(&mut seg, fft);
+        let sw = acq.sweep(n);
+        let (lo, filt) = match sw {
+            Sweep::Up => (&lo_up, &filt_up),
+            Sweep::Down => (&lo_down, &filt_down),
+        };
         buf.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
         for (i, l) in lo.iter().enumerate() {
             buf[i] = *l * seg[pad + i];
         }
         fft.forward(&mut buf);
-        for (v, h) in buf.iter_mut().zip(&filt) {
+        for (v, h) in buf.iter_mut().zip(filt) {
             *v *= *h;
         }
         fft.inverse(&mut buf);
         let row = &mut buf[margin..margin + n_t];
+        if sw == Sweep::Down {
+            // f1 - K u reversed in u is f0 + K u: the up layout.
+            row.reverse();
+        }
         if mode == DechirpMode::Exact {
             let q = applied - tau_nom;
             for (k, v) in row.iter_mut().enumerate() {

@@ -1,7 +1,7 @@
 //! Acquisition geometry and the image window, with the axis conventions of docs/architecture.md section 3.
 //!
 //! The device moves along x from -L/2 (first chirp) to +L/2 (last chirp) at y = 0; y is range.
-use crate::chirp::Chirp;
+use crate::chirp::{Chirp, Sweep, Waveform};
 use crate::DspError;
 use alloc::vec::Vec;
 
@@ -28,6 +28,8 @@ pub struct Acquisition {
     pub start_s: Option<f64>,
     /// Microphone position relative to the speaker (x, y), m; (0, 0) is monostatic.
     pub mic_offset_m: [f64; 2],
+    /// Which sweep each chirp is (`up` when a sidecar does not say).
+    pub waveform: Waveform,
 }
 
 impl Default for Acquisition {
@@ -42,6 +44,7 @@ impl Default for Acquisition {
             sound_speed: 343.0,
             start_s: None,
             mic_offset_m: [0.0, 0.0],
+            waveform: Waveform::Up,
         }
     }
 }
@@ -67,6 +70,11 @@ impl Acquisition {
             return bad("the sound speed must be positive");
         }
         Ok(())
+    }
+
+    /// The sweep of chirp n, as the waveform schedule says.
+    pub fn sweep(&self, n: usize) -> Sweep {
+        self.waveform.sweep(n)
     }
 
     /// Nominal speaker x position of chirp n: evenly spaced from -L/2 to +L/2.

@@ -6,7 +6,10 @@
 //! the phase slope of its cross-spectrum with the chirp; a line through the arrivals gives the start
 //! and the period, and chirps that are missing (a dropout) or off the line are reported, not used.
 //! A recording without a direct path (a simulated scene of echoes only) times its strongest echo.
+//! With a waveform schedule (`updown`) every chirp is matched with its own sweep: the fold adds
+//! chirp n's envelope from its own sweep's matched filter, and each chirp is timed against it.
 use crate::cancel::align::{band_bins, phase_delay, robust_line_fit, spectrum};
+use crate::chirp::Sweep;
 use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, DspError, C64};
@@ -38,13 +41,31 @@ pub struct SyncResult {
     pub warnings: Vec<String>,
 }
 
-/// Envelope of the recording's correlation with the chirp (|analytic matched-filter output|).
+/// Envelope of the recording's correlation with the chirps of its schedule: with one sweep, its
+/// matched filter's; with several (`updown`), the largest of theirs at each sample, so every chirp
+/// stands out whichever way it sweeps.
+pub fn correlation_envelope(rec: &[f64], acq: &Acquisition, fft: &mut Fft) -> Vec<f64> {
+    let sweeps = acq.waveform.sweeps();
+    let mut env = correlation_envelope_as(rec, acq, sweeps[0], fft);
+    for &sw in &sweeps[1..] {
+        let e = correlation_envelope_as(rec, acq, sw, fft);
+        env.iter_mut().zip(e).for_each(|(a, b)| *a = a.max(b));
+    }
+    env
+}
+
+/// Envelope of the recording's correlation with one sweep (|analytic matched-filter output|).
 ///
 /// Overlap-save in blocks of 4096 (or more for a long chirp): a few small cached FFTs instead of one
 /// over the whole recording.
-pub fn correlation_envelope(rec: &[f64], acq: &Acquisition, fft: &mut Fft) -> Vec<f64> {
+pub fn correlation_envelope_as(
+    rec: &[f64],
+    acq: &Acquisition,
+    sweep: Sweep,
+    fft: &mut Fft,
+) -> Vec<f64> {
     let fs = acq.sample_rate;
-    let tx = acq.chirp.samples(fs);
+    let tx = acq.chirp.samples_as(sweep, fs);
     let n = (4 * tx.len()).next_power_of_two().max(4096);
     let step = n - tx.len();
     let mut b = vec![C64::new(0.0, 0.0); n];
@@ -108,10 +129,16 @@ pub fn find_start(
             acq.period_s * 1e3
         )));
     }
-    let env = correlation_envelope(rec, acq, fft);
+    // One envelope per sweep; chirp n adds its own sweep's.
+    let sweeps = acq.waveform.sweeps();
+    let envs: Vec<Vec<f64>> = sweeps
+        .iter()
+        .map(|&sw| correlation_envelope_as(rec, acq, sw, fft))
+        .collect();
+    let which = |n: usize| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
     let nfold = rec.len() - span;
     let fold: Vec<f64> = (0..nfold)
-        .map(|j| (0..acq.n_chirps).map(|n| env[j + n * p]).sum())
+        .map(|j| (0..acq.n_chirps).map(|n| envs[which(n)][j + n * p]).sum())
         .collect();
     let (jmax, vmax) = fold
         .iter()
@@ -126,7 +153,7 @@ pub fn find_start(
             "no chirps found (the strongest folded correlation is only {ratio:.1} times its median)"
         )));
     }
-    let found = locate_chirps(rec, acq, &env, jmax, p, fft);
+    let found = locate_chirps(rec, acq, &envs, jmax, p, fft);
     let mut r = fit_arrivals(&found, acq, direct_delay_s);
     r.peak_ratio = ratio;
     Ok(r)
@@ -136,11 +163,12 @@ pub fn find_start(
 const G: usize = 48;
 
 /// Every chirp near its slot jmax + n p: integer envelope peak, then the phase-slope delay against
-/// the chirp. None for a chirp that is missing (its peak under a quarter of the median peak).
+/// the chirp's own sweep (`envs` one per sweep of the schedule, in its order). None for a chirp
+/// that is missing (its peak under a quarter of the median peak).
 fn locate_chirps(
     rec: &[f64],
     acq: &Acquisition,
-    env: &[f64],
+    envs: &[Vec<f64>],
     jmax: usize,
     p: usize,
     fft: &mut Fft,
@@ -149,12 +177,20 @@ fn locate_chirps(
     let lt = acq.chirp.len_samples(fs) + 2 * G;
     let n1 = (2 * lt).next_power_of_two();
     let band = band_bins(acq, n1);
-    let mut t = vec![0.0; lt];
-    acq.chirp.add_delayed(&mut t, fs, G as f64 / fs, 1.0);
-    let ts = spectrum(&t, n1, fft);
+    let sweeps = acq.waveform.sweeps();
+    let which = |n: usize| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
+    let templates: Vec<Vec<C64>> = sweeps
+        .iter()
+        .map(|&sw| {
+            let mut t = vec![0.0; lt];
+            acq.chirp.add_delayed_as(sw, &mut t, fs, G as f64 / fs, 1.0);
+            spectrum(&t, n1, fft)
+        })
+        .collect();
     let w = 24usize;
     let peaks: Vec<(usize, f64)> = (0..acq.n_chirps)
         .map(|n| {
+            let env = &envs[which(n)];
             let c = jmax + n * p;
             let (a, b) = (c.saturating_sub(w), (c + w + 1).min(env.len()));
             env[a..b.max(a)]
@@ -168,11 +204,13 @@ fn locate_chirps(
     let med = vals[vals.len() / 2];
     peaks
         .iter()
-        .map(|&(k, v)| {
+        .enumerate()
+        .map(|(n, &(k, v))| {
             if !(v >= 0.25 * med) || k < G || k + lt - G > rec.len() {
                 return None;
             }
-            let (d, q) = phase_delay(&spectrum(&rec[k - G..k - G + lt], n1, fft), &ts, band);
+            let ts = &templates[which(n)];
+            let (d, q) = phase_delay(&spectrum(&rec[k - G..k - G + lt], n1, fft), ts, band);
             (q > 0.3 && m::fabs(d) < G as f64).then_some((k - G) as f64 + G as f64 + d)
         })
         .collect()

@@ -3,7 +3,7 @@
 use aim_dsp::geometry::Acquisition;
 
 /// Adds every scatterer's echo of every chirp, each delayed exactly by its two-way path / c and
-/// scaled by reflectivity / (R_tx R_rx).
+/// scaled by reflectivity / (R_tx R_rx); chirp n sweeps as the acquisition's waveform says.
 pub(crate) fn render_echoes(
     out: &mut [f64],
     acq: &Acquisition,
@@ -24,7 +24,7 @@ pub(crate) fn render_echoes(
             let (rt, rr) = (dist(p, q), dist(mic, q));
             let tau = (rt + rr) / acq.sound_speed;
             let amp = s[2] / (rt * rr).max(1e-6);
-            ch.add_delayed(out, fs, t_emit + tau, amp);
+            ch.add_delayed_as(acq.sweep(n), out, fs, t_emit + tau, amp);
         }
     }
 }

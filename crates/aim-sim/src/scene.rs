@@ -70,6 +70,8 @@ pub struct AcqSpec {
     /// Two devices: the recorder's clock runs this many ppm fast against the player's (a sample
     /// every 1 / (fs (1 + ppm 1e-6)) true seconds, labelled fs), within +-1000 (default 0).
     pub clock_ppm: Option<f64>,
+    /// Sweep schedule: "up" (default), "down" or "updown" (even chirps up, odd down).
+    pub waveform: Option<aim_dsp::chirp::Waveform>,
 }
 
 /// One point scatterer.
@@ -159,6 +161,7 @@ impl Scene {
             sound_speed: a.sound_speed.unwrap_or(d.sound_speed),
             start_s: Some(a.start_s.unwrap_or(0.2)),
             mic_offset_m: a.mic_offset_m.unwrap_or([0.0, 0.0]),
+            waveform: a.waveform.unwrap_or_default(),
         }
     }
 }

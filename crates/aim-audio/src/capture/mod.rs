@@ -19,7 +19,7 @@ use crate::capture::stream::{
 use crate::capture::writer::{spawn_writer, WriterState};
 use crate::sidecar::Sidecar;
 use crate::wav::read_wav;
-use aim_dsp::chirp::chirp_train;
+use aim_dsp::chirp::chirp_train_with;
 use aim_dsp::geometry::Acquisition;
 use cpal::traits::StreamTrait;
 use serde_json::{json, Map, Value};
@@ -109,7 +109,8 @@ impl CaptureConfig {
 /// The played signal: the chirp train at `fs` after `lead_in_s` of silence, `amplitude` peak.
 pub fn transmit_signal(acq: &Acquisition, fs: f64, lead_in_s: f64, amplitude: f64) -> Vec<f64> {
     let total = lead_in_s + acq.n_chirps as f64 * acq.period_s;
-    chirp_train(&acq.chirp, fs, acq.period_s, acq.n_chirps, lead_in_s, total)
+    let (ch, w) = (&acq.chirp, acq.waveform);
+    chirp_train_with(ch, w, fs, acq.period_s, acq.n_chirps, lead_in_s, total)
         .into_iter()
         .map(|v| v * amplitude)
         .collect()
@@ -501,12 +502,14 @@ impl Capture {
         let alignment = if written > 0 {
             let wav = read_wav(&self.cfg.output_path)?;
             let rec = wav.channel(0)?;
+            // With several sweeps (updown) the first sweep's chirps are timed (every k-th).
+            let k = acq0.waveform.sweeps().len();
             match align(
                 rec,
                 fs,
                 &acq0.chirp,
-                acq0.period_s,
-                acq0.n_chirps,
+                acq0.period_s * k as f64,
+                acq0.n_chirps.div_ceil(k),
                 self.cfg.lead_in_s,
                 0.3,
             ) {

@@ -90,7 +90,8 @@ pub fn echo_window_energy(x: &[f64], acq: &Acquisition, start_s: f64, window: &W
 }
 
 /// Stage 2 over every chirp of `rec` in place: keeps the taps of [d1, d2] (plus a guard of three
-/// range resolution cells) and removes all others up to 40 ms (or the next chirp).
+/// range resolution cells) and removes all others up to 40 ms (or the next chirp). Each chirp's
+/// channel is estimated against its own sweep (the waveform schedule).
 pub fn stage2(
     rec: &mut [f64],
     acq: &Acquisition,
@@ -127,7 +128,11 @@ pub fn stage2_rows(
 ) -> Result<(), DspError> {
     let fs = acq.sample_rate;
     let seg_len = stage2_segment_len(acq);
-    let f = ChannelFilter::new(acq, seg_len, LAMBDA_REL, fft);
+    let sweeps = acq.waveform.sweeps();
+    let filters: Vec<ChannelFilter> = sweeps
+        .iter()
+        .map(|&sw| ChannelFilter::new_as(acq, sw, seg_len, LAMBDA_REL, fft))
+        .collect();
     let guard = 3.0 / acq.chirp.bandwidth() * fs;
     let (mut buf, mut h) = (Vec::new(), Vec::new());
     let mut seg = alloc::vec![0.0; seg_len];
@@ -147,7 +152,8 @@ pub fn stage2_rows(
         let (d1, d2) = window_delays(acq, pos, window);
         let lo = GUARD as f64 + frac + d1 * fs - guard;
         let hi = GUARD as f64 + frac + d2 * fs + guard;
-        f.remove_outside(&mut seg, lo, hi, fft, &mut buf, &mut h);
+        let f = sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
+        filters[f].remove_outside(&mut seg, lo, hi, fft, &mut buf, &mut h);
         for (j, v) in seg.iter().enumerate() {
             let k = i0 + j as i64;
             if k >= 0 && (k as usize) < rec.len() {
@@ -156,6 +162,54 @@ pub fn stage2_rows(
         }
     }
     Ok(())
+}
+
+/// Stage 1 following the waveform schedule: with one sweep, [`stage1`]; with `updown`, stage 1 on
+/// the even (up) and the odd (down) chirps apart, each a train of period 2P against the direct-path
+/// recording's chirps of the same sweep (the recording is made with the same schedule).
+pub fn stage1_scheduled(
+    rec: &mut [f64],
+    cal: &[f64],
+    acq: &Acquisition,
+    start_s: f64,
+    plain: bool,
+    fft: &mut Fft,
+) -> Result<stage1::Stage1Report, DspError> {
+    if acq.waveform.sweeps().len() == 1 {
+        return stage1(rec, cal, acq, start_s, plain, fft);
+    }
+    let mut all = stage1::Stage1Report {
+        agc_scale: alloc::vec![0.0; acq.n_chirps],
+        ..Default::default()
+    };
+    let parts = 2usize;
+    let mut ppm = 0.0;
+    for part in 0..parts {
+        let n_sub = (acq.n_chirps + parts - 1 - part) / parts;
+        let sub = Acquisition {
+            n_chirps: n_sub,
+            period_s: acq.period_s * parts as f64,
+            waveform: crate::chirp::Waveform::only(acq.sweep(part)),
+            ..acq.clone()
+        };
+        let r = stage1(
+            rec,
+            cal,
+            &sub,
+            start_s + part as f64 * acq.period_s,
+            plain,
+            fft,
+        )?;
+        for (j, c) in r.agc_scale.iter().enumerate() {
+            all.agc_scale[part + parts * j] = *c;
+        }
+        ppm += r.clock_ppm / parts as f64;
+        all.calibration_chirps += r.calibration_chirps;
+        all.residual_rms_samples = all.residual_rms_samples.max(r.residual_rms_samples);
+        all.warnings.extend(r.warnings);
+    }
+    all.clock_ppm = ppm;
+    Ok(all)
 }
 
 /// Cancels interference in `rec` (first chirp emitted at `start_s`), using the clean-space
@@ -184,7 +238,8 @@ pub fn cancel(
     if wants_s1 {
         match direct {
             Some(d) => {
-                let r = stage1(&mut out, d, acq, start_s, method == CancelMethod::Sub, fft)?;
+                let r =
+                    stage1_scheduled(&mut out, d, acq, start_s, method == CancelMethod::Sub, fft)?;
                 report.stage1 = true;
                 report.agc_scale = r.agc_scale;
                 report.clock_offset_ppm = Some(r.clock_ppm);

@@ -6,8 +6,10 @@
 //! identifiable out of band), so the solution is restricted to the chirp's band and regularised
 //! (Tikhonov, lambda relative to the peak of |X|^2): H = X* Y / (|X|^2 + lambda) on the band. The
 //! chirp is the same every period, so that filter is built once per trace and each chirp costs four
-//! FFTs of the period.
+//! FFTs of the period. With a waveform schedule (`updown`) there is one filter per sweep, each chirp
+//! estimated against its own.
 use crate::cancel::align::full_bins;
+use crate::chirp::Sweep;
 use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::{m, C64};
@@ -54,10 +56,22 @@ pub struct ChannelFilter {
 impl ChannelFilter {
     /// Factors the normal equations once for segments of `seg_len` samples (chirp at GUARD).
     pub fn new(acq: &Acquisition, seg_len: usize, lambda_rel: f64, fft: &mut Fft) -> Self {
+        Self::new_as(acq, Sweep::Up, seg_len, lambda_rel, fft)
+    }
+
+    /// [`ChannelFilter::new`] for chirps sweeping as `sweep`.
+    pub fn new_as(
+        acq: &Acquisition,
+        sweep: Sweep,
+        seg_len: usize,
+        lambda_rel: f64,
+        fft: &mut Fft,
+    ) -> Self {
         let fs = acq.sample_rate;
         let n = (seg_len + acq.chirp.len_samples(fs) + 1).next_power_of_two();
         let mut x = vec![0.0; n];
-        acq.chirp.add_delayed(&mut x, fs, GUARD as f64 / fs, 1.0);
+        acq.chirp
+            .add_delayed_as(sweep, &mut x, fs, GUARD as f64 / fs, 1.0);
         let xs = crate::cancel::align::spectrum(&x, n, fft);
         let band = full_bins(n);
         let peak = xs[band.0..band.1]

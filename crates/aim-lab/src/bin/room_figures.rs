@@ -3,7 +3,7 @@
 //! default pipeline of `aim process` (cancellation S1+S2, which without a direct-path recording is
 //! stage 2 alone; MPGA; 3 x 3 looks).
 //! Usage: cargo run --release -p aim-lab --bin room_figures -- [seeds=1] [period_ms=100]
-//!   [rooms=0.3,0.5,0.8] [level_db=70] [device=1.8,1.4,1.0]
+//!   [rooms=0.3,0.5,0.8] [level_db=70] [device=1.8,1.4,1.0] [waveform=up|updown]
 //! Rows: shape; columns: free field (no direct path, start given), direct path alone (sync),
 //! each room (sync). Room: 4 x 5 x 2.7 m, RT60 by Eyring, the device at `device`.
 use aim_dsp::metrics::shape_score;
@@ -47,6 +47,7 @@ fn score(scene: &Scene, sync: bool) -> f64 {
 fn main() {
     let (mut seeds, mut period, mut rooms, mut level) = (1u64, 100.0, vec![0.3, 0.5, 0.8], 70.0);
     let mut device = [1.8, 1.4, 1.0];
+    let mut waveform = aim_dsp::chirp::Waveform::Up;
     for a in std::env::args().skip(1) {
         let (k, v) = a.split_once('=').expect("key=value");
         match k {
@@ -55,13 +56,14 @@ fn main() {
             "rooms" => rooms = nums(v),
             "level_db" => level = nums(v)[0],
             "device" => device = nums(v).try_into().expect("three coordinates"),
+            "waveform" => waveform = aim_dsp::chirp::Waveform::parse(v).expect("a waveform"),
             _ => panic!("unknown key {k}"),
         }
     }
     let root = Path::new(aim_lab::ROOT).join("fixtures/scenes");
     let mut cols = vec!["free field".to_string(), "direct alone".to_string()];
     cols.extend(rooms.iter().map(|t| format!("RT60 {t} s")));
-    println!("period {period} ms, direct path {level} dB over a unit point at 5 mm, seeds 1..={seeds}, device at {device:?} in 4 x 5 x 2.7 m\n");
+    println!("waveform {}, period {period} ms, direct path {level} dB over a unit point at 5 mm, seeds 1..={seeds}, device at {device:?} in 4 x 5 x 2.7 m\n", waveform.name());
     println!("| shape | {} |", cols.join(" | "));
     println!("|---|{}", "---|".repeat(cols.len()));
     let mut sums = vec![0.0; cols.len()];
@@ -73,6 +75,7 @@ fn main() {
             let mut base = parse_scene(&text).unwrap();
             base.seed = seed;
             base.acquisition.period_ms = Some(period);
+            base.acquisition.waveform = Some(waveform);
             row[0] += score(&base, false);
             let mut direct = base.clone();
             direct.interference.direct = Some(DirectSpec {

@@ -197,7 +197,7 @@ pub fn add(
     let emit = |n: usize| start + n as f64 * acq.period_s;
     if let Some(a) = a_dir {
         for n in 0..positions.len() {
-            direct_chirp(samples, acq, emit(n) + dd, 1.0, a);
+            direct_chirp(samples, acq, acq.sweep(n), emit(n) + dd, 1.0, a);
         }
     }
     // Background: specular planes (mirror point), points and boards (many scatterers).
@@ -215,8 +215,13 @@ pub fn add(
                 for (n, &p) in positions.iter().enumerate() {
                     let path = specular_path(ax, d, p, acq.mic_offset_m);
                     let amp = a0 * path0 / path.max(1e-6);
-                    acq.chirp
-                        .add_delayed(samples, fs, emit(n) + path / acq.sound_speed, amp);
+                    acq.chirp.add_delayed_as(
+                        acq.sweep(n),
+                        samples,
+                        fs,
+                        emit(n) + path / acq.sound_speed,
+                        amp,
+                    );
                 }
             }
             "point" => {
@@ -268,7 +273,9 @@ pub fn calibration(
     let mut out = vec![0.0; len];
     for k in 0..c.chirps {
         // Sample i is taken at true time i / (fs rho): the chirps look stretched by rho.
-        direct_chirp(&mut out, acq, t0 + k as f64 * acq.period_s + dd, rho, a);
+        // Recorded with the trace's schedule: chirp k sweeps as the trace's chirp k.
+        let t = t0 + k as f64 * acq.period_s + dd;
+        direct_chirp(&mut out, acq, acq.sweep(k), t, rho, a);
     }
     if let Some(s) = noise_rms(spec, acq) {
         for v in out.iter_mut() {

@@ -1,6 +1,7 @@
 //! Rendering helpers of the interference effects: the band-limited direct path, mirror paths of
 //! specular planes, scatterers of a board, Gaussian draws.
 use aim_dsp::cancel::align::resample;
+use aim_dsp::chirp::Sweep;
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Acquisition;
 use rand::rngs::SmallRng;
@@ -12,14 +13,22 @@ pub fn gauss(rng: &mut SmallRng) -> f64 {
     StandardNormal.sample(rng)
 }
 
-/// Adds `amp` times the chirp arriving at true time `t_arr` to `out`, whose sample i is taken at
+/// Adds `amp` times the chirp (as `sweep`) arriving at true time `t_arr` to `out`, whose sample i is taken at
 /// true time i / (fs rho); band-limited (exact DFT interpolation of the chirp sampled at fs).
-pub fn direct_chirp(out: &mut [f64], acq: &Acquisition, t_arr: f64, rho: f64, amp: f64) {
+pub fn direct_chirp(
+    out: &mut [f64],
+    acq: &Acquisition,
+    sweep: Sweep,
+    t_arr: f64,
+    rho: f64,
+    amp: f64,
+) {
     let fs = acq.sample_rate;
     let g = 64usize;
     let lc = acq.chirp.len_samples(fs);
     let mut base = vec![0.0; lc + 2 * g];
-    acq.chirp.add_delayed(&mut base, fs, g as f64 / fs, 1.0);
+    acq.chirp
+        .add_delayed_as(sweep, &mut base, fs, g as f64 / fs, 1.0);
     // Output sample i sits at base position (i / rho - t_arr fs) + g.
     let i0 = ((t_arr * fs - g as f64 / 2.0) * rho).floor().max(0.0) as usize;
     let len = ((lc + g) as f64 * rho) as usize;

@@ -216,13 +216,25 @@ pub fn render(
 ) {
     let (fs, c) = (acq.sample_rate, acq.sound_speed);
     let (early, late) = image_sets(room, acq, seed);
-    let chirp = acq.chirp.samples(fs);
     let lh = ((room.length_s - room.early_s) * fs).ceil() as usize + 2 * SINC_HALF as usize + 2;
-    let nfft = (lh + chirp.len()).next_power_of_two();
+    let nfft = (lh + acq.chirp.len_samples(fs)).next_power_of_two();
     let mut fft = Fft::new();
-    let mut cf: Vec<C64> = chirp.iter().map(|&v| C64::new(v, 0.0)).collect();
-    cf.resize(nfft, C64::new(0.0, 0.0));
-    fft.forward(&mut cf);
+    // One spectrum per sweep of the schedule; chirp n is convolved with its own.
+    let sweeps = acq.waveform.sweeps();
+    let spectra: Vec<Vec<C64>> = sweeps
+        .iter()
+        .map(|&sw| {
+            let mut cf: Vec<C64> = acq
+                .chirp
+                .samples_as(sw, fs)
+                .iter()
+                .map(|&v| C64::new(v, 0.0))
+                .collect();
+            cf.resize(nfft, C64::new(0.0, 0.0));
+            fft.forward(&mut cf);
+            cf
+        })
+        .collect();
     let mut h = vec![C64::new(0.0, 0.0); nfft];
     for (n, p) in positions.iter().enumerate() {
         let src = [
@@ -235,7 +247,8 @@ pub fn render(
         for im in &early {
             let path = im.path(src, mic, room.size);
             let a = a1 * im.weight / path;
-            acq.chirp.add_delayed(out, fs, t_emit + path / c, a);
+            acq.chirp
+                .add_delayed_as(acq.sweep(n), out, fs, t_emit + path / c, a);
         }
         if late.is_empty() {
             continue;
@@ -250,7 +263,8 @@ pub fn render(
             add_sinc(&mut h[..lh], u, a);
         }
         fft.forward(&mut h);
-        for (v, w) in h.iter_mut().zip(&cf) {
+        let cf = &spectra[sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0)];
+        for (v, w) in h.iter_mut().zip(cf) {
             *v *= w;
         }
         fft.inverse(&mut h);

@@ -6,8 +6,8 @@ Research, not a CI test (needs numpy and pyroomacoustics: pip install pyroomacou
 For each RT60 (Sabine, pra.inverse_sabine: pra's own convention) and each chirp position of the
 swipe (aim's nominal positions, the device at --device in the 4 x 5 x 2.7 m shoebox), pra's
 image-source method gives the speaker-to-mic response (mic 5 mm above the speaker, --max-order,
-air absorption on, as the issue's own trial). The direct path is cut from it (aim's
-`[interference.direct]` renders that), the rest is convolved with that chirp's sweep (the
+air absorption on, as the issue's own trial). The direct path is taken out of it (pra's order-0
+response subtracted; aim's `[interference.direct]` renders the direct path), the rest is convolved with that chirp's sweep (the
 waveform schedule), scaled as aim calibrates its room (speaker amplitude at 1 m = the direct path's
 amplitude x its 5 mm; pra 0.10.1's arrivals are beta^k / r, as check_pra.py found) and added to the trace `aim simulate` renders for
 the same scene without a room (the object's echoes and the direct path, 90 dB over a unit point at
@@ -58,7 +58,7 @@ def chirp(fs, down, f0=10000.0, f1=22000.0, T=0.010, tp=0.0005):
 
 def room_parts(rt60, device, positions, fs, order, cache):
     """pra's response of every chirp position with the direct path cut, time 0 = emission."""
-    key = os.path.join(cache, f"pra_{rt60}_{'_'.join(map(str, device))}_{order}_{len(positions)}_{fs}.npy")
+    key = os.path.join(cache, f"pra2_{rt60}_{'_'.join(map(str, device))}_{order}_{len(positions)}_{fs}.npy")
     if os.path.exists(key):
         return list(np.load(key))
     e_abs, _ = pra.inverse_sabine(rt60, SIZE, c=C)
@@ -68,14 +68,20 @@ def room_parts(rt60, device, positions, fs, order, cache):
     for p in positions:
         src = [device[0] + p, device[1], device[2]]
         mic = [src[0], src[1], src[2] + DIRECT_M]
-        room = pra.ShoeBox(SIZE, fs=fs, materials=pra.Material(e_abs), max_order=order,
-                           air_absorption=True)
-        room.add_source(src)
-        room.add_microphone(mic)
-        room.compute_rir()
-        h = np.asarray(room.rir[0][0], dtype=float)[lag:]
-        # The direct path arrives at 0.7 samples; the first wall (the floor, 2 m) after 5 ms.
-        h[: int(0.002 * fs)] = 0.0
+        rir = []
+        for o in (order, 0):
+            room = pra.ShoeBox(SIZE, fs=fs, materials=pra.Material(e_abs), max_order=o,
+                               air_absorption=True)
+            room.add_source(src)
+            room.add_microphone(mic)
+            room.compute_rir()
+            rir.append(np.asarray(room.rir[0][0], dtype=float)[lag:])
+        # The direct path removed by subtracting pra's order-0 response: air absorption's band
+        # filters ring for longer than the direct path's own sinc, so cutting the first ms of the
+        # response leaves a direct-path residue at the reflections' level (found: the same loss
+        # at every RT60 with a 300 ms period).
+        h = rir[0].copy()
+        h[: len(rir[1])] -= rir[1][: len(h)]
         out.append(h)
     n = max(len(h) for h in out)
     out = [np.pad(h, (0, n - len(h))) for h in out]

@@ -68,3 +68,36 @@ impl Sidecar {
         std::fs::write(path, text).map_err(|e| AudioError(format!("{}: {e}", path.display())))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aim_dsp::chirp::Waveform;
+
+    #[test]
+    fn the_waveform_round_trips_and_an_old_sidecar_means_up() {
+        let dir = std::env::temp_dir().join(format!("aim_sidecar_wf_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let trace = dir.join("t.wav");
+        let mut s = Sidecar::default();
+        s.acquisition.waveform = Waveform::UpDown;
+        let p = s.save_for(&trace).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.contains("\"waveform\": \"updown\""), "{text}");
+        let back = Sidecar::load_for(&trace).unwrap().unwrap();
+        assert_eq!(back.acquisition.waveform, Waveform::UpDown);
+        // A sidecar written before the field existed.
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["acquisition"].as_object_mut().unwrap().remove("waveform");
+        let old = serde_json::to_string_pretty(&v).unwrap();
+        assert!(!old.contains("waveform"), "{old}");
+        std::fs::write(&p, old).unwrap();
+        let back = Sidecar::load_for(&trace).unwrap().unwrap();
+        assert_eq!(back.acquisition.waveform, Waveform::Up);
+        // An unknown schedule is an error naming the file, not a panic.
+        std::fs::write(&p, text.replace("updown", "sideways")).unwrap();
+        let e = Sidecar::load_for(&trace).unwrap_err();
+        assert!(e.0.contains("not a valid sidecar"), "{}", e.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

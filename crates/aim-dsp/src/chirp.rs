@@ -51,7 +51,7 @@ impl Waveform {
             Waveform::Up => Sweep::Up,
             Waveform::Down => Sweep::Down,
             Waveform::UpDown => {
-                if n % 2 == 0 {
+                if n.is_multiple_of(2) {
                     Sweep::Up
                 } else {
                     Sweep::Down

@@ -7,8 +7,19 @@ use rand::{Rng, SeedableRng};
 /// A recording of the default acquisition: a direct path 1000 times an echo, two point echoes,
 /// a wall far behind, white noise, 16-bit quantisation; `lead_s` of noise before the first chirp.
 fn trace(lead_s: f64, tail_s: f64, seed: u64) -> (Acquisition, Vec<f64>, f64) {
+    trace_with(crate::chirp::Waveform::Up, lead_s, tail_s, seed)
+}
+
+/// [`trace`] with every chirp sweeping as `waveform` says.
+fn trace_with(
+    waveform: crate::chirp::Waveform,
+    lead_s: f64,
+    tail_s: f64,
+    seed: u64,
+) -> (Acquisition, Vec<f64>, f64) {
     let acq = Acquisition {
         start_s: None,
+        waveform,
         ..Acquisition::default()
     };
     let fs = acq.sample_rate;
@@ -20,14 +31,15 @@ fn trace(lead_s: f64, tail_s: f64, seed: u64) -> (Acquisition, Vec<f64>, f64) {
     for n in 0..acq.n_chirps {
         let t = start + n as f64 * acq.period_s;
         let p = [acq.nominal_x(n), 0.0];
-        acq.chirp.add_delayed(&mut rec, fs, t, 0.5);
+        let sw = acq.sweep(n);
+        acq.chirp.add_delayed_as(sw, &mut rec, fs, t, 0.5);
         for (q, a) in [
             ([0.02, 0.40], 2e-3),
             ([-0.05, 0.45], 1e-3),
             ([0.3, 2.0], 5e-3),
         ] {
             let tau = two_way(p, acq.mic_offset_m, q) / c;
-            acq.chirp.add_delayed(&mut rec, fs, t + tau, a);
+            acq.chirp.add_delayed_as(sw, &mut rec, fs, t + tau, a);
         }
     }
     for v in rec.iter_mut() {
@@ -94,6 +106,23 @@ fn synced_start_matches_offline_sync() {
             assert!(c >= 0.999, "seed {seed} block {block}: correlation {c}");
         }
     }
+}
+
+/// `updown`: the stream's sync, stage 2 and rows follow the schedule as the offline chain does.
+#[test]
+fn an_updown_stream_equals_the_offline_chain() {
+    let (acq, rec, truth) = trace_with(crate::chirp::Waveform::UpDown, 0.7, 0.5, 11);
+    let mut cfg = Config::new(acq);
+    cfg.looks = 1;
+    cfg.aperture_looks = 1;
+    let off = crate::pipeline::run(&rec, &cfg).unwrap();
+    assert!((off.report.start_s - truth).abs() * acq_fs() < 0.1);
+    assert_eq!(off.report.sync_chirps_found, Some(50));
+    let (out, _) = stream(&cfg, &rec, 4800);
+    assert_eq!(out.report.start_source, "sync");
+    assert!((out.report.start_s - truth).abs() * acq_fs() < 0.1);
+    let c = correlation(&off.image.data, &out.image.data);
+    assert!(c >= 0.999, "correlation {c}");
 }
 
 fn acq_fs() -> f64 {

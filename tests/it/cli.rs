@@ -110,3 +110,40 @@ fn dechirp_modes_are_selectable_and_paper_mode_reports_quantisation() {
     );
     assert_eq!(paper["autofocus"]["motion_m"].as_array().unwrap().len(), 50);
 }
+
+/// `--waveform`: `aim chirp` writes it to the sidecar, a scene's `waveform = "updown"` reaches the
+/// sidecar and `aim process` images it as it does `up` (free field: the same image), and an unknown
+/// name is one clear error.
+#[test]
+fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
+    let d = scratch("waveform");
+    let wav = d.join("train.wav");
+    let o = aim(&["chirp", "-o", wav.to_str().unwrap(), "--waveform", "updown"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let side: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("train.json")).unwrap()).unwrap();
+    assert_eq!(side["acquisition"]["waveform"], "updown");
+    let bad = aim(&["chirp", "-o", wav.to_str().unwrap(), "--waveform", "sideways"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("sideways"));
+    let base = std::fs::read_to_string(fixture("scenes/rectangle.toml")).unwrap();
+    let mut sim = Vec::new();
+    for w in ["up", "updown"] {
+        let text = base.replace(
+            "[acquisition]",
+            &format!("[acquisition]\nwaveform = \"{w}\""),
+        );
+        let sc = d.join(format!("{w}.toml"));
+        std::fs::write(&sc, text).unwrap();
+        let t = d.join(format!("{w}.wav"));
+        let o = aim(&["simulate", sc.to_str().unwrap(), "-o", t.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let side: Value =
+            serde_json::from_str(&std::fs::read_to_string(t.with_extension("json")).unwrap())
+                .unwrap();
+        assert_eq!(side["acquisition"]["waveform"], w);
+        let r = crate::util::process_report(&t, &d.join(format!("{w}.r.json")), &[]);
+        sim.push(r["truth"]["similarity"].as_f64().unwrap());
+    }
+    assert!((sim[0] - sim[1]).abs() < 0.01, "up {} updown {}", sim[0], sim[1]);
+}

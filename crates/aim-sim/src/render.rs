@@ -249,6 +249,47 @@ mod tests {
         assert!((total(&r) - 50.0).abs() < 1e-9);
     }
 
+    /// Stage 1 under `updown`: the direct-path recording (made with the same schedule, 20 chirps,
+    /// its own clock 20 ppm off) is split by sweep and subtracted as under `up`: the same
+    /// cancellation within 1 dB and the same image.
+    #[test]
+    fn stage1_follows_the_updown_schedule() {
+        use aim_dsp::cancel::CancelMethod;
+        use aim_dsp::chirp::Waveform;
+        use aim_dsp::pipeline::{run, Config};
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/circle_interference.toml"
+        ))
+        .unwrap();
+        let mut got = Vec::new();
+        for w in [Waveform::Up, Waveform::UpDown] {
+            let mut scene = parse_scene(&text).unwrap();
+            scene.acquisition.waveform = Some(w);
+            let sim = simulate(&scene).unwrap();
+            let mut cfg = Config::new(sim.acq.clone());
+            cfg.cancel = Some(CancelMethod::S1);
+            cfg.direct = sim.calibration.clone();
+            let out = run(&sim.samples, &cfg).unwrap();
+            let c = out.report.cancel.unwrap();
+            assert!(c.stage1, "{}: stage 1 did not run", w.name());
+            assert!(
+                c.agc_scale.iter().all(|v| (v - 1.0).abs() < 0.1),
+                "{:?}",
+                c.agc_scale
+            );
+            assert!((c.clock_offset_ppm.unwrap().abs() - 20.0).abs() < 2.0);
+            got.push((c.cancellation_db.unwrap(), out.image.data));
+        }
+        let (a, b) = (got[0].0, got[1].0);
+        assert!(
+            a > 20.0 && (a - b).abs() < 1.0,
+            "up {a:.1} dB, updown {b:.1} dB"
+        );
+        let r = aim_dsp::metrics::correlation(&got[0].1, &got[1].1);
+        assert!(r > 0.95, "image correlation {r}");
+    }
+
     #[test]
     fn bad_surface_settings_are_errors() {
         let e = simulate(&shape_scene("surface = \"smooth\"", 1)).unwrap_err();

@@ -5,19 +5,20 @@ response comes from pra, not from aim's own `[room]`.
 Research, not a CI test (needs numpy and pyroomacoustics: pip install pyroomacoustics; 0.10.1 here).
 For each RT60 (Sabine, pra.inverse_sabine: pra's own convention) and each chirp position of the
 swipe (aim's nominal positions, the device at --device in the 4 x 5 x 2.7 m shoebox), pra's
-image-source method gives the speaker-to-mic response (mic 5 mm above the speaker, --max-order,
-air absorption on, as the issue's own trial). The direct path is taken out of it (pra's order-0
-response subtracted; aim's `[interference.direct]` renders the direct path), the rest is convolved with that chirp's sweep (the
-waveform schedule), scaled as aim calibrates its room (speaker amplitude at 1 m = the direct path's
-amplitude x its 5 mm; pra 0.10.1's arrivals are beta^k / r, as check_pra.py found) and added to the trace `aim simulate` renders for
-the same scene without a room (the object's echoes and the direct path, 90 dB over a unit point at
-5 mm). The sum is written as float32 WAV with the sidecar (start_s removed: sync finds the train)
-and imaged by `aim process`; the similarity is the report's truth.similarity.
+image-source method gives the speaker-to-mic response (mic 5 mm above the speaker, --max-order (40:
+every direction reached to 246 ms), air absorption on, as the issue's own trial). The direct path
+is taken out of it (pra's order-0 response subtracted; aim's `[interference.direct]` renders the
+direct path), the rest is convolved with that chirp's sweep (the waveform schedule), scaled as aim
+calibrates its room (speaker amplitude at 1 m = the direct path's amplitude x its 5 mm; pra
+0.10.1's arrivals are beta^k / r, as check_pra.py found) and added to the trace `aim simulate`
+renders for the same scene without a room (the object's echoes and the direct path, 90 dB over a
+unit point at 5 mm). The sum is written as float32 WAV with the sidecar (start_s removed: sync
+finds the train) and imaged by `aim process`; the similarity is the report's truth.similarity.
 
 Columns: free field (no direct path, start given), direct path alone (sync), each room (sync).
 
 Usage: python3 scripts/room/pra_traces.py [--rt60 0.3 0.5 0.8] [--waveform up] [--period-ms 100]
-  [--device 1.8 1.4 1.0] [--seed 1] [--max-order 17] [--aim target/release/aim]
+  [--device 1.8 1.4 1.0] [--seed 1] [--max-order 40] [--aim target/release/aim]
 (run from the repository with `aim` built: cargo build --release).
 """
 import argparse
@@ -148,14 +149,19 @@ def main():
     ap.add_argument("--period-ms", type=float, default=100.0)
     ap.add_argument("--device", type=float, nargs=3, default=[1.8, 1.4, 1.0])
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--max-order", type=int, default=17)
+    ap.add_argument("--max-order", type=int, default=40)
     ap.add_argument("--shapes", nargs="+", default=SHAPES)
     ap.add_argument("--aim", default="target/release/aim")
     ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "aim_pra_cache"))
     a = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     os.makedirs(a.cache, exist_ok=True)
-    work = tempfile.mkdtemp(prefix="aim_pra_")
+    with tempfile.TemporaryDirectory(prefix="aim_pra_") as work:
+        table(a, root, work)
+
+
+def table(a, root, work):
+    """Every shape's row, printed as it is done, and the mean."""
     rows = []
     for shape in a.shapes:
         toml = os.path.join(root, "fixtures/scenes", f"{shape}.toml")

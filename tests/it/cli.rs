@@ -123,7 +123,13 @@ fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
     let side: Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("train.json")).unwrap()).unwrap();
     assert_eq!(side["acquisition"]["waveform"], "updown");
-    let bad = aim(&["chirp", "-o", wav.to_str().unwrap(), "--waveform", "sideways"]);
+    let bad = aim(&[
+        "chirp",
+        "-o",
+        wav.to_str().unwrap(),
+        "--waveform",
+        "sideways",
+    ]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("sideways"));
     let base = std::fs::read_to_string(fixture("scenes/rectangle.toml")).unwrap();
@@ -145,5 +151,10 @@ fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
         let r = crate::util::process_report(&t, &d.join(format!("{w}.r.json")), &[]);
         sim.push(r["truth"]["similarity"].as_f64().unwrap());
     }
-    assert!((sim[0] - sim[1]).abs() < 0.01, "up {} updown {}", sim[0], sim[1]);
+    assert!(
+        (sim[0] - sim[1]).abs() < 0.01,
+        "up {} updown {}",
+        sim[0],
+        sim[1]
+    );
 }

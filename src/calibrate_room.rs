@@ -30,6 +30,19 @@ pub struct RoomArgs {
     pub target_db: f64,
 }
 
+/// The waveform to use, from docs/room.md's measurements: `up` (better in 16 of the 18 simulated
+/// rooms, and the only one that meets the target with a longer period). Alternating
+/// sweeps (`updown`) leave the earlier chirp's tail mismatched to the current sweep, so stage 2
+/// (which removes every tap of the current sweep outside the object's delays) cannot take it out,
+/// and its energy from all delays spreads over the object's range bins: worse than `up`.
+pub fn waveform_advice(current: aim_dsp::chirp::Waveform) -> String {
+    let why = "alternating up/down sweeps imaged worse than up in 16 of 18 simulated rooms, never within 0.03 of the direct path alone: docs/room.md";
+    match current {
+        aim_dsp::chirp::Waveform::Up => format!("waveform: keep up ({why})"),
+        w => format!("waveform: use up instead of {} ({why})", w.name()),
+    }
+}
+
 /// Runs `aim calibrate room`.
 pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
     let (samples, acq, found_by) = match (&a.trace, &a.scene) {
@@ -111,13 +124,13 @@ pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
             -a.target_db
         ),
         Some(p) => println!(
-            "recommended: a period of {:.0} ms (aim capture --period-ms {:.0}; the swipe then takes {:.1} s)",
+            "recommended: a period of {:.0} ms (the same swipe then takes {:.1} s; `aim process --period-ms {:.0}` images it; `aim capture` and `aim chirp` play 100 ms and have no period flag yet)",
             p * 1e3,
-            p * 1e3,
-            p * acq.n_chirps as f64
+            p * acq.n_chirps as f64,
+            p * 1e3
         ),
         None => println!("recommended: no period up to 1 s brings the tail {:.0} dB under; image in a drier space", -a.target_db),
     }
-    println!("waveform: the single up-chirp (waveform diversity across chirps is not implemented)");
+    println!("{}", waveform_advice(acq.waveform));
     Ok(())
 }

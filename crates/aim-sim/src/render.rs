@@ -268,8 +268,8 @@ mod tests {
             scene.acquisition.waveform = Some(w);
             let sim = simulate(&scene).unwrap();
             let mut cfg = Config::new(sim.acq.clone());
-            cfg.cancel = Some(CancelMethod::S1);
-            cfg.direct = sim.calibration.clone();
+            cfg.cancel.method = Some(CancelMethod::S1);
+            cfg.cancel.direct = sim.calibration.clone();
             let out = run(&sim.samples, &cfg).unwrap();
             let c = out.report.cancel.unwrap();
             assert!(c.stage1, "{}: stage 1 did not run", w.name());

@@ -112,14 +112,13 @@ fn synced_start_matches_offline_sync() {
 fn an_updown_stream_equals_the_offline_chain() {
     let (acq, rec, truth) = trace_with(crate::chirp::Waveform::UpDown, 0.7, 0.5, 11);
     let mut cfg = Config::new(acq);
-    cfg.looks = 1;
-    cfg.aperture_looks = 1;
+    cfg.looks = crate::pipeline::LooksConfig::new(1, 1);
     let off = crate::pipeline::run(&rec, &cfg).unwrap();
-    assert!((off.report.start_s - truth).abs() * acq_fs() < 0.1);
-    assert_eq!(off.report.sync_chirps_found, Some(50));
+    assert!((off.report.sync.start_s - truth).abs() * acq_fs() < 0.1);
+    assert_eq!(off.report.sync.chirps_found, Some(50));
     let (out, _) = stream(&cfg, &rec, 4800);
-    assert_eq!(out.report.start_source, "sync");
-    assert!((out.report.start_s - truth).abs() * acq_fs() < 0.1);
+    assert_eq!(out.report.sync.source, "sync");
+    assert!((out.report.sync.start_s - truth).abs() * acq_fs() < 0.1);
     let c = correlation(&off.image.data, &out.image.data);
     assert!(c >= 0.999, "correlation {c}");
 }

@@ -129,12 +129,18 @@ pub struct Window {
     pub rows: usize,
 }
 
+/// The default window's nearest edge, m (the device's own near field is no image).
+const NEAREST_WINDOW_M: f64 = 0.02;
+
 impl Window {
-    /// The paper's 40 x 25 cm mask around r0 at a 0.25 cm grid (161 x 101 pixels).
+    /// The paper's 40 x 25 cm mask around r0 at a 0.25 cm grid (161 x 101 pixels). Closer than
+    /// 14.5 cm the mask would reach behind the device, so it then starts 2 cm in front of it
+    /// (still 25 cm deep, r0 inside).
     pub fn default_for(range_m: f64) -> Self {
+        let y0 = (range_m - 0.125).max(NEAREST_WINDOW_M);
         Window {
             x_m: [-0.20, 0.20],
-            y_m: [range_m - 0.125, range_m + 0.125],
+            y_m: [y0, y0 + 0.25],
             cols: 161,
             rows: 101,
         }
@@ -209,6 +215,25 @@ mod offset_tests {
         assert_eq!(parse_mic_offset(" -0.1 , 0.05 ").unwrap(), [-0.1, 0.05]);
         for b in ["", "0.3", "0.3,0,1", "a,b", "nan,0", "3,0", "0.1;0"] {
             assert!(parse_mic_offset(b).is_err(), "{b}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod window_tests {
+    use super::Window;
+
+    /// The paper's mask at the usual ranges; never behind the device at close ones (a 0.1 m range
+    /// once gave a window from -2.5 cm, refused by the pipeline: found by the numerics proptest).
+    #[test]
+    fn the_default_window_stays_in_front() {
+        let w = Window::default_for(0.40);
+        assert_eq!(w.y_m, [0.275, 0.525]);
+        for r in [0.02, 0.1, 0.124, 0.145, 0.2, 3.0] {
+            let w = Window::default_for(r);
+            w.validate().unwrap();
+            assert!(w.y_m[0] >= 0.02 && w.y_m[0] <= r && r <= w.y_m[1], "{r}: {:?}", w.y_m);
+            assert!((w.y_m[1] - w.y_m[0] - 0.25).abs() < 1e-12);
         }
     }
 }

@@ -291,11 +291,12 @@ pub struct Processed {
 pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, String> {
     let t_all = Instant::now();
     let decoded = read_audio(&a.trace).map_err(|e| e.to_string())?;
-    let wav = decoded.wav;
-    let samples = wav
-        .channel(a.channel)
-        .map_err(|e| format!("{}: {e}", a.trace.display()))?
-        .to_vec();
+    let mut wav = decoded.wav;
+    wav.channel(a.channel)
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    // The channel moves out of the decoded file (the other channels are dropped): no copy.
+    let samples = std::mem::take(&mut wav.channels[a.channel]);
+    wav.channels.clear();
     let t_read = t_all.elapsed().as_secs_f64() * 1e3;
     let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
     let mut warnings_pre: Vec<String> = Vec::new();

@@ -26,11 +26,16 @@ const MIN_IN_BAND_SHARE: f64 = 0.1;
 fn in_band_share(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> f64 {
     let x = &rec[..rec.len().min(1 << 22)];
     let n = x.len().next_power_of_two().max(2);
-    let mut b: Vec<aim_dsp::C64> = x.iter().map(|&v| aim_dsp::C64::new(v, 0.0)).collect();
-    b.resize(n, aim_dsp::C64::new(0.0, 0.0));
-    fft.forward(&mut b);
+    // A real-input FFT into exactly n / 2 + 1 bins: the complex copy of the whole recording it
+    // replaces (16 bytes a sample, doubled by the Vec's growth) was most of aim process's peak
+    // memory (docs/speed.md).
+    let mut buf = Vec::with_capacity(n);
+    buf.extend_from_slice(x);
+    buf.resize(n, 0.0);
+    let mut spec = vec![aim_dsp::C64::new(0.0, 0.0); n / 2 + 1];
+    fft.forward_real(&mut buf, &mut spec);
     let (mut inb, mut all) = (0.0, 0.0);
-    for (k, c) in b.iter().enumerate().take(n / 2 + 1) {
+    for (k, c) in spec.iter().enumerate() {
         let f = k as f64 * fs / n as f64;
         let p = c.norm_sqr();
         all += p;

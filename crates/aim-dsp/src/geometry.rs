@@ -232,7 +232,11 @@ mod window_tests {
         for r in [0.02, 0.1, 0.124, 0.145, 0.2, 3.0] {
             let w = Window::default_for(r);
             w.validate().unwrap();
-            assert!(w.y_m[0] >= 0.02 && w.y_m[0] <= r && r <= w.y_m[1], "{r}: {:?}", w.y_m);
+            assert!(
+                w.y_m[0] >= 0.02 && w.y_m[0] <= r && r <= w.y_m[1],
+                "{r}: {:?}",
+                w.y_m
+            );
             assert!((w.y_m[1] - w.y_m[0] - 0.25).abs() < 1e-12);
         }
     }

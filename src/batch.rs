@@ -1,5 +1,5 @@
 //! `aim process A.wav B.wav ... --out-dir DIR`: many traces imaged in parallel across the cores
-//! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`] as a
+//! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`](crate::process_cmd::process) as a
 //! single `aim process` (one pipeline `Context` per thread), writing DIR/STEM.png, DIR/STEM.npy and DIR/STEM.report.json.
 use crate::process_cmd::{process_in, ProcessArgs};
 use aim_dsp::pipeline::Context;

@@ -27,7 +27,7 @@ pub struct MpgaOptions {
     pub max_iterations: usize,
     /// Stop once a round changes the motion estimate by less than this (rms), m.
     pub tolerance_m: f64,
-    /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see [`theorem1_bands`].
+    /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see `theorem1_bands` in mpga.rs.
     pub bands: usize,
     /// Half-span of the scene's range rates the sub-bands cover, m per chirp (the image
     /// window's half-width times the chirp spacing over the range); 0 = one band.
@@ -36,7 +36,7 @@ pub struct MpgaOptions {
     /// zero rate (the scene centre) instead of their weighted mean.
     pub fit_slope: bool,
     /// After the rounds above, this many azimuth sub-bands each corrected with its own range
-    /// error (a space-variant correction for the along-track error, [`super::space_variant`]);
+    /// error (a space-variant correction for the along-track error, module `autofocus::space_variant`);
     /// 0 or 1 = off (the paper's MPGA alone).
     pub space_variant_bands: usize,
     /// Rounds of that stage.

@@ -114,7 +114,7 @@ pub fn stage2_segment_len(acq: &Acquisition) -> usize {
         .max(lc + 2 * GUARD)
 }
 
-/// [`stage2`] over the chirps `rows` only, on a piece of the recording that starts at sample
+/// [`stage2()`] over the chirps `rows` only, on a piece of the recording that starts at sample
 /// `offset` of it (the per-period stream processor): the same per chirp, provided the piece holds
 /// each chirp's whole segment.
 pub fn stage2_rows(
@@ -164,7 +164,7 @@ pub fn stage2_rows(
     Ok(())
 }
 
-/// Stage 1 following the waveform schedule: with one sweep, [`stage1`]; with `updown`, stage 1 on
+/// Stage 1 following the waveform schedule: with one sweep, [`stage1()`]; with `updown`, stage 1 on
 /// the even (up) and the odd (down) chirps apart, each a train of period 2P against the direct-path
 /// recording's chirps of the same sweep (the recording is made with the same schedule).
 pub fn stage1_scheduled(

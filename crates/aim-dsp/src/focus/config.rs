@@ -32,8 +32,8 @@ pub enum KernelMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum FocusMethod {
-    /// The default: always [`equalise`]; then, only when the equalised image is point-like
-    /// ([`point_like`]), a Lasso refinement with the equalised point response. Designed from the
+    /// The default: always [`equalise`](crate::focus::equalise); then, only when the equalised image is point-like
+    /// ([`point_like`](crate::focus::point_like)), a Lasso refinement with the equalised point response. Designed from the
     /// measurements in docs/focus.md: equalising never made an image worse on any of the ten
     /// responses, the Lasso sharpens points but breaks extended, speckled targets.
     #[default]
@@ -41,9 +41,9 @@ pub enum FocusMethod {
     /// The paper's: the Lasso I = R X on the full-band complex image (sparse targets).
     Lasso,
     /// Ours, for extended targets: divide the response out of the range spectra (regularised,
-    /// [`equalise`]) before image formation, so the multi-look image is kept.
+    /// [`equalise`](crate::focus::equalise)) before image formation, so the multi-look image is kept.
     Equalise,
-    /// Equalise, then CLEAN ([`clean`]) with the equalised 2-D point image, whatever the scene.
+    /// Equalise, then CLEAN (`clean`) with the equalised 2-D point image, whatever the scene.
     Clean,
 }
 
@@ -81,7 +81,7 @@ pub struct FocusConfig {
     /// Lasso (the paper's) or spectral equalisation (ours, for extended targets).
     pub method: FocusMethod,
     /// Equalisation's regulariser, relative to the median |H|^2 over the band (default 1e-3: up
-    /// to 25 dB of gain over the median level where the response is weakest, see [`equalise`]).
+    /// to 25 dB of gain over the median level where the response is weakest, see [`equalise`](crate::focus::equalise)).
     pub equalise_rel: f64,
     /// CLEAN settings (the default's sparse refinement).
     pub clean: CleanOptions,
@@ -134,7 +134,7 @@ pub struct FocusReport {
     pub applied: bool,
     /// The method asked for: "auto" (default), "lasso" or "equalise".
     pub method: &'static str,
-    /// What ran and why (for "auto": the measured energy share against [`POINT_LIKE_SHARE`]).
+    /// What ran and why (for "auto": the measured energy share against [`POINT_LIKE_SHARE`](crate::focus::POINT_LIKE_SHARE)).
     pub reason: alloc::string::String,
     /// Share of the full-band image's energy within one resolution cell of its peak ("auto").
     pub point_share: f64,

@@ -142,7 +142,7 @@ where
 
 /// The whole stage as the pipeline runs it. `form(spectra, first_chirp)` is the pipeline's image
 /// former and `point` the range spectra of a unit point at [`centre_pixel`] on the data's grid,
-/// computed once beforehand (the pipeline dechirps [`point_recording`]; [`point_spectra`] is the
+/// computed once beforehand (the pipeline dechirps [`point_recording`](crate::focus::point_recording); [`point_spectra`](crate::focus::point_spectra) is the
 /// analytic shortcut), so the point
 /// goes through the same chain as the data; `complex` is the data's full-band image from
 /// `spectra`. Returns the focused magnitude (not normalised) and the report.

@@ -22,8 +22,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let mut cfg = aim_dsp::pipeline::Config::new(acq);
-    cfg.looks = 1;
-    cfg.aperture_looks = 1;
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);
     if let Ok(out) = aim_dsp::pipeline::run(rec, &cfg) {
         assert!(out.image.data.iter().all(|v| v.is_finite()));
     }

@@ -4,8 +4,6 @@
 use aim_dsp::image::Image;
 use std::path::Path;
 
-pub use aim_dsp::image::colormap::colour;
-
 /// Writes `im` as a PNG with axes in centimetres. `gray` selects a grayscale map like the paper's.
 pub fn write_png(path: &Path, im: &Image, gray: bool) -> Result<(), String> {
     aim_audio::png::write_png(path, im, gray)

@@ -209,7 +209,7 @@ mod with_viewer {
         }
 
         fn colour(&self, v: f64, gray: bool) -> [u8; 3] {
-            crate::picture::colour(v, gray)
+            aim_dsp::image::colormap::colour(v, gray)
         }
 
         fn defaults(&self) -> Settings {

@@ -322,7 +322,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     let mut warnings: Vec<String> = warnings_pre;
     let checked = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
-    let recording = checked.report;
+    let recording = checked.report.clone();
     // Two devices: the recorder's clock against the player's, from the fitted chirp period. Its
     // true rate is then fs (1 + ppm): every time and delay downstream is in the player's seconds.
     let mut clock = json!({"ppm": checked.clock_ppm, "corrected": false});
@@ -376,9 +376,13 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     }
     // Everything between the read and the chain: sidecar, recording check, flags, side files.
     let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
-    let out = ctx
-        .run(&samples, &cfg)
-        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    // The check already ran sync on these samples; when the chain would run it again under the
+    // same acquisition (no start given, no clock correction), its result stands for the chain's.
+    let out = match &checked.sync {
+        Some(s) if cfg.acq.start_s.is_none() && cfg.acq == acq => ctx.run_synced(&samples, &cfg, s),
+        _ => ctx.run(&samples, &cfg),
+    }
+    .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     let t_truth0 = Instant::now();
     warnings.extend(out.report.warnings.iter().cloned());
     let w = &out.image.window;

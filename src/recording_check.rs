@@ -4,7 +4,7 @@
 use aim_audio::AudioInfo;
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Acquisition;
-use aim_dsp::quality::{band_edge, direct_path_noise};
+use aim_dsp::quality::{direct_path_noise, Psd};
 use serde_json::{json, Value};
 
 /// Share of the chirp band under which a warning is given (a codec low-pass, or a dead tweeter).
@@ -21,35 +21,6 @@ const SILENT_PEAK: f64 = 1.0 / (1u64 << 24) as f64;
 /// band puts half, DC, hum or another band almost none.
 const MIN_IN_BAND_SHARE: f64 = 0.1;
 
-/// The share of `rec`'s energy between f0 and f1 (one FFT of the whole recording, at most 2^22
-/// samples of it).
-fn in_band_share(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> f64 {
-    let x = &rec[..rec.len().min(1 << 22)];
-    let n = x.len().next_power_of_two().max(2);
-    // A real-input FFT into exactly n / 2 + 1 bins: the complex copy of the whole recording it
-    // replaces (16 bytes a sample, doubled by the Vec's growth) was most of aim process's peak
-    // memory (docs/speed.md).
-    let mut buf = Vec::with_capacity(n);
-    buf.extend_from_slice(x);
-    buf.resize(n, 0.0);
-    let mut spec = vec![aim_dsp::C64::new(0.0, 0.0); n / 2 + 1];
-    fft.forward_real(&mut buf, &mut spec);
-    let (mut inb, mut all) = (0.0, 0.0);
-    for (k, c) in spec.iter().enumerate() {
-        let f = k as f64 * fs / n as f64;
-        let p = c.norm_sqr();
-        all += p;
-        if f >= f0 && f <= f1 {
-            inb += p;
-        }
-    }
-    if all > 0.0 {
-        inb / all
-    } else {
-        0.0
-    }
-}
-
 fn db(x: f64) -> f64 {
     10.0 * x.max(1e-30).log10()
 }
@@ -59,6 +30,8 @@ fn db(x: f64) -> f64 {
 pub struct Checked {
     pub report: Value,
     pub clock_ppm: Option<f64>,
+    /// Sync over the whole recording with the acquisition checked (None when it found no train).
+    pub sync: Option<aim_dsp::sync::SyncResult>,
 }
 
 /// Measures the recording; pushes warnings; errors when less than half the band is left.
@@ -81,7 +54,9 @@ pub fn check(
         acq.chirp.f0.min(acq.chirp.f1),
         acq.chirp.f0.max(acq.chirp.f1),
     );
-    let edge = band_edge(rec, acq.sample_rate, f0, f1, &mut fft);
+    // One Welch spectrum for the band's top and the in-band share.
+    let psd = Psd::welch(rec, acq.sample_rate, &mut fft);
+    let edge = psd.as_ref().and_then(|p| p.band_edge(f0, f1));
     let kbps = info.bit_rate / 1e3;
     let how = "record losslessly (WAV or FLAC; docs/phone.md)";
     if let Some(e) = edge {
@@ -107,8 +82,8 @@ pub fn check(
         }
     }
     // The noise on the direct path, before the first echo from the image window.
-    let off = acq.mic_offset_m;
-    let direct = off[0].hypot(off[1]) / acq.sound_speed;
+    // The same delay the pipeline's sync uses, so its result can stand for the pipeline's.
+    let direct = aim_dsp::sync::direct_delay_s(acq);
     let first_echo = 2.0 * (acq.range_m - 0.125).max(0.05) / acq.sound_speed;
     let len = (((first_echo - direct) * acq.sample_rate) as usize).clamp(32, 256);
     let sync = aim_dsp::sync::find_start(rec, acq, direct, &mut fft);
@@ -122,7 +97,7 @@ pub fn check(
     }
     let sync = sync.ok();
     if let (Some(_), Some(start)) = (&sync, acq.start_s) {
-        let share = in_band_share(rec, acq.sample_rate, f0, f1, &mut fft);
+        let share = psd.as_ref().map_or(1.0, |p| p.share(f0, f1));
         if share < MIN_IN_BAND_SHARE {
             warnings.push(format!(
                 "only {:.1} % of the recording's energy lies in the chirp's {:.0}-{:.0} kHz band (DC, hum, or chirps in another band?); imaged from the given start {start} s anyway",
@@ -181,7 +156,11 @@ pub fn check(
         "direct_noise_db": noise_db,
         "quantisation_floor_db": quant_db,
     });
-    Ok(Checked { report, clock_ppm })
+    Ok(Checked {
+        report,
+        clock_ppm,
+        sync,
+    })
 }
 
 /// Warns when a response CSV does not cover the chirp band (focus would extrapolate its edges).

@@ -20,53 +20,101 @@ pub struct BandEdge {
     pub kept: f64,
 }
 
-/// Welch PSD (Hann, 4096, half overlap) over the recording, smoothed over about 200 Hz, scanned
-/// down from f1 for the first frequency that is not [`BAND_EDGE_DB`] under the lower half-band.
-pub fn band_edge(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> Option<BandEdge> {
-    let n = 4096usize;
-    if rec.len() < n || !(f1 > f0) || !(fs > 2.0 * f0) {
-        return None;
-    }
-    let win: Vec<f64> = (0..n)
-        .map(|i| 0.5 - 0.5 * m::cos(2.0 * PI * i as f64 / n as f64))
-        .collect();
-    let mut psd = vec![0.0; n / 2];
-    let mut b = vec![C64::new(0.0, 0.0); n];
-    let mut i = 0;
-    while i + n <= rec.len() {
-        for (k, v) in b.iter_mut().enumerate() {
-            *v = C64::new(rec[i + k] * win[k], 0.0);
+/// A recording's power spectrum by Welch's method (Hann, 4096 samples, half overlap), summed over
+/// the segments: bin k is k fs / 4096, k < 2048.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Psd {
+    /// Bin spacing, Hz.
+    pub df: f64,
+    /// Power per bin (not normalised: only ratios are used).
+    pub power: Vec<f64>,
+}
+
+impl Psd {
+    /// The spectrum of `rec`; None when it is shorter than one segment. Real-input FFTs.
+    pub fn welch(rec: &[f64], fs: f64, fft: &mut Fft) -> Option<Psd> {
+        let n = 4096usize;
+        if rec.len() < n || !(fs > 0.0) {
+            return None;
         }
-        fft.forward(&mut b);
-        for (p, v) in psd.iter_mut().zip(&b) {
-            *p += v.norm_sqr();
+        let win: Vec<f64> = (0..n)
+            .map(|i| 0.5 - 0.5 * m::cos(2.0 * PI * i as f64 / n as f64))
+            .collect();
+        let mut power = vec![0.0; n / 2];
+        let mut b = vec![0.0; n];
+        let mut spec = vec![C64::new(0.0, 0.0); n / 2 + 1];
+        let mut i = 0;
+        while i + n <= rec.len() {
+            for ((v, x), w) in b.iter_mut().zip(&rec[i..i + n]).zip(&win) {
+                *v = x * w;
+            }
+            fft.forward_real(&mut b, &mut spec);
+            for (p, v) in power.iter_mut().zip(&spec) {
+                *p += v.norm_sqr();
+            }
+            i += n / 2;
         }
-        i += n / 2;
-    }
-    let df = fs / n as f64;
-    let h = m::ceil(100.0 / df) as usize;
-    let sm: Vec<f64> = (0..psd.len())
-        .map(|k| {
-            let (a, e) = (k.saturating_sub(h), (k + h + 1).min(psd.len()));
-            psd[a..e].iter().sum::<f64>() / (e - a) as f64
+        Some(Psd {
+            df: fs / n as f64,
+            power,
         })
-        .collect();
-    let bin = |f: f64| (m::round(f / df) as usize).min(sm.len() - 1);
-    let (b0, b1) = (bin(f0), bin(f1.min(0.5 * fs)));
-    let mid = bin(f0 + 0.5 * (f1 - f0));
-    let mut lower: Vec<f64> = sm[b0..=mid.max(b0)].to_vec();
-    lower.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
-    let reference = lower[lower.len() / 2];
-    if !(reference > 0.0) {
-        return None;
     }
-    let thr = reference * m::exp(-BAND_EDGE_DB / 10.0 * core::f64::consts::LN_10);
-    let top = (b0..=b1).rev().find(|&k| sm[k] >= thr).unwrap_or(b0);
-    let top_hz = (top as f64 * df).min(f1);
-    Some(BandEdge {
-        top_hz,
-        kept: ((top_hz - f0) / (f1 - f0)).clamp(0.0, 1.0),
-    })
+
+    /// The share of the power between f0 and f1 (0 for a spectrum with no power).
+    pub fn share(&self, f0: f64, f1: f64) -> f64 {
+        let (mut inb, mut all) = (0.0, 0.0);
+        for (k, p) in self.power.iter().enumerate() {
+            let f = k as f64 * self.df;
+            all += p;
+            if f >= f0 && f <= f1 {
+                inb += p;
+            }
+        }
+        if all > 0.0 {
+            inb / all
+        } else {
+            0.0
+        }
+    }
+
+    /// Smoothed over about 200 Hz, scanned down from f1 for the first frequency that is not
+    /// [`BAND_EDGE_DB`] under the lower half-band's median.
+    pub fn band_edge(&self, f0: f64, f1: f64) -> Option<BandEdge> {
+        let psd = &self.power;
+        let df = self.df;
+        let fs = 2.0 * df * psd.len() as f64;
+        if !(f1 > f0) || !(fs > 2.0 * f0) {
+            return None;
+        }
+        let h = m::ceil(100.0 / df) as usize;
+        let sm: Vec<f64> = (0..psd.len())
+            .map(|k| {
+                let (a, e) = (k.saturating_sub(h), (k + h + 1).min(psd.len()));
+                psd[a..e].iter().sum::<f64>() / (e - a) as f64
+            })
+            .collect();
+        let bin = |f: f64| (m::round(f / df) as usize).min(sm.len() - 1);
+        let (b0, b1) = (bin(f0), bin(f1.min(0.5 * fs)));
+        let mid = bin(f0 + 0.5 * (f1 - f0));
+        let mut lower: Vec<f64> = sm[b0..=mid.max(b0)].to_vec();
+        lower.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+        let reference = lower[lower.len() / 2];
+        if !(reference > 0.0) {
+            return None;
+        }
+        let thr = reference * m::exp(-BAND_EDGE_DB / 10.0 * core::f64::consts::LN_10);
+        let top = (b0..=b1).rev().find(|&k| sm[k] >= thr).unwrap_or(b0);
+        let top_hz = (top as f64 * df).min(f1);
+        Some(BandEdge {
+            top_hz,
+            kept: ((top_hz - f0) / (f1 - f0)).clamp(0.0, 1.0),
+        })
+    }
+}
+
+/// [`Psd::welch`] then [`Psd::band_edge`]: the top of the chirp band present in `rec`.
+pub fn band_edge(rec: &[f64], fs: f64, f0: f64, f1: f64, fft: &mut Fft) -> Option<BandEdge> {
+    Psd::welch(rec, fs, fft)?.band_edge(f0, f1)
 }
 
 /// Noise on the direct path: consecutive chirps' first `len` samples from their arrivals (before
@@ -154,6 +202,43 @@ mod tests {
             c.add_delayed(&mut r, fs, 0.05 + 0.1 * k as f64 + 1.3e-5 * k as f64, 0.5);
         }
         r
+    }
+
+    /// The in-band share from the Welch spectrum: white noise puts (f1 - f0) / (fs / 2) in the
+    /// band, chirps in it nearly all, a tone outside it nearly none.
+    #[test]
+    fn the_in_band_share_of_noise_chirps_and_a_tone() {
+        let mut fft = Fft::new();
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let noise: Vec<f64> = (0..96_000)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let share = |x: &[f64]| {
+            Psd::welch(x, 48e3, &mut Fft::new())
+                .unwrap()
+                .share(10e3, 22e3)
+        };
+        let w = share(&noise);
+        assert!((w - 0.5).abs() < 0.02, "white noise {w}");
+        let c = share(&chirps(48e3, 22e3, 10));
+        assert!(c > 0.95, "chirps {c}");
+        let tone: Vec<f64> = (0..48_000)
+            .map(|i| m::sin(2.0 * PI * 1e3 * i as f64 / 48e3))
+            .collect();
+        let t = share(&tone);
+        assert!(t < 1e-3, "tone {t}");
+        assert!(Psd::welch(&[0.0; 100], 48e3, &mut fft).is_none());
+        assert_eq!(
+            Psd::welch(&vec![0.0; 10_000], 48e3, &mut fft)
+                .unwrap()
+                .share(10e3, 22e3),
+            0.0
+        );
     }
 
     #[test]

@@ -87,14 +87,22 @@ pub fn correlation_envelope_as(
         .collect();
     let mut out = Vec::with_capacity(rec.len());
     let mut a = vec![C64::new(0.0, 0.0); n];
+    // Each block's spectrum by a real-input FFT (the samples are real): bins 0..=n/2, of which
+    // the filter keeps 1..n/2 - 1; the rest of `a` stays zero (the analytic signal).
+    let mut block = vec![0.0; n];
+    let mut half = vec![C64::new(0.0, 0.0); n / 2 + 1];
     let mut i = 0;
     while i < rec.len() {
-        for (j, x) in a.iter_mut().enumerate() {
-            *x = C64::new(rec.get(i + j).copied().unwrap_or(0.0), 0.0);
-        }
-        fft.forward(&mut a);
-        for (x, f) in a.iter_mut().zip(&filt) {
-            *x *= *f;
+        let len = (rec.len() - i).min(n);
+        block[..len].copy_from_slice(&rec[i..i + len]);
+        block[len..].fill(0.0);
+        fft.forward_real(&mut block, &mut half);
+        for (k, x) in a.iter_mut().enumerate() {
+            *x = if k < n / 2 {
+                half[k] * filt[k]
+            } else {
+                C64::new(0.0, 0.0)
+            };
         }
         fft.inverse(&mut a);
         let take = step.min(rec.len() - i);
@@ -102,6 +110,12 @@ pub fn correlation_envelope_as(
         i += step;
     }
     out
+}
+
+/// The speaker-to-mic delay the pipeline gives [`find_start`] for the direct path: |mic offset| / c.
+pub fn direct_delay_s(acq: &Acquisition) -> f64 {
+    let off = acq.mic_offset_m;
+    m::sqrt(off[0] * off[0] + off[1] * off[1]) / acq.sound_speed
 }
 
 /// Finds the emission time of the first chirp, assuming the strongest arrival is the direct path

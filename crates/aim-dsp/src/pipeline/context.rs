@@ -66,7 +66,20 @@ impl Context {
 
     /// Runs the chain on one channel of samples, reusing this context's plans and tables.
     pub fn run(&mut self, rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
-        super::chain(self, rec, cfg)
+        super::chain(self, rec, cfg, None)
+    }
+
+    /// [`Context::run`] for a caller that already ran [`crate::sync::find_start`] on the same
+    /// samples with `cfg.acq` and the direct-path delay |mic offset| / c (as the pipeline would):
+    /// its result stands for the sync step, which would find exactly the same. Without a start
+    /// in `cfg.acq` only; with one, `known` is ignored as the start is.
+    pub fn run_synced(
+        &mut self,
+        rec: &[f64],
+        cfg: &Config,
+        known: &crate::sync::SyncResult,
+    ) -> Result<Output, DspError> {
+        super::chain(self, rec, cfg, Some(known))
     }
 
     /// The chain after dechirp (autofocus, former, looks, focus) on an IF matrix the caller formed

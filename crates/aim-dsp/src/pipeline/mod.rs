@@ -74,13 +74,19 @@ pub fn run(rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
     Context::new().run(rec, cfg)
 }
 
-/// The chain, step by step; [`Context::run`] calls it.
-fn chain(ctx: &mut Context, rec: &[f64], cfg: &Config) -> Result<Output, DspError> {
+/// The chain, step by step; [`Context::run`] calls it. `known`: the train found by the caller's
+/// own sync of these samples under `cfg.acq` (used instead of running sync again).
+fn chain(
+    ctx: &mut Context,
+    rec: &[f64],
+    cfg: &Config,
+    known: Option<&crate::sync::SyncResult>,
+) -> Result<Output, DspError> {
     let mut report = Report::default();
     ctx.check()?;
     let rec = steps::check(rec, cfg)?;
     let mut laps = report::Laps::start();
-    let periods = steps::sync(rec, cfg, ctx, &mut report, &mut laps)?;
+    let periods = steps::sync(rec, cfg, known, ctx, &mut report, &mut laps)?;
     ctx.check()?;
     let cleaned = steps::clean(periods, cfg, ctx, &mut report, &mut laps)?;
     ctx.check()?;

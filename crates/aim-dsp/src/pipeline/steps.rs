@@ -42,11 +42,12 @@ pub(super) fn check<'a>(rec: &'a [f64], cfg: &Config) -> Result<Recording<'a>, D
     Ok(Recording { samples: rec })
 }
 
-/// The start of the chirp train: given by the acquisition, or found by sync from the strongest
-/// arrival (taken as the direct path).
+/// The start of the chirp train: given by the acquisition, found by sync from the strongest
+/// arrival (taken as the direct path), or `known` from the caller's own sync.
 pub(super) fn sync<'a>(
     rec: Recording<'a>,
     cfg: &Config,
+    known: Option<&crate::sync::SyncResult>,
     ctx: &mut Context,
     report: &mut Report,
     laps: &mut Laps,
@@ -58,9 +59,15 @@ pub(super) fn sync<'a>(
             s
         }
         None => {
-            let off = acq.mic_offset_m;
-            let direct = (off[0] * off[0] + off[1] * off[1]).sqrt() / acq.sound_speed;
-            let r = find_start(rec.samples, acq, direct, &mut ctx.fft)?;
+            let direct = crate::sync::direct_delay_s(acq);
+            let found;
+            let r = match known {
+                Some(r) => r,
+                None => {
+                    found = find_start(rec.samples, acq, direct, &mut ctx.fft)?;
+                    &found
+                }
+            };
             report.sync.source = "sync".into();
             report.sync.peak_ratio = Some(r.peak_ratio);
             report.sync.chirps_found = Some(r.chirps_found);

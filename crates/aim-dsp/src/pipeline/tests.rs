@@ -114,3 +114,30 @@ fn timings_keep_their_names_in_stage_order() {
         .collect();
     assert_eq!(names, ["sync", "dechirp", "autofocus", "rma"]);
 }
+
+/// A caller's own sync (the CLI's recording check) stands for the sync step: the same report and
+/// the same image, bit for bit, as the run that syncs itself.
+#[test]
+fn a_known_sync_gives_the_syncing_runs_image() {
+    let (mut rec, mut acq) = point_trace();
+    // A direct path for sync to lock on (mic at the speaker: delay 0), 20 dB over the echo.
+    for n in 0..acq.n_chirps {
+        acq.chirp.add_delayed(
+            &mut rec,
+            acq.sample_rate,
+            0.2 + n as f64 * acq.period_s,
+            10.0,
+        );
+    }
+    acq.start_s = None;
+    let cfg = config(&acq);
+    let own = run(&rec, &cfg).unwrap();
+    let mut fft = crate::fft::Fft::new();
+    let known =
+        crate::sync::find_start(&rec, &acq, crate::sync::direct_delay_s(&acq), &mut fft).unwrap();
+    assert!((known.start_s - 0.2).abs() < 1e-6, "{}", known.start_s);
+    let reused = Context::new().run_synced(&rec, &cfg, &known).unwrap();
+    assert_eq!(own.image.data, reused.image.data);
+    assert_eq!(own.report.sync, reused.report.sync);
+    assert_eq!(own.report.warnings, reused.report.warnings);
+}

@@ -124,9 +124,10 @@ pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
             -a.target_db
         ),
         Some(p) => println!(
-            "recommended: a period of {:.0} ms (the same swipe then takes {:.1} s; `aim process --period-ms {:.0}` images it; `aim capture` and `aim chirp` play 100 ms and have no period flag yet)",
+            "recommended: a period of {:.0} ms (the same swipe then takes {:.1} s; record with `aim capture --period-ms {:.0}` or play `aim chirp --period-ms {:.0}`, swiping 5 mm a chirp)",
             p * 1e3,
             p * acq.n_chirps as f64,
+            p * 1e3,
             p * 1e3
         ),
         None => println!("recommended: no period up to 1 s brings the tail {:.0} dB under; image in a drier space", -a.target_db),

@@ -12,15 +12,30 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+/// The chirp period of `aim capture` and `aim chirp`, ms (the paper's).
+const DEFAULT_PERIOD_MS: f64 = 100.0;
+
+/// Chirps in a swipe when `--seconds` is not given (the paper's 50 over 25 cm).
+const DEFAULT_CHIRPS: f64 = 50.0;
+
+/// `--seconds` as given, else [`DEFAULT_CHIRPS`] periods.
+fn swipe_seconds(seconds: Option<f64>, period_ms: f64) -> f64 {
+    seconds.unwrap_or(DEFAULT_CHIRPS * period_ms / 1e3)
+}
+
 /// `aim capture`: play the chirps, record the echoes, write a WAV and its sidecar.
 #[derive(clap::Args, Debug, Clone)]
 pub struct CaptureArgs {
     /// The WAV to write (its sidecar goes beside it, same name with .json).
     #[arg(short = 'o', long = "output", value_name = "WAV")]
     pub output: PathBuf,
-    /// Length of the swipe in seconds (one chirp every 100 ms; 5 s = 50 chirps over 25 cm).
-    #[arg(long, default_value_t = 5.0)]
-    pub seconds: f64,
+    /// Length of the swipe in seconds [default: 50 chirps: 5 s at the default period, 25 cm].
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Time between chirps, ms. Longer lets a reverberant room's echoes die out between chirps
+    /// (`aim calibrate room` recommends one; docs/room.md); the hand then swipes slower, 5 mm a chirp.
+    #[arg(long, default_value_t = DEFAULT_PERIOD_MS, value_name = "MS")]
+    pub period_ms: f64,
     /// Input (microphone) device: an id or part of a name from `aim devices`; default device if absent.
     #[arg(long = "input", value_name = "ID")]
     pub input: Option<String>,
@@ -70,9 +85,12 @@ pub struct ChirpArgs {
     /// The WAV to write (its sidecar goes beside it).
     #[arg(short = 'o', long = "output", value_name = "WAV")]
     pub output: PathBuf,
-    /// Length of the swipe in seconds (one chirp every 100 ms).
-    #[arg(long, default_value_t = 5.0)]
-    pub seconds: f64,
+    /// Length of the swipe in seconds [default: 50 chirps: 5 s at the default period].
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Time between chirps, ms (as `aim capture --period-ms`; written to the sidecar).
+    #[arg(long, default_value_t = DEFAULT_PERIOD_MS, value_name = "MS")]
+    pub period_ms: f64,
     /// Sample rate of the file, Hz.
     #[arg(long, default_value_t = 48_000, value_name = "HZ")]
     pub rate: u32,
@@ -140,11 +158,7 @@ impl ProgressLine {
         } else if p.swipe_elapsed_s < 0.0 {
             "hold still at the start".to_string()
         } else if p.swipe_elapsed_s <= p.swipe_s {
-            format!(
-                "swipe: {:4.1} of {:.0} cm",
-                p.guide_cm(),
-                p.swipe_s * aim_audio::capture::NOMINAL_SPEED_M_S * 100.0
-            )
+            format!("swipe: {:4.1} of {:.0} cm", p.guide_cm(), p.swipe_cm())
         } else {
             "stop: recording the last echoes".to_string()
         };
@@ -311,11 +325,13 @@ pub fn process_outputs(wav: &Path) -> Vec<PathBuf> {
 fn config(
     out: &Path,
     seconds: f64,
+    period_ms: f64,
     input: Option<&str>,
     output: Option<&str>,
 ) -> Result<CaptureConfig, String> {
     let mut c = CaptureConfig::new(out)
-        .with_seconds(seconds)
+        .with_period(period_ms / 1e3)
+        .and_then(|c| c.with_seconds(seconds))
         .map_err(|e| e.0)?;
     c.input = input.map(str::to_string);
     c.output = output.map(str::to_string);
@@ -387,7 +403,8 @@ fn capture_config(a: &CaptureArgs) -> Result<CaptureConfig, String> {
     check_out(&a.output, &inputs, &more)?;
     let mut c = config(
         &a.output,
-        a.seconds,
+        swipe_seconds(a.seconds, a.period_ms),
+        a.period_ms,
         a.input.as_deref(),
         a.output_device.as_deref(),
     )?;
@@ -429,7 +446,7 @@ pub fn record_direct(
 ) -> Result<PathBuf, String> {
     let inputs: Vec<&Path> = geometry.devices.iter().map(PathBuf::as_path).collect();
     check_out(out, &inputs, &[])?;
-    let mut c = config(out, seconds, input, output)?;
+    let mut c = config(out, seconds, DEFAULT_PERIOD_MS, input, output)?;
     if let Some(off) = geometry.mic_offset()? {
         c.acquisition.mic_offset_m = off;
     }
@@ -463,7 +480,8 @@ pub fn run_chirp(a: &ChirpArgs) -> Result<PathBuf, String> {
         ));
     }
     let mut c = CaptureConfig::new(&a.output)
-        .with_seconds(a.seconds)
+        .with_period(a.period_ms / 1e3)
+        .and_then(|c| c.with_seconds(swipe_seconds(a.seconds, a.period_ms)))
         .map_err(|e| e.0)?;
     c.acquisition.waveform = a.waveform;
     let fs = f64::from(a.rate);

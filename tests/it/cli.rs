@@ -174,3 +174,32 @@ fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
         sim[1]
     );
 }
+
+/// `--period-ms`: `aim chirp` plays 50 chirps at the period over the same 25 cm (sidecar and file
+/// length), and a period out of range is one clear error.
+#[test]
+fn chirp_takes_a_longer_period_for_rooms() {
+    let d = scratch("period");
+    let wav = d.join("train.wav");
+    let o = aim(&["chirp", "-o", wav.to_str().unwrap(), "--period-ms", "300"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let side: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("train.json")).unwrap()).unwrap();
+    let acq = &side["acquisition"];
+    assert_eq!(acq["period_s"].as_f64().unwrap(), 0.3);
+    assert_eq!(acq["n_chirps"].as_u64().unwrap(), 50);
+    assert!((acq["aperture_m"].as_f64().unwrap() - 0.25).abs() < 1e-9);
+    let w = aim_audio::read_wav(&wav).unwrap();
+    let secs = w.frames() as f64 / f64::from(w.sample_rate);
+    // 0.5 s lead-in, 50 x 0.3 s, 0.5 s after.
+    assert!((secs - 16.0).abs() < 0.01, "{secs} s");
+    let bad = aim(&[
+        "chirp",
+        "-o",
+        d.join("b.wav").to_str().unwrap(),
+        "--period-ms",
+        "10",
+    ]);
+    crate::util::assert_clean_failure(&bad, "--period-ms");
+    assert!(!d.join("b.wav").exists());
+}

@@ -208,3 +208,34 @@ fn capture_process_streams_the_image_equal_to_offline() {
         .collect();
     assert!(left.is_empty(), "temporaries left: {left:?}");
 }
+
+/// `aim capture --period-ms 200` through the loopback: the sidecar holds the period and every
+/// chirp is found at it.
+#[test]
+fn capture_at_a_longer_period_finds_every_chirp() {
+    let d = scratch("capture-period");
+    if !server_or_skip(&d) {
+        return;
+    }
+    let wav = d.join("cap.wav");
+    let o = aim(&[
+        "capture",
+        "-o",
+        wav.to_str().unwrap(),
+        "--countdown",
+        "0",
+        "--seconds",
+        "2",
+        "--period-ms",
+        "200",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("10/10 chirps"), "{err}");
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(wav.with_extension("json")).unwrap())
+            .unwrap();
+    assert_eq!(side["acquisition"]["period_s"].as_f64().unwrap(), 0.2);
+    assert_eq!(side["acquisition"]["n_chirps"].as_u64().unwrap(), 10);
+    assert!((side["acquisition"]["aperture_m"].as_f64().unwrap() - 0.05).abs() < 1e-9);
+}

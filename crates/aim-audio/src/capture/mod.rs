@@ -31,8 +31,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// The nominal swipe speed, m/s: 25 cm in 5 s, as in the paper.
+/// The nominal swipe speed at the default 100 ms period, m/s: 25 cm in 5 s, as in the paper.
+/// With another period the hand moves the same 5 mm per chirp ([`CaptureConfig::speed_m_s`]).
 pub const NOMINAL_SPEED_M_S: f64 = 0.05;
+
+/// The period [`NOMINAL_SPEED_M_S`] is for, s.
+const NOMINAL_PERIOD_S: f64 = 0.1;
+
+/// Chirp periods a capture accepts, s: from 50 ms (a chirp and the echoes of a few metres) to 2 s.
+pub const PERIOD_RANGE_S: (f64, f64) = (0.05, 2.0);
 
 /// How to take a capture. [`CaptureConfig::new`] gives the paper's defaults.
 #[derive(Debug, Clone)]
@@ -85,7 +92,29 @@ impl CaptureConfig {
         }
     }
 
-    /// Sets the swipe length in seconds: `seconds / period` chirps, aperture at the nominal speed.
+    /// Sets the chirp period (before [`CaptureConfig::with_seconds`]): a longer one lets a
+    /// reverberant room's tail die out between chirps (docs/room.md); the hand then moves slower,
+    /// 5 mm per chirp as at 100 ms.
+    pub fn with_period(mut self, period_s: f64) -> Result<Self, CaptureError> {
+        let (lo, hi) = PERIOD_RANGE_S;
+        if !(period_s.is_finite() && (lo..=hi).contains(&period_s)) {
+            return Err(CaptureError(format!(
+                "--period-ms must be in [{:.0}, {:.0}] (got {})",
+                lo * 1e3,
+                hi * 1e3,
+                period_s * 1e3
+            )));
+        }
+        self.acquisition.period_s = period_s;
+        Ok(self)
+    }
+
+    /// The swipe speed the guide asks for, m/s: 5 mm per chirp period.
+    pub fn speed_m_s(&self) -> f64 {
+        NOMINAL_SPEED_M_S * (NOMINAL_PERIOD_S / self.acquisition.period_s)
+    }
+
+    /// Sets the swipe length in seconds: `seconds / period` chirps, aperture at [`Self::speed_m_s`].
     pub fn with_seconds(mut self, seconds: f64) -> Result<Self, CaptureError> {
         if !(seconds.is_finite() && seconds > 0.0 && seconds <= 600.0) {
             return Err(CaptureError(format!(
@@ -94,7 +123,7 @@ impl CaptureConfig {
         }
         let n = (seconds / self.acquisition.period_s).round().max(1.0) as usize;
         self.acquisition.n_chirps = n;
-        self.acquisition.aperture_m = NOMINAL_SPEED_M_S * n as f64 * self.acquisition.period_s;
+        self.acquisition.aperture_m = self.speed_m_s() * n as f64 * self.acquisition.period_s;
         Ok(self)
     }
 
@@ -132,12 +161,19 @@ pub struct Progress {
     pub swipe_elapsed_s: f64,
     /// Length of the swipe (the chirps), s.
     pub swipe_s: f64,
+    /// The swipe speed the guide asks for, m/s ([`CaptureConfig::speed_m_s`]).
+    pub speed_m_s: f64,
 }
 
 impl Progress {
-    /// Centimetres the hand should have moved by now at the nominal speed.
+    /// Centimetres the hand should have moved by now at the guide's speed.
     pub fn guide_cm(&self) -> f64 {
-        self.swipe_elapsed_s.clamp(0.0, self.swipe_s) * NOMINAL_SPEED_M_S * 100.0
+        self.swipe_elapsed_s.clamp(0.0, self.swipe_s) * self.speed_m_s * 100.0
+    }
+
+    /// Centimetres of the whole swipe.
+    pub fn swipe_cm(&self) -> f64 {
+        self.swipe_s * self.speed_m_s * 100.0
     }
 }
 
@@ -461,6 +497,7 @@ impl Capture {
                 sample_rate: self.rate,
                 swipe_elapsed_s: (frames as f64 - out_frame0) / fs - self.cfg.lead_in_s,
                 swipe_s: self.cfg.swipe_s(),
+                speed_m_s: self.cfg.speed_m_s(),
             });
             if frames >= self.total {
                 return Ok((first_input_s, false));
@@ -664,4 +701,32 @@ pub fn capture(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<CaptureReport, CaptureError> {
     Capture::open(cfg)?.run(stop, progress)
+}
+
+#[cfg(test)]
+mod period_tests {
+    use super::CaptureConfig;
+
+    /// The default swipe is the paper's (50 chirps, 25 cm, 5 cm/s); a longer period keeps 5 mm a
+    /// chirp (the hand slows down); periods outside the range are one clear error.
+    #[test]
+    fn the_period_keeps_five_millimetres_a_chirp() {
+        let d = CaptureConfig::new("t.wav").with_seconds(5.0).unwrap();
+        assert_eq!(d.acquisition.n_chirps, 50);
+        assert_eq!(d.acquisition.aperture_m, 0.05 * 50.0 * 0.1);
+        assert_eq!(d.speed_m_s(), 0.05);
+        let c = CaptureConfig::new("t.wav")
+            .with_period(0.3)
+            .unwrap()
+            .with_seconds(15.0)
+            .unwrap();
+        assert_eq!(c.acquisition.period_s, 0.3);
+        assert_eq!(c.acquisition.n_chirps, 50);
+        assert!((c.acquisition.aperture_m - 0.25).abs() < 1e-12);
+        assert!((c.speed_m_s() * c.acquisition.period_s - 0.005).abs() < 1e-15);
+        for bad in [0.01, 3.0, f64::NAN, -0.1] {
+            let e = CaptureConfig::new("t.wav").with_period(bad).unwrap_err();
+            assert!(e.0.contains("--period-ms"), "{}", e.0);
+        }
+    }
 }

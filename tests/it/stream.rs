@@ -141,6 +141,14 @@ fn process_stream_refuses_what_it_cannot_do() {
     crate::util::assert_clean_failure(&o, "no such file");
 }
 
+/// One loopback capture at a time: the tests of this binary run in parallel, and two captures
+/// through the one loopback sink would record each other's chirps.
+static LOOPBACK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn loopback() -> std::sync::MutexGuard<'static, ()> {
+    LOOPBACK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// True when a loopback capture can be opened; panics instead when AIM_REQUIRE_LOOPBACK=1.
 fn server_or_skip(d: &Path) -> bool {
     match aim_audio::Capture::open(aim_audio::CaptureConfig::new(d.join("probe.wav"))) {
@@ -158,6 +166,7 @@ fn server_or_skip(d: &Path) -> bool {
 #[test]
 fn capture_process_streams_the_image_equal_to_offline() {
     let d = scratch("capture-stream");
+    let _one = loopback();
     if !server_or_skip(&d) {
         return;
     }
@@ -214,6 +223,7 @@ fn capture_process_streams_the_image_equal_to_offline() {
 #[test]
 fn capture_at_a_longer_period_finds_every_chirp() {
     let d = scratch("capture-period");
+    let _one = loopback();
     if !server_or_skip(&d) {
         return;
     }

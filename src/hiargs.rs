@@ -24,12 +24,10 @@ pub fn default_looks() -> String {
     format!("{}x{}", d.looks.sub_bands, d.looks.sub_apertures)
 }
 
-/// `--former` default: `Config`'s former.
+/// `--former` default: `Config`'s choice for the acquisition at hand
+/// ([`aim_dsp::pipeline::FormerConfig::for_acquisition`]).
 pub fn default_former() -> FormerArg {
-    match defaults().former.method {
-        Former::Rma => FormerArg::Rma,
-        Former::Bp => FormerArg::Bp,
-    }
+    FormerArg::Auto
 }
 
 /// `--space-variant-bands` default: `Config`'s.
@@ -100,6 +98,9 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
     cfg.window.validate().map_err(|e| e.to_string())?;
     (cfg.looks.sub_bands, cfg.looks.sub_apertures) = parse_looks(&a.looks)?;
     cfg.former.method = match a.former {
+        // Config::new chose from the mic offset; the midpoint approximation is an RMA's.
+        FormerArg::Auto if a.rma_midpoint => Former::Rma,
+        FormerArg::Auto => cfg.former.method,
         FormerArg::Rma => Former::Rma,
         FormerArg::Bp => Former::Bp,
     };
@@ -175,6 +176,22 @@ mod tests {
         assert_eq!(cfg(&[]).unwrap(), defaults());
         let fc = focus_config(&args(&[]), Response::flat());
         assert_eq!(fc, FocusConfig::new(Response::flat()));
+    }
+
+    /// `--former auto` (the default) keeps the library's choice from the mic offset: RMA for a
+    /// monostatic device, back-projection for a pair; `--former rma` and `--rma-midpoint` force RMA.
+    #[test]
+    fn the_default_former_follows_the_mic_offset() {
+        let pair = Acquisition {
+            mic_offset_m: [0.30, 0.05],
+            ..Acquisition::default()
+        };
+        let with = |flags: &[&str]| config(&args(flags), pair.clone()).unwrap().former;
+        assert_eq!(cfg(&[]).unwrap().former.method, Former::Rma);
+        assert_eq!(with(&[]).method, Former::Bp);
+        assert_eq!(with(&["--former", "rma"]).method, Former::Rma);
+        let mid = with(&["--rma-midpoint"]);
+        assert_eq!((mid.method, mid.bistatic_exact), (Former::Rma, false));
     }
 
     #[test]

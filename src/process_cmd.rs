@@ -17,6 +17,9 @@ const CLOCK_MAX_PPM: f64 = 1000.0;
 /// Image former names on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FormerArg {
+    /// RMA for a monostatic device, back-projection when the mic sits apart (as exact there, and
+    /// about 11x faster than the exact bistatic RMA: docs/phone.md).
+    Auto,
     /// Range Migration Algorithm.
     Rma,
     /// Back-projection (exact reference).
@@ -441,7 +444,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let report = json!({
         "trace": a.trace.display().to_string(),
         "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols,
-                   "former": format!("{:?}", a.former).to_lowercase(),
+                   "former": format!("{:?}", cfg.former.method).to_lowercase(),
                    "looks": {"sub_bands": cfg.looks.sub_bands, "sub_apertures": cfg.looks.sub_apertures,
                              "total": take("looks"), "overlap": cfg.looks.overlap}},
         "chirps": take("chirps"),

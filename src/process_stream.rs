@@ -79,7 +79,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         "frames": r.frames(),
         "samples_kept_max": kept,
         "image": {"x_m": w.x_m, "y_m": w.y_m, "rows": w.rows, "cols": w.cols,
-                  "former": format!("{:?}", a.former).to_lowercase(), "looks": {"total": rep.looks}},
+                  "former": format!("{:?}", cfg.former.method).to_lowercase(), "looks": {"total": rep.looks}},
         "chirps": rep.chirps,
         "sample_rate": fs,
         "acquisition": cfg.acq,

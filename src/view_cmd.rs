@@ -120,6 +120,7 @@ mod with_viewer {
             };
             a.space_variant_bands = s.strips.min(4);
             a.former = match s.former {
+                Former::Auto => FormerArg::Auto,
                 Former::Rma => FormerArg::Rma,
                 Former::Bp => FormerArg::Bp,
             };
@@ -329,6 +330,7 @@ mod with_viewer {
         };
         s.strips = a.space_variant_bands;
         s.former = match a.former {
+            FormerArg::Auto => Former::Auto,
             FormerArg::Rma => Former::Rma,
             FormerArg::Bp => Former::Bp,
         };

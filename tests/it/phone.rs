@@ -54,7 +54,7 @@ fn bistatic_rma_matches_backprojection_on_shapes() {
         let wav = d.join(format!("r{i}.wav"));
         simulate(&sc, &wav);
         let rep = d.join("rep.json");
-        let exact = sim(&process(&wav, &rep, &[]));
+        let exact = sim(&process(&wav, &rep, &["--former", "rma"]));
         let bp = sim(&process(&wav, &rep, &["--former", "bp"]));
         let mid = sim(&process(&wav, &rep, &["--rma-midpoint"]));
         assert!(
@@ -68,12 +68,16 @@ fn bistatic_rma_matches_backprojection_on_shapes() {
     let wav = d.join("laptop.wav");
     simulate(&fixture("scenes/laptop.toml"), &wav);
     let rep = d.join("rep.json");
-    let exact = sim(&process(&wav, &rep, &[]));
+    let exact = sim(&process(&wav, &rep, &["--former", "rma"]));
     let bp = sim(&process(&wav, &rep, &["--former", "bp"]));
     assert!(
         (exact - bp).abs() < 0.02,
         "laptop: exact {exact:.3}, BP {bp:.3}"
     );
+    // The default former for a bistatic pair is back-projection (as exact, far faster).
+    let auto = process(&wav, &rep, &[]);
+    assert_eq!(auto["image"]["former"], "bp");
+    assert!((sim(&auto) - bp).abs() < 1e-12);
 }
 
 /// Widths of the bistatic theory (aim_dsp::bistatic::resolution: the annular sector the
@@ -113,7 +117,7 @@ fn bistatic_point_peak_and_widths() {
         );
         let wav = d.join(format!("p{i}.wav"));
         simulate(&sc, &wav);
-        let r = process(&wav, &rep, &["--looks", "1"]);
+        let r = process(&wav, &rep, &["--looks", "1", "--former", "rma"]);
         let b = process(&wav, &rep, &["--looks", "1", "--former", "bp"]);
         let t = &r["truth"];
         let (wx, wy) = (

@@ -861,10 +861,12 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, defaults: &Settings, stable: bool)
     stage_head(ui, "5 Image formation", &time("image"));
     egui::ComboBox::from_label("Former")
         .selected_text(match s.former {
+            Former::Auto => "auto",
             Former::Rma => "rma",
             Former::Bp => "bp",
         })
         .show_ui(ui, |ui| {
+            ui.selectable_value(&mut s.former, Former::Auto, "auto");
             ui.selectable_value(&mut s.former, Former::Rma, "rma");
             ui.selectable_value(&mut s.former, Former::Bp, "bp");
         });

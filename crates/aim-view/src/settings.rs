@@ -29,6 +29,8 @@ pub enum Autofocus {
 /// Image former (`--former`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Former {
+    /// RMA, or back-projection with a mic offset (`aim process --former auto`).
+    Auto,
     Rma,
     Bp,
 }
@@ -172,7 +174,7 @@ pub(crate) mod tests {
             quantisation_compensation: true,
             autofocus: Autofocus::Mpga,
             strips: 3,
-            former: Former::Rma,
+            former: Former::Auto,
             looks: "3x3".into(),
             focus: Focus::Auto,
             response: String::new(),

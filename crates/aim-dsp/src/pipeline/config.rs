@@ -100,6 +100,20 @@ impl Default for FormerConfig {
     }
 }
 
+impl FormerConfig {
+    /// The default former for an acquisition: RMA for a monostatic device; back-projection when
+    /// the mic sits apart from the speaker, where it is as exact and measured 11x faster over the
+    /// whole process than the exact bistatic RMA (laptop scene, 0.30 m: 33 against 366 ms, the
+    /// same similarity; docs/phone.md).
+    pub fn for_acquisition(acq: &Acquisition) -> Self {
+        let bistatic = acq.mic_offset_m != [0.0, 0.0];
+        FormerConfig {
+            method: if bistatic { Former::Bp } else { Former::Rma },
+            ..FormerConfig::default()
+        }
+    }
+}
+
 /// Everything the pipeline needs besides the samples, one field per stage.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -138,9 +152,11 @@ impl Default for Config {
 
 impl Config {
     /// Defaults for an acquisition: the paper's window, S1 + S2 cancellation, exact dechirp, MPGA,
-    /// RMA, 3 x 3 looks at 50 % overlap, range gain, no focus.
+    /// RMA (back-projection for a bistatic pair: [`FormerConfig::for_acquisition`]), 3 x 3 looks
+    /// at 50 % overlap, range gain, no focus.
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);
+        let former = FormerConfig::for_acquisition(&acq);
         Config {
             acq,
             window,
@@ -148,7 +164,7 @@ impl Config {
             dechirp: DechirpMode::Exact,
             autofocus: Some(AutofocusOptions::new(AutofocusMethod::Mpga)),
             looks: LooksConfig::default(),
-            former: FormerConfig::default(),
+            former,
             range_gain: true,
             focus: None,
             complex: false,

@@ -5,7 +5,6 @@
 use std::fs;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Where a path lands on disk: its canonical form (links followed; a file that would be created
 /// resolved through its parent) and, for an existing file, its (device, inode) (hard links).
@@ -63,19 +62,6 @@ pub struct Outputs {
     items: Vec<Item>,
 }
 
-static SERIAL: AtomicUsize = AtomicUsize::new(0);
-
-/// The temporary beside `dest`: hidden, unique to this process, keeping the extension (the image
-/// writer picks the format from it).
-fn temp_for(dest: &Path) -> PathBuf {
-    let n = SERIAL.fetch_add(1, Ordering::Relaxed);
-    let stem = dest.file_stem().unwrap_or_default().to_string_lossy();
-    let ext = dest
-        .extension()
-        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
-    dest.with_file_name(format!(".{stem}.aim-tmp-{}-{n}{ext}", std::process::id()))
-}
-
 impl Outputs {
     /// No inputs, no outputs yet.
     pub fn new() -> Self {
@@ -120,7 +106,7 @@ impl Outputs {
         }
         self.items.push(Item {
             dest: dest.to_path_buf(),
-            tmp: temp_for(dest),
+            tmp: aim_audio::temp::temp_for(dest),
             resolved: r,
             written: false,
         });

@@ -13,6 +13,7 @@ pub mod npy;
 pub mod png;
 pub mod presets;
 pub mod sidecar;
+pub mod temp;
 pub mod wav;
 pub mod wav_chunks;
 

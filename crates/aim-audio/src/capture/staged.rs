@@ -3,20 +3,8 @@
 //! WAV and sidecar of that name untouched and no temporary behind. The names follow the binary's
 //! outputs (`.NAME.aim-tmp-PID-N.EXT`), so one pattern finds any leftover.
 use crate::capture::devices::CaptureError;
+use crate::temp::temp_for;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-static SERIAL: AtomicUsize = AtomicUsize::new(0);
-
-/// The hidden temporary beside `dest`, unique to this process, keeping the extension.
-pub fn temp_for(dest: &Path) -> PathBuf {
-    let n = SERIAL.fetch_add(1, Ordering::Relaxed);
-    let stem = dest.file_stem().unwrap_or_default().to_string_lossy();
-    let ext = dest
-        .extension()
-        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
-    dest.with_file_name(format!(".{stem}.aim-tmp-{}-{n}{ext}", std::process::id()))
-}
 
 /// One file on its way to `dest`: written at [`Staged::tmp`], removed on drop unless committed.
 #[derive(Debug)]

@@ -324,12 +324,15 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let mut cfg = crate::hiargs::config(a, acq.clone())?;
     warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     let mut warnings: Vec<String> = warnings_pre;
-    let checked = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
-    let recording = checked.report.clone();
+    let crate::recording_check::Checked {
+        report: recording,
+        clock_ppm,
+        sync: checked_sync,
+    } = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
     // Two devices: the recorder's clock against the player's, from the fitted chirp period. Its
     // true rate is then fs (1 + ppm): every time and delay downstream is in the player's seconds.
-    let mut clock = json!({"ppm": checked.clock_ppm, "corrected": false});
-    if let Some(ppm) = checked.clock_ppm {
+    let mut clock = json!({"ppm": clock_ppm, "corrected": false});
+    if let Some(ppm) = clock_ppm {
         if a.acq.start_s.is_none() && cfg.acq.start_s.is_none() && ppm.abs() >= CLOCK_MIN_PPM {
             if ppm.abs() > CLOCK_MAX_PPM {
                 return Err(format!(
@@ -381,7 +384,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
     // The check already ran sync on these samples; when the chain would run it again under the
     // same acquisition (no start given, no clock correction), its result stands for the chain's.
-    let out = match &checked.sync {
+    let out = match &checked_sync {
         Some(s) if cfg.acq.start_s.is_none() && cfg.acq == acq => ctx.run_synced(&samples, &cfg, s),
         _ => ctx.run(&samples, &cfg),
     }

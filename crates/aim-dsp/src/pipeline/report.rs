@@ -62,6 +62,19 @@ pub struct SyncReport {
     pub period_s: Option<f64>,
 }
 
+impl SyncReport {
+    /// What sync found (`source` "sync"); `start_s` is the caller's, in its own time base.
+    pub(crate) fn found(&mut self, r: &crate::sync::SyncResult) {
+        self.source = "sync".into();
+        self.peak_ratio = Some(r.peak_ratio);
+        self.chirps_found = Some(r.chirps_found);
+        self.missing = r.missing.clone();
+        self.residual_rms_us = Some(r.residual_rms_s * 1e6);
+        self.residual_max_us = Some(r.residual_max_s * 1e6);
+        self.period_s = Some(r.period_s);
+    }
+}
+
 /// The dechirp stage's figures.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]

@@ -68,13 +68,7 @@ pub(super) fn sync<'a>(
                     &found
                 }
             };
-            report.sync.source = "sync".into();
-            report.sync.peak_ratio = Some(r.peak_ratio);
-            report.sync.chirps_found = Some(r.chirps_found);
-            report.sync.missing = r.missing.clone();
-            report.sync.residual_rms_us = Some(r.residual_rms_s * 1e6);
-            report.sync.residual_max_us = Some(r.residual_max_s * 1e6);
-            report.sync.period_s = Some(r.period_s);
+            report.sync.found(r);
             report.warnings.push(
                 "start of the chirp train found from the strongest arrival, taken as the direct path".into(),
             );

@@ -276,13 +276,7 @@ impl StreamProcessor {
         }
         let start = r.start_s + self.base as f64 / fs;
         let rep = &mut self.report;
-        rep.sync.source = "sync".into();
-        rep.sync.peak_ratio = Some(r.peak_ratio);
-        rep.sync.chirps_found = Some(r.chirps_found);
-        rep.sync.missing = r.missing.clone();
-        rep.sync.residual_rms_us = Some(r.residual_rms_s * 1e6);
-        rep.sync.residual_max_us = Some(r.residual_max_s * 1e6);
-        rep.sync.period_s = Some(r.period_s);
+        rep.sync.found(&r);
         rep.warnings.push(alloc::format!(
             "start of the chirp train found from the strongest arrival, taken as the direct path (stream: the first {k} chirps)"
         ));

@@ -332,7 +332,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     );
     let (mc, clo, chi) = stats(t_check);
     println!(
-        "  in process, the recording checks of `aim process` (untimed in its report: sync on the whole recording, in-band share, direct-path noise): {mc:.2} ({clo:.2}..{chi:.2})"
+        "  in process, the recording checks of `aim process` (its report's `check` stage: sync on the whole recording, in-band share, direct-path noise): {mc:.2} ({clo:.2}..{chi:.2})"
     );
     let (ms, slo, shi) = stats(t_sync);
     println!("    of which sync on the whole recording (aim_dsp::sync::find_start): {ms:.2} ({slo:.2}..{shi:.2})");

@@ -106,7 +106,9 @@ pub fn correlation_envelope_as(
         }
         fft.inverse(&mut a);
         let take = step.min(rec.len() - i);
-        out.extend(a[..take].iter().map(|v| v.norm()));
+        // sqrt(re^2 + im^2) rather than hypot: the envelope is far from overflow, and hypot's
+        // care costs a third of this function.
+        out.extend(a[..take].iter().map(|v| m::sqrt(v.norm_sqr())));
         i += step;
     }
     out
@@ -151,16 +153,22 @@ pub fn find_start(
         .collect();
     let which = |n: usize| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
     let nfold = rec.len() - span;
-    let fold: Vec<f64> = (0..nfold)
-        .map(|j| (0..acq.n_chirps).map(|n| envs[which(n)][j + n * p]).sum())
-        .collect();
+    // Chirp by chirp over contiguous slices (vectorisable), in the same order of addition per sample.
+    let mut fold = vec![0.0; nfold];
+    for n in 0..acq.n_chirps {
+        let e = &envs[which(n)][n * p..n * p + nfold];
+        fold.iter_mut().zip(e).for_each(|(f, v)| *f += v);
+    }
     let (jmax, vmax) = fold
         .iter()
         .enumerate()
         .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
     let mut sorted = fold.clone();
-    sorted.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
-    let median = sorted[sorted.len() / 2].max(1e-300);
+    let mid = sorted.len() / 2;
+    let (_, median, _) = sorted.select_nth_unstable_by(mid, |a, b| {
+        a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal)
+    });
+    let median = median.max(1e-300);
     let ratio = vmax / median;
     if ratio < 8.0 {
         return Err(DspError::NoSignal(format!(

@@ -24,13 +24,25 @@ pub fn full_bins(n: usize) -> (usize, usize) {
     (1, (n / 2).max(2))
 }
 
-/// Spectrum of a real segment zero-padded to n.
+/// Spectrum of a real segment zero-padded to n (all n bins). An even n goes through a real-input
+/// FFT of half the work, the negative frequencies filled in as the conjugates they are.
 pub fn spectrum(x: &[f64], n: usize, fft: &mut Fft) -> Vec<C64> {
-    let mut b = vec![C64::new(0.0, 0.0); n];
-    for (o, &v) in b.iter_mut().zip(x) {
-        o.re = v;
+    let take = x.len().min(n);
+    if n < 2 || !n.is_multiple_of(2) {
+        let mut b = vec![C64::new(0.0, 0.0); n];
+        for (o, &v) in b.iter_mut().zip(&x[..take]) {
+            o.re = v;
+        }
+        fft.forward(&mut b);
+        return b;
     }
-    fft.forward(&mut b);
+    let mut r = vec![0.0; n];
+    r[..take].copy_from_slice(&x[..take]);
+    let mut b = vec![C64::new(0.0, 0.0); n];
+    fft.forward_real(&mut r, &mut b[..n / 2 + 1]);
+    for k in n / 2 + 1..n {
+        b[k] = b[n - k].conj();
+    }
     b
 }
 
@@ -52,10 +64,17 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
     for _ in 0..2 {
         // Residual phase after removing the current delay, fitted as a + b k.
         let (mut sw, mut sk, mut skk, mut sp, mut skp) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        // exp(i 2 pi k d / n) by a recurrence from bin lo (one sine and cosine per pass, not per
+        // bin), renormalised every 64 bins so its rounding stays at 1e-14 over any band.
+        let step = rotor(2.0 * PI * d / n);
+        let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
         for (j, zk) in z.iter().enumerate() {
             let k = (lo + j) as f64;
-            let ph = 2.0 * PI * k * d / n;
-            let r = *zk * C64::new(m::cos(ph), m::sin(ph));
+            let r = *zk * rot;
+            rot *= step;
+            if j % 64 == 63 {
+                rot = rot.unscale(m::sqrt(rot.norm_sqr()));
+            }
             let w = r.norm_sqr();
             let p = m::atan2(r.im, r.re);
             let kk = k - 0.5 * (lo + hi) as f64;
@@ -72,14 +91,16 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
         let b = (sw * skp - sk * sp) / den;
         d -= b * n / (2.0 * PI);
     }
-    let num: C64 = z
-        .iter()
-        .enumerate()
-        .map(|(j, zk)| {
-            let ph = 2.0 * PI * (lo + j) as f64 * d / n;
-            *zk * C64::new(m::cos(ph), m::sin(ph))
-        })
-        .sum();
+    let step = rotor(2.0 * PI * d / n);
+    let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
+    let mut num = C64::new(0.0, 0.0);
+    for (j, zk) in z.iter().enumerate() {
+        num += *zk * rot;
+        rot *= step;
+        if j % 64 == 63 {
+            rot = rot.unscale(m::sqrt(rot.norm_sqr()));
+        }
+    }
     let es: f64 = (lo..hi).map(|k| s[k].norm_sqr()).sum();
     let et: f64 = (lo..hi).map(|k| t[k].norm_sqr()).sum();
     let q = if es > 0.0 && et > 0.0 {
@@ -88,6 +109,11 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
         0.0
     };
     (d, q)
+}
+
+/// The unit phasor exp(i ph).
+fn rotor(ph: f64) -> C64 {
+    C64::new(m::cos(ph), m::sin(ph))
 }
 
 /// The band part of spectrum `spec`, delayed by `d` samples, back in time (length n, real part).

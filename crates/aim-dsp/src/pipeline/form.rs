@@ -9,8 +9,16 @@ use crate::image::{ComplexImage, Image};
 use crate::multilook::{combine, sub_apertures, sub_bands};
 use crate::rma::{rma, RmaOptions};
 use crate::spectra::RangeSpectra;
-use crate::DspError;
+use crate::{DspError, C64};
+use core::sync::atomic::Ordering;
+use rayon::prelude::*;
+use std::cell::RefCell;
 use std::vec::Vec;
+
+std::thread_local! {
+    /// The FFT plans of the looks formed on this thread (see [`looks`]).
+    static LOOK_FFT: RefCell<Fft> = RefCell::new(Fft::new());
+}
 
 /// The configured former over the nominal positions.
 pub(super) struct ImageFormer<'a> {
@@ -84,7 +92,7 @@ pub(super) fn looks(
     };
     if !multi {
         let data = complex.as_ref().map_or_else(Vec::new, |c| {
-            c.data.iter().map(|v| v.norm()).collect::<Vec<f64>>()
+            c.data.iter().map(magnitude).collect::<Vec<f64>>()
         });
         return Ok(Looks {
             image: Image {
@@ -95,16 +103,31 @@ pub(super) fn looks(
             count: 1,
         });
     }
-    let mut mags = Vec::new();
     let l = &cfg.looks;
+    let mut jobs = Vec::new();
     for (n0, len) in sub_apertures(spectra.n_chirps, l.sub_apertures, l.overlap) {
         let sa = spectra.sub_aperture(n0, n0 + len);
-        for sb in sub_bands(&sa, l.sub_bands, l.overlap) {
-            ctx.check()?;
-            let im = former.form(&sb, n0, &mut ctx.fft)?;
-            mags.push(im.data.iter().map(|v| v.norm()).collect::<Vec<f64>>());
-        }
+        jobs.extend(
+            sub_bands(&sa, l.sub_bands, l.overlap)
+                .into_iter()
+                .map(|sb| (n0, sb)),
+        );
     }
+    // The looks are independent: they run in parallel (rayon), each worker thread with its own
+    // FFT plans, kept for the thread's next run. `collect` keeps their order, so the sum is the
+    // same as one thread's.
+    ctx.check()?;
+    let flag = ctx.cancel_flag();
+    let mags = jobs
+        .par_iter()
+        .map(|(n0, sb)| {
+            if flag.load(Ordering::Relaxed) {
+                return Err(DspError::Cancelled);
+            }
+            let im = LOOK_FFT.with(|f| former.form(sb, *n0, &mut f.borrow_mut()))?;
+            Ok(im.data.iter().map(magnitude).collect::<Vec<f64>>())
+        })
+        .collect::<Result<Vec<_>, DspError>>()?;
     Ok(Looks {
         image: Image {
             window: cfg.window,
@@ -113,4 +136,10 @@ pub(super) fn looks(
         complex,
         count: mags.len(),
     })
+}
+
+/// |v| as sqrt(re^2 + im^2): an image is far from overflow, and `norm`'s hypot costs several times
+/// more per pixel.
+fn magnitude(v: &C64) -> f64 {
+    crate::m::sqrt(v.norm_sqr())
 }

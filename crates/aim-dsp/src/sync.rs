@@ -64,54 +64,92 @@ pub fn correlation_envelope_as(
     sweep: Sweep,
     fft: &mut Fft,
 ) -> Vec<f64> {
-    let fs = acq.sample_rate;
-    let tx = acq.chirp.samples_as(sweep, fs);
-    let n = (4 * tx.len()).next_power_of_two().max(4096);
-    let step = n - tx.len();
-    let mut b = vec![C64::new(0.0, 0.0); n];
-    for (x, &v) in b.iter_mut().zip(&tx) {
-        x.re = v;
-    }
-    fft.forward(&mut b);
-    // Positive frequencies only (analytic output, so |.| is the envelope), 1/n folded in.
-    let filt: Vec<C64> = b
-        .iter()
-        .enumerate()
-        .map(|(i, y)| {
-            if i > 0 && i < n / 2 {
-                y.conj() * (2.0 / n as f64)
-            } else {
-                C64::new(0.0, 0.0)
-            }
-        })
-        .collect();
     let mut out = Vec::with_capacity(rec.len());
-    let mut a = vec![C64::new(0.0, 0.0); n];
-    // Each block's spectrum by a real-input FFT (the samples are real): bins 0..=n/2, of which
-    // the filter keeps 1..n/2 - 1; the rest of `a` stays zero (the analytic signal).
-    let mut block = vec![0.0; n];
-    let mut half = vec![C64::new(0.0, 0.0); n / 2 + 1];
-    let mut i = 0;
-    while i < rec.len() {
-        let len = (rec.len() - i).min(n);
-        block[..len].copy_from_slice(&rec[i..i + len]);
-        block[len..].fill(0.0);
-        fft.forward_real(&mut block, &mut half);
-        for (k, x) in a.iter_mut().enumerate() {
-            *x = if k < n / 2 {
-                half[k] * filt[k]
-            } else {
-                C64::new(0.0, 0.0)
-            };
-        }
-        fft.inverse(&mut a);
-        let take = step.min(rec.len() - i);
-        // sqrt(re^2 + im^2) rather than hypot: the envelope is far from overflow, and hypot's
-        // care costs a third of this function.
-        out.extend(a[..take].iter().map(|v| m::sqrt(v.norm_sqr())));
-        i += step;
-    }
+    Envelope::new(acq, sweep, 0, fft).blocks(rec, fft, |_, b| out.extend_from_slice(b));
     out
+}
+
+/// The matched filter of one sweep for overlap-save blocks of one size: the envelope block by
+/// block, so a caller can use it without storing the whole recording's.
+struct Envelope {
+    /// Positive frequencies only (analytic output, so |.| is the envelope), 1/n folded in.
+    filt: Vec<C64>,
+    /// Block length and the output samples each block gives.
+    n: usize,
+    step: usize,
+}
+
+impl Envelope {
+    /// The filter for blocks that give at least `min_step` output samples each (4096-sample
+    /// blocks at least: a few small cached FFTs instead of one over the whole recording).
+    fn new(acq: &Acquisition, sweep: Sweep, min_step: usize, fft: &mut Fft) -> Self {
+        let tx = acq.chirp.samples_as(sweep, acq.sample_rate);
+        let n = (4 * tx.len())
+            .next_power_of_two()
+            .max(4096)
+            .max((min_step + tx.len()).next_power_of_two());
+        Self::with_len(&tx, n, fft)
+    }
+
+    /// The filter for blocks of exactly `n` samples (`n` > the chirp's length).
+    fn with_len(tx: &[f64], n: usize, fft: &mut Fft) -> Self {
+        let mut b = vec![C64::new(0.0, 0.0); n];
+        for (x, &v) in b.iter_mut().zip(tx) {
+            x.re = v;
+        }
+        fft.forward(&mut b);
+        let filt = b
+            .iter()
+            .enumerate()
+            .map(|(i, y)| {
+                if i > 0 && i < n / 2 {
+                    y.conj() * (2.0 / n as f64)
+                } else {
+                    C64::new(0.0, 0.0)
+                }
+            })
+            .collect();
+        Envelope {
+            filt,
+            n,
+            step: n - tx.len(),
+        }
+    }
+
+    /// Calls `f(i0, env)` for consecutive blocks of the envelope of `rec`, `env[k]` being the
+    /// envelope at sample `i0 + k`.
+    fn blocks(&self, rec: &[f64], fft: &mut Fft, mut f: impl FnMut(usize, &[f64])) {
+        let n = self.n;
+        let mut a = vec![C64::new(0.0, 0.0); n];
+        // Each block's spectrum by a real-input FFT (the samples are real): bins 0..=n/2, of which
+        // the filter keeps 1..n/2 - 1; the rest of `a` stays zero (the analytic signal).
+        let mut block = vec![0.0; n];
+        let mut half = vec![C64::new(0.0, 0.0); n / 2 + 1];
+        let mut env = vec![0.0; self.step];
+        let mut i = 0;
+        while i < rec.len() {
+            let len = (rec.len() - i).min(n);
+            block[..len].copy_from_slice(&rec[i..i + len]);
+            block[len..].fill(0.0);
+            fft.forward_real(&mut block, &mut half);
+            for (k, x) in a.iter_mut().enumerate() {
+                *x = if k < n / 2 {
+                    half[k] * self.filt[k]
+                } else {
+                    C64::new(0.0, 0.0)
+                };
+            }
+            fft.inverse(&mut a);
+            let take = self.step.min(rec.len() - i);
+            // sqrt(re^2 + im^2) rather than hypot: the envelope is far from overflow, and hypot's
+            // care costs a third of this function.
+            for (e, v) in env.iter_mut().zip(&a[..take]) {
+                *e = m::sqrt(v.norm_sqr());
+            }
+            f(i, &env[..take]);
+            i += self.step;
+        }
+    }
 }
 
 /// The speaker-to-mic delay the pipeline gives [`find_start`] for the direct path: |mic offset| / c.
@@ -145,25 +183,37 @@ pub fn find_start(
             acq.period_s * 1e3
         )));
     }
-    // One envelope per sweep; chirp n adds its own sweep's.
+    // The fold, block by block of each sweep's envelope (which is not kept: it would be one
+    // more copy of the recording): sample j of the fold adds the envelope at j + n p of every
+    // chirp n of that sweep, in the order of n.
     let sweeps = acq.waveform.sweeps();
-    let envs: Vec<Vec<f64>> = sweeps
-        .iter()
-        .map(|&sw| correlation_envelope_as(rec, acq, sw, fft))
+    let which: Vec<usize> = (0..acq.n_chirps)
+        .map(|n| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0))
         .collect();
-    let which = |n: usize| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
     let nfold = rec.len() - span;
-    // Chirp by chirp over contiguous slices (vectorisable), in the same order of addition per sample.
     let mut fold = vec![0.0; nfold];
-    for n in 0..acq.n_chirps {
-        let e = &envs[which(n)][n * p..n * p + nfold];
-        fold.iter_mut().zip(e).for_each(|(f, v)| *f += v);
+    for (si, &sw) in sweeps.iter().enumerate() {
+        Envelope::new(acq, sw, 0, fft).blocks(rec, fft, |i0, blk| {
+            let i1 = i0 + blk.len();
+            for n in (0..acq.n_chirps).filter(|&n| which[n] == si) {
+                let (lo, hi) = ((n * p).max(i0), (n * p + nfold).min(i1));
+                if lo < hi {
+                    fold[lo - n * p..hi - n * p]
+                        .iter_mut()
+                        .zip(&blk[lo - i0..hi - i0])
+                        .for_each(|(f, v)| *f += v);
+                }
+            }
+        });
     }
     let (jmax, vmax) = fold
         .iter()
         .enumerate()
         .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
-    let mut sorted = fold.clone();
+    // The median of at most 2^16 evenly spaced samples of the fold (all of a short recording's),
+    // not of a copy of a long one.
+    let stride = nfold.div_ceil(1 << 16);
+    let mut sorted: Vec<f64> = fold.iter().step_by(stride).copied().collect();
     let mid = sorted.len() / 2;
     let (_, median, _) = sorted.select_nth_unstable_by(mid, |a, b| {
         a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal)
@@ -175,7 +225,7 @@ pub fn find_start(
             "no chirps found (the strongest folded correlation is only {ratio:.1} times its median)"
         )));
     }
-    let found = locate_chirps(rec, acq, &envs, jmax, p, fft);
+    let found = locate_chirps(rec, acq, &which, jmax, p, fft);
     let mut r = fit_arrivals(&found, acq, direct_delay_s);
     r.peak_ratio = ratio;
     Ok(r)
@@ -185,12 +235,12 @@ pub fn find_start(
 const G: usize = 48;
 
 /// Every chirp near its slot jmax + n p: integer envelope peak, then the phase-slope delay against
-/// the chirp's own sweep (`envs` one per sweep of the schedule, in its order). None for a chirp
+/// the chirp's own sweep (`which[n]` its index in the schedule's sweeps). None for a chirp
 /// that is missing (its peak under a quarter of the median peak).
 fn locate_chirps(
     rec: &[f64],
     acq: &Acquisition,
-    envs: &[Vec<f64>],
+    which: &[usize],
     jmax: usize,
     p: usize,
     fft: &mut Fft,
@@ -200,7 +250,6 @@ fn locate_chirps(
     let n1 = (2 * lt).next_power_of_two();
     let band = band_bins(acq, n1);
     let sweeps = acq.waveform.sweeps();
-    let which = |n: usize| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
     let templates: Vec<Vec<C64>> = sweeps
         .iter()
         .map(|&sw| {
@@ -210,12 +259,26 @@ fn locate_chirps(
         })
         .collect();
     let w = 24usize;
+    // The envelope near each slot only, from a block just long enough for it.
+    let txs: Vec<Vec<f64>> = sweeps
+        .iter()
+        .map(|&sw| acq.chirp.samples_as(sw, fs))
+        .collect();
+    let local: Vec<Envelope> = txs
+        .iter()
+        .map(|tx| Envelope::with_len(tx, (2 * w + 1 + tx.len()).next_power_of_two(), fft))
+        .collect();
+    let mut env = Vec::new();
     let peaks: Vec<(usize, f64)> = (0..acq.n_chirps)
         .map(|n| {
-            let env = &envs[which(n)];
             let c = jmax + n * p;
-            let (a, b) = (c.saturating_sub(w), (c + w + 1).min(env.len()));
-            env[a..b.max(a)]
+            let (a, b) = (c.saturating_sub(w), (c + w + 1).min(rec.len()));
+            let end = (b + txs[which[n]].len()).min(rec.len());
+            env.clear();
+            if a < b {
+                local[which[n]].blocks(&rec[a..end], fft, |_, e| env.extend_from_slice(e));
+            }
+            env[..b.saturating_sub(a).min(env.len())]
                 .iter()
                 .enumerate()
                 .fold((c, 0.0), |m, (k, &v)| if v > m.1 { (a + k, v) } else { m })
@@ -231,7 +294,7 @@ fn locate_chirps(
             if !(v >= 0.25 * med) || k < G || k + lt - G > rec.len() {
                 return None;
             }
-            let ts = &templates[which(n)];
+            let ts = &templates[which[n]];
             let (d, q) = phase_delay(&spectrum(&rec[k - G..k - G + lt], n1, fft), ts, band);
             (q > 0.3 && m::fabs(d) < G as f64).then_some((k - G) as f64 + G as f64 + d)
         })

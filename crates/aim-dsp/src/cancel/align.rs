@@ -24,25 +24,13 @@ pub fn full_bins(n: usize) -> (usize, usize) {
     (1, (n / 2).max(2))
 }
 
-/// Spectrum of a real segment zero-padded to n (all n bins). An even n goes through a real-input
-/// FFT of half the work, the negative frequencies filled in as the conjugates they are.
+/// Spectrum of a real segment zero-padded to n.
 pub fn spectrum(x: &[f64], n: usize, fft: &mut Fft) -> Vec<C64> {
-    let take = x.len().min(n);
-    if n < 2 || !n.is_multiple_of(2) {
-        let mut b = vec![C64::new(0.0, 0.0); n];
-        for (o, &v) in b.iter_mut().zip(&x[..take]) {
-            o.re = v;
-        }
-        fft.forward(&mut b);
-        return b;
-    }
-    let mut r = vec![0.0; n];
-    r[..take].copy_from_slice(&x[..take]);
     let mut b = vec![C64::new(0.0, 0.0); n];
-    fft.forward_real(&mut r, &mut b[..n / 2 + 1]);
-    for k in n / 2 + 1..n {
-        b[k] = b[n - k].conj();
+    for (o, &v) in b.iter_mut().zip(x) {
+        o.re = v;
     }
+    fft.forward(&mut b);
     b
 }
 

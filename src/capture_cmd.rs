@@ -63,8 +63,9 @@ pub struct CaptureArgs {
     pub range_m: f64,
     #[command(flatten)]
     pub geometry: crate::geometry_args::GeometryArgs,
-    /// Sweep schedule: up (every chirp 10 to 22 kHz, the default), down, or updown (alternating;
-    /// docs/room.md measures it in reverberant rooms). Written to the sidecar.
+    /// Sweep schedule: up (every chirp 10 to 22 kHz, the default), down, updown (alternating) or
+    /// coded (up, signs by a maximal-length code); docs/room.md measures them in reverberant
+    /// rooms. Written to the sidecar.
     #[arg(long, default_value = "up", value_parser = parse_waveform)]
     pub waveform: Waveform,
     /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
@@ -103,7 +104,8 @@ pub struct ChirpArgs {
     /// The geometry of the device that will play and record (written to the sidecar).
     #[command(flatten)]
     pub geometry: crate::geometry_args::GeometryArgs,
-    /// Sweep schedule: up (the default), down, or updown (alternating). Written to the sidecar,
+    /// Sweep schedule: up (the default), down, updown (alternating) or coded (up, signs by a
+    /// maximal-length code). Written to the sidecar,
     /// so `aim process` of a recording of the file needs that sidecar (or `--waveform`).
     #[arg(long, default_value = "up", value_parser = parse_waveform)]
     pub waveform: Waveform,

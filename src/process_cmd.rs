@@ -82,7 +82,7 @@ pub struct AcqArgs {
     /// Chirp period, ms [default 100].
     #[arg(long)]
     pub period_ms: Option<f64>,
-    /// Sweep schedule of the train: up, down or updown [default: the sidecar's, else up].
+    /// Sweep schedule of the train: up, down, updown or coded [default: the sidecar's, else up].
     #[arg(long, value_parser = crate::capture_cmd::parse_waveform)]
     pub waveform: Option<aim_dsp::chirp::Waveform>,
     /// Number of chirps in the swipe [default 50].

@@ -90,6 +90,16 @@ def room_parts(rt60, device, positions, fs, order, cache):
     return out
 
 
+def code_sign(n):
+    """The `coded` schedule's sign of chirp n, written from its definition (aim_dsp::chirp): bit n
+    of the maximal-length sequence of x^7 + x^6 + 1 from the all-ones 7-bit state, +1 for 0."""
+    state, bit = 0x7F, 0
+    for _ in range(n % 127 + 1):
+        bit = state & 1
+        state = (state >> 1) | (((state ^ (state >> 1)) & 1) << 6)
+    return 1.0 if bit == 0 else -1.0
+
+
 def scene_text(shape_toml, seed, period_ms, waveform, direct):
     lines = []
     for line in open(shape_toml).read().splitlines():
@@ -190,7 +200,8 @@ def table(a, root, work):
             y = x.copy()
             for k, h in enumerate(parts):
                 down = a.waveform == "down" or (a.waveform == "updown" and k % 2 == 1)
-                r = np.convolve(h, sweeps[int(down)]) * a1
+                sign = code_sign(k) if a.waveform == "coded" else 1.0
+                r = np.convolve(h, sweeps[int(down)]) * a1 * sign
                 i0 = int(round((start + k * period) * fs))
                 m = min(len(r), len(y) - i0)
                 if m > 0:

@@ -127,9 +127,9 @@ fn dechirp_modes_are_selectable_and_paper_mode_reports_quantisation() {
     assert_eq!(paper["autofocus"]["motion_m"].as_array().unwrap().len(), 50);
 }
 
-/// `--waveform`: `aim chirp` writes it to the sidecar, a scene's `waveform = "updown"` reaches the
-/// sidecar and `aim process` images it as it does `up` (free field: the same image), and an unknown
-/// name is one clear error.
+/// `--waveform`: `aim chirp` writes it to the sidecar, a scene's `waveform = "updown"` (or
+/// `"coded"`) reaches the sidecar and `aim process` images it as it does `up` (free field: the
+/// same image), and an unknown name is one clear error.
 #[test]
 fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
     let d = scratch("waveform");
@@ -150,7 +150,7 @@ fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("sideways"));
     let base = std::fs::read_to_string(fixture("scenes/rectangle.toml")).unwrap();
     let mut sim = Vec::new();
-    for w in ["up", "updown"] {
+    for w in ["up", "updown", "coded"] {
         let text = base.replace(
             "[acquisition]",
             &format!("[acquisition]\nwaveform = \"{w}\""),
@@ -167,12 +167,9 @@ fn the_updown_waveform_goes_through_chirp_simulate_and_process() {
         let r = crate::util::process_report(&t, &d.join(format!("{w}.r.json")), &[]);
         sim.push(r["truth"]["similarity"].as_f64().unwrap());
     }
-    assert!(
-        (sim[0] - sim[1]).abs() < 0.01,
-        "up {} updown {}",
-        sim[0],
-        sim[1]
-    );
+    for (w, s) in [("updown", sim[1]), ("coded", sim[2])] {
+        assert!((sim[0] - s).abs() < 0.01, "up {} {w} {s}", sim[0]);
+    }
 }
 
 /// `--period-ms`: `aim chirp` plays 50 chirps at the period over the same 25 cm (sidecar and file
@@ -202,4 +199,32 @@ fn chirp_takes_a_longer_period_for_rooms() {
     ]);
     crate::util::assert_clean_failure(&bad, "--period-ms");
     assert!(!d.join("b.wav").exists());
+}
+
+/// Sync without a start on a recording of echoes only (no speaker-to-mic path, as a simulated
+/// scene without `[interference.direct]`): the strongest arrival wanders with the object's range,
+/// and the report says the range origin is unreliable; with the direct path it does not.
+#[test]
+fn sync_on_echoes_alone_warns_that_the_range_origin_is_unreliable() {
+    let d = scratch("echo_sync");
+    for (scene, warned) in [("point", true), ("rectangle_interference", false)] {
+        let t = d.join(format!("{scene}.wav"));
+        let sc = fixture(&format!("scenes/{scene}.toml"));
+        let o = aim(&["simulate", sc.to_str().unwrap(), "-o", t.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let sp = t.with_extension("json");
+        let mut side: Value = serde_json::from_str(&std::fs::read_to_string(&sp).unwrap()).unwrap();
+        side["acquisition"]
+            .as_object_mut()
+            .unwrap()
+            .remove("start_s");
+        std::fs::write(&sp, side.to_string()).unwrap();
+        let r = crate::util::process_report(&t, &d.join(format!("{scene}.r.json")), &[]);
+        let said = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("looks like an echo"));
+        assert_eq!(said, warned, "{scene}: {}", r["warnings"]);
+    }
 }

@@ -39,16 +39,47 @@ pub enum Waveform {
     Down,
     /// Even chirps sweep up, odd chirps down.
     UpDown,
+    /// Every chirp sweeps up, multiplied by +1 or -1 after a maximal-length sequence
+    /// ([`Waveform::sign`]): the earlier chirps' room tails keep the current chirp's waveform (so
+    /// stage 2 models them as for `up`), but their part that is static over the swipe no longer is
+    /// once each chirp is multiplied back by its own sign.
+    Coded,
+}
+
+/// Length of the sign code's period (a degree-7 maximal-length sequence).
+const CODE_PERIOD: usize = 127;
+
+/// The sign code: bit n of the maximal-length sequence of x^7 + x^6 + 1 from the all-ones state,
+/// as +1 (bit 0) or -1 (bit 1). Balanced over its period (64 minus signs, 63 plus), and the
+/// product of the code with itself shifted by k (1 <= k < 127) is again a shift of it.
+fn code_sign(n: usize) -> f64 {
+    let mut state: u8 = 0x7f;
+    let mut bit = 0;
+    for _ in 0..=(n % CODE_PERIOD) {
+        bit = state & 1;
+        let fb = (state ^ (state >> 1)) & 1;
+        state = (state >> 1) | (fb << 6);
+    }
+    if bit == 0 {
+        1.0
+    } else {
+        -1.0
+    }
 }
 
 impl Waveform {
     /// Every schedule, in the order `--waveform` lists them.
-    pub const ALL: [Waveform; 3] = [Waveform::Up, Waveform::Down, Waveform::UpDown];
+    pub const ALL: [Waveform; 4] = [
+        Waveform::Up,
+        Waveform::Down,
+        Waveform::UpDown,
+        Waveform::Coded,
+    ];
 
     /// The sweep of chirp `n` (counted from the train's first chirp).
     pub fn sweep(self, n: usize) -> Sweep {
         match self {
-            Waveform::Up => Sweep::Up,
+            Waveform::Up | Waveform::Coded => Sweep::Up,
             Waveform::Down => Sweep::Down,
             Waveform::UpDown => {
                 if n.is_multiple_of(2) {
@@ -57,6 +88,14 @@ impl Waveform {
                     Sweep::Down
                 }
             }
+        }
+    }
+
+    /// The sign chirp n is played with: -1 or +1 after the code for `coded`, +1 otherwise.
+    pub fn sign(self, n: usize) -> f64 {
+        match self {
+            Waveform::Coded => code_sign(n),
+            _ => 1.0,
         }
     }
 
@@ -71,7 +110,7 @@ impl Waveform {
     /// The distinct sweeps the schedule uses.
     pub fn sweeps(self) -> &'static [Sweep] {
         match self {
-            Waveform::Up => &[Sweep::Up],
+            Waveform::Up | Waveform::Coded => &[Sweep::Up],
             Waveform::Down => &[Sweep::Down],
             Waveform::UpDown => &[Sweep::Up, Sweep::Down],
         }
@@ -83,6 +122,7 @@ impl Waveform {
             Waveform::Up => "up",
             Waveform::Down => "down",
             Waveform::UpDown => "updown",
+            Waveform::Coded => "coded",
         }
     }
 
@@ -93,7 +133,7 @@ impl Waveform {
             .find(|w| w.name() == s)
             .ok_or_else(|| {
                 DspError::InvalidParameter(format!(
-                    "unknown waveform '{s}' (expected up, down or updown)"
+                    "unknown waveform '{s}' (expected up, down, updown or coded)"
                 ))
             })
     }
@@ -323,9 +363,9 @@ pub fn chirp_train_with(
         let t0 = start_s + n as f64 * period_s;
         let i0 = m::floor(t0 * fs).max(0.0) as usize;
         let i1 = ((m::ceil((t0 + chirp.duration_s) * fs) as usize) + 1).min(len);
-        let sw = waveform.sweep(n);
+        let (sw, sign) = (waveform.sweep(n), waveform.sign(n));
         for (i, o) in out.iter_mut().enumerate().take(i1).skip(i0) {
-            *o += chirp.value_as(sw, i as f64 / fs - t0);
+            *o += sign * chirp.value_as(sw, i as f64 / fs - t0);
         }
     }
     out
@@ -399,6 +439,27 @@ mod tests {
         let i = (0.153 * 48_000.0) as usize;
         let t0 = 0.05 + 0.1;
         assert!((x[i] - c.value_as(Sweep::Down, i as f64 / 48_000.0 - t0)).abs() < 1e-9);
+    }
+
+    /// The code is the m-sequence: period 127, 64 minus signs in a period, every shifted product
+    /// sums to -1 (two-valued autocorrelation); a `coded` train is the `up` train with the signs.
+    #[test]
+    fn the_sign_code_is_a_maximal_length_sequence() {
+        let s: Vec<f64> = (0..254).map(|n| Waveform::Coded.sign(n)).collect();
+        assert_eq!(&s[..127], &s[127..]);
+        assert_eq!(s[..127].iter().filter(|&&v| v < 0.0).count(), 64);
+        for k in 1..127 {
+            let r: f64 = (0..127).map(|n| s[n] * s[n + k]).sum();
+            assert_eq!(r, -1.0, "shift {k}");
+        }
+        assert!((0..60).all(|n| Waveform::UpDown.sign(n) == 1.0));
+        let c = Chirp::default();
+        let up = chirp_train_with(&c, Waveform::Up, 48_000.0, 0.1, 8, 0.05, 0.9);
+        let coded = chirp_train_with(&c, Waveform::Coded, 48_000.0, 0.1, 8, 0.05, 0.9);
+        for n in 0..8 {
+            let i = ((0.055 + 0.1 * n as f64) * 48_000.0) as usize;
+            assert_eq!(coded[i], Waveform::Coded.sign(n) * up[i], "chirp {n}");
+        }
     }
 
     #[test]

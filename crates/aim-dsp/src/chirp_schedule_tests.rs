@@ -1,5 +1,5 @@
-//! The `updown` schedule end to end: the same image as `up` in free field, and the previous
-//! chirp's tail spread by the mismatched sweep as the theory says.
+//! The `updown` and `coded` schedules end to end: the same image as `up` in free field, and the
+//! previous chirp's tail spread by the mismatched sweep as the theory says.
 use super::*;
 use crate::dechirp::{dechirp, two_way};
 use crate::fft::Fft;
@@ -17,12 +17,13 @@ fn point_trace(acq: &Acquisition, q: [f64; 2], start: f64, direct: Option<f64>) 
         let t = start + n as f64 * acq.period_s;
         let p = [acq.nominal_x(n), 0.0];
         let tau = two_way(p, acq.mic_offset_m, q) / acq.sound_speed;
+        let a = acq.sign(n) * 1e-3;
         acq.chirp
-            .add_delayed_as(acq.sweep(n), &mut rec, fs, t + tau, 1e-3);
+            .add_delayed_as(acq.sweep(n), &mut rec, fs, t + tau, a);
         if let Some(d) = direct {
             let dd = 0.005 / acq.sound_speed;
             acq.chirp
-                .add_delayed_as(acq.sweep(n), &mut rec, fs, t + dd, 1e-3 * d);
+                .add_delayed_as(acq.sweep(n), &mut rec, fs, t + dd, a * d);
         }
     }
     rec
@@ -33,11 +34,17 @@ fn image_of(acq: &Acquisition, rec: &[f64]) -> crate::image::Image {
 }
 
 #[test]
-fn a_points_updown_image_equals_its_up_image() {
+fn a_points_updown_and_coded_images_equal_its_up_image() {
     let q = [0.031, 0.412];
+    for other in [Waveform::UpDown, Waveform::Coded] {
+        points_image_equals_its_up_image(q, other);
+    }
+}
+
+fn points_image_equals_its_up_image(q: [f64; 2], other: Waveform) {
     for (start, direct) in [(Some(0.2), None), (None, Some(1000.0))] {
         let mut img = Vec::new();
-        for w in [Waveform::Up, Waveform::UpDown] {
+        for w in [Waveform::Up, other] {
             let acq = Acquisition {
                 waveform: w,
                 start_s: start,

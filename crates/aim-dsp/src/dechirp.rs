@@ -326,6 +326,11 @@ pub fn dechirp_rows(
             // f1 - K u reversed in u is f0 + K u: the up layout.
             row.reverse();
         }
+        if acq.sign(n) < 0.0 {
+            // A chirp played negated (`coded`): its echoes come back negated, the earlier chirps'
+            // tails in its segment with their own signs.
+            row.iter_mut().for_each(|v| *v = -*v);
+        }
         if mode == DechirpMode::Exact {
             let q = applied - tau_nom;
             for (k, v) in row.iter_mut().enumerate() {

@@ -77,6 +77,11 @@ impl Acquisition {
         self.waveform.sweep(n)
     }
 
+    /// The sign chirp n is played with (+1 but under the `coded` schedule).
+    pub fn sign(&self, n: usize) -> f64 {
+        self.waveform.sign(n)
+    }
+
     /// Nominal speaker x position of chirp n: evenly spaced from -L/2 to +L/2.
     pub fn nominal_x(&self, n: usize) -> f64 {
         let l = self.aperture_m;

@@ -324,6 +324,14 @@ fn fit_arrivals(found: &[Option<f64>], acq: &Acquisition, direct_delay_s: f64) -
             missing
         ));
     }
+    if missing.len() * 2 > n {
+        // A direct path arrives at the same delay every chirp; the strongest echo of an object
+        // does not (its range changes over the swipe), so most of its chirps fall off the line.
+        warnings.push(format!(
+            "sync: {} of {n} chirps' strongest arrival is off the chirp line: this looks like an echo, not a speaker-to-mic direct path, so the range origin is unreliable; give the start (--start-s, or the sidecar's) or record with the mic hearing the speaker",
+            missing.len()
+        ));
+    }
     let period_s = b / fs;
     let ppm = (period_s / acq.period_s - 1.0) * 1e6;
     if m::fabs(ppm) > 50.0 {

@@ -23,7 +23,7 @@ pub(crate) fn render_echoes(
             let q = [s[0], s[1], 0.0];
             let (rt, rr) = (dist(p, q), dist(mic, q));
             let tau = (rt + rr) / acq.sound_speed;
-            let amp = s[2] / (rt * rr).max(1e-6);
+            let amp = acq.sign(n) * s[2] / (rt * rr).max(1e-6);
             ch.add_delayed_as(acq.sweep(n), out, fs, t_emit + tau, amp);
         }
     }

@@ -249,9 +249,10 @@ mod tests {
         assert!((total(&r) - 50.0).abs() < 1e-9);
     }
 
-    /// Stage 1 under `updown`: the direct-path recording (made with the same schedule, 20 chirps,
-    /// its own clock 20 ppm off) is split by sweep and subtracted as under `up`: the same
-    /// cancellation within 1 dB and the same image.
+    /// Stage 1 under `updown` and `coded`: the direct-path recording (made with the same
+    /// schedule, 20 chirps, its own clock 20 ppm off) is split by sweep (`updown`) or averaged
+    /// with each chirp's sign (`coded`) and subtracted as under `up`: the same cancellation within
+    /// 1 dB, levels near 1 and the same image.
     #[test]
     fn stage1_follows_the_updown_schedule() {
         use aim_dsp::cancel::CancelMethod;
@@ -263,13 +264,14 @@ mod tests {
         ))
         .unwrap();
         let mut got = Vec::new();
-        for w in [Waveform::Up, Waveform::UpDown] {
+        for w in [Waveform::Up, Waveform::UpDown, Waveform::Coded] {
             let mut scene = parse_scene(&text).unwrap();
             scene.acquisition.waveform = Some(w);
             let sim = simulate(&scene).unwrap();
             let mut cfg = Config::new(sim.acq.clone());
             cfg.cancel.method = Some(CancelMethod::S1);
             cfg.cancel.direct = sim.calibration.clone();
+
             let out = run(&sim.samples, &cfg).unwrap();
             let c = out.report.cancel.unwrap();
             assert!(c.stage1, "{}: stage 1 did not run", w.name());
@@ -281,13 +283,15 @@ mod tests {
             assert!((c.clock_offset_ppm.unwrap().abs() - 20.0).abs() < 2.0);
             got.push((c.cancellation_db.unwrap(), out.image.data));
         }
-        let (a, b) = (got[0].0, got[1].0);
-        assert!(
-            a > 20.0 && (a - b).abs() < 1.0,
-            "up {a:.1} dB, updown {b:.1} dB"
-        );
-        let r = aim_dsp::metrics::correlation(&got[0].1, &got[1].1);
-        assert!(r > 0.95, "image correlation {r}");
+        for (w, other) in [("updown", &got[1]), ("coded", &got[2])] {
+            let (a, b) = (got[0].0, other.0);
+            assert!(
+                a > 20.0 && (a - b).abs() < 1.0,
+                "up {a:.1} dB, {w} {b:.1} dB"
+            );
+            let r = aim_dsp::metrics::correlation(&got[0].1, &other.1);
+            assert!(r > 0.95, "{w}: image correlation {r}");
+        }
     }
 
     #[test]

@@ -70,7 +70,8 @@ pub struct AcqSpec {
     /// Two devices: the recorder's clock runs this many ppm fast against the player's (a sample
     /// every 1 / (fs (1 + ppm 1e-6)) true seconds, labelled fs), within +-1000 (default 0).
     pub clock_ppm: Option<f64>,
-    /// Sweep schedule: "up" (default), "down" or "updown" (even chirps up, odd down).
+    /// Sweep schedule: "up" (default), "down", "updown" (even chirps up, odd down) or "coded" (up,
+    /// each chirp's sign by a maximal-length code).
     pub waveform: Option<aim_dsp::chirp::Waveform>,
 }
 

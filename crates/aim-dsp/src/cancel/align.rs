@@ -49,6 +49,7 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
         acc += w[1] * w[0].conj();
     }
     let mut d = -m::atan2(acc.im, acc.re) * n / (2.0 * PI);
+    let mut r: Vec<C64> = Vec::with_capacity(z.len());
     for _ in 0..2 {
         // Residual phase after removing the current delay, fitted as a + b k.
         let (mut sw, mut sk, mut skk, mut sp, mut skp) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -56,15 +57,27 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
         // bin), renormalised every 64 bins so its rounding stays at 1e-14 over any band.
         let step = rotor(2.0 * PI * d / n);
         let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
+        r.clear();
         for (j, zk) in z.iter().enumerate() {
-            let k = (lo + j) as f64;
-            let r = *zk * rot;
+            r.push(*zk * rot);
             rot *= step;
             if j % 64 == 63 {
                 rot = rot.unscale(m::sqrt(rot.norm_sqr()));
             }
-            let w = r.norm_sqr();
-            let p = m::atan2(r.im, r.re);
+        }
+        // Phases about their mean phasor, so a constant phase near pi (a chirp played negated,
+        // `coded`) does not wrap between -pi and pi from bin to bin.
+        let c0 = r.iter().sum::<C64>().conj();
+        let c0 = if c0.norm_sqr() > 0.0 {
+            c0.unscale(m::sqrt(c0.norm_sqr()))
+        } else {
+            C64::new(1.0, 0.0)
+        };
+        for (j, rk) in r.iter().enumerate() {
+            let k = (lo + j) as f64;
+            let w = rk.norm_sqr();
+            let q = *rk * c0;
+            let p = m::atan2(q.im, q.re);
             let kk = k - 0.5 * (lo + hi) as f64;
             sw += w;
             sk += w * kk;

@@ -182,14 +182,22 @@ pub fn stage1(
         seg(cal, ref_i)
     } else {
         let mut acc = vec![0.0; lt];
+        let mut first: Option<Vec<f64>> = None;
         for &kk in &ck {
             let u0 = ca0 + kk * p_cal;
             let i0 = m::floor(u0) as i64 - G as i64;
             let x = seg_n(cal, i0, lt + 2 * G);
             let y = resample(&x, u0 - i0 as f64, rho, lt, acq, fft);
+            // A `coded` recording's chirps come with their own signs: each joins the template
+            // with the sign that matches the first (under any other schedule they all match).
+            let s = match &first {
+                Some(f) if f.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>() < 0.0 => -1.0,
+                _ => 1.0,
+            };
             for (a, v) in acc.iter_mut().zip(&y) {
-                *a += v;
+                *a += s * v;
             }
+            first.get_or_insert(y);
         }
         acc.iter().map(|v| v / ck.len() as f64).collect()
     };
@@ -228,7 +236,9 @@ pub fn stage1(
                 den += tv * tv;
             }
         }
-        num_all += num;
+        // The trace's chirp n is played with its sign (`coded`); the global scale is that of the
+        // sign-corrected chirps.
+        num_all += acq.sign(n) * num;
         den_all += den;
         rep.agc_scale.push(if den > 0.0 { num / den } else { 0.0 });
         *pn = i0;
@@ -240,7 +250,11 @@ pub fn stage1(
         0.0
     };
     for n in 0..n_ch {
-        let c = if plain { global } else { rep.agc_scale[n] };
+        let c = if plain {
+            acq.sign(n) * global
+        } else {
+            rep.agc_scale[n]
+        };
         let i0 = pos[n];
         for (j, &tv) in shifted_t[n].iter().enumerate() {
             let k = i0 + j as i64;
@@ -251,6 +265,12 @@ pub fn stage1(
     }
     if plain {
         rep.agc_scale = vec![global; n_ch];
+    } else {
+        // Reported as the level of each chirp, its sign (`coded`, and the template's own) taken out.
+        let g = if global < 0.0 { -1.0 } else { 1.0 };
+        for (n, c) in rep.agc_scale.iter_mut().enumerate() {
+            *c *= g * acq.sign(n);
+        }
     }
     Ok(rep)
 }

@@ -110,7 +110,8 @@ pub fn point_recording(
     for (n, p) in positions.iter().enumerate() {
         let (path, amp) = echo_of(acq, *p, point);
         let t = start_s + n as f64 * acq.period_s + path / c;
-        acq.chirp.add_delayed_as(acq.sweep(n), &mut out, fs, t, amp);
+        acq.chirp
+            .add_delayed_as(acq.sweep(n), &mut out, fs, t, acq.sign(n) * amp);
     }
     crate::response::apply_response(resp, &out, fs)
 }

@@ -197,7 +197,14 @@ pub fn add(
     let emit = |n: usize| start + n as f64 * acq.period_s;
     if let Some(a) = a_dir {
         for n in 0..positions.len() {
-            direct_chirp(samples, acq, acq.sweep(n), emit(n) + dd, 1.0, a);
+            direct_chirp(
+                samples,
+                acq,
+                acq.sweep(n),
+                emit(n) + dd,
+                1.0,
+                acq.sign(n) * a,
+            );
         }
     }
     // Background: specular planes (mirror point), points and boards (many scatterers).
@@ -214,7 +221,7 @@ pub fn add(
                 let path0 = specular_path(ax, d, [0.0, 0.0, 0.0], acq.mic_offset_m);
                 for (n, &p) in positions.iter().enumerate() {
                     let path = specular_path(ax, d, p, acq.mic_offset_m);
-                    let amp = a0 * path0 / path.max(1e-6);
+                    let amp = acq.sign(n) * a0 * path0 / path.max(1e-6);
                     acq.chirp.add_delayed_as(
                         acq.sweep(n),
                         samples,
@@ -275,7 +282,7 @@ pub fn calibration(
         // Sample i is taken at true time i / (fs rho): the chirps look stretched by rho.
         // Recorded with the trace's schedule: chirp k sweeps as the trace's chirp k.
         let t = t0 + k as f64 * acq.period_s + dd;
-        direct_chirp(&mut out, acq, acq.sweep(k), t, rho, a);
+        direct_chirp(&mut out, acq, acq.sweep(k), t, rho, acq.sign(k) * a);
     }
     if let Some(s) = noise_rms(spec, acq) {
         for v in out.iter_mut() {

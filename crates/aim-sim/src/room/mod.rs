@@ -246,7 +246,7 @@ pub fn render(
         let t_emit = start_s + n as f64 * acq.period_s;
         for im in &early {
             let path = im.path(src, mic, room.size);
-            let a = a1 * im.weight / path;
+            let a = acq.sign(n) * a1 * im.weight / path;
             acq.chirp
                 .add_delayed_as(acq.sweep(n), out, fs, t_emit + path / c, a);
         }
@@ -268,7 +268,7 @@ pub fn render(
             *v *= w;
         }
         fft.inverse(&mut h);
-        let norm = 1.0 / nfft as f64;
+        let norm = acq.sign(n) / nfft as f64;
         for (j, v) in h.iter().enumerate() {
             let i = i_base + j as i64;
             if i >= 0 && (i as usize) < out.len() {

@@ -30,13 +30,14 @@ pub struct RoomArgs {
     pub target_db: f64,
 }
 
-/// The waveform to use, from docs/room.md's measurements: `up` (better in 16 of the 18 simulated
-/// rooms, and the only one that meets the target with a longer period). Alternating
+/// The waveform to use, from docs/room.md's measurements: `up` (better than `updown` in 16 of the 18
+/// simulated rooms and than `coded` in 12, and the only one that meets the target with a longer
+/// period). Alternating
 /// sweeps (`updown`) leave the earlier chirp's tail mismatched to the current sweep, so stage 2
 /// (which removes every tap of the current sweep outside the object's delays) cannot take it out,
 /// and its energy from all delays spreads over the object's range bins: worse than `up`.
 pub fn waveform_advice(current: aim_dsp::chirp::Waveform) -> String {
-    let why = "alternating up/down sweeps imaged worse than up in 16 of 18 simulated rooms, never within 0.03 of the direct path alone: docs/room.md";
+    let why = "alternating up/down sweeps imaged worse than up in 16 of 18 simulated rooms and sign-coded chirps in 12 of 18: docs/room.md";
     match current {
         aim_dsp::chirp::Waveform::Up => format!("waveform: keep up ({why})"),
         w => format!("waveform: use up instead of {} ({why})", w.name()),

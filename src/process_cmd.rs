@@ -323,31 +323,9 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     let mut cfg = crate::hiargs::config(a, acq.clone())?;
     warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
-    let mut warnings: Vec<String> = warnings_pre;
-    let crate::recording_check::Checked {
-        report: recording,
-        clock_ppm,
-        sync: checked_sync,
-    } = crate::recording_check::check(&samples, &acq, &decoded.info, &mut warnings)?;
-    // Two devices: the recorder's clock against the player's, from the fitted chirp period. Its
-    // true rate is then fs (1 + ppm): every time and delay downstream is in the player's seconds.
-    let mut clock = json!({"ppm": clock_ppm, "corrected": false});
-    if let Some(ppm) = clock_ppm {
-        if a.acq.start_s.is_none() && cfg.acq.start_s.is_none() && ppm.abs() >= CLOCK_MIN_PPM {
-            if ppm.abs() > CLOCK_MAX_PPM {
-                return Err(format!(
-                    "{}: the chirps come {ppm:.0} ppm off their period: more than +-{CLOCK_MAX_PPM:.0} ppm is not a clock offset (wrong --period-ms?)",
-                    a.trace.display()
-                ));
-            }
-            cfg.acq.sample_rate *= 1.0 + ppm * 1e-6;
-            clock = json!({"ppm": ppm, "corrected": true, "sample_rate": cfg.acq.sample_rate});
-            warnings.push(format!(
-                "two clocks: the recording runs {ppm:+.1} ppm against the playback; corrected (its rate taken as {:.3} Hz)",
-                cfg.acq.sample_rate
-            ));
-        }
-    }
+    // Side files first (they do not depend on the recording's checks), their warnings kept for
+    // after the checks' as before.
+    let mut side_warnings: Vec<String> = Vec::new();
     if let Some(d) = &a.direct {
         crate::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
         let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
@@ -371,24 +349,73 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                 let text = aim_audio::limits::read_text(p, "response CSV").map_err(|e| e.0)?;
                 let resp = aim_dsp::response::Response::parse_csv(&text)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
-                crate::recording_check::check_response(&resp, &acq, &mut warnings);
+                crate::recording_check::check_response(&resp, &acq, &mut side_warnings);
                 cfg.focus = Some(crate::hiargs::focus_config(a, resp));
             }
-            None => warnings.push("no --response given: focus and denoise skipped".into()),
+            None => side_warnings.push("no --response given: focus and denoise skipped".into()),
         }
     }
     if sidecar.is_none() && a.acq.start_s.is_none() {
-        warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
+        side_warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
     }
-    // Everything between the read and the chain: sidecar, recording check, flags, side files.
-    let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
-    // The check already ran sync on these samples; when the chain would run it again under the
-    // same acquisition (no start given, no clock correction), its result stands for the chain's.
-    let out = match &checked_sync {
-        Some(s) if cfg.acq.start_s.is_none() && cfg.acq == acq => ctx.run_synced(&samples, &cfg, s),
-        _ => ctx.run(&samples, &cfg),
-    }
-    .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let mut warnings: Vec<String> = warnings_pre;
+    let check = |w: &mut Vec<String>| {
+        let t = Instant::now();
+        let c = crate::recording_check::check(&samples, &acq, &decoded.info, w);
+        (c, t.elapsed().as_secs_f64() * 1e3)
+    };
+    let mut clock = json!({"ppm": null, "corrected": false});
+    let (checked, check_ms, t_check, out) = if cfg.acq.start_s.is_some() {
+        // With the start given the chain needs nothing from the checks (they only warn, report,
+        // or refuse the recording): both run at once, on two cores.
+        let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
+        let mut check_w = Vec::new();
+        let ((checked, check_ms), out) =
+            rayon::join(|| check(&mut check_w), || ctx.run(&samples, &cfg));
+        warnings.extend(check_w);
+        (checked?, check_ms, t_check, out)
+    } else {
+        let (checked, check_ms) = check(&mut warnings);
+        let checked = checked?;
+        // Two devices: the recorder's clock against the player's, from the fitted chirp period. Its
+        // true rate is then fs (1 + ppm): every time and delay downstream is in the player's seconds.
+        if let Some(ppm) = checked.clock_ppm {
+            if a.acq.start_s.is_none() && ppm.abs() >= CLOCK_MIN_PPM {
+                if ppm.abs() > CLOCK_MAX_PPM {
+                    return Err(format!(
+                        "{}: the chirps come {ppm:.0} ppm off their period: more than +-{CLOCK_MAX_PPM:.0} ppm is not a clock offset (wrong --period-ms?)",
+                        a.trace.display()
+                    ));
+                }
+                cfg.acq.sample_rate *= 1.0 + ppm * 1e-6;
+                clock = json!({"ppm": ppm, "corrected": true, "sample_rate": cfg.acq.sample_rate});
+                warnings.push(format!(
+                    "two clocks: the recording runs {ppm:+.1} ppm against the playback; corrected (its rate taken as {:.3} Hz)",
+                    cfg.acq.sample_rate
+                ));
+            }
+        }
+        // Everything between the read and the chain: sidecar, recording check, flags, side files.
+        let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
+        // The check already ran sync on these samples; when the chain would run it again under the
+        // same acquisition (no start given, no clock correction), its result stands for the chain's.
+        let out = match &checked.sync {
+            Some(s) if cfg.acq == acq => ctx.run_synced(&samples, &cfg, s),
+            _ => ctx.run(&samples, &cfg),
+        };
+        (checked, check_ms, t_check, out)
+    };
+    let crate::recording_check::Checked {
+        report: mut recording,
+        clock_ppm,
+        sync: _,
+    } = checked;
+    clock["ppm"] = json!(clock_ppm);
+    // The checks' own time (in `timings_ms.check` when they ran before the chain; beside it when
+    // they ran at the same time).
+    recording["check_ms"] = json!(check_ms);
+    warnings.extend(side_warnings);
+    let out = out.map_err(|e| format!("{}: {e}", a.trace.display()))?;
     let t_truth0 = Instant::now();
     warnings.extend(out.report.warnings.iter().cloned());
     let w = &out.image.window;

@@ -11,11 +11,13 @@ use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
 use std::path::PathBuf;
 
-/// The tail level against the echo region that costs the five shapes nothing measurable, dB
-/// (docs/room.md: -31.9 dB, the 0.3 s room at 100 ms, lost 0.002; -26 dB, the 0.8 s room at
-/// 200 ms, lost 0.05). The echo region holds the direct path's range sidelobes, so the figure is
-/// for the project's paper-setting direct path (90 dB over a unit point at 5 mm).
-pub const TAIL_TARGET_DB: f64 = -31.0;
+/// The tail level against the echo region under which the five shapes stay within 0.03 of the
+/// direct path alone, dB (docs/room.md: -31.9 dB, the 0.3 s room at 100 ms, lost 0.002, but
+/// -31.1 dB, the 0.5 s room at 150 ms, lost 0.038 on aim's room model; -33.7 dB, the 0.8 s room
+/// at 300 ms, lost at most 0.012: the edge lies within a dB, so 2 dB of margin). The echo region
+/// holds the direct path's range sidelobes, so the figure is for the project's paper-setting
+/// direct path (90 dB over a unit point at 5 mm).
+pub const TAIL_TARGET_DB: f64 = -33.0;
 
 /// Flags of `aim calibrate room`.
 #[derive(Debug, Clone, clap::Args)]

@@ -228,3 +228,27 @@ fn sync_on_echoes_alone_warns_that_the_range_origin_is_unreliable() {
         assert_eq!(said, warned, "{scene}: {}", r["warnings"]);
     }
 }
+
+/// `aim calibrate room --scene`: the three fixture rooms' reverberation times within 5 %, and the
+/// periods that bring the tail 33 dB under (docs/room.md: each within 0.03 of the direct path
+/// alone on both room models at that period).
+#[test]
+fn calibrate_room_finds_each_fixture_rooms_time_and_period() {
+    for (room, rt60, period) in [("03", 0.30, 150), ("05", 0.50, 200), ("08", 0.80, 300)] {
+        let sc = fixture(&format!("scenes/room_rectangle_{room}.toml"));
+        let o = aim(&["calibrate", "room", "--scene", sc.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout);
+        let t: f64 = out
+            .split("reverberation time: ")
+            .nth(1)
+            .and_then(|s| s.split(" s").next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no reverberation time in {out}"));
+        assert!((t / rt60 - 1.0).abs() < 0.05, "room {room}: {t} s");
+        assert!(
+            out.contains(&format!("recommended: a period of {period} ms")),
+            "room {room}: {out}"
+        );
+    }
+}

@@ -120,6 +120,12 @@ pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
         ),
         None => println!("tail one period later: not measurable (the recording ends within a period of the last chirp)"),
     }
+    if est.rt60_s.is_none() && est.tail_db.is_some_and(|l| l > a.target_db) {
+        // Power that does not decay is no room's tail: noise (or interference) sets the level.
+        println!("recommended: keep the period of {:.0} ms (nothing decays after the last chirp: the level one period later is the recording's noise, not the room's reverberation, and no period lowers it)", acq.period_s * 1e3);
+        println!("{}", waveform_advice(acq.waveform));
+        return Ok(());
+    }
     match recommend_period(&est, acq.period_s, a.target_db) {
         Some(p) if p <= acq.period_s + 1e-9 => println!(
             "recommended: keep the period of {:.0} ms (the tail is {:.0} dB or more under the echo region)",

@@ -34,6 +34,40 @@ pub struct Checked {
     pub sync: Option<aim_dsp::sync::SyncResult>,
 }
 
+/// The room's reverberation one period after the last chirp against its echo region, dB (None when
+/// the recording ends too soon or the train's start is unknown); warns when it is over the level
+/// that costs the image nothing (issue 18, docs/room.md), with the period that would bring it
+/// under when the recording shows enough of the decay to tell.
+fn room_tail(
+    rec: &[f64],
+    acq: &Acquisition,
+    sync: Option<&aim_dsp::sync::SyncResult>,
+    fft: &mut Fft,
+    warnings: &mut Vec<String>,
+) -> Option<f64> {
+    let start = acq.start_s.or(sync.map(|s| s.start_s))?;
+    let window = aim_dsp::geometry::Window::default_for(acq.range_m);
+    let est = aim_dsp::cancel::tails::measure(rec, acq, start, &window, fft).ok()?;
+    let tail = est.tail_db?;
+    let target = crate::calibrate_room::TAIL_TARGET_DB;
+    // Only a decaying tail is the room's; a level that does not decay is the recording's noise.
+    if tail > target && est.rt60_s.is_some() {
+        let cure = match aim_dsp::cancel::tails::recommend_period(&est, acq.period_s, target) {
+            Some(p) if est.fit_range_db >= 20.0 => format!(
+                "record with a period of {:.0} ms (`aim capture --period-ms {:.0}`; the room's reverberation time here is {:.2} s)",
+                p * 1e3,
+                p * 1e3,
+                est.rt60_s.unwrap_or(0.0)
+            ),
+            _ => "record with a longer period (`aim calibrate room` measures the one it needs)".into(),
+        };
+        warnings.push(format!(
+            "room: the earlier chirps' reverberation reaches the object's delays {tail:.1} dB under its echoes (the image loses nothing under {target:.0} dB, docs/room.md): the image may blur; {cure}"
+        ));
+    }
+    Some(tail)
+}
+
 /// Measures the recording; pushes warnings; errors when less than half the band is left.
 pub fn check(
     rec: &[f64],
@@ -107,6 +141,7 @@ pub fn check(
             ));
         }
     }
+    let room_tail_db = room_tail(rec, acq, sync.as_ref(), &mut fft, warnings);
     let clock_ppm = sync
         .as_ref()
         .filter(|s| s.chirps_found >= 10)
@@ -155,6 +190,7 @@ pub fn check(
         "band_kept": edge.map(|e| e.kept),
         "direct_noise_db": noise_db,
         "quantisation_floor_db": quant_db,
+        "room_tail_db": room_tail_db,
     });
     Ok(Checked {
         report,

@@ -252,3 +252,37 @@ fn calibrate_room_finds_each_fixture_rooms_time_and_period() {
         );
     }
 }
+
+/// `aim process` measures the room from the recording's end: the 0.5 s fixture room's tail one
+/// period later (-25 dB) draws a warning with the period that cures it; a free-field scene's level
+/// there (noise, no decay) does not, with or without an object.
+#[test]
+fn process_warns_of_a_reverberant_room_and_names_the_period() {
+    let d = scratch("room_warn");
+    for (scene, want) in [
+        ("room_rectangle_05", Some("a period of 200 ms")),
+        ("rectangle_interference", None),
+        ("interference_noobject", None),
+    ] {
+        let t = d.join(format!("{scene}.wav"));
+        let sc = fixture(&format!("scenes/{scene}.toml"));
+        let o = aim(&["simulate", sc.to_str().unwrap(), "-o", t.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r = crate::util::process_report(&t, &d.join(format!("{scene}.r.json")), &[]);
+        let tail = r["recording"]["room_tail_db"].as_f64().unwrap();
+        let room: Vec<&str> = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .filter(|w| w.starts_with("room:"))
+            .collect();
+        match want {
+            Some(p) => {
+                assert!((tail + 25.1).abs() < 1.0, "{scene}: tail {tail} dB");
+                assert!(room.len() == 1 && room[0].contains(p), "{scene}: {room:?}");
+            }
+            None => assert!(room.is_empty(), "{scene}: tail {tail} dB, {room:?}"),
+        }
+    }
+}

@@ -38,9 +38,13 @@ pub fn measure(
     acq.validate()?;
     crate::error::check_finite(rec)?;
     let fs = acq.sample_rate;
-    let env = crate::sync::correlation_envelope(rec, acq, fft);
+    // Only from just before the last chirp on (the envelope at a sample needs the samples after
+    // it alone): times below are counted from `a`.
+    let last_abs = start_s + (acq.n_chirps - 1) as f64 * acq.period_s;
+    let a = (m::floor((last_abs - 0.01) * fs).max(0.0) as usize).min(rec.len());
+    let env = crate::sync::correlation_envelope(&rec[a..], acq, fft);
     let pw: Vec<f64> = env.iter().map(|v| v * v).collect();
-    let last = start_s + (acq.n_chirps - 1) as f64 * acq.period_s;
+    let last = last_abs - a as f64 / fs;
     let pos = *acq
         .nominal_positions()
         .last()

@@ -324,37 +324,40 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let mut cfg = crate::hiargs::config(a, acq.clone())?;
     warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
     // Side files first (they do not depend on the recording's checks), their warnings kept for
-    // after the checks' as before.
+    // after the checks' and their errors for after the checks' errors, as before.
     let mut side_warnings: Vec<String> = Vec::new();
-    if let Some(d) = &a.direct {
-        crate::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
-        let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
-        if dw.sample_rate != wav.sample_rate {
-            return Err(format!(
-                "{}: the direct-path recording is at {} Hz but the trace at {} Hz",
-                d.display(),
-                dw.sample_rate,
-                wav.sample_rate
-            ));
-        }
-        cfg.cancel.direct = Some(
-            dw.channel(a.channel)
-                .map_err(|e| format!("{}: {e}", d.display()))?
-                .to_vec(),
-        );
-    }
-    if !a.no_focus {
-        match &a.response {
-            Some(p) => {
-                let text = aim_audio::limits::read_text(p, "response CSV").map_err(|e| e.0)?;
-                let resp = aim_dsp::response::Response::parse_csv(&text)
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
-                crate::recording_check::check_response(&resp, &acq, &mut side_warnings);
-                cfg.focus = Some(crate::hiargs::focus_config(a, resp));
+    let side: Result<(), String> = (|| {
+        if let Some(d) = &a.direct {
+            crate::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
+            let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
+            if dw.sample_rate != wav.sample_rate {
+                return Err(format!(
+                    "{}: the direct-path recording is at {} Hz but the trace at {} Hz",
+                    d.display(),
+                    dw.sample_rate,
+                    wav.sample_rate
+                ));
             }
-            None => side_warnings.push("no --response given: focus and denoise skipped".into()),
+            cfg.cancel.direct = Some(
+                dw.channel(a.channel)
+                    .map_err(|e| format!("{}: {e}", d.display()))?
+                    .to_vec(),
+            );
         }
-    }
+        if !a.no_focus {
+            match &a.response {
+                Some(p) => {
+                    let text = aim_audio::limits::read_text(p, "response CSV").map_err(|e| e.0)?;
+                    let resp = aim_dsp::response::Response::parse_csv(&text)
+                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                    crate::recording_check::check_response(&resp, &acq, &mut side_warnings);
+                    cfg.focus = Some(crate::hiargs::focus_config(a, resp));
+                }
+                None => side_warnings.push("no --response given: focus and denoise skipped".into()),
+            }
+        }
+        Ok(())
+    })();
     if sidecar.is_none() && a.acq.start_s.is_none() {
         side_warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
     }
@@ -365,7 +368,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         (c, t.elapsed().as_secs_f64() * 1e3)
     };
     let mut clock = json!({"ppm": null, "corrected": false});
-    let (checked, check_ms, t_check, out) = if cfg.acq.start_s.is_some() {
+    let (checked, check_ms, t_check, out) = if cfg.acq.start_s.is_some() && side.is_ok() {
         // With the start given the chain needs nothing from the checks (they only warn, report,
         // or refuse the recording): both run at once, on two cores.
         let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
@@ -395,6 +398,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                 ));
             }
         }
+        side?;
         // Everything between the read and the chain: sidecar, recording check, flags, side files.
         let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
         // The check already ran sync on these samples; when the chain would run it again under the

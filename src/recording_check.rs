@@ -47,7 +47,15 @@ fn room_tail(
 ) -> Option<f64> {
     let start = acq.start_s.or(sync.map(|s| s.start_s))?;
     let window = aim_dsp::geometry::Window::default_for(acq.range_m);
-    let est = aim_dsp::cancel::tails::measure(rec, acq, start, &window, fft).ok()?;
+    // The last chirp where the recording's clock puts it (two devices: up to 100 ppm, a ms over
+    // the train).
+    let timed = Acquisition {
+        period_s: sync
+            .filter(|s| s.chirps_found >= 10)
+            .map_or(acq.period_s, |s| s.period_s),
+        ..acq.clone()
+    };
+    let est = aim_dsp::cancel::tails::measure(rec, &timed, start, &window, fft).ok()?;
     let tail = est.tail_db?;
     let target = crate::calibrate_room::TAIL_TARGET_DB;
     // Only a decaying tail is the room's; a level that does not decay is the recording's noise.

@@ -96,6 +96,15 @@ fn silence() {
     .unwrap();
     assert_clean_failure(&process(&p, &[]), "silent");
     assert_clean_failure(&process(&p, &["--start-s", "0.2"]), "silent");
+    // The recording's own fault is named before a side file's, with or without a start (the
+    // checks run beside the chain only when every side file has been read).
+    let bad = d.join("missing.csv");
+    for extra in [
+        &["--response", bad.to_str().unwrap()][..],
+        &["--start-s", "0.2", "--response", bad.to_str().unwrap()],
+    ] {
+        assert_clean_failure(&process(&p, extra), "silent");
+    }
 }
 
 #[test]

@@ -29,8 +29,9 @@ pub struct Alignment {
     pub ncc_min: f64,
 }
 
-/// Correlation of `x` with `t` at every lag 0..=x.len()-t.len(), by FFT.
-fn correlate(x: &[f64], t: &[f64]) -> Vec<f64> {
+/// Correlation of `x` with `t` at every lag 0..=x.len()-t.len(), by FFT, and its envelope (the
+/// magnitude of the analytic correlation: smooth, and the same for a chirp played negated).
+fn correlate(x: &[f64], t: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let n = (x.len() + t.len()).next_power_of_two();
     let mut a: Vec<C64> = x.iter().map(|&v| C64::new(v, 0.0)).collect();
     a.resize(n, C64::new(0.0, 0.0));
@@ -42,9 +43,21 @@ fn correlate(x: &[f64], t: &[f64]) -> Vec<f64> {
     for (p, q) in a.iter_mut().zip(&b) {
         *p *= q.conj();
     }
+    // The analytic correlation: positive frequencies doubled, negative ones dropped.
+    let mut h = a.clone();
+    for (k, v) in h.iter_mut().enumerate() {
+        if k > n / 2 {
+            *v = C64::new(0.0, 0.0);
+        } else if k > 0 && k < n / 2 {
+            *v *= 2.0;
+        }
+    }
     fft.inverse(&mut a);
+    fft.inverse(&mut h);
     let lags = x.len() + 1 - t.len();
-    a.iter().take(lags).map(|c| c.re / n as f64).collect()
+    let c = a.iter().take(lags).map(|c| c.re / n as f64).collect();
+    let e = h.iter().take(lags).map(|c| c.norm() / n as f64).collect();
+    (c, e)
 }
 
 /// Finds every chirp of a train with period `period_s` in `rec` (rate `fs`), the first chirp
@@ -65,11 +78,15 @@ pub fn align(
             "the recording is shorter than one chirp".into(),
         ));
     }
-    let c = correlate(rec, &t);
-    let (g, &peak) = c
+    let (c, env) = correlate(rec, &t);
+    // Peaks are found on the envelope, then taken to the correlation's own peak next to it with
+    // its sign out: a chirp played negated (`--waveform coded`) correlates at -peak, where the
+    // largest positive value is a sidelobe a sample off.
+    let (g, peak) = env
         .iter()
+        .copied()
         .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
         .ok_or_else(|| CaptureError("empty correlation".into()))?;
     if peak.is_nan() || peak <= 0.0 || !peak.is_finite() {
         return Err(CaptureError("no chirp in the recording (silence?)".into()));
@@ -86,13 +103,20 @@ pub fn align(
             continue;
         }
         let (lo, hi) = (lo.max(0.0) as usize, (hi as usize).min(c.len() - 1));
-        let (k, &v) = c[lo..=hi]
+        let (k, v) = env[lo..=hi]
             .iter()
+            .copied()
             .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .unwrap_or((0, &0.0));
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 0.0));
         if v >= threshold * peak {
-            peaks.push((m, lo + k));
+            let ke = lo + k;
+            let s = if c[ke] < 0.0 { -1.0 } else { 1.0 };
+            let (a, b) = (ke.saturating_sub(1), (ke + 1).min(c.len() - 1));
+            let kc = (a..=b)
+                .max_by(|&i, &j| (s * c[i]).total_cmp(&(s * c[j])))
+                .unwrap_or(ke);
+            peaks.push((m, kc));
         }
     }
     // Keep at most `max_chirps`, the strongest-anchored run starting at the first found.
@@ -106,8 +130,10 @@ pub fn align(
     let mut positions = Vec::with_capacity(peaks.len());
     let mut ncc_min = f64::INFINITY;
     for &(_, k) in &peaks {
+        // The parabola through the peak with its sign taken out.
+        let s = if c[k] < 0.0 { -1.0 } else { 1.0 };
         let fine = if k > 0 && k + 1 < c.len() {
-            let (a, b, d) = (c[k - 1], c[k], c[k + 1]);
+            let (a, b, d) = (s * c[k - 1], s * c[k], s * c[k + 1]);
             let den = a - 2.0 * b + d;
             if den.abs() > 0.0 {
                 k as f64 + (0.5 * (a - d) / den).clamp(-0.5, 0.5)
@@ -129,7 +155,7 @@ pub fn align(
             et += ti * ti;
         }
         let e = pre[k + t.len()] - pre[k];
-        ncc_min = ncc_min.min(dot / (e * et).sqrt().max(f64::MIN_POSITIVE));
+        ncc_min = ncc_min.min(s * dot / (e * et).sqrt().max(f64::MIN_POSITIVE));
     }
     let mut err = 0.0f64;
     let mut err_fine = 0.0f64;
@@ -177,6 +203,46 @@ mod tests {
         );
         assert_eq!(al.spacing_error_max, 0.0);
         assert!(al.ncc_min > 0.99);
+    }
+
+    /// A `coded` train (chirps played negated by the code, the first among them) is found as the
+    /// plain one: every chirp at the plain train's position, the correlation near 1 (the signed
+    /// peak would take a sidelobe a sample off for the negated chirps).
+    #[test]
+    fn finds_a_sign_coded_train_as_a_plain_one() {
+        use aim_dsp::chirp::{chirp_train_with, Waveform};
+        for fs in [48_000.0, 44_100.0] {
+            let ch = Chirp::default();
+            let start = 0.5 + 321.3 / fs;
+            let x = chirp_train_with(&ch, Waveform::Coded, fs, 0.1, 20, start, 3.0);
+            assert!(Waveform::Coded.sign(0) < 0.0);
+            let al = align(&x, fs, &ch, 0.1, 20, 0.5, 0.3).unwrap();
+            let plain = align(
+                &chirp_train(&ch, fs, 0.1, 20, start, 3.0),
+                fs,
+                &ch,
+                0.1,
+                20,
+                0.5,
+                0.3,
+            )
+            .unwrap();
+            assert_eq!(al.chirps_found, 20);
+            for (a, b) in al.positions.iter().zip(&plain.positions) {
+                assert!((a - b).abs() < 1e-6, "{fs}: {a} against {b}");
+            }
+            assert!(
+                (al.delay_samples - 321.3).abs() < 0.15,
+                "{fs}: {}",
+                al.delay_samples
+            );
+            assert!(
+                (al.ncc_min - plain.ncc_min).abs() < 1e-9 && al.ncc_min > 0.95,
+                "{fs}: {} against {}",
+                al.ncc_min,
+                plain.ncc_min
+            );
+        }
     }
 
     #[test]

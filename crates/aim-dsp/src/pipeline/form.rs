@@ -124,7 +124,13 @@ pub(super) fn looks(
             if flag.load(Ordering::Relaxed) {
                 return Err(DspError::Cancelled);
             }
-            let im = LOOK_FFT.with(|f| former.form(sb, *n0, &mut f.borrow_mut()))?;
+            // The plans are taken out while the look is formed: a former with its own rayon loop
+            // (back-projection) can have this thread start another look meanwhile, which then
+            // finds none and makes its own.
+            let mut fft = LOOK_FFT.with(|f| f.take());
+            let im = former.form(sb, *n0, &mut fft);
+            LOOK_FFT.with(|f| *f.borrow_mut() = fft);
+            let im = im?;
             Ok(im.data.iter().map(magnitude).collect::<Vec<f64>>())
         })
         .collect::<Result<Vec<_>, DspError>>()?;

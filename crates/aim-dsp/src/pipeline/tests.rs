@@ -141,3 +141,27 @@ fn a_known_sync_gives_the_syncing_runs_image() {
     assert_eq!(own.report.sync, reused.report.sync);
     assert_eq!(own.report.warnings, reused.report.warnings);
 }
+
+/// Back-projection's own rayon loop inside the parallel looks: on a pool of more threads than
+/// cores, a thread waiting in it is handed another look, which must not find the first look's FFT
+/// plans borrowed (it panicked, "already borrowed", in about a quarter of such runs). The image
+/// equals one thread's.
+#[test]
+fn parallel_looks_with_back_projection_on_many_threads() {
+    let (rec, acq) = point_trace();
+    let mut cfg = config(&acq);
+    cfg.former.method = Former::Bp;
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| run(&rec, &cfg).unwrap().image);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(8)
+        .build()
+        .unwrap();
+    for _ in 0..40 {
+        let img = pool.install(|| run(&rec, &cfg).unwrap().image);
+        assert_eq!(img.data, one.data);
+    }
+}

@@ -249,3 +249,46 @@ fn capture_at_a_longer_period_finds_every_chirp() {
     assert_eq!(side["acquisition"]["n_chirps"].as_u64().unwrap(), 10);
     assert!((side["acquisition"]["aperture_m"].as_f64().unwrap() - 0.05).abs() < 1e-9);
 }
+
+/// `aim capture --waveform coded` through the loopback: every chirp found, the sidecar names the
+/// code, and the start the capture's alignment writes agrees with sync's on the recording to a
+/// fraction of a sample (a negated chirp timed on its signed peak was 1.4 samples late).
+#[test]
+fn capture_of_a_coded_train_starts_where_sync_finds_it() {
+    let d = scratch("capture-coded");
+    let _one = loopback();
+    if !server_or_skip(&d) {
+        return;
+    }
+    let wav = d.join("cap.wav");
+    let o = aim(&[
+        "capture",
+        "-o",
+        wav.to_str().unwrap(),
+        "--countdown",
+        "0",
+        "--seconds",
+        "2",
+        "--waveform",
+        "coded",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("20/20 chirps"), "{err}");
+    let sp = wav.with_extension("json");
+    let mut side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sp).unwrap()).unwrap();
+    assert_eq!(side["acquisition"]["waveform"], "coded");
+    let given = side["acquisition"]["start_s"].as_f64().unwrap();
+    side["acquisition"]
+        .as_object_mut()
+        .unwrap()
+        .remove("start_s");
+    std::fs::write(&sp, side.to_string()).unwrap();
+    let r = process(&wav, &d.join("out.npy"), &[]);
+    let found = r["sync"]["start_s"].as_f64().unwrap();
+    assert!(
+        (found - given).abs() * 48_000.0 < 0.5,
+        "capture {given} s, sync {found} s"
+    );
+}

@@ -53,6 +53,13 @@ pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
             .map(|(k, v)| format!("{k} {:.1} ms", v.as_f64().unwrap_or(0.0)))
             .collect();
         println!("stages: {}", parts.join(", "));
+        // With the start known the recording checks ran beside the chain: say what they took.
+        let serial = t.get("check").and_then(|v| v.as_f64()).unwrap_or(0.0);
+        if let Some(c) = p.report["recording"]["check_ms"].as_f64() {
+            if c > serial + 0.05 {
+                println!("recording checks: {c:.1} ms, beside the chain on another core");
+            }
+        }
     }
     println!("image: {}", png.display());
     for w in p.report["warnings"].as_array().into_iter().flatten() {

@@ -116,6 +116,13 @@ impl Waveform {
         }
     }
 
+    /// Where chirp n's sweep stands in [`Waveform::sweeps`]: which of a per-sweep table (filters,
+    /// templates, spectra) chirp n uses.
+    pub fn sweep_index(self, n: usize) -> usize {
+        let sw = self.sweep(n);
+        self.sweeps().iter().position(|&s| s == sw).unwrap_or(0)
+    }
+
     /// The name used by `--waveform`, scene files and the sidecar.
     pub fn name(self) -> &'static str {
         match self {

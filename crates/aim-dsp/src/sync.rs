@@ -65,7 +65,7 @@ pub fn correlation_envelope_as(
     fft: &mut Fft,
 ) -> Vec<f64> {
     let mut out = Vec::with_capacity(rec.len());
-    Envelope::new(acq, sweep, 0, fft).blocks(rec, fft, |_, b| out.extend_from_slice(b));
+    Envelope::new(acq, sweep, fft).blocks(rec, fft, |_, b| out.extend_from_slice(b));
     out
 }
 
@@ -80,14 +80,11 @@ struct Envelope {
 }
 
 impl Envelope {
-    /// The filter for blocks that give at least `min_step` output samples each (4096-sample
-    /// blocks at least: a few small cached FFTs instead of one over the whole recording).
-    fn new(acq: &Acquisition, sweep: Sweep, min_step: usize, fft: &mut Fft) -> Self {
+    /// The filter for the whole recording's blocks: 4096 samples or four chirps (a few small
+    /// cached FFTs instead of one over the whole recording).
+    fn new(acq: &Acquisition, sweep: Sweep, fft: &mut Fft) -> Self {
         let tx = acq.chirp.samples_as(sweep, acq.sample_rate);
-        let n = (4 * tx.len())
-            .next_power_of_two()
-            .max(4096)
-            .max((min_step + tx.len()).next_power_of_two());
+        let n = (4 * tx.len()).next_power_of_two().max(4096);
         Self::with_len(&tx, n, fft)
     }
 
@@ -188,12 +185,12 @@ pub fn find_start(
     // chirp n of that sweep, in the order of n.
     let sweeps = acq.waveform.sweeps();
     let which: Vec<usize> = (0..acq.n_chirps)
-        .map(|n| sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0))
+        .map(|n| acq.waveform.sweep_index(n))
         .collect();
     let nfold = rec.len() - span;
     let mut fold = vec![0.0; nfold];
     for (si, &sw) in sweeps.iter().enumerate() {
-        Envelope::new(acq, sw, 0, fft).blocks(rec, fft, |i0, blk| {
+        Envelope::new(acq, sw, fft).blocks(rec, fft, |i0, blk| {
             let i1 = i0 + blk.len();
             for n in (0..acq.n_chirps).filter(|&n| which[n] == si) {
                 let (lo, hi) = ((n * p).max(i0), (n * p + nfold).min(i1));

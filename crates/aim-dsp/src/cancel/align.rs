@@ -53,18 +53,7 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
     for _ in 0..2 {
         // Residual phase after removing the current delay, fitted as a + b k.
         let (mut sw, mut sk, mut skk, mut sp, mut skp) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        // exp(i 2 pi k d / n) by a recurrence from bin lo (one sine and cosine per pass, not per
-        // bin), renormalised every 64 bins so its rounding stays at 1e-14 over any band.
-        let step = rotor(2.0 * PI * d / n);
-        let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
-        r.clear();
-        for (j, zk) in z.iter().enumerate() {
-            r.push(*zk * rot);
-            rot *= step;
-            if j % 64 == 63 {
-                rot = rot.unscale(m::sqrt(rot.norm_sqr()));
-            }
-        }
+        undelay(&z, lo, d, n, &mut r);
         // Phases about their mean phasor, so a constant phase near pi (a chirp played negated,
         // `coded`) does not wrap between -pi and pi from bin to bin.
         let c0 = r.iter().sum::<C64>().conj();
@@ -92,16 +81,8 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
         let b = (sw * skp - sk * sp) / den;
         d -= b * n / (2.0 * PI);
     }
-    let step = rotor(2.0 * PI * d / n);
-    let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
-    let mut num = C64::new(0.0, 0.0);
-    for (j, zk) in z.iter().enumerate() {
-        num += *zk * rot;
-        rot *= step;
-        if j % 64 == 63 {
-            rot = rot.unscale(m::sqrt(rot.norm_sqr()));
-        }
-    }
+    undelay(&z, lo, d, n, &mut r);
+    let num: C64 = r.iter().sum();
     let es: f64 = (lo..hi).map(|k| s[k].norm_sqr()).sum();
     let et: f64 = (lo..hi).map(|k| t[k].norm_sqr()).sum();
     let q = if es > 0.0 && et > 0.0 {
@@ -115,6 +96,22 @@ pub fn phase_delay(s: &[C64], t: &[C64], band: (usize, usize)) -> (f64, f64) {
 /// The unit phasor exp(i ph).
 fn rotor(ph: f64) -> C64 {
     C64::new(m::cos(ph), m::sin(ph))
+}
+
+/// `out[j] = z[j] exp(i 2 pi (lo + j) d / n)`: bins from `lo` of an n-point spectrum with a delay
+/// of `d` samples taken out, the phasor by a recurrence (one sine and cosine per call, not per
+/// bin) renormalised every 64 bins so its rounding stays at 1e-14 over any band.
+fn undelay(z: &[C64], lo: usize, d: f64, n: f64, out: &mut Vec<C64>) {
+    let step = rotor(2.0 * PI * d / n);
+    let mut rot = rotor(2.0 * PI * lo as f64 * d / n);
+    out.clear();
+    for (j, zk) in z.iter().enumerate() {
+        out.push(*zk * rot);
+        rot *= step;
+        if j % 64 == 63 {
+            rot = rot.unscale(m::sqrt(rot.norm_sqr()));
+        }
+    }
 }
 
 /// The band part of spectrum `spec`, delayed by `d` samples, back in time (length n, real part).

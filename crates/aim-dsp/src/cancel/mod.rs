@@ -152,8 +152,8 @@ pub fn stage2_rows(
         let (d1, d2) = window_delays(acq, pos, window);
         let lo = GUARD as f64 + frac + d1 * fs - guard;
         let hi = GUARD as f64 + frac + d2 * fs + guard;
-        let f = sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0);
-        filters[f].remove_outside(&mut seg, lo, hi, fft, &mut buf, &mut h);
+        filters[acq.waveform.sweep_index(n)]
+            .remove_outside(&mut seg, lo, hi, fft, &mut buf, &mut h);
         for (j, v) in seg.iter().enumerate() {
             let k = i0 + j as i64;
             if k >= 0 && (k as usize) < rec.len() {

@@ -263,7 +263,7 @@ pub fn render(
             add_sinc(&mut h[..lh], u, a);
         }
         fft.forward(&mut h);
-        let cf = &spectra[sweeps.iter().position(|&s| s == acq.sweep(n)).unwrap_or(0)];
+        let cf = &spectra[acq.waveform.sweep_index(n)];
         for (v, w) in h.iter_mut().zip(cf) {
             *v *= w;
         }

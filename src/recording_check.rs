@@ -42,17 +42,16 @@ fn room_tail(
     rec: &[f64],
     acq: &Acquisition,
     sync: Option<&aim_dsp::sync::SyncResult>,
+    period_s: f64,
     fft: &mut Fft,
     warnings: &mut Vec<String>,
 ) -> Option<f64> {
     let start = acq.start_s.or(sync.map(|s| s.start_s))?;
     let window = aim_dsp::geometry::Window::default_for(acq.range_m);
-    // The last chirp where the recording's clock puts it (two devices: up to 100 ppm, a ms over
-    // the train).
+    // The last chirp where the recording's clock puts it (`period_s`, the fitted period: two
+    // devices are up to 100 ppm apart, a ms over the train).
     let timed = Acquisition {
-        period_s: sync
-            .filter(|s| s.chirps_found >= 10)
-            .map_or(acq.period_s, |s| s.period_s),
+        period_s,
         ..acq.clone()
     };
     let est = aim_dsp::cancel::tails::measure(rec, &timed, start, &window, fft).ok()?;
@@ -149,11 +148,11 @@ pub fn check(
             ));
         }
     }
-    let room_tail_db = room_tail(rec, acq, sync.as_ref(), &mut fft, warnings);
-    let clock_ppm = sync
-        .as_ref()
-        .filter(|s| s.chirps_found >= 10)
-        .map(|s| (s.period_s / acq.period_s - 1.0) * 1e6);
+    // The fitted period stands for the recording's clock when enough chirps were timed.
+    let fitted = sync.as_ref().filter(|s| s.chirps_found >= 10);
+    let clock_ppm = fitted.map(|s| (s.period_s / acq.period_s - 1.0) * 1e6);
+    let period_s = fitted.map_or(acq.period_s, |s| s.period_s);
+    let room_tail_db = room_tail(rec, acq, sync.as_ref(), period_s, &mut fft, warnings);
     let noise = sync.as_ref().and_then(|s| {
         let arr: Vec<f64> = s
             .arrivals_s

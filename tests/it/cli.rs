@@ -208,17 +208,11 @@ fn chirp_takes_a_longer_period_for_rooms() {
 fn sync_on_echoes_alone_warns_that_the_range_origin_is_unreliable() {
     let d = scratch("echo_sync");
     for (scene, warned) in [("point", true), ("rectangle_interference", false)] {
-        let t = d.join(format!("{scene}.wav"));
-        let sc = fixture(&format!("scenes/{scene}.toml"));
-        let o = aim(&["simulate", sc.to_str().unwrap(), "-o", t.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let sp = t.with_extension("json");
-        let mut side: Value = serde_json::from_str(&std::fs::read_to_string(&sp).unwrap()).unwrap();
-        side["acquisition"]
-            .as_object_mut()
-            .unwrap()
-            .remove("start_s");
-        std::fs::write(&sp, side.to_string()).unwrap();
+        let t = crate::util::simulate(&d, scene);
+        assert!(
+            crate::util::remove_start(&t).is_some(),
+            "{scene}: no start to remove"
+        );
         let r = crate::util::process_report(&t, &d.join(format!("{scene}.r.json")), &[]);
         let said = r["warnings"]
             .as_array()
@@ -264,10 +258,7 @@ fn process_warns_of_a_reverberant_room_and_names_the_period() {
         ("rectangle_interference", None),
         ("interference_noobject", None),
     ] {
-        let t = d.join(format!("{scene}.wav"));
-        let sc = fixture(&format!("scenes/{scene}.toml"));
-        let o = aim(&["simulate", sc.to_str().unwrap(), "-o", t.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let t = crate::util::simulate(&d, scene);
         let r = crate::util::process_report(&t, &d.join(format!("{scene}.r.json")), &[]);
         let tail = r["recording"]["room_tail_db"].as_f64().unwrap();
         let room: Vec<&str> = r["warnings"]

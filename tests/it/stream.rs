@@ -2,7 +2,7 @@
 //! against the offline `aim process` of the same file, on a short trace and on the same swipe
 //! after a long lead-in; and `aim capture --process` through the PulseAudio loopback against the
 //! offline processing of the WAV it captured.
-use crate::util::{aim, fixture, scratch};
+use crate::util::{aim, remove_start, scratch, simulate};
 use aim_audio::{read_wav, write_wav, SampleFormat, Sidecar, Wav};
 use std::path::{Path, PathBuf};
 
@@ -30,19 +30,6 @@ fn process(trace: &Path, npy_out: &Path, extra: &[&str]) -> serde_json::Value {
     let mut args = vec!["--npy", npy_out.to_str().unwrap()];
     args.extend_from_slice(extra);
     crate::util::process_report(trace, &npy_out.with_extension("json"), &args)
-}
-
-fn simulate(d: &Path, scene: &str) -> PathBuf {
-    let wav = d.join(format!("{scene}.wav"));
-    let sc = fixture(&format!("scenes/{scene}.toml"));
-    let o = aim(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    wav
 }
 
 /// `trace` after 20 s of quiet noise, its sidecar without a start; returns the path and the
@@ -163,26 +150,29 @@ fn server_or_skip(d: &Path) -> bool {
     }
 }
 
+/// `aim capture -o DIR/cap.wav --countdown 0 EXTRA...` through the loopback (one capture at a
+/// time), asserted to succeed: the WAV and what the command printed on stderr. None when there
+/// is no sound server (the test is skipped).
+fn loopback_capture(d: &Path, extra: &[&str]) -> Option<(PathBuf, String)> {
+    let _one = loopback();
+    if !server_or_skip(d) {
+        return None;
+    }
+    let wav = d.join("cap.wav");
+    let mut args = vec!["capture", "-o", wav.to_str().unwrap(), "--countdown", "0"];
+    args.extend_from_slice(extra);
+    let o = aim(&args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    Some((wav, err))
+}
+
 #[test]
 fn capture_process_streams_the_image_equal_to_offline() {
     let d = scratch("capture-stream");
-    let _one = loopback();
-    if !server_or_skip(&d) {
+    let Some((wav, err)) = loopback_capture(&d, &["--seconds", "3", "--process"]) else {
         return;
-    }
-    let wav = d.join("cap.wav");
-    let o = aim(&[
-        "capture",
-        "-o",
-        wav.to_str().unwrap(),
-        "--countdown",
-        "0",
-        "--seconds",
-        "3",
-        "--process",
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    };
     let line = err
         .lines()
         .find(|l| l.starts_with("image written"))
@@ -223,24 +213,9 @@ fn capture_process_streams_the_image_equal_to_offline() {
 #[test]
 fn capture_at_a_longer_period_finds_every_chirp() {
     let d = scratch("capture-period");
-    let _one = loopback();
-    if !server_or_skip(&d) {
+    let Some((wav, err)) = loopback_capture(&d, &["--seconds", "2", "--period-ms", "200"]) else {
         return;
-    }
-    let wav = d.join("cap.wav");
-    let o = aim(&[
-        "capture",
-        "-o",
-        wav.to_str().unwrap(),
-        "--countdown",
-        "0",
-        "--seconds",
-        "2",
-        "--period-ms",
-        "200",
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    };
     assert!(err.contains("10/10 chirps"), "{err}");
     let side: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(wav.with_extension("json")).unwrap())
@@ -256,35 +231,15 @@ fn capture_at_a_longer_period_finds_every_chirp() {
 #[test]
 fn capture_of_a_coded_train_starts_where_sync_finds_it() {
     let d = scratch("capture-coded");
-    let _one = loopback();
-    if !server_or_skip(&d) {
+    let Some((wav, err)) = loopback_capture(&d, &["--seconds", "2", "--waveform", "coded"]) else {
         return;
-    }
-    let wav = d.join("cap.wav");
-    let o = aim(&[
-        "capture",
-        "-o",
-        wav.to_str().unwrap(),
-        "--countdown",
-        "0",
-        "--seconds",
-        "2",
-        "--waveform",
-        "coded",
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    };
     assert!(err.contains("20/20 chirps"), "{err}");
-    let sp = wav.with_extension("json");
-    let mut side: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&sp).unwrap()).unwrap();
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(wav.with_extension("json")).unwrap())
+            .unwrap();
     assert_eq!(side["acquisition"]["waveform"], "coded");
-    let given = side["acquisition"]["start_s"].as_f64().unwrap();
-    side["acquisition"]
-        .as_object_mut()
-        .unwrap()
-        .remove("start_s");
-    std::fs::write(&sp, side.to_string()).unwrap();
+    let given = remove_start(&wav).unwrap();
     let r = process(&wav, &d.join("out.npy"), &[]);
     let found = r["sync"]["start_s"].as_f64().unwrap();
     assert!(

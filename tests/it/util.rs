@@ -38,6 +38,29 @@ pub fn process_report(trace: &Path, report: &Path, extra: &[&str]) -> serde_json
     serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
 }
 
+/// `aim simulate fixtures/scenes/SCENE.toml -o DIR/SCENE.wav`, asserted to succeed: the trace.
+pub fn simulate(d: &Path, scene: &str) -> PathBuf {
+    let wav = d.join(format!("{scene}.wav"));
+    let sc = fixture(&format!("scenes/{scene}.toml"));
+    let o = aim(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "-o",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    wav
+}
+
+/// Takes the start out of `trace`'s sidecar (so `aim process` finds it by sync, as for a user's
+/// recording) and returns what it was.
+pub fn remove_start(trace: &Path) -> Option<f64> {
+    let mut side = aim_audio::Sidecar::load_for(trace).unwrap().unwrap();
+    let start = side.acquisition.start_s.take();
+    side.save_for(trace).unwrap();
+    start
+}
+
 /// The repository's fixtures directory.
 pub fn fixture(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

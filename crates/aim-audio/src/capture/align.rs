@@ -43,9 +43,9 @@ fn correlate(x: &[f64], t: &[f64]) -> (Vec<f64>, Vec<f64>) {
     for (p, q) in a.iter_mut().zip(&b) {
         *p *= q.conj();
     }
-    // The analytic correlation: positive frequencies doubled, negative ones dropped.
-    let mut h = a.clone();
-    for (k, v) in h.iter_mut().enumerate() {
+    // The analytic correlation: positive frequencies doubled, negative ones dropped. Its real
+    // part is the correlation itself (x and t are real), its magnitude the envelope.
+    for (k, v) in a.iter_mut().enumerate() {
         if k > n / 2 {
             *v = C64::new(0.0, 0.0);
         } else if k > 0 && k < n / 2 {
@@ -53,10 +53,9 @@ fn correlate(x: &[f64], t: &[f64]) -> (Vec<f64>, Vec<f64>) {
         }
     }
     fft.inverse(&mut a);
-    fft.inverse(&mut h);
     let lags = x.len() + 1 - t.len();
     let c = a.iter().take(lags).map(|c| c.re / n as f64).collect();
-    let e = h.iter().take(lags).map(|c| c.norm() / n as f64).collect();
+    let e = a.iter().take(lags).map(|c| c.norm() / n as f64).collect();
     (c, e)
 }
 

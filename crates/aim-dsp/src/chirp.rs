@@ -49,18 +49,26 @@ pub enum Waveform {
 /// Length of the sign code's period (a degree-7 maximal-length sequence).
 const CODE_PERIOD: usize = 127;
 
-/// The sign code: bit n of the maximal-length sequence of x^7 + x^6 + 1 from the all-ones state,
-/// as +1 (bit 0) or -1 (bit 1). Balanced over its period (64 minus signs, 63 plus), and the
-/// product of the code with itself shifted by k (1 <= k < 127) is again a shift of it.
-fn code_sign(n: usize) -> f64 {
+/// The sign code's bits over one period: bit n of the maximal-length sequence of x^7 + x^6 + 1
+/// from the all-ones state. Balanced over its period (64 ones, 63 zeros), and the product of the
+/// code with itself shifted by k (1 <= k < 127) is again a shift of it. Built once, at compile
+/// time, so a sign costs a lookup wherever a chirp is rendered.
+const CODE_BITS: [u8; CODE_PERIOD] = {
+    let mut bits = [0u8; CODE_PERIOD];
     let mut state: u8 = 0x7f;
-    let mut bit = 0;
-    for _ in 0..=(n % CODE_PERIOD) {
-        bit = state & 1;
+    let mut n = 0;
+    while n < CODE_PERIOD {
+        bits[n] = state & 1;
         let fb = (state ^ (state >> 1)) & 1;
         state = (state >> 1) | (fb << 6);
+        n += 1;
     }
-    if bit == 0 {
+    bits
+};
+
+/// The sign code: +1 for bit 0, -1 for bit 1 of [`CODE_BITS`].
+fn code_sign(n: usize) -> f64 {
+    if CODE_BITS[n % CODE_PERIOD] == 0 {
         1.0
     } else {
         -1.0

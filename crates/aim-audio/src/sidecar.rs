@@ -74,6 +74,34 @@ mod tests {
     use super::*;
     use aim_dsp::chirp::Waveform;
 
+    /// A sidecar gives back the very numbers written: the capture's start and stream delay are
+    /// compared with the alignment's to the bit (3309.2410640793278 came back one ulp off before
+    /// serde_json parsed floats exactly).
+    #[test]
+    fn numbers_round_trip_to_the_bit() {
+        let dir = std::env::temp_dir().join(format!("aim_sidecar_f64_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let trace = dir.join("t.wav");
+        let mut x: u64 = 12345;
+        for v in [3309.2410640793278, 0.2 + 1234.5 / 44_100.0]
+            .into_iter()
+            .chain((0..2000).map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (x >> 11) as f64 / (1u64 << 53) as f64 * 48_000.0
+            }))
+        {
+            let mut s = Sidecar::default();
+            s.acquisition.start_s = Some(v);
+            s.extra.insert("delay".into(), serde_json::json!(v));
+            s.save_for(&trace).unwrap();
+            let back = Sidecar::load_for(&trace).unwrap().unwrap();
+            assert_eq!(back.acquisition.start_s, Some(v));
+            assert_eq!(back.extra["delay"], v, "{v:e}");
+        }
+    }
+
     #[test]
     fn the_waveform_round_trips_and_an_old_sidecar_means_up() {
         let dir = std::env::temp_dir().join(format!("aim_sidecar_wf_{}", std::process::id()));

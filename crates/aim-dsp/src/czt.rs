@@ -22,7 +22,8 @@ pub(crate) struct Czt {
 impl Czt {
     /// Plans the transform for a start angle `theta0` and step `dtheta`.
     pub(crate) fn new(n: usize, m_out: usize, theta0: f64, dtheta: f64, fft: &mut Fft) -> Self {
-        let l = (n + m_out).next_power_of_two();
+        // Any length >= n + m - 1 makes the circular convolution linear.
+        let l = crate::fft::fast_len((n + m_out).saturating_sub(1));
         let mut b = vec![C64::new(0.0, 0.0); l];
         for (k, v) in b.iter_mut().enumerate().take(m_out) {
             *v = cis(-0.5 * dtheta * (k as f64) * (k as f64));

@@ -22,6 +22,11 @@ pub struct BenchArgs {
     /// Repetitions of each measurement.
     #[arg(long, default_value_t = 20)]
     pub runs: usize,
+    /// Benchmark this recording (read with its sidecar, as `aim process` reads it) instead of the
+    /// built-in 5 s swipe; the peers and the batch run on it too (not `--memory`, which makes
+    /// its own recordings).
+    #[arg(long, value_name = "WAV")]
+    pub trace: Option<PathBuf>,
     /// Working directory for the benchmark trace and outputs.
     #[arg(long, default_value = "out/bench")]
     pub dir: PathBuf,
@@ -190,14 +195,30 @@ fn npy_correlation(a: &Path, b: &Path) -> Result<f64, String> {
 pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let runs = a.runs.max(1);
     crate::process_cmd::parse_looks(&a.looks)?;
+    // A given recording is read before anything is written.
+    let given = match &a.trace {
+        Some(t) => Some((
+            t.clone(),
+            aim_audio::read_wav(t).map_err(|e| e.to_string())?,
+        )),
+        None => None,
+    };
     std::fs::create_dir_all(&a.dir).map_err(|e| format!("{}: {e}", a.dir.display()))?;
-    let trace = a.dir.join("bench.wav");
-    let scene = aim_sim::default_scene();
-    write_trace(&scene, &trace, false)?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    if !a.memory.is_empty() {
-        return run_memory_bench(a, &exe, &trace);
+    let builtin = a.dir.join("bench.wav");
+    if !a.memory.is_empty() || given.is_none() {
+        write_trace(&aim_sim::default_scene(), &builtin, false)?;
     }
+    if !a.memory.is_empty() {
+        return run_memory_bench(a, &exe, &builtin);
+    }
+    let (trace, wav) = match given {
+        Some(g) => g,
+        None => {
+            let w = aim_audio::read_wav(&builtin).map_err(|e| e.to_string())?;
+            (builtin, w)
+        }
+    };
     // 1. Whole process as a user runs it, and each stage as its report times it.
     let mut whole = Vec::new();
     let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
@@ -222,15 +243,24 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         .filter(|k| *k != "total" && *k != UNTIMED)
         .collect();
     // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
-    let wav = aim_audio::read_wav(&trace).map_err(|e| e.to_string())?;
     let sc = aim_audio::Sidecar::load_for(&trace)
         .map_err(|e| e.to_string())?
         .unwrap_or_default();
     let acq = sc.acquisition.clone();
     let cfg = Config::new(acq.clone());
-    let start = acq.start_s.unwrap_or(0.0);
-    let pos = acq.nominal_positions();
     let mut fft = Fft::new();
+    let direct = aim_dsp::sync::direct_delay_s(&acq);
+    // A recording without its start in the sidecar is imaged from where sync finds it, as
+    // `aim process` does.
+    let start = match acq.start_s {
+        Some(s) => s,
+        None => {
+            aim_dsp::sync::find_start(&wav.channels[0], &acq, direct, &mut fft)
+                .map_err(|e| format!("{}: {e}", trace.display()))?
+                .start_s
+        }
+    };
+    let pos = acq.nominal_positions();
     let spectra = dechirp(&wav.channels[0], &acq, start, &pos, &cfg.window, &mut fft)
         .map_err(|e| e.to_string())?
         .to_spectra();
@@ -249,7 +279,6 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         crate::recording_check::check(&wav.channels[0], &acq, &info, &mut warnings)?;
         t_check.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
-        let direct = acq.mic_offset_m[0].hypot(acq.mic_offset_m[1]) / acq.sound_speed;
         std::hint::black_box(
             aim_dsp::sync::find_start(&wav.channels[0], &acq, direct, &mut fft)
                 .map_err(|e| e.to_string())?,
@@ -303,7 +332,10 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         format!(" {}", a.process_args.join(" "))
     };
     println!(
-        "aim bench: {runs} runs each, median (min..max) in ms; trace 5 s, 50 chirps, {} frames",
+        "aim bench: {runs} runs each, median (min..max) in ms; trace {} ({:.1} s, {} chirps, {} frames)",
+        trace.display(),
+        wav.frames() as f64 / acq.sample_rate,
+        acq.n_chirps,
         wav.frames()
     );
     let (m, lo, hi) = stats(whole.clone());
@@ -485,7 +517,10 @@ fn run_batch_bench(a: &BenchArgs, exe: &Path, trace: &Path, runs: usize) -> Resu
     for i in 0..a.batch {
         let t = input.join(format!("trace{i:03}.wav"));
         copy(trace, &t)?;
-        copy(&trace.with_extension("json"), &t.with_extension("json"))?;
+        let side = aim_audio::sidecar::sidecar_path(trace);
+        if side.is_file() {
+            copy(&side, &aim_audio::sidecar::sidecar_path(&t))?;
+        }
         traces.push(t);
     }
     let run = |threads: Option<&str>| -> Result<f64, String> {

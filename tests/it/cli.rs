@@ -1,5 +1,5 @@
 //! The `aim` program end to end: simulate a scene, process the trace, read the report.
-use crate::util::{aim, fixture, scratch};
+use crate::util::{self, aim, fixture, scratch};
 use serde_json::Value;
 
 fn simulate_and_process(scene: &str, extra: &[&str]) -> Value {
@@ -276,4 +276,45 @@ fn process_warns_of_a_reverberant_room_and_names_the_period() {
             None => assert!(room.is_empty(), "{scene}: tail {tail} dB, {room:?}"),
         }
     }
+}
+
+#[test]
+fn bench_runs_on_a_given_recording_and_refuses_a_missing_one() {
+    let d = util::scratch("bench-trace");
+    let wav = util::simulate(&d, "point");
+    // Without its start, as a user's recording: the in-process stages image from sync's start.
+    util::remove_start(&wav);
+    let work = d.join("work");
+    let o = util::aim(&[
+        "bench",
+        "--runs",
+        "1",
+        "--trace",
+        wav.to_str().unwrap(),
+        "--dir",
+        work.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(&format!("trace {} (", wav.display())) && text.contains("50 chirps"),
+        "{text}"
+    );
+    assert!(
+        text.contains("stage rma:") && text.contains("single-look RMA:"),
+        "{text}"
+    );
+    // The built-in trace was not written: the figures are the given recording's.
+    assert!(!work.join("bench.wav").exists());
+    let missing = d.join("nothing.wav");
+    let o = util::aim(&[
+        "bench",
+        "--runs",
+        "1",
+        "--trace",
+        missing.to_str().unwrap(),
+        "--dir",
+        work.to_str().unwrap(),
+    ]);
+    util::assert_clean_failure(&o, "nothing.wav");
 }

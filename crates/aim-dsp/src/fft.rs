@@ -354,11 +354,11 @@ mod tests {
     #[test]
     fn fast_lengths_are_the_least_even_3_smooth_lengths() {
         let smooth = |mut v: usize| {
-            if v % 2 != 0 {
+            if !v.is_multiple_of(2) {
                 return false;
             }
             for p in [2, 3] {
-                while v % p == 0 {
+                while v.is_multiple_of(p) {
                     v /= p;
                 }
             }

@@ -443,7 +443,10 @@ fn run_peers(
     for (_, s, _, _) in &peers {
         let p = a.peers_dir.join(s);
         if !p.is_file() {
-            return Err(format!("{}: no such peer script", p.display()));
+            return Err(format!(
+                "{}: no such peer script (run aim bench from the repository's root, or name the folder with --peers-dir)",
+                p.display()
+            ));
         }
     }
     println!("  peers against aim's same chain `aim process --looks 1 --no-cancel --no-autofocus --former rma|bp` ({runs} runs each, in alternation; median ms; imaging = range compression + image formation):");

@@ -25,7 +25,7 @@ pub struct BenchArgs {
     /// Benchmark this recording (read with its sidecar, as `aim process` reads it) instead of the
     /// built-in 5 s swipe; the peers and the batch run on it too (not `--memory`, which makes
     /// its own recordings).
-    #[arg(long, value_name = "WAV")]
+    #[arg(long, value_name = "WAV", conflicts_with = "memory")]
     pub trace: Option<PathBuf>,
     /// Working directory for the benchmark trace and outputs.
     #[arg(long, default_value = "out/bench")]
@@ -195,12 +195,13 @@ fn npy_correlation(a: &Path, b: &Path) -> Result<f64, String> {
 pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let runs = a.runs.max(1);
     crate::process_cmd::parse_looks(&a.looks)?;
-    // A given recording is read before anything is written.
+    // A given recording, and its sidecar, are read before anything is written.
     let given = match &a.trace {
-        Some(t) => Some((
-            t.clone(),
-            aim_audio::read_wav(t).map_err(|e| e.to_string())?,
-        )),
+        Some(t) => {
+            let w = aim_audio::read_wav(t).map_err(|e| e.to_string())?;
+            aim_audio::Sidecar::load_for(t).map_err(|e| e.to_string())?;
+            Some((t.clone(), w))
+        }
         None => None,
     };
     std::fs::create_dir_all(&a.dir).map_err(|e| format!("{}: {e}", a.dir.display()))?;
@@ -334,7 +335,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     println!(
         "aim bench: {runs} runs each, median (min..max) in ms; trace {} ({:.1} s, {} chirps, {} frames)",
         trace.display(),
-        wav.frames() as f64 / acq.sample_rate,
+        wav.frames() as f64 / f64::from(wav.sample_rate),
         acq.n_chirps,
         wav.frames()
     );
@@ -413,8 +414,27 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         run_batch_bench(a, &exe, &trace, runs.min(5))?;
     }
     if a.peers {
+        // The peers read the start from the sidecar: a recording without one gets a copy that
+        // has sync's, and aim's same chain runs on that copy too.
+        let peer_trace = if acq.start_s.is_some() {
+            trace.clone()
+        } else {
+            let t = a.dir.join("peer-trace.wav");
+            std::fs::copy(&trace, &t).map_err(|e| format!("{}: {e}", t.display()))?;
+            let mut side = sc.clone();
+            side.acquisition.start_s = Some(start);
+            side.save_for(&t).map_err(|e| e.to_string())?;
+            t
+        };
         let d = median(&t_dechirp);
-        run_peers(a, &exe, &trace, runs, d + median(&t_rma), d + median(&t_bp))?;
+        run_peers(
+            a,
+            &exe,
+            &peer_trace,
+            runs,
+            d + median(&t_rma),
+            d + median(&t_bp),
+        )?;
     }
     Ok(())
 }

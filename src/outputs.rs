@@ -165,12 +165,18 @@ impl Outputs {
         let flushed: Vec<Result<(), String>> = match self.items.as_slice() {
             [one] => vec![flush(one)],
             all => std::thread::scope(|sc| {
-                let runs: Vec<_> = all.iter().map(|o| sc.spawn(move || flush(o))).collect();
+                // A thread the system refuses leaves its file to be flushed here, in turn.
+                let runs: Vec<_> = all
+                    .iter()
+                    .map(|o| std::thread::Builder::new().spawn_scoped(sc, move || flush(o)))
+                    .collect();
                 runs.into_iter()
                     .zip(all)
-                    .map(|(h, o)| {
-                        h.join()
-                            .unwrap_or_else(|_| Err(format!("{}: flush failed", o.dest.display())))
+                    .map(|(run, o)| match run {
+                        Ok(h) => h
+                            .join()
+                            .unwrap_or_else(|_| Err(format!("{}: flush failed", o.dest.display()))),
+                        Err(_) => flush(o),
                     })
                     .collect()
             }),

@@ -25,7 +25,21 @@ def main():
     ap.add_argument('--aim', default='target/release/aim', help='the aim binary')
     ap.add_argument('--scenes', default='fixtures/scenes', help='the fixture scenes')
     a = ap.parse_args()
-    out = pathlib.Path(tempfile.mkdtemp(prefix='aim-ideal-'))
+    with tempfile.TemporaryDirectory(prefix='aim-ideal-') as tmp:
+        diffs = run(a, pathlib.Path(tmp))
+    print(f'{len(diffs)} traces: MPGA - none: median {statistics.median(diffs):+.4f}, '
+          f'min {min(diffs):+.4f}, max {max(diffs):+.4f}; better in {sum(x > 0 for x in diffs)}')
+
+
+def aim(*args):
+    """Runs aim; its own error message when it fails."""
+    r = subprocess.run(args, capture_output=True, text=True)
+    if r.returncode:
+        raise SystemExit(f'{" ".join(args)}: {r.stderr.strip()}')
+
+
+def run(a, out):
+    """Every scene and seed: the similarity difference, MPGA minus none."""
     diffs = []
     for sc in SCENES:
         src = (pathlib.Path(a.scenes) / f'{sc}.toml').read_text()
@@ -33,13 +47,11 @@ def main():
             toml = out / f'{sc}_{seed}.toml'
             toml.write_text(re.sub(r'^seed = \d+', f'seed = {seed}', src, flags=re.M))
             wav = out / f'{sc}_{seed}.wav'
-            subprocess.run([a.aim, 'simulate', str(toml), '-o', str(wav)], check=True,
-                           capture_output=True)
+            aim(a.aim, 'simulate', str(toml), '-o', str(wav))
             sim = {}
             for tag, flags in [('mpga', []), ('none', ['--no-autofocus'])]:
                 rep = out / f'{sc}_{seed}.{tag}.json'
-                subprocess.run([a.aim, 'process', str(wav), '--report', str(rep), '-q', *flags],
-                               check=True)
+                aim(a.aim, 'process', str(wav), '--report', str(rep), '-q', *flags)
                 r = json.loads(rep.read_text())
                 sim[tag] = r['truth']['similarity']
                 if tag == 'mpga':
@@ -49,8 +61,7 @@ def main():
             diffs.append(d)
             print(f'{sc:24s} seed {seed}: similarity with MPGA {sim["mpga"]:.4f}, without '
                   f'{sim["none"]:.4f} ({d:+.4f}); MPGA estimate {rms * 1e3:.2f} mm rms', flush=True)
-    print(f'{len(diffs)} traces: MPGA - none: median {statistics.median(diffs):+.4f}, '
-          f'min {min(diffs):+.4f}, max {max(diffs):+.4f}; better in {sum(x > 0 for x in diffs)}')
+    return diffs
 
 
 if __name__ == '__main__':

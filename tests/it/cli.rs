@@ -306,15 +306,24 @@ fn bench_runs_on_a_given_recording_and_refuses_a_missing_one() {
     );
     // The built-in trace was not written: the figures are the given recording's.
     assert!(!work.join("bench.wav").exists());
-    let missing = d.join("nothing.wav");
-    let o = util::aim(&[
-        "bench",
-        "--runs",
-        "1",
-        "--trace",
-        missing.to_str().unwrap(),
-        "--dir",
-        work.to_str().unwrap(),
-    ]);
-    util::assert_clean_failure(&o, "nothing.wav");
+    // A missing file and one that is not a WAV: one error line each, and nothing written.
+    let not_wav = d.join("notes.wav");
+    std::fs::write(&not_wav, b"not a recording").unwrap();
+    for (bad, name) in [
+        (d.join("nothing.wav"), "nothing.wav"),
+        (not_wav, "notes.wav"),
+    ] {
+        let fresh = d.join(format!("work-{name}"));
+        let o = util::aim(&[
+            "bench",
+            "--runs",
+            "1",
+            "--trace",
+            bad.to_str().unwrap(),
+            "--dir",
+            fresh.to_str().unwrap(),
+        ]);
+        util::assert_clean_failure(&o, name);
+        assert!(!fresh.exists(), "{name}: {} was written", fresh.display());
+    }
 }

@@ -75,21 +75,36 @@ mod tests {
     #[test]
     fn czt_matches_direct_sum() {
         let mut fft = Fft::new();
-        let x: Vec<C64> = (0..37)
-            .map(|i| C64::new((i as f64 * 0.7).sin(), (i as f64 * 0.3).cos()))
-            .collect();
-        let (th0, dth, mo) = (-0.8, 0.013, 53);
-        let czt = Czt::new(x.len(), mo, th0, dth, &mut fft);
-        let mut work = Vec::new();
-        let got = czt.run(&x, &mut fft, &mut work);
-        assert_eq!(got.len(), mo);
-        for (c, g) in got.iter().enumerate() {
-            let want: C64 = x
-                .iter()
-                .enumerate()
-                .map(|(p, &v)| v * cis(p as f64 * (th0 + c as f64 * dth)))
-                .sum();
-            assert!((g - want).norm() < 1e-9 * (1.0 + want.norm()), "c={c}");
+        // Sizes down to one input or one output, and n + m - 1 at a padded length itself (162,
+        // 2 x 3^4: the convolution fills the whole transform).
+        for (n, mo) in [
+            (37, 53),
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (2, 2),
+            (100, 63),
+            (161, 2),
+        ] {
+            let x: Vec<C64> = (0..n)
+                .map(|i| C64::new((i as f64 * 0.7).sin(), (i as f64 * 0.3).cos()))
+                .collect();
+            let (th0, dth) = (-0.8, 0.013);
+            let czt = Czt::new(x.len(), mo, th0, dth, &mut fft);
+            let mut work = Vec::new();
+            let got = czt.run(&x, &mut fft, &mut work);
+            assert_eq!(got.len(), mo);
+            for (c, g) in got.iter().enumerate() {
+                let want: C64 = x
+                    .iter()
+                    .enumerate()
+                    .map(|(p, &v)| v * cis(p as f64 * (th0 + c as f64 * dth)))
+                    .sum();
+                assert!(
+                    (g - want).norm() < 1e-9 * (1.0 + want.norm()),
+                    "n={n} m={mo} c={c}"
+                );
+            }
         }
     }
 }

@@ -229,21 +229,25 @@ pub mod fallback {
     }
 }
 
-/// The smallest even length >= `n` whose only prime factors are 2 and 3: the FFT lengths that
-/// run at the speed of a power of two here (measured with rustfft 6.4: 162 and 324 points cost
-/// 0.78 and 0.63 of 256 and 512, while 150, 200 and 360 cost 1.0, 1.24 and 0.86 of the next
-/// power of two), for transforms whose length is free (zero padding, Bluestein's convolution).
+/// A length >= `n` that this build's FFT runs fast, for transforms whose length is free (zero
+/// padding, Bluestein's convolution). With `std` (rustfft) the least even 2^a 3^b: measured with
+/// rustfft 6.4, 162 and 324 points cost 0.78 and 0.63 of 256 and 512, while 150, 200 and 360 cost
+/// 1.0, 1.24 and 0.86 of the next power of two. Without, the next power of two: the in-crate
+/// fallback is radix-2, and any other length would go through its Bluestein, three times larger.
 pub fn fast_len(n: usize) -> usize {
     let n = n.max(2);
     let mut best = n.next_power_of_two();
-    let mut p3 = 1usize;
-    while p3 < best {
-        let mut v = 2 * p3;
-        while v < n {
-            v *= 2;
+    #[cfg(feature = "std")]
+    {
+        let mut p3 = 1usize;
+        while p3 < best {
+            let mut v = 2 * p3;
+            while v < n {
+                v *= 2;
+            }
+            best = best.min(v);
+            p3 *= 3;
         }
-        best = best.min(v);
-        p3 *= 3;
     }
     best
 }
@@ -351,6 +355,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "std")]
     #[test]
     fn fast_lengths_are_the_least_even_3_smooth_lengths() {
         let smooth = |mut v: usize| {

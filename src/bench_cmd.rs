@@ -195,15 +195,13 @@ fn npy_correlation(a: &Path, b: &Path) -> Result<f64, String> {
 pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     let runs = a.runs.max(1);
     crate::process_cmd::parse_looks(&a.looks)?;
-    // A given recording, and its sidecar, are read before anything is written.
-    let given = match &a.trace {
-        Some(t) => {
-            let w = aim_audio::read_wav(t).map_err(|e| e.to_string())?;
-            aim_audio::Sidecar::load_for(t).map_err(|e| e.to_string())?;
-            Some((t.clone(), w))
-        }
-        None => None,
+    // The recording and its sidecar, once: a given one is read before anything is written.
+    let read = |t: &Path| -> Result<_, String> {
+        let w = aim_audio::read_wav(t).map_err(|e| e.to_string())?;
+        let sc = aim_audio::Sidecar::load_for(t).map_err(|e| e.to_string())?;
+        Ok((t.to_path_buf(), w, sc.unwrap_or_default()))
     };
+    let given = a.trace.as_deref().map(read).transpose()?;
     std::fs::create_dir_all(&a.dir).map_err(|e| format!("{}: {e}", a.dir.display()))?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let builtin = a.dir.join("bench.wav");
@@ -213,12 +211,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
     if !a.memory.is_empty() {
         return run_memory_bench(a, &exe, &builtin);
     }
-    let (trace, wav) = match given {
+    let (trace, wav, sc) = match given {
         Some(g) => g,
-        None => {
-            let w = aim_audio::read_wav(&builtin).map_err(|e| e.to_string())?;
-            (builtin, w)
-        }
+        None => read(&builtin)?,
     };
     // 1. Whole process as a user runs it, and each stage as its report times it.
     let mut whole = Vec::new();
@@ -244,9 +239,6 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         .filter(|k| *k != "total" && *k != UNTIMED)
         .collect();
     // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
-    let sc = aim_audio::Sidecar::load_for(&trace)
-        .map_err(|e| e.to_string())?
-        .unwrap_or_default();
     let acq = sc.acquisition.clone();
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();

@@ -3,16 +3,7 @@
 use crate::util::{aim, fixture, scratch};
 
 fn simulate(d: &std::path::Path, name: &str, scene: &str) -> std::path::PathBuf {
-    let wav = d.join(name);
-    let sc = fixture(&format!("scenes/{scene}.toml"));
-    let o = aim(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    wav
+    crate::util::simulate_to(&fixture(&format!("scenes/{scene}.toml")), &d.join(name))
 }
 
 #[test]

@@ -4,15 +4,7 @@ use serde_json::Value;
 
 fn simulate_and_process(scene: &str, extra: &[&str]) -> Value {
     let d = scratch(&format!("e2e-{scene}-{}", extra.join("")));
-    let wav = d.join("t.wav");
-    let sc = fixture(&format!("scenes/{scene}.toml"));
-    let o = aim(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let wav = util::simulate_to(&fixture(&format!("scenes/{scene}.toml")), &d.join("t.wav"));
     let (npy, png, rep) = (d.join("i.npy"), d.join("i.png"), d.join("r.json"));
     let mut args = vec![
         "process",

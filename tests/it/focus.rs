@@ -4,15 +4,7 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn simulate(d: &Path, scene: &Path) -> PathBuf {
-    let wav = d.join("t.wav");
-    let o = aim(&[
-        "simulate",
-        scene.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    wav
+    crate::util::simulate_to(scene, &d.join("t.wav"))
 }
 
 fn process(wav: &Path, extra: &[&str]) -> Value {

@@ -6,18 +6,7 @@ use std::path::{Path, PathBuf};
 
 /// Simulates `scene` into `dir` and copies the trace alone (no sidecar) to `plain.wav`.
 fn simulate_plain(dir: &Path, scene: &Path) -> (PathBuf, PathBuf) {
-    let t = dir.join("t.wav");
-    let out = aim(&[
-        "simulate",
-        scene.to_str().unwrap(),
-        "-o",
-        t.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let t = crate::util::simulate_to(scene, &dir.join("t.wav"));
     let plain = dir.join("plain.wav");
     std::fs::copy(&t, &plain).unwrap();
     (plain, dir.join("t.direct.wav"))

@@ -1,6 +1,6 @@
 //! Motion errors end to end: a jittered trace's `autofocus.motion_m` follows the true range error
 //! recorded in the sidecar, and the ideal trajectory gives an estimate near zero.
-use crate::util::{aim, fixture, scratch};
+use crate::util::{fixture, scratch};
 use serde_json::Value;
 use std::path::Path;
 
@@ -37,18 +37,7 @@ fn truth_error(positions: &[Value], range_m: f64, aperture_m: f64) -> Vec<f64> {
 /// `aim simulate` of `scene` into `d`, then `aim process --report --quiet` with `extra`: the
 /// report.
 fn simulate_and_process(d: &Path, scene: &Path, extra: &[&str]) -> Value {
-    let wav = d.join("t.wav");
-    let out = aim(&[
-        "simulate",
-        scene.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let wav = crate::util::simulate_to(scene, &d.join("t.wav"));
     crate::util::process_report(&wav, &d.join("r.json"), extra)
 }
 

@@ -15,17 +15,7 @@ fn scene_with(dir: &Path, base: &str, name: &str, extra: &str) -> PathBuf {
 }
 
 fn simulate(scene: &Path, wav: &Path) {
-    let out = aim(&[
-        "simulate",
-        scene.to_str().unwrap(),
-        "-o",
-        wav.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    crate::util::simulate_to(scene, wav);
 }
 
 fn process(wav: &Path, report: &Path, extra: &[&str]) -> Value {

@@ -40,16 +40,22 @@ pub fn process_report(trace: &Path, report: &Path, extra: &[&str]) -> serde_json
 
 /// `aim simulate fixtures/scenes/SCENE.toml -o DIR/SCENE.wav`, asserted to succeed: the trace.
 pub fn simulate(d: &Path, scene: &str) -> PathBuf {
-    let wav = d.join(format!("{scene}.wav"));
-    let sc = fixture(&format!("scenes/{scene}.toml"));
+    simulate_to(
+        &fixture(&format!("scenes/{scene}.toml")),
+        &d.join(format!("{scene}.wav")),
+    )
+}
+
+/// `aim simulate SCENE -o WAV` (any scene file), asserted to succeed: `wav`.
+pub fn simulate_to(scene: &Path, wav: &Path) -> PathBuf {
     let o = aim(&[
         "simulate",
-        sc.to_str().unwrap(),
+        scene.to_str().unwrap(),
         "-o",
         wav.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    wav
+    wav.to_path_buf()
 }
 
 /// Takes the start out of `trace`'s sidecar (so `aim process` finds it by sync, as for a user's

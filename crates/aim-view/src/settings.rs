@@ -164,7 +164,7 @@ pub(crate) mod tests {
     use super::*;
 
     /// Some backend's defaults, for the crate's own tests (the `aim` binary's come from
-    /// `aim process`'s parser: src/view_cmd.rs).
+    /// `aim process`'s parser: src/app/viewer.rs).
     pub(crate) fn defaults() -> Settings {
         Settings {
             trace: PathBuf::new(),

@@ -1,277 +1,20 @@
 //! `aim process TRACE.wav`: read, image, write npy / PNG / JSON report (docs/architecture.md section 4).
-use crate::picture::write_png;
+pub mod stream;
+
+use crate::app::picture::write_png;
+use crate::cli::process::ProcessArgs;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::{read_audio, Sidecar};
-use aim_dsp::geometry::Acquisition;
 use aim_dsp::metrics::{metric_window, point_score, shape_score};
 use aim_dsp::pipeline::Context;
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Clock offsets under this (ppm) are left alone: below a tenth of a sample over a swipe.
 const CLOCK_MIN_PPM: f64 = 1.0;
 /// Clock offsets over this (ppm) are refused: two audio clocks are within +-100 ppm or so.
 const CLOCK_MAX_PPM: f64 = 1000.0;
-
-/// Image former names on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FormerArg {
-    /// RMA for a monostatic device, back-projection when the mic sits apart (as exact there, and
-    /// about 11x faster than the exact bistatic RMA: docs/phone.md).
-    Auto,
-    /// Range Migration Algorithm.
-    Rma,
-    /// Back-projection (exact reference).
-    Bp,
-}
-
-/// Interference cancellation methods (the interference issue); the default is what runs
-/// without `--cancel` (`aim process` and the viewer both take it from here).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum CancelArg {
-    Sub,
-    Ce,
-    S1,
-    #[default]
-    S1s2,
-}
-
-/// Focus methods (the focus issue).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FocusArg {
-    /// Equalise always; CLEAN with the 2-D point response only when the image is point-like (default).
-    Auto,
-    /// Lasso I = R X on the complex image (the paper's section 5).
-    Lasso,
-    /// Regularised inverse of the response on the range spectra.
-    Equalise,
-    /// Equalise, then CLEAN with the 2-D point response (whatever the scene).
-    Clean,
-}
-
-/// Autofocus methods (the motion-error issue); the default is what runs without `--autofocus`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum AutofocusArg {
-    Pga,
-    #[default]
-    Mpga,
-}
-
-/// Dechirp modes on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum DechirpArg {
-    /// Whole-sample shift plus the exact fractional remainder (no quantisation error; default).
-    Exact,
-    /// The paper's whole-sample shift only; MPGA then removes the quantisation phase errors.
-    Paper,
-}
-
-/// Acquisition flags: override the sidecar, which overrides the paper's defaults.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct AcqArgs {
-    /// Chirp start frequency, Hz [default 10000].
-    #[arg(long)]
-    pub f0: Option<f64>,
-    /// Chirp end frequency, Hz [default 22000].
-    #[arg(long)]
-    pub f1: Option<f64>,
-    /// Chirp length, ms [default 10].
-    #[arg(long)]
-    pub chirp_ms: Option<f64>,
-    /// Chirp period, ms [default 100].
-    #[arg(long)]
-    pub period_ms: Option<f64>,
-    /// Sweep schedule of the train: up, down, updown or coded [default: the sidecar's, else up].
-    #[arg(long, value_parser = crate::capture_cmd::parse_waveform)]
-    pub waveform: Option<aim_dsp::chirp::Waveform>,
-    /// Number of chirps in the swipe [default 50].
-    #[arg(long)]
-    pub chirps: Option<usize>,
-    /// Swipe length, m [default 0.25].
-    #[arg(long)]
-    pub aperture_m: Option<f64>,
-    /// Object centre range, m [default 0.40].
-    #[arg(long)]
-    pub range_m: Option<f64>,
-    /// Emission time of the first chirp in the recording, s [default: from the sidecar, else found].
-    #[arg(long)]
-    pub start_s: Option<f64>,
-    /// Speed of sound, m/s [default 343].
-    #[arg(long)]
-    pub sound_speed: Option<f64>,
-}
-
-impl AcqArgs {
-    /// Applies the flags on top of `a`.
-    pub fn apply(&self, mut a: Acquisition) -> Acquisition {
-        if let Some(v) = self.f0 {
-            a.chirp.f0 = v;
-        }
-        if let Some(v) = self.f1 {
-            a.chirp.f1 = v;
-        }
-        if let Some(v) = self.chirp_ms {
-            a.chirp.duration_s = v * 1e-3;
-        }
-        if let Some(v) = self.period_ms {
-            a.period_s = v * 1e-3;
-        }
-        if let Some(v) = self.waveform {
-            a.waveform = v;
-        }
-        if let Some(v) = self.chirps {
-            a.n_chirps = v;
-        }
-        if let Some(v) = self.aperture_m {
-            a.aperture_m = v;
-        }
-        if let Some(v) = self.range_m {
-            a.range_m = v;
-        }
-        if let Some(v) = self.start_s {
-            a.start_s = Some(v);
-        }
-        if let Some(v) = self.sound_speed {
-            a.sound_speed = v;
-        }
-        a
-    }
-}
-
-/// Flags of `aim process`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ProcessArgs {
-    /// The recording: WAV (16/24/32-bit integer or 32-bit float), FLAC, OGG/Vorbis, MP3 or
-    /// M4A/MP4 (AAC); any rate and channel count.
-    pub trace: PathBuf,
-    /// More recordings: with --out-dir, all are imaged in parallel across the cores.
-    pub more_traces: Vec<PathBuf>,
-    /// Batch output directory: each trace writes DIR/STEM.png, DIR/STEM.npy, DIR/STEM.report.json.
-    #[arg(long)]
-    pub out_dir: Option<PathBuf>,
-    /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
-    #[arg(long)]
-    pub npy: Option<PathBuf>,
-    /// Write the image as a PNG [default: TRACE.png when no output is named].
-    #[arg(long)]
-    pub png: Option<PathBuf>,
-    /// Write a JSON report (window, timings, warnings, each stage's figures).
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    #[command(flatten)]
-    pub acq: AcqArgs,
-    #[command(flatten)]
-    pub geometry: crate::geometry_args::GeometryArgs,
-    /// With a mic offset, image with the former midpoint approximation instead of the exact
-    /// bistatic RMA (for comparison only).
-    #[arg(long)]
-    pub rma_midpoint: bool,
-    /// Channel of a multi-channel recording.
-    #[arg(long, default_value_t = 0)]
-    pub channel: usize,
-    /// Image former.
-    #[arg(long, value_enum, default_value_t = crate::hiargs::default_former())]
-    pub former: FormerArg,
-    /// Speckle looks: sub-bands x sub-apertures, e.g. "3x3" (default), "3", or "1" for full resolution.
-    #[arg(long, default_value_t = crate::hiargs::default_looks())]
-    pub looks: String,
-    /// Image window as x0,x1,y0,y1 in m [default: x -0.20..0.20, y range +- 0.125].
-    #[arg(long, value_delimiter = ',', num_args = 4, allow_hyphen_values = true)]
-    pub window: Option<Vec<f64>>,
-    /// Pixel grid as COLSxROWS [default 161x101, 0.25 cm].
-    #[arg(long, allow_hyphen_values = true)]
-    pub grid: Option<String>,
-    /// Grayscale PNG (as the paper shows images) instead of a perceptual colour map.
-    #[arg(long)]
-    pub gray: bool,
-    /// Interference cancellation method.
-    #[arg(long, value_enum)]
-    pub cancel: Option<CancelArg>,
-    /// Turn interference cancellation off.
-    #[arg(long)]
-    pub no_cancel: bool,
-    /// Pre-recorded direct path (from `aim calibrate direct`).
-    #[arg(long)]
-    pub direct: Option<PathBuf>,
-    /// Autofocus method.
-    #[arg(long, value_enum)]
-    pub autofocus: Option<AutofocusArg>,
-    /// Turn autofocus off.
-    #[arg(long)]
-    pub no_autofocus: bool,
-    /// MPGA's space-variant stage: strips of the scene in x, each corrected with its own range
-    /// error (for along-track hand motion); 0 = the paper's MPGA alone; 2 to 4 strips (more
-    /// measured worse: docs/motion.md).
-    #[arg(long, default_value_t = crate::hiargs::default_space_variant_bands(), value_parser = clap::value_parser!(u16).range(0..=4))]
-    pub space_variant_bands: u16,
-    /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
-    #[arg(long, value_enum, default_value_t = crate::hiargs::default_dechirp())]
-    pub dechirp: DechirpArg,
-    /// With --dechirp paper: skip MPGA's quantisation compensation (for comparison).
-    #[arg(long)]
-    pub no_quantisation_compensation: bool,
-    /// Speaker+mic frequency response CSV for focus and denoise.
-    #[arg(long)]
-    pub response: Option<PathBuf>,
-    /// Turn focus and denoise off.
-    #[arg(long)]
-    pub no_focus: bool,
-    /// With --response: auto (equalise, plus CLEAN when the scene is point-like), the paper's
-    /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
-    #[arg(long, value_enum, default_value_t = crate::hiargs::default_focus())]
-    pub focus: FocusArg,
-    /// Print nothing but errors.
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Read the WAV in chunks and image it period by period (flat memory for a long recording;
-    /// cancellation stage 2 only, no focus stage): src/process_stream.rs.
-    #[arg(long)]
-    pub stream: bool,
-}
-
-impl ProcessArgs {
-    /// The defaults of the command line for one trace.
-    pub fn defaults(trace: PathBuf) -> Self {
-        use clap::Parser;
-        #[derive(clap::Parser)]
-        struct Wrap {
-            #[command(flatten)]
-            a: ProcessArgs,
-        }
-        let mut w = Wrap::parse_from(["process", "trace.wav"]).a;
-        w.trace = trace;
-        w
-    }
-}
-
-/// Parses "3x3", "3" or "1" into (sub-bands, sub-apertures).
-pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--looks must look like 3x3, 3 or 1 (got '{s}')");
-    let parts: Vec<&str> = s.split('x').collect();
-    let n = |p: &str| {
-        p.trim()
-            .parse::<usize>()
-            .ok()
-            .filter(|&v| (1..=16).contains(&v))
-            .ok_or_else(bad)
-    };
-    match parts.as_slice() {
-        [a] => Ok((n(a)?, 1)),
-        [a, b] => Ok((n(a)?, n(b)?)),
-        _ => Err(bad()),
-    }
-}
-
-/// Parses "COLSxROWS" into (cols, rows).
-pub fn parse_grid(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--grid must be COLSxROWS, e.g. 161x101 (got '{s}')");
-    let (c, r) = s.split_once('x').ok_or_else(bad)?;
-    Ok((
-        c.trim().parse().map_err(|_| bad())?,
-        r.trim().parse().map_err(|_| bad())?,
-    ))
-}
 
 /// What a run produced, for the demo, the viewer and tests.
 #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
@@ -321,14 +64,14 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    let mut cfg = crate::hiargs::config(a, acq.clone())?;
-    warnings_pre.extend(crate::limits::check_acquisition(&acq, samples.len())?);
+    let mut cfg = crate::cli::hiargs::config(a, acq.clone())?;
+    warnings_pre.extend(crate::cli::limits::check_acquisition(&acq, samples.len())?);
     // Side files first (they do not depend on the recording's checks), their warnings kept for
     // after the checks' and their errors for after the checks' errors, as before.
     let mut side_warnings: Vec<String> = Vec::new();
     let side: Result<(), String> = (|| {
         if let Some(d) = &a.direct {
-            crate::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
+            crate::app::outputs::refuse_same(d, &a.trace, "--direct names the trace itself: give the clean-space recording of `aim calibrate direct`")?;
             let dw = read_audio(d).map_err(|e| e.to_string())?.wav;
             if dw.sample_rate != wav.sample_rate {
                 return Err(format!(
@@ -350,8 +93,8 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                     let text = aim_audio::limits::read_text(p, "response CSV").map_err(|e| e.0)?;
                     let resp = aim_dsp::response::Response::parse_csv(&text)
                         .map_err(|e| format!("{}: {e}", p.display()))?;
-                    crate::recording_check::check_response(&resp, &acq, &mut side_warnings);
-                    cfg.focus = Some(crate::hiargs::focus_config(a, resp));
+                    crate::app::recording_check::check_response(&resp, &acq, &mut side_warnings);
+                    cfg.focus = Some(crate::cli::hiargs::focus_config(a, resp));
                 }
                 None => side_warnings.push("no --response given: focus and denoise skipped".into()),
             }
@@ -364,7 +107,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let mut warnings: Vec<String> = warnings_pre;
     let check = |w: &mut Vec<String>| {
         let t = Instant::now();
-        let c = crate::recording_check::check(&samples, &acq, &decoded.info, w);
+        let c = crate::app::recording_check::check(&samples, &acq, &decoded.info, w);
         (c, t.elapsed().as_secs_f64() * 1e3)
     };
     let mut clock = json!({"ppm": null, "corrected": false});
@@ -409,7 +152,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         };
         (checked, check_ms, t_check, out)
     };
-    let crate::recording_check::Checked {
+    let crate::app::recording_check::Checked {
         report: mut recording,
         clock_ppm,
         sync: _,
@@ -493,7 +236,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         "focus": focus,
         "truth": truth,
         "timings_ms": timings,
-        "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),
+        "peak_rss_mib": crate::app::memory::peak_rss_mib(),
         "warnings": warnings,
     });
     Ok(Processed {
@@ -517,8 +260,8 @@ pub fn process_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         .png
         .clone()
         .or_else(|| (a.npy.is_none() && a.report.is_none()).then(|| a.trace.with_extension("png")));
-    let mut outs = crate::outputs::Outputs::new();
-    for i in crate::outputs::process_inputs(a) {
+    let mut outs = crate::app::outputs::Outputs::new();
+    for i in crate::app::outputs::process_inputs(a) {
         outs.input(&i);
     }
     outs.plan_all(
@@ -528,7 +271,7 @@ pub fn process_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             .map(|p| p.as_path()),
     )?;
     let mut done = if a.stream {
-        crate::process_stream::compute(a)?
+        crate::app::process::stream::compute(a)?
     } else {
         compute_in(a, ctx)?
     };

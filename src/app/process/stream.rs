@@ -2,7 +2,8 @@
 //! per-period stream processor (aim_dsp::stream), so a long recording (a 10-minute one holding
 //! a 5 s swipe) is imaged in memory that does not grow with its length. Same chain and defaults as
 //! `aim process`; the options that need the whole recording are refused with one line.
-use crate::process_cmd::{ProcessArgs, Processed};
+use crate::app::process::Processed;
+use crate::cli::process::ProcessArgs;
 use aim_audio::wav_chunks::WavChunks;
 use aim_audio::Sidecar;
 use aim_dsp::pipeline::Config;
@@ -35,7 +36,7 @@ fn config(a: &ProcessArgs, fs: f64) -> Result<Config, String> {
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    crate::hiargs::config(a, acq)
+    crate::cli::hiargs::config(a, acq)
 }
 
 /// Reads `a.trace` in chunks through the stream processor; the image and report as `compute`
@@ -88,7 +89,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         "cancel": serde_json::to_value(&rep.cancel).unwrap_or(Value::Null),
         "autofocus": serde_json::to_value(&rep.autofocus).unwrap_or(Value::Null),
         "timings_ms": timings,
-        "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),
+        "peak_rss_mib": crate::app::memory::peak_rss_mib(),
         "warnings": rep.warnings,
     });
     Ok(Processed {

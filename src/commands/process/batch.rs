@@ -1,7 +1,8 @@
 //! `aim process A.wav B.wav ... --out-dir DIR`: many traces imaged in parallel across the cores
-//! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`](crate::process_cmd::process) as a
+//! (rayon), with a progress bar (indicatif). Each trace goes through the same [`process`](crate::app::process::process) as a
 //! single `aim process` (one pipeline `Context` per thread), writing DIR/STEM.png, DIR/STEM.npy and DIR/STEM.report.json.
-use crate::process_cmd::{process_in, ProcessArgs};
+use crate::app::process::process_in;
+use crate::cli::process::ProcessArgs;
 use aim_dsp::pipeline::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -45,7 +46,7 @@ pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
     }
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     // No trace's images may land on any trace or sidecar of the batch (each run checks its own).
-    let mut outs = crate::outputs::Outputs::new();
+    let mut outs = crate::app::outputs::Outputs::new();
     for t in &traces {
         outs.input(t).input(&aim_audio::sidecar::sidecar_path(t));
     }

@@ -9,7 +9,7 @@ use std::path::Path;
 
 /// The embedded label font: the one DejaVu Sans the plots use (Bitstream Vera licence:
 /// src/fonts/DejaVuSans-LICENSE.txt).
-const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../app/fonts/DejaVuSans.ttf");
 
 /// Registers the font with plotters once.
 pub fn register_font() {

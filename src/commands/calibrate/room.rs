@@ -6,31 +6,10 @@
 //! after the last chirp is what is measured, so record a second of silence after the train
 //! (`aim capture` records 0.1 s: the estimate then rests on little decay and says so). With
 //! `--scene` the scene is simulated with a second of recording after its train.
+use crate::cli::calibrate::RoomArgs;
 use aim_dsp::cancel::tails::{measure, recommend_period};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
-use std::path::PathBuf;
-
-/// The tail level against the echo region under which the five shapes stay within 0.03 of the
-/// direct path alone, dB (docs/room.md: -31.9 dB, the 0.3 s room at 100 ms, lost 0.002, but
-/// -31.1 dB, the 0.5 s room at 150 ms, lost 0.038 on aim's room model; -33.7 dB, the 0.8 s room
-/// at 300 ms, lost at most 0.012: the edge lies within a dB, so 2 dB of margin). The echo region
-/// holds the direct path's range sidelobes, so the figure is for the project's paper-setting
-/// direct path (90 dB over a unit point at 5 mm).
-pub const TAIL_TARGET_DB: f64 = -33.0;
-
-/// Flags of `aim calibrate room`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RoomArgs {
-    /// A recording of the chirp train in the room (WAV or any decodable file, with its sidecar).
-    pub trace: Option<PathBuf>,
-    /// Simulate the room of this scene instead (its `[room]`, one second recorded after the train).
-    #[arg(long)]
-    pub scene: Option<PathBuf>,
-    /// Tail level to reach one period later, dB under the echo region.
-    #[arg(long, default_value_t = TAIL_TARGET_DB, allow_negative_numbers = true)]
-    pub target_db: f64,
-}
 
 /// The waveform to use, from docs/room.md's measurements: `up` (better than `updown` in 16 of the 18
 /// simulated rooms and than `coded` in 12, and the only one that meets the target with a longer
@@ -47,13 +26,13 @@ pub fn waveform_advice(current: aim_dsp::chirp::Waveform) -> String {
 }
 
 /// Runs `aim calibrate room`.
-pub fn run_calibrate_room(a: &RoomArgs) -> Result<(), String> {
+pub fn run(a: &RoomArgs) -> Result<(), String> {
     let (samples, acq, found_by) = match (&a.trace, &a.scene) {
         (Some(_), Some(_)) | (None, None) => {
             return Err("give a recording or --scene (not both)".into())
         }
         (None, Some(p)) => {
-            let mut scene = crate::simulate_cmd::load_scene(p)?;
+            let mut scene = crate::app::trace::load_scene(p)?;
             if scene.room.is_none() {
                 return Err(format!("{}: the scene has no [room]", p.display()));
             }

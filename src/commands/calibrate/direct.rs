@@ -4,45 +4,18 @@
 //! With `--scene` it is simulated (the scene's `[interference.calibration]`, or 20 chirps on the
 //! trace's clock when the scene names only `[interference.direct]`), at the gain `aim simulate`
 //! gives the trace of the same scene; without it the device records live.
+use crate::cli::calibrate::DirectArgs;
 use aim_audio::{write_wav, SampleFormat, Wav};
 use aim_sim::interference::CalibrationSpec;
 use aim_sim::simulate;
-use std::path::PathBuf;
-
-/// Flags of `aim calibrate direct`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct DirectArgs {
-    /// Output WAV of the direct path.
-    #[arg(short, long, default_value = "direct.wav")]
-    pub output: PathBuf,
-    /// Simulate the clean-space recording of this scene instead of recording live.
-    #[arg(long)]
-    pub scene: Option<PathBuf>,
-    /// Seconds to record live (2.5 s holds 20 or more chirps: the clock offset and an averaged
-    /// template come from them).
-    #[arg(long, default_value_t = 2.5)]
-    pub seconds: f64,
-    /// Input (microphone) device name, live only.
-    #[arg(long)]
-    pub input: Option<String>,
-    /// Output (speaker) device name, live only.
-    #[arg(long = "output-device")]
-    pub output_device: Option<String>,
-    /// Write 32-bit float samples (simulated only; default the scene's format).
-    #[arg(long)]
-    pub float: bool,
-    /// Geometry of the live device (the speaker that plays must be the one `aim capture` uses).
-    #[command(flatten)]
-    pub geometry: crate::geometry_args::GeometryArgs,
-}
 
 /// Runs `aim calibrate direct`.
-pub fn run_calibrate_direct(a: &DirectArgs) -> Result<(), String> {
+pub fn run(a: &DirectArgs) -> Result<(), String> {
     let Some(scene_path) = &a.scene else {
         if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= 60.0) {
             return Err(format!("--seconds must be in (0, 60] (got {})", a.seconds));
         }
-        let p = crate::capture_cmd::record_direct(
+        let p = crate::app::capture::record_direct(
             &a.output,
             a.seconds,
             a.input.as_deref(),
@@ -52,10 +25,10 @@ pub fn run_calibrate_direct(a: &DirectArgs) -> Result<(), String> {
         eprintln!("wrote the direct path to {}", p.display());
         return Ok(());
     };
-    let mut outs = crate::outputs::Outputs::new();
+    let mut outs = crate::app::outputs::Outputs::new();
     outs.input(scene_path);
     outs.plan(&a.output)?;
-    let mut scene = crate::simulate_cmd::load_scene(scene_path)?;
+    let mut scene = crate::app::trace::load_scene(scene_path)?;
     if scene.interference.direct.is_none() {
         return Err(format!(
             "{}: the scene has no [interference.direct]: there is no direct path to calibrate",

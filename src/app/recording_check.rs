@@ -56,7 +56,7 @@ fn room_tail(
     };
     let est = aim_dsp::cancel::tails::measure(rec, &timed, start, &window, fft).ok()?;
     let tail = est.tail_db?;
-    let target = crate::calibrate_room::TAIL_TARGET_DB;
+    let target = crate::cli::calibrate::TAIL_TARGET_DB;
     // Only a decaying tail is the room's; a level that does not decay is the recording's noise.
     if tail > target && est.rt60_s.is_some() {
         let cure = match aim_dsp::cancel::tails::recommend_period(&est, acq.period_s, target) {

@@ -6,38 +6,12 @@ mod report;
 mod run;
 mod suite;
 
+use crate::cli::eval::EvalArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use run::Row;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// Flags of `aim eval`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct EvalArgs {
-    /// Suite: "paper", "quick" or a suite TOML file (docs/eval.md).
-    #[arg(long, default_value = "quick")]
-    pub suite: String,
-    /// Output folder: eval.md, eval.csv, eval.json, montage.png (or pareto.md, pareto.png).
-    #[arg(long, default_value = "out/eval")]
-    pub out: PathBuf,
-    /// Traces imaged at once [default: all cores].
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Seeds 1..=K [default: the suite's].
-    #[arg(long)]
-    pub seeds: Option<usize>,
-    /// Accuracy against time: the suite (default quick) under every configuration (pareto.md,
-    /// pareto.png).
-    #[arg(long)]
-    pub pareto: bool,
-    /// With --pareto: timed runs of each trace and configuration (the median is reported).
-    #[arg(long, default_value_t = 3)]
-    pub runs: usize,
-    /// Keep the simulated traces (WAV, sidecar, calibration) in OUT/traces.
-    #[arg(long)]
-    pub keep_traces: bool,
-}
 
 /// A progress bar on stderr with the time left (hidden when stderr is not a terminal).
 fn bar(n: usize, what: &str) -> ProgressBar {
@@ -53,7 +27,7 @@ fn bar(n: usize, what: &str) -> ProgressBar {
 
 /// Writes `text` to `path` through a temporary name.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let mut outs = crate::outputs::Outputs::new();
+    let mut outs = crate::app::outputs::Outputs::new();
     outs.plan(path)?;
     outs.write_bytes(path, bytes)?;
     outs.commit().map(|_| ())
@@ -117,7 +91,7 @@ fn remove_traces(traces: &Traces) {
 }
 
 /// Runs `aim eval`.
-pub fn run_eval(a: &EvalArgs) -> Result<(), String> {
+pub fn run(a: &EvalArgs) -> Result<(), String> {
     let jobs = a.jobs.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)

@@ -3,28 +3,31 @@
 //! and renamed into place only when every output of the run was written. A failure leaves the
 //! previous files untouched and no temporaries behind.
 use std::fs;
-use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
 /// Where a path lands on disk: its canonical form (links followed; a file that would be created
-/// resolved through its parent) and, for an existing file, its (device, inode) (hard links).
+/// resolved through its parent), and whether the file exists (then hard links to it are the same
+/// file too: `same-file` compares (device, inode) on Unix and (volume, file index) on Windows).
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Resolved {
     path: PathBuf,
-    id: Option<(u64, u64)>,
+    exists: bool,
 }
 
 impl Resolved {
     fn same(&self, o: &Resolved) -> bool {
-        self.path == o.path || matches!((self.id, o.id), (Some(a), Some(b)) if a == b)
+        self.path == o.path
+            || (self.exists
+                && o.exists
+                && same_file::is_same_file(&self.path, &o.path).unwrap_or(false))
     }
 }
 
 /// Resolves an existing path, or one that would be created in an existing folder.
 fn resolve(p: &Path) -> Result<Resolved, String> {
     if let Ok(path) = fs::canonicalize(p) {
-        let id = fs::metadata(&path).ok().map(|m| (m.dev(), m.ino()));
-        return Ok(Resolved { path, id });
+        let exists = fs::metadata(&path).is_ok();
+        return Ok(Resolved { path, exists });
     }
     let name = p
         .file_name()
@@ -43,7 +46,7 @@ fn resolve(p: &Path) -> Result<Resolved, String> {
         .map_err(|_| format!("{}: no such folder for {}", parent.display(), p.display()))?;
     Ok(Resolved {
         path: dir.join(name),
-        id: None,
+        exists: false,
     })
 }
 
@@ -72,8 +75,8 @@ impl Outputs {
     /// (it cannot be overwritten).
     pub fn input(&mut self, p: &Path) -> &mut Self {
         if let Ok(r) = fs::canonicalize(p).map(|path| {
-            let id = fs::metadata(&path).ok().map(|m| (m.dev(), m.ino()));
-            Resolved { path, id }
+            let exists = fs::metadata(&path).is_ok();
+            Resolved { path, exists }
         }) {
             self.inputs.push((p.to_path_buf(), r));
         }
@@ -216,7 +219,7 @@ pub fn refuse_same(a: &Path, b: &Path, why: &str) -> Result<(), String> {
 
 /// The inputs of `aim process` beyond the trace: its sidecar, the truth mask the sidecar names,
 /// --direct, --response and --devices.
-pub fn process_inputs(a: &crate::process_cmd::ProcessArgs) -> Vec<PathBuf> {
+pub fn process_inputs(a: &crate::cli::process::ProcessArgs) -> Vec<PathBuf> {
     let side = aim_audio::sidecar::sidecar_path(&a.trace);
     let mut v = vec![a.trace.clone(), side];
     if let Ok(Some(sc)) = aim_audio::Sidecar::load_for(&a.trace) {
@@ -280,12 +283,18 @@ mod tests {
         let d = dir("alias");
         let t = d.join("t.wav");
         fs::write(&t, "trace").unwrap();
+        // A symbolic link needs a privilege on Windows: there the hard link and the dot paths.
+        #[cfg(unix)]
         std::os::unix::fs::symlink(&t, d.join("link.png")).unwrap();
         fs::hard_link(&t, d.join("hard.png")).unwrap();
         fs::create_dir(d.join("sub")).unwrap();
         let mut o = Outputs::new();
         o.input(&t);
-        for bad in ["t.wav", "link.png", "hard.png", "sub/../t.wav", "./t.wav"] {
+        let links: &[&str] = if cfg!(unix) { &["link.png"] } else { &[] };
+        for bad in ["t.wav", "hard.png", "sub/../t.wav", "./t.wav"]
+            .iter()
+            .chain(links)
+        {
             let e = o.plan(&d.join(bad)).unwrap_err();
             assert!(e.contains("overwrite the input"), "{bad}: {e}");
         }

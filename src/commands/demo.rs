@@ -1,25 +1,12 @@
 //! `aim demo`: simulate the built-in scene (the paper's rectangle at 0.40 m), image it, write a PNG,
 //! print the similarity and each stage's time. Nothing to set up.
-use crate::process_cmd::{process, ProcessArgs};
-use crate::simulate_cmd::{load_scene, write_trace_from};
-use std::path::PathBuf;
-
-/// Flags of `aim demo`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct DemoArgs {
-    /// Directory for aim-demo.wav, its sidecar and aim-demo.png.
-    #[arg(long, default_value = "out")]
-    pub out: PathBuf,
-    /// Another scene instead of the built-in rectangle.
-    #[arg(long)]
-    pub scene: Option<PathBuf>,
-    /// Speckle looks, as for `aim process`.
-    #[arg(long, default_value = "3x3")]
-    pub looks: String,
-}
+use crate::app::process::process;
+use crate::app::trace::{load_scene, write_trace_from};
+use crate::cli::demo::DemoArgs;
+use crate::cli::process::ProcessArgs;
 
 /// Runs the demo.
-pub fn run_demo(a: &DemoArgs) -> Result<(), String> {
+pub fn run(a: &DemoArgs) -> Result<(), String> {
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
     let scene = match &a.scene {
         Some(p) => load_scene(p)?,

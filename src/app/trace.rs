@@ -1,22 +1,9 @@
-//! `aim simulate SCENE.toml -o trace.wav`: render a scene, write the WAV, its sidecar and truth mask.
+//! Simulated traces: a scene file read with a one-line error, rendered to a WAV with its sidecar and truth mask (`aim simulate`, the demo, eval, bench).
 use aim_audio::npy::write_npy_f32;
 use aim_audio::sidecar::Truth;
 use aim_audio::{write_wav, SampleFormat, Sidecar, Wav};
 use aim_sim::{parse_scene, simulate, Scene};
-use std::path::{Path, PathBuf};
-
-/// Flags of `aim simulate`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SimulateArgs {
-    /// Scene file (TOML; see fixtures/scenes/ and docs/scenes.md).
-    pub scene: PathBuf,
-    /// Output WAV; the sidecar (.json) and mask (.truth.npy) go beside it.
-    #[arg(short, long, default_value = "trace.wav")]
-    pub output: PathBuf,
-    /// Write 32-bit float samples instead of the scene's format.
-    #[arg(long)]
-    pub float: bool,
-}
+use std::path::Path;
 
 /// Reads a scene file with a one-line error.
 pub fn load_scene(path: &Path) -> Result<Scene, String> {
@@ -37,7 +24,7 @@ pub fn write_trace_from(
     force_float: bool,
     inputs: &[&Path],
 ) -> Result<Sidecar, String> {
-    let mut outs = crate::outputs::Outputs::new();
+    let mut outs = crate::app::outputs::Outputs::new();
     for i in inputs {
         outs.input(i);
     }
@@ -126,21 +113,5 @@ fn check_produced(samples: &[f64]) -> Result<(), String> {
                 .into(),
         );
     }
-    Ok(())
-}
-
-/// Runs `aim simulate`.
-pub fn run_simulate(a: &SimulateArgs) -> Result<(), String> {
-    let scene = load_scene(&a.scene)?;
-    let sc = write_trace_from(&scene, &a.output, a.float, &[&a.scene])?;
-    let n = sc.truth.as_ref().map_or(0, |t| t.scatterers);
-    eprintln!(
-        "simulated '{}' ({} scatterers, {} chirps) to {} and {}",
-        scene.name,
-        n,
-        sc.acquisition.n_chirps,
-        a.output.display(),
-        aim_audio::sidecar::sidecar_path(&a.output).display()
-    );
     Ok(())
 }

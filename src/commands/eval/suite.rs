@@ -71,59 +71,62 @@ pub struct Paper {
 const FIXTURES: &[(&str, &str)] = &[
     (
         "rectangle",
-        include_str!("../../fixtures/scenes/rectangle.toml"),
+        include_str!("../../../fixtures/scenes/rectangle.toml"),
     ),
     (
         "triangle",
-        include_str!("../../fixtures/scenes/triangle.toml"),
+        include_str!("../../../fixtures/scenes/triangle.toml"),
     ),
     (
         "diamond",
-        include_str!("../../fixtures/scenes/diamond.toml"),
+        include_str!("../../../fixtures/scenes/diamond.toml"),
     ),
-    ("circle", include_str!("../../fixtures/scenes/circle.toml")),
+    (
+        "circle",
+        include_str!("../../../fixtures/scenes/circle.toml"),
+    ),
     (
         "hollow_rectangle",
-        include_str!("../../fixtures/scenes/hollow_rectangle.toml"),
+        include_str!("../../../fixtures/scenes/hollow_rectangle.toml"),
     ),
     (
         "hollow_rectangle_interference",
-        include_str!("../../fixtures/scenes/hollow_rectangle_interference.toml"),
+        include_str!("../../../fixtures/scenes/hollow_rectangle_interference.toml"),
     ),
     (
         "rectangle_interference",
-        include_str!("../../fixtures/scenes/rectangle_interference.toml"),
+        include_str!("../../../fixtures/scenes/rectangle_interference.toml"),
     ),
     (
         "rectangle_jitter",
-        include_str!("../../fixtures/scenes/rectangle_jitter.toml"),
+        include_str!("../../../fixtures/scenes/rectangle_jitter.toml"),
     ),
     (
         "three_points_jitter",
-        include_str!("../../fixtures/scenes/three_points_jitter.toml"),
+        include_str!("../../../fixtures/scenes/three_points_jitter.toml"),
     ),
     (
         "whiteboard_none",
-        include_str!("../../fixtures/scenes/whiteboard_none.toml"),
+        include_str!("../../../fixtures/scenes/whiteboard_none.toml"),
     ),
     (
         "whiteboard_05",
-        include_str!("../../fixtures/scenes/whiteboard_05.toml"),
+        include_str!("../../../fixtures/scenes/whiteboard_05.toml"),
     ),
     (
         "whiteboard_06",
-        include_str!("../../fixtures/scenes/whiteboard_06.toml"),
+        include_str!("../../../fixtures/scenes/whiteboard_06.toml"),
     ),
-    ("point", include_str!("../../fixtures/scenes/point.toml")),
-    ("gun", include_str!("../../fixtures/scenes/gun.toml")),
+    ("point", include_str!("../../../fixtures/scenes/point.toml")),
+    ("gun", include_str!("../../../fixtures/scenes/gun.toml")),
     (
         "cleaver",
-        include_str!("../../fixtures/scenes/cleaver.toml"),
+        include_str!("../../../fixtures/scenes/cleaver.toml"),
     ),
 ];
 
 /// The built-in paper-like response CSV.
-pub const PAPER_LIKE_CSV: &str = include_str!("../../fixtures/responses/paper_like.csv");
+pub const PAPER_LIKE_CSV: &str = include_str!("../../../fixtures/responses/paper_like.csv");
 
 /// Loads a built-in suite by name or a suite file.
 pub fn load(name: &str) -> Result<Suite, String> {

@@ -1,86 +1,16 @@
-//! `aim calibrate response`: measure the speaker + microphone frequency response, write it as CSV and
-//! plot it as PNG.
+//! The speaker + microphone frequency response from recordings (`aim calibrate response`, and
+//! `aim eval`'s measured phone responses): estimate, summarise, plot.
 //!
 //! Two modes: `--with W.wav --without WO.wav` (the paper's plate procedure, section 5) and
 //! `--played P.wav --recorded R.wav` (a device recording its own played sweep).
-use crate::plot::{line_plot, Axes, Curve};
+use crate::app::plot::{line_plot, Axes, Curve};
+use crate::cli::calibrate::ResponseArgs;
 use aim_audio::wav::Wav;
 use aim_dsp::chirp::Chirp;
 use aim_dsp::response::{
     estimate_played_recorded, estimate_with_without, EstimateOptions, Response, WithWithout,
 };
-use std::path::{Path, PathBuf};
-
-/// Arguments of `aim calibrate response`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct ResponseArgs {
-    /// Recording of the chirp train with a small (2x2 cm) plate in front of the device.
-    #[arg(long, value_name = "W.wav", requires = "without", conflicts_with_all = ["played", "recorded"])]
-    pub with: Option<PathBuf>,
-    /// Recording of the chirp train without the plate (same device, same place).
-    #[arg(long, value_name = "WO.wav", requires = "with")]
-    pub without: Option<PathBuf>,
-    /// The signal the device played (a sweep; repeated back to back is best).
-    #[arg(long, value_name = "P.wav", requires = "recorded")]
-    pub played: Option<PathBuf>,
-    /// What the device's microphone recorded while playing it.
-    #[arg(long, value_name = "R.wav", requires = "played")]
-    pub recorded: Option<PathBuf>,
-    /// Channel of the recording(s) to use.
-    #[arg(long, default_value_t = 0)]
-    pub channel: usize,
-    /// Output CSV (freq_hz,gain_db); the plot goes beside it with a .png extension.
-    #[arg(short = 'o', long, default_value = "response.csv")]
-    pub output: PathBuf,
-    /// Lowest frequency (chirp start in --with mode), Hz.
-    #[arg(long, default_value_t = 10_000.0)]
-    pub f0: f64,
-    /// Highest frequency (chirp end in --with mode), Hz.
-    #[arg(long, default_value_t = 22_000.0)]
-    pub f1: f64,
-    /// Smoothing band: median gain per band of this width, Hz.
-    #[arg(long, default_value_t = 100.0)]
-    pub band_hz: f64,
-    /// Chirp length in --with mode, ms.
-    #[arg(long, default_value_t = 10.0)]
-    pub chirp_ms: f64,
-    /// Chirp period in --with mode, ms.
-    #[arg(long, default_value_t = 100.0)]
-    pub period_ms: f64,
-    /// Distance to the plate in --with mode, m.
-    #[arg(long, default_value_t = 0.2)]
-    pub plate_m: f64,
-    /// Speed of sound, m/s.
-    #[arg(long, default_value_t = 343.0)]
-    pub sound_speed: f64,
-}
-
-/// Runs `aim calibrate response`: estimate, write CSV and PNG, print a one-line summary.
-pub fn run_calibrate_response(a: &ResponseArgs) -> Result<(), String> {
-    let png = a.output.with_extension("png");
-    let mut outs = crate::outputs::Outputs::new();
-    for i in [&a.with, &a.without, &a.played, &a.recorded]
-        .into_iter()
-        .flatten()
-    {
-        outs.input(i);
-    }
-    outs.plan_all([a.output.as_path(), png.as_path()])?;
-    let (resp, mode) = estimate(a)?;
-    outs.write_bytes(&a.output, resp.to_csv().as_bytes())?;
-    let label = format!("measured ({mode})");
-    outs.write(&png, |t| {
-        plot_png(&[(&resp, &label, [31, 119, 180])], a.f0, a.f1, t)
-    })?;
-    outs.commit()?;
-    println!(
-        "{}; wrote {} and {}",
-        summary(&resp, mode, a),
-        a.output.display(),
-        png.display()
-    );
-    Ok(())
-}
+use std::path::Path;
 
 /// Bands of the smoothed response at most (a `--band-hz` of 1e-6 would make billions).
 const MAX_BANDS: f64 = 10_000.0;
@@ -302,6 +232,7 @@ fn y_range(series: &[(&Response, &str, [u8; 3])], lo: f64, hi: f64) -> (f64, f64
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn phones() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/phones")
@@ -387,7 +318,7 @@ mod tests {
         let path = std::env::temp_dir().join(format!("aim-plot-test-{}.png", std::process::id()));
         plot_png(&[(&r, "paper-like", [200, 0, 0])], 10e3, 22e3, &path).unwrap();
         let img = image::open(&path).unwrap().to_rgb8();
-        assert_eq!(img.dimensions(), crate::plot::SIZE);
+        assert_eq!(img.dimensions(), crate::app::plot::SIZE);
         assert!(
             img.pixels().any(|p| p.0 == [200, 0, 0]),
             "the curve is drawn"

@@ -1,8 +1,9 @@
 //! One trace of a suite: simulate the condition's scene at a seed, image it with `aim process`'s
-//! own code (`process_cmd::process`, the same flags), score it against its truth.
+//! own code (`app::process::process`, the same flags), score it against its truth.
 use super::suite::{Condition, Suite, PAPER_LIKE_CSV};
-use crate::process_cmd::{process, ProcessArgs};
-use crate::simulate_cmd::write_trace;
+use crate::app::process::process;
+use crate::app::trace::write_trace;
+use crate::cli::process::ProcessArgs;
 use aim_audio::npy::read_npy_f32;
 use aim_dsp::geometry::Window;
 use serde::Serialize;
@@ -58,7 +59,7 @@ pub fn materialise_response(name: &str, dir: &Path) -> Result<PathBuf, String> {
             #[derive(clap::Parser)]
             struct Wrap {
                 #[command(flatten)]
-                a: crate::response_cmd::ResponseArgs,
+                a: crate::cli::calibrate::ResponseArgs,
             }
             let rec = format!("fixtures/phones/{name}_mic_onhand.wav");
             let w = Wrap::try_parse_from([
@@ -69,7 +70,7 @@ pub fn materialise_response(name: &str, dir: &Path) -> Result<PathBuf, String> {
                 &rec,
             ])
             .map_err(|e| e.to_string())?;
-            let (r, _) = crate::response_cmd::estimate(&w.a).map_err(|e| {
+            let (r, _) = crate::app::response::estimate(&w.a).map_err(|e| {
                 format!("response '{name}' (run aim eval from the repository): {e}")
             })?;
             r.to_csv()

@@ -1,8 +1,8 @@
 //! ripgrep's low-args/high-args split for `aim process`: clap parses the flags into
 //! [`ProcessArgs`] (low args), and [`config`] turns them, with the acquisition, into the library's
 //! [`Config`] (high args), checking that no two flags contradict each other. Every default lives in
-//! `Config` (and `FocusConfig`): the clap defaults below are read from there.
-use crate::process_cmd::{
+//! `Config` (and `FocusConfig`): the clap defaults (`crate::cli::process`) are read from there.
+use crate::cli::process::{
     parse_grid, parse_looks, AutofocusArg, CancelArg, DechirpArg, FocusArg, FormerArg, ProcessArgs,
 };
 use aim_dsp::autofocus::AutofocusMethod;
@@ -12,48 +12,6 @@ use aim_dsp::focus::{FocusConfig, FocusMethod};
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::pipeline::{Config, Former};
 use aim_dsp::response::Response;
-
-/// The library's defaults, where the flags' defaults come from.
-fn defaults() -> Config {
-    Config::new(Acquisition::default())
-}
-
-/// `--looks` default: `Config`'s sub-bands x sub-apertures ("3x3").
-pub fn default_looks() -> String {
-    let d = defaults();
-    format!("{}x{}", d.looks.sub_bands, d.looks.sub_apertures)
-}
-
-/// `--former` default: `Config`'s choice for the acquisition at hand
-/// ([`aim_dsp::pipeline::FormerConfig::for_acquisition`]).
-pub fn default_former() -> FormerArg {
-    FormerArg::Auto
-}
-
-/// `--space-variant-bands` default: `Config`'s.
-pub fn default_space_variant_bands() -> u16 {
-    defaults()
-        .autofocus
-        .map_or(0, |o| o.space_variant_bands as u16)
-}
-
-/// `--dechirp` default: `Config`'s.
-pub fn default_dechirp() -> DechirpArg {
-    match defaults().dechirp {
-        DechirpMode::Exact => DechirpArg::Exact,
-        DechirpMode::Paper => DechirpArg::Paper,
-    }
-}
-
-/// `--focus` default: `FocusConfig`'s method.
-pub fn default_focus() -> FocusArg {
-    match FocusMethod::default() {
-        FocusMethod::Auto => FocusArg::Auto,
-        FocusMethod::Lasso => FocusArg::Lasso,
-        FocusMethod::Equalise => FocusArg::Equalise,
-        FocusMethod::Clean => FocusArg::Clean,
-    }
-}
 
 /// Flags that say opposite things, as one error naming every pair given.
 fn contradictions(a: &ProcessArgs) -> Result<(), String> {
@@ -94,7 +52,7 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
         cfg.window.cols = c;
         cfg.window.rows = r;
     }
-    crate::limits::check_window(&cfg.window, &cfg.acq)?;
+    crate::cli::limits::check_window(&cfg.window, &cfg.acq)?;
     cfg.window.validate().map_err(|e| e.to_string())?;
     (cfg.looks.sub_bands, cfg.looks.sub_apertures) = parse_looks(&a.looks)?;
     cfg.former.method = match a.former {
@@ -149,6 +107,7 @@ pub fn focus_config(a: &ProcessArgs, response: Response) -> FocusConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::process::defaults;
     use aim_dsp::pipeline::LooksConfig;
 
     fn args(flags: &[&str]) -> ProcessArgs {
@@ -163,7 +122,9 @@ mod tests {
             .iter()
             .chain(flags)
             .map(|f| f.into());
-        Wrap::try_parse_from(crate::split_window(all)).unwrap().a
+        Wrap::try_parse_from(crate::cli::split_window(all))
+            .unwrap()
+            .a
     }
 
     fn cfg(flags: &[&str]) -> Result<Config, String> {

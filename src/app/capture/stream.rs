@@ -5,7 +5,7 @@
 //! renamed into place with the WAV when the capture ends: crate::outputs), while the capture is
 //! still recording its tail. It prints how long after the end of the last chirp's period the image
 //! was on disk.
-use crate::outputs::Outputs;
+use crate::app::outputs::Outputs;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::pipeline::Config;
 use aim_dsp::stream::{StreamOptions, StreamProcessor};
@@ -71,12 +71,14 @@ fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Written, Strin
     let train_end = sp.train_end_sample();
     let peak_kept = sp.peak_samples_kept();
     let out = sp.finish().map_err(|e| e.to_string())?;
-    let paths = crate::capture_cmd::process_outputs(wav);
+    let paths = crate::app::capture::stream::process_outputs(wav);
     let (png, npy, rep) = (&paths[0], &paths[1], &paths[2]);
     // Planned (and alias-checked with the WAV and sidecar) before the capture started.
     let mut outs = Outputs::new();
     outs.plan_all(paths.iter().map(PathBuf::as_path))?;
-    outs.write(png, |p| crate::picture::write_png(p, &out.image, false))?;
+    outs.write(png, |p| {
+        crate::app::picture::write_png(p, &out.image, false)
+    })?;
     let w = &out.image.window;
     let data: Vec<f32> = out.image.data.iter().map(|&v| v as f32).collect();
     outs.write(npy, |p| {
@@ -120,4 +122,12 @@ fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Written, Strin
         last_block_frames: frames,
     };
     Ok((s, outs))
+}
+/// The files `aim capture --process` writes beside the WAV: image, npy, report.
+pub fn process_outputs(wav: &Path) -> Vec<PathBuf> {
+    vec![
+        wav.with_extension("png"),
+        wav.with_extension("npy"),
+        wav.with_extension("report.json"),
+    ]
 }

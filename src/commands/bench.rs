@@ -5,59 +5,17 @@
 //! is always the chain that ran. The per-stage table is the same children's `timings_ms`. In-process
 //! imaging (single-look RMA and back-projection on the same spectra), the simulator, and with
 //! `--peers` the numpy peers of `scripts/peers/`, run in alternation with aim, follow.
-use crate::simulate_cmd::write_trace;
+use crate::app::trace::write_trace;
+use crate::cli::bench::BenchArgs;
 use aim_dsp::backprojection::{backproject, BpMode};
 use aim_dsp::dechirp::dechirp;
 use aim_dsp::fft::Fft;
 use aim_dsp::pipeline::Config;
 use aim_dsp::rma::{rma, RmaOptions};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
-
-/// Flags of `aim bench`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct BenchArgs {
-    /// Repetitions of each measurement.
-    #[arg(long, default_value_t = 20)]
-    pub runs: usize,
-    /// Benchmark this recording (read with its sidecar, as `aim process` reads it) instead of the
-    /// built-in 5 s swipe; the peers and the batch run on it too (not `--memory`, which makes
-    /// its own recordings).
-    #[arg(long, value_name = "WAV", conflicts_with = "memory")]
-    pub trace: Option<PathBuf>,
-    /// Working directory for the benchmark trace and outputs.
-    #[arg(long, default_value = "out/bench")]
-    pub dir: PathBuf,
-    /// Speckle looks for the whole-process runs, as for `aim process`.
-    #[arg(long, default_value = "3x3")]
-    pub looks: String,
-    /// Also run the numpy peers (scripts/peers/*.py) in alternation with aim and print the ratios.
-    #[arg(long)]
-    pub peers: bool,
-    /// Where the peer scripts are.
-    #[arg(long, default_value = "scripts/peers")]
-    pub peers_dir: PathBuf,
-    /// Python interpreter for the peers.
-    #[arg(long, default_value = "python3")]
-    pub python: String,
-    /// Also time a batch of this many traces (`aim process ... --out-dir`), in parallel against
-    /// one thread (RAYON_NUM_THREADS=1), and print the throughput ratio (0 = skip).
-    #[arg(long, default_value_t = 0)]
-    pub batch: usize,
-    /// Another `aim` binary (e.g. a build of an earlier commit) whose `aim process` runs in
-    /// alternation with this one's, for a before/after table of the whole process and each stage.
-    #[arg(long)]
-    pub baseline: Option<PathBuf>,
-    /// Peak resident memory of `aim process` (whole) and `aim process --stream` on recordings
-    /// of the 5 s swipe after a lead-in of noise, lasting these minutes (e.g. `--memory 1,10`).
-    #[arg(long, value_delimiter = ',', value_name = "MINUTES")]
-    pub memory: Vec<f64>,
-    /// Extra flags passed to every `aim process` child (after `--`), e.g. `-- --no-cancel`.
-    #[arg(last = true)]
-    pub process_args: Vec<String>,
-}
 
 /// Median, min and max of a sample (zeros when empty).
 fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
@@ -192,9 +150,9 @@ fn npy_correlation(a: &Path, b: &Path) -> Result<f64, String> {
 }
 
 /// Runs the benchmark and prints a table.
-pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
+pub fn run(a: &BenchArgs) -> Result<(), String> {
     let runs = a.runs.max(1);
-    crate::process_cmd::parse_looks(&a.looks)?;
+    crate::cli::process::parse_looks(&a.looks)?;
     // The recording and its sidecar, once: a given one is read before anything is written.
     let read = |t: &Path| -> Result<_, String> {
         let w = aim_audio::read_wav(t).map_err(|e| e.to_string())?;
@@ -269,7 +227,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), String> {
         t_read.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         let mut warnings = Vec::new();
-        crate::recording_check::check(&wav.channels[0], &acq, &info, &mut warnings)?;
+        crate::app::recording_check::check(&wav.channels[0], &acq, &info, &mut warnings)?;
         t_check.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         std::hint::black_box(
@@ -490,14 +448,6 @@ fn run_peers(
         );
     }
     Ok(())
-}
-
-/// This process's peak resident memory so far, MiB (VmHWM of /proc/self/status; None off Linux).
-pub fn peak_rss_mib() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
 }
 
 /// CPU time this process's threads have run so far, ms (CLOCK_PROCESS_CPUTIME_ID, exact to the

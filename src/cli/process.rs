@@ -1,0 +1,307 @@
+//! `aim process` flags: what to image, the acquisition overrides, each stage's switches.
+use aim_dsp::dechirp::DechirpMode;
+use aim_dsp::focus::FocusMethod;
+use aim_dsp::geometry::Acquisition;
+use aim_dsp::pipeline::Config;
+use std::path::PathBuf;
+
+/// Image former names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormerArg {
+    /// RMA for a monostatic device, back-projection when the mic sits apart (as exact there, and
+    /// about 11x faster than the exact bistatic RMA: docs/phone.md).
+    Auto,
+    /// Range Migration Algorithm.
+    Rma,
+    /// Back-projection (exact reference).
+    Bp,
+}
+
+/// Interference cancellation methods (the interference issue); the default is what runs
+/// without `--cancel` (`aim process` and the viewer both take it from here).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum CancelArg {
+    Sub,
+    Ce,
+    S1,
+    #[default]
+    S1s2,
+}
+
+/// Focus methods (the focus issue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FocusArg {
+    /// Equalise always; CLEAN with the 2-D point response only when the image is point-like (default).
+    Auto,
+    /// Lasso I = R X on the complex image (the paper's section 5).
+    Lasso,
+    /// Regularised inverse of the response on the range spectra.
+    Equalise,
+    /// Equalise, then CLEAN with the 2-D point response (whatever the scene).
+    Clean,
+}
+
+/// Autofocus methods (the motion-error issue); the default is what runs without `--autofocus`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum AutofocusArg {
+    Pga,
+    #[default]
+    Mpga,
+}
+
+/// Dechirp modes on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DechirpArg {
+    /// Whole-sample shift plus the exact fractional remainder (no quantisation error; default).
+    Exact,
+    /// The paper's whole-sample shift only; MPGA then removes the quantisation phase errors.
+    Paper,
+}
+
+/// Acquisition flags: override the sidecar, which overrides the paper's defaults.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct AcqArgs {
+    /// Chirp start frequency, Hz [default 10000].
+    #[arg(long)]
+    pub f0: Option<f64>,
+    /// Chirp end frequency, Hz [default 22000].
+    #[arg(long)]
+    pub f1: Option<f64>,
+    /// Chirp length, ms [default 10].
+    #[arg(long)]
+    pub chirp_ms: Option<f64>,
+    /// Chirp period, ms [default 100].
+    #[arg(long)]
+    pub period_ms: Option<f64>,
+    /// Sweep schedule of the train: up, down, updown or coded [default: the sidecar's, else up].
+    #[arg(long, value_parser = crate::cli::capture::parse_waveform)]
+    pub waveform: Option<aim_dsp::chirp::Waveform>,
+    /// Number of chirps in the swipe [default 50].
+    #[arg(long)]
+    pub chirps: Option<usize>,
+    /// Swipe length, m [default 0.25].
+    #[arg(long)]
+    pub aperture_m: Option<f64>,
+    /// Object centre range, m [default 0.40].
+    #[arg(long)]
+    pub range_m: Option<f64>,
+    /// Emission time of the first chirp in the recording, s [default: from the sidecar, else found].
+    #[arg(long)]
+    pub start_s: Option<f64>,
+    /// Speed of sound, m/s [default 343].
+    #[arg(long)]
+    pub sound_speed: Option<f64>,
+}
+
+impl AcqArgs {
+    /// Applies the flags on top of `a`.
+    pub fn apply(&self, mut a: Acquisition) -> Acquisition {
+        if let Some(v) = self.f0 {
+            a.chirp.f0 = v;
+        }
+        if let Some(v) = self.f1 {
+            a.chirp.f1 = v;
+        }
+        if let Some(v) = self.chirp_ms {
+            a.chirp.duration_s = v * 1e-3;
+        }
+        if let Some(v) = self.period_ms {
+            a.period_s = v * 1e-3;
+        }
+        if let Some(v) = self.waveform {
+            a.waveform = v;
+        }
+        if let Some(v) = self.chirps {
+            a.n_chirps = v;
+        }
+        if let Some(v) = self.aperture_m {
+            a.aperture_m = v;
+        }
+        if let Some(v) = self.range_m {
+            a.range_m = v;
+        }
+        if let Some(v) = self.start_s {
+            a.start_s = Some(v);
+        }
+        if let Some(v) = self.sound_speed {
+            a.sound_speed = v;
+        }
+        a
+    }
+}
+
+/// Flags of `aim process`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProcessArgs {
+    /// The recording: WAV (16/24/32-bit integer or 32-bit float), FLAC, OGG/Vorbis, MP3 or
+    /// M4A/MP4 (AAC); any rate and channel count.
+    pub trace: PathBuf,
+    /// More recordings: with --out-dir, all are imaged in parallel across the cores.
+    pub more_traces: Vec<PathBuf>,
+    /// Batch output directory: each trace writes DIR/STEM.png, DIR/STEM.npy, DIR/STEM.report.json.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Write the image as a 2-D float32 .npy (rows = y near to far, cols = x).
+    #[arg(long)]
+    pub npy: Option<PathBuf>,
+    /// Write the image as a PNG [default: TRACE.png when no output is named].
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Write a JSON report (window, timings, warnings, each stage's figures).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    #[command(flatten)]
+    pub acq: AcqArgs,
+    #[command(flatten)]
+    pub geometry: crate::cli::geometry::GeometryArgs,
+    /// With a mic offset, image with the former midpoint approximation instead of the exact
+    /// bistatic RMA (for comparison only).
+    #[arg(long)]
+    pub rma_midpoint: bool,
+    /// Channel of a multi-channel recording.
+    #[arg(long, default_value_t = 0)]
+    pub channel: usize,
+    /// Image former.
+    #[arg(long, value_enum, default_value_t = default_former())]
+    pub former: FormerArg,
+    /// Speckle looks: sub-bands x sub-apertures, e.g. "3x3" (default), "3", or "1" for full resolution.
+    #[arg(long, default_value_t = default_looks())]
+    pub looks: String,
+    /// Image window as x0,x1,y0,y1 in m [default: x -0.20..0.20, y range +- 0.125].
+    #[arg(long, value_delimiter = ',', num_args = 4, allow_hyphen_values = true)]
+    pub window: Option<Vec<f64>>,
+    /// Pixel grid as COLSxROWS [default 161x101, 0.25 cm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub grid: Option<String>,
+    /// Grayscale PNG (as the paper shows images) instead of a perceptual colour map.
+    #[arg(long)]
+    pub gray: bool,
+    /// Interference cancellation method.
+    #[arg(long, value_enum)]
+    pub cancel: Option<CancelArg>,
+    /// Turn interference cancellation off.
+    #[arg(long)]
+    pub no_cancel: bool,
+    /// Pre-recorded direct path (from `aim calibrate direct`).
+    #[arg(long)]
+    pub direct: Option<PathBuf>,
+    /// Autofocus method.
+    #[arg(long, value_enum)]
+    pub autofocus: Option<AutofocusArg>,
+    /// Turn autofocus off.
+    #[arg(long)]
+    pub no_autofocus: bool,
+    /// MPGA's space-variant stage: strips of the scene in x, each corrected with its own range
+    /// error (for along-track hand motion); 0 = the paper's MPGA alone; 2 to 4 strips (more
+    /// measured worse: docs/motion.md).
+    #[arg(long, default_value_t = default_space_variant_bands(), value_parser = clap::value_parser!(u16).range(0..=4))]
+    pub space_variant_bands: u16,
+    /// Dechirp: exact fractional shift, or the paper's whole-sample shift.
+    #[arg(long, value_enum, default_value_t = default_dechirp())]
+    pub dechirp: DechirpArg,
+    /// With --dechirp paper: skip MPGA's quantisation compensation (for comparison).
+    #[arg(long)]
+    pub no_quantisation_compensation: bool,
+    /// Speaker+mic frequency response CSV for focus and denoise.
+    #[arg(long)]
+    pub response: Option<PathBuf>,
+    /// Turn focus and denoise off.
+    #[arg(long)]
+    pub no_focus: bool,
+    /// With --response: auto (equalise, plus CLEAN when the scene is point-like), the paper's
+    /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
+    #[arg(long, value_enum, default_value_t = default_focus())]
+    pub focus: FocusArg,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Read the WAV in chunks and image it period by period (flat memory for a long recording;
+    /// cancellation stage 2 only, no focus stage).
+    #[arg(long)]
+    pub stream: bool,
+}
+
+impl ProcessArgs {
+    /// The defaults of the command line for one trace.
+    pub fn defaults(trace: PathBuf) -> Self {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Wrap {
+            #[command(flatten)]
+            a: ProcessArgs,
+        }
+        let mut w = Wrap::parse_from(["process", "trace.wav"]).a;
+        w.trace = trace;
+        w
+    }
+}
+
+/// Parses "3x3", "3" or "1" into (sub-bands, sub-apertures).
+pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--looks must look like 3x3, 3 or 1 (got '{s}')");
+    let parts: Vec<&str> = s.split('x').collect();
+    let n = |p: &str| {
+        p.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&v| (1..=16).contains(&v))
+            .ok_or_else(bad)
+    };
+    match parts.as_slice() {
+        [a] => Ok((n(a)?, 1)),
+        [a, b] => Ok((n(a)?, n(b)?)),
+        _ => Err(bad()),
+    }
+}
+
+/// Parses "COLSxROWS" into (cols, rows).
+pub fn parse_grid(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--grid must be COLSxROWS, e.g. 161x101 (got '{s}')");
+    let (c, r) = s.split_once('x').ok_or_else(bad)?;
+    Ok((
+        c.trim().parse().map_err(|_| bad())?,
+        r.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// The library's defaults, where the flags' defaults come from.
+pub(crate) fn defaults() -> Config {
+    Config::new(Acquisition::default())
+}
+
+/// `--looks` default: `Config`'s sub-bands x sub-apertures ("3x3").
+pub fn default_looks() -> String {
+    let d = defaults();
+    format!("{}x{}", d.looks.sub_bands, d.looks.sub_apertures)
+}
+
+/// `--former` default: `Config`'s choice for the acquisition at hand
+/// ([`aim_dsp::pipeline::FormerConfig::for_acquisition`]).
+pub fn default_former() -> FormerArg {
+    FormerArg::Auto
+}
+
+/// `--space-variant-bands` default: `Config`'s.
+pub fn default_space_variant_bands() -> u16 {
+    defaults()
+        .autofocus
+        .map_or(0, |o| o.space_variant_bands as u16)
+}
+
+/// `--dechirp` default: `Config`'s.
+pub fn default_dechirp() -> DechirpArg {
+    match defaults().dechirp {
+        DechirpMode::Exact => DechirpArg::Exact,
+        DechirpMode::Paper => DechirpArg::Paper,
+    }
+}
+
+/// `--focus` default: `FocusConfig`'s method.
+pub fn default_focus() -> FocusArg {
+    match FocusMethod::default() {
+        FocusMethod::Auto => FocusArg::Auto,
+        FocusMethod::Lasso => FocusArg::Lasso,
+        FocusMethod::Equalise => FocusArg::Equalise,
+        FocusMethod::Clean => FocusArg::Clean,
+    }
+}

@@ -1,0 +1,115 @@
+//! `aim capture`: play the chirps and record while the person swipes; with `--process` the
+//! image is formed while recording, with `--view` the viewer follows the capture.
+use crate::app::capture::{capture_config, run_capture, run_live_tapped, unless_interrupted};
+#[cfg(feature = "viewer")]
+use crate::app::viewer::{settings_of, CliBackend};
+use crate::cli::capture::CaptureArgs;
+#[cfg(feature = "viewer")]
+use crate::cli::process::ProcessArgs;
+#[cfg(feature = "viewer")]
+use aim_view::{LiveEvent, Options};
+#[cfg(feature = "viewer")]
+use std::path::PathBuf;
+#[cfg(feature = "viewer")]
+use std::sync::Arc;
+
+/// `aim capture`: with --view the viewer follows, with --process the image is formed while
+/// recording, else the WAV and its sidecar.
+pub fn run(a: &CaptureArgs) -> Result<(), String> {
+    if a.view {
+        return run_view(a);
+    }
+    if a.process {
+        return run_process(a);
+    }
+    run_capture(a).map(|_| ())
+}
+
+/// `aim capture --view` on a build without the viewer.
+#[cfg(not(feature = "viewer"))]
+fn run_view(_a: &CaptureArgs) -> Result<(), String> {
+    Err(crate::app::viewer::NO_VIEWER.into())
+}
+
+/// `aim capture --process`: images each period as it is recorded (src/app/capture/stream.rs) and
+/// writes the PNG, npy and report the moment the swipe's rows are in; prints how long after the
+/// last chirp's period the image was written.
+fn run_process(a: &CaptureArgs) -> Result<(), String> {
+    let c = capture_config(a)?;
+    let wav = c.output_path.clone();
+    let mut worker = None;
+    let r = run_live_tapped(c, a.countdown, true, &mut |cap| {
+        let fs = f64::from(cap.sample_rate());
+        let (tx, h) = crate::app::capture::stream::spawn(&cap.config().acquisition, fs, &wav);
+        worker = Some(h);
+        Some(tx)
+    });
+    let streamed = worker.map(|h| {
+        h.join()
+            .unwrap_or_else(|_| Err("the stream thread panicked".into()))
+    });
+    // The images were written to temporaries; they go into place only with a recording kept
+    // (a failed capture drops them, a Ctrl-C keeps the partial swipe's image with its WAV).
+    let r = r?;
+    let streamed = match streamed {
+        Some(Ok((s, outs))) => outs.commit().map(|_| s).map(Some),
+        Some(Err(e)) => Err(e),
+        None => Ok(None),
+    };
+    let r = unless_interrupted(r);
+    let s = match streamed {
+        Ok(Some(s)) => s,
+        // An interruption is the more useful message; imaging a cut swipe may fail.
+        Err(e) => {
+            return r.and(Err(format!(
+                "{}: streamed imaging failed: {e}",
+                wav.display()
+            )))
+        }
+        Ok(None) => return r.and(Err("the capture did not start".into())),
+    };
+    let names: Vec<String> = s.wrote.iter().map(|p| p.display().to_string()).collect();
+    eprintln!(
+        "image written {:.1} ms after the last chirp's period ended ({:.1} ms after the block of {} frames that completed it); wrote {}",
+        s.after_train_end_ms,
+        s.after_last_block_ms,
+        s.last_block_frames,
+        names.join(", ")
+    );
+    r.map(|_| ())
+}
+
+/// `aim capture --view`: the capture in a thread, the viewer following it, then the image.
+#[cfg(feature = "viewer")]
+fn run_view(a: &CaptureArgs) -> Result<(), String> {
+    // The recording, its sidecar and the screenshot: alias-checked before anything starts.
+    let inputs: Vec<&std::path::Path> = a.geometry.devices.iter().map(|p| p.as_path()).collect();
+    let shot: Vec<PathBuf> = a.screenshot.iter().cloned().collect();
+    crate::app::capture::check_out(&a.output, &inputs, &shot)?;
+    let status = crate::app::viewer::live_status();
+    let cap = a.clone();
+    let st = status.clone();
+    std::thread::spawn(move || {
+        st.publish(match crate::app::capture::run_capture(&cap) {
+            Ok(wav) => LiveEvent::Done(wav),
+            Err(e) => LiveEvent::Failed(e),
+        })
+    });
+    let base = ProcessArgs::defaults(a.output.clone());
+    let mut opts = Options::new(settings_of(&base));
+    opts.live = Some(status);
+    let backend = Arc::new(CliBackend::from(base));
+    match &a.screenshot {
+        Some(out) => {
+            let mut outs = crate::app::outputs::Outputs::new();
+            outs.plan(out)?;
+            outs.write(out, |t| {
+                aim_view::screenshot(backend, opts, t, false).map(|_| ())
+            })?;
+            outs.commit()?;
+            eprintln!("wrote {}", out.display());
+            Ok(())
+        }
+        None => aim_view::run_window(backend, opts),
+    }
+}

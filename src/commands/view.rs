@@ -1,0 +1,305 @@
+//! `aim view [TRACE.wav | IMAGE.npy]`: the egui viewer over the very code `aim process` runs;
+//! `--screenshot` renders offscreen and exits. Built only with the `viewer` feature; without it the
+//! command says so.
+#[cfg(feature = "viewer")]
+use crate::app::viewer::setup;
+use crate::cli::view::ViewArgs;
+
+/// `aim view` on a build without the viewer.
+#[cfg(not(feature = "viewer"))]
+pub fn run(_a: &ViewArgs) -> Result<(), String> {
+    Err(crate::app::viewer::NO_VIEWER.into())
+}
+
+/// `aim view`: a window, or with `--screenshot` one offscreen frame to a PNG.
+#[cfg(feature = "viewer")]
+pub fn run(a: &ViewArgs) -> Result<(), String> {
+    let (backend, opts) = setup(a)?;
+    if a.timings && a.screenshot.is_none() {
+        return Err("--timings needs --screenshot (it measures the headless render)".into());
+    }
+    if let Some(out) = &a.screenshot {
+        if a.input.is_none() {
+            return Err("--screenshot needs a TRACE.wav or IMAGE.npy to show".into());
+        }
+        if Some(out) == a.input.as_ref() {
+            return Err(format!(
+                "{}: writing there would overwrite the input",
+                out.display()
+            ));
+        }
+        let t = aim_view::screenshot(backend, opts, out, a.timings)?;
+        eprintln!("wrote {}", out.display());
+        if let Some(tt) = &t.toggle {
+            println!(
+                "first image: {:.0} ms (open to first complete frame)",
+                t.first_image_ms
+            );
+            println!(
+                "re-process after toggling autofocus: {:.0} ms",
+                tt.reprocess_ms
+            );
+            println!(
+                "frame, idle ({} frames): ui {:.2} ms median / {:.2} max; offscreen render {:.2} / {:.2}",
+                tt.idle_frames, tt.idle_ui_ms[0], tt.idle_ui_ms[1], tt.idle_render_ms[0], tt.idle_render_ms[1]
+            );
+            println!(
+                "frame, re-processing ({} frames): ui {:.2} ms median / {:.2} max; offscreen render {:.2} / {:.2}",
+                tt.busy_frames, tt.busy_ui_ms[0], tt.busy_ui_ms[1], tt.busy_render_ms[0], tt.busy_render_ms[1]
+            );
+        }
+        return Ok(());
+    }
+    aim_view::run_window(backend, opts)
+}
+
+/// The viewer's UI tests (egui_kittest, wgpu offscreen) over the real backend: query by label,
+/// toggle a stage and wait for the re-process, bad input, snapshots of the main states.
+#[cfg(all(test, feature = "viewer"))]
+mod tests {
+    use super::ViewArgs;
+    use crate::app::viewer::{parse_flags, settings_of, setup, CliBackend};
+    use crate::cli::process::ProcessArgs;
+    use aim_view::egui_kittest::kittest::Queryable;
+    use aim_view::egui_kittest::{self, Harness, SnapshotOptions};
+    use aim_view::headless::{harness, run_until_complete, Lazy};
+    use aim_view::Options;
+    use std::path::PathBuf;
+    use std::sync::{Arc, OnceLock};
+    use std::time::Duration;
+
+    const WAIT: Duration = Duration::from_secs(240);
+
+    /// A simulated 5 s trace of the built-in scene (with its truth), made once per test run.
+    fn trace() -> PathBuf {
+        static T: OnceLock<PathBuf> = OnceLock::new();
+        T.get_or_init(|| {
+            // A fixed name: the path is on screen, and the snapshots must not change with it.
+            let dir = std::env::temp_dir().join("aim-view-tests");
+            std::fs::create_dir_all(&dir).unwrap();
+            let wav = dir.join("scene.wav");
+            crate::app::trace::write_trace(&aim_sim::default_scene(), &wav, false).unwrap();
+            wav
+        })
+        .clone()
+    }
+
+    fn args(input: PathBuf) -> ViewArgs {
+        ViewArgs {
+            input: Some(input),
+            set: None,
+            compare: None,
+            screenshot: None,
+            size: "1280x800".into(),
+            timings: false,
+            db: false,
+            gray: false,
+        }
+    }
+
+    fn open(a: &ViewArgs) -> Harness<'static, Lazy> {
+        let (b, mut o): (Arc<CliBackend>, Options) = setup(a).unwrap();
+        o.stable = true;
+        let mut h = harness(b, o).unwrap();
+        run_until_complete(&mut h, WAIT).unwrap();
+        h
+    }
+
+    /// Tolerant enough for another Mesa or wgpu (antialiasing, text hinting), strict enough that a
+    /// moved panel, a missing image or another colour map fails.
+    fn tolerant() -> SnapshotOptions {
+        SnapshotOptions::new()
+            .threshold(4.0)
+            .max_failed_pixels(4000)
+            .output_path("crates/aim-view/tests/snapshots")
+    }
+
+    #[test]
+    fn toggling_autofocus_reprocesses_and_changes_image_and_report() {
+        let mut h = open(&args(trace()));
+        let (img0, rep0, n0) = {
+            let app = h.state_mut().app();
+            assert!(app.a.error.is_none(), "{:?}", app.a.error);
+            (
+                app.a.image().unwrap().clone(),
+                app.a.report().unwrap().clone(),
+                app.a.results,
+            )
+        };
+        assert_eq!(rep0["autofocus"]["method"], "mpga");
+        h.get_by_label("Autofocus").click();
+        h.step();
+        assert!(h.state_mut().app().busy(), "the toggle did not start a run");
+        run_until_complete(&mut h, WAIT).unwrap();
+        let app = h.state_mut().app();
+        assert_eq!(app.a.results, n0 + 1);
+        let img1 = app.a.image().unwrap();
+        let rep1 = app.a.report().unwrap();
+        assert!(
+            rep1["autofocus"].is_null(),
+            "autofocus still ran: {}",
+            rep1["autofocus"]
+        );
+        let diff: f64 = img0
+            .data
+            .iter()
+            .zip(&img1.data)
+            .map(|(a, b)| (a - b).abs())
+            .sum();
+        assert!(diff > 1.0, "the image did not change (sum |diff| {diff})");
+        // Toggling back gives the first image again: the same code path, deterministic.
+        h.get_by_label("Autofocus").click();
+        h.step();
+        run_until_complete(&mut h, WAIT).unwrap();
+        let app = h.state_mut().app();
+        assert_eq!(app.a.image().unwrap().data, img0.data);
+        assert_eq!(app.a.report().unwrap()["autofocus"], rep0["autofocus"]);
+    }
+
+    /// `aim process` flags through the viewer and back, with the defaults resolved (what
+    /// `aim process` runs when --cancel or --autofocus is absent) and `quiet` (the viewer's own).
+    fn round_trip(a: &ProcessArgs) -> (String, String) {
+        fn norm(mut a: ProcessArgs) -> String {
+            if !a.no_cancel {
+                a.cancel = Some(a.cancel.unwrap_or_default());
+            }
+            if !a.no_autofocus {
+                a.autofocus = Some(a.autofocus.unwrap_or_default());
+            }
+            a.quiet = false;
+            format!("{a:?}")
+        }
+        let b = CliBackend::from(a.clone());
+        let back = b.args(&settings_of(a)).unwrap();
+        (norm(back), norm(a.clone()))
+    }
+
+    #[test]
+    fn viewer_defaults_are_aim_process_defaults() {
+        let d = ProcessArgs::defaults(PathBuf::from("t.wav"));
+        let (back, d_norm) = round_trip(&d);
+        assert_eq!(back, d_norm);
+        let b = CliBackend::from(d.clone());
+        let vd = aim_view::Backend::defaults(&b);
+        assert_eq!(vd, settings_of(&d).with_trace(""));
+        assert_eq!(
+            vd.with_trace("t.wav").command_line(&vd),
+            "aim process t.wav"
+        );
+        // The app starts from them and prints them as the plain command.
+        let (_, o) = setup(&args(PathBuf::from("t.wav"))).unwrap();
+        assert_eq!(o.settings, vd.with_trace("t.wav"));
+    }
+
+    /// Whatever `aim process`'s defaults become, the viewer holds them: every switch's other
+    /// values (a changed default) map to the viewer's settings and back unchanged.
+    #[test]
+    fn viewer_follows_any_default_of_aim_process() {
+        for flags in [
+            "--no-cancel",
+            "--cancel sub",
+            "--cancel ce",
+            "--cancel s1",
+            "--direct d.wav",
+            "--dechirp paper",
+            "--dechirp paper --no-quantisation-compensation",
+            "--no-autofocus",
+            "--autofocus pga",
+            "--space-variant-bands 0",
+            "--former bp",
+            "--looks 1",
+            "--looks 3",
+            "--no-focus",
+            "--focus lasso --response r.csv",
+            "--focus equalise",
+            "--focus clean",
+            "--window -0.1 0.1 0.3 0.5",
+            "--grid 81x51",
+        ] {
+            let a = parse_flags(std::path::Path::new("t.wav"), &[flags]).unwrap();
+            let (back, a_norm) = round_trip(&a);
+            assert_eq!(back, a_norm, "{flags}");
+            // The command line names exactly the switches that differ from the defaults.
+            let d = settings_of(&ProcessArgs::defaults(PathBuf::new()));
+            let cl = settings_of(&a).command_line(&d);
+            let want = format!("aim process t.wav {flags}");
+            assert_eq!(cl, want, "{flags}");
+        }
+    }
+
+    #[test]
+    fn viewer_image_is_aim_process_image() {
+        let mut h = open(&args(trace()));
+        let mut pa = crate::cli::process::ProcessArgs::defaults(trace());
+        pa.quiet = true;
+        let cli =
+            crate::app::process::compute_in(&pa, &mut aim_dsp::pipeline::Context::new()).unwrap();
+        let app = h.state_mut().app();
+        assert_eq!(app.a.image().unwrap().data, cli.image.data);
+        assert_eq!(app.a.report().unwrap()["truth"], cli.report["truth"]);
+    }
+
+    #[test]
+    fn bad_input_shows_one_line_and_keeps_the_last_image() {
+        let mut h = open(&args(trace()));
+        let good = h.state_mut().app().a.image().unwrap().clone();
+        let dir = trace().parent().unwrap().to_path_buf();
+        let not_wav = dir.join("not-a.wav");
+        std::fs::write(&not_wav, "this is text, not RIFF").unwrap();
+        let bad_csv = dir.join("bad-response.csv");
+        std::fs::write(&bad_csv, "freq,gain\nten,eleven\n").unwrap();
+        type Act<'a> = Box<dyn Fn(&mut aim_view::ViewerApp) + 'a>;
+        let cases: Vec<(Act<'_>, &str)> = vec![
+            (Box::new(|a| a.open(dir.join("missing.wav"))), "missing.wav"),
+            (Box::new(move |a| a.open(not_wav.clone())), "not-a.wav"),
+            (
+                Box::new(move |a| {
+                    a.open(trace());
+                    a.set_response(bad_csv.to_str().unwrap())
+                }),
+                "bad-response.csv",
+            ),
+        ];
+        for (act, what) in cases {
+            act(h.state_mut().app());
+            run_until_complete(&mut h, WAIT).unwrap();
+            let app = h.state_mut().app();
+            let e = app
+                .a
+                .error
+                .clone()
+                .unwrap_or_else(|| panic!("{what}: no error"));
+            assert!(!e.contains('\n'), "{what}: not one line: {e}");
+            assert!(
+                e.contains(what),
+                "{what}: error does not name the file: {e}"
+            );
+            assert_eq!(
+                app.a.image().unwrap().data,
+                good.data,
+                "{what}: last image lost"
+            );
+            // The line is in the window.
+            h.get_by_label_contains(&format!("error: {}", &e[..e.len().min(20)]));
+        }
+    }
+
+    #[test]
+    fn snapshot_main_states() {
+        let mut results = egui_kittest::SnapshotResults::new();
+        let mut h = open(&args(trace()));
+        results.add(h.try_snapshot_options("view_default", &tolerant()));
+        h.get_by_label("dB").click();
+        h.run_steps(3);
+        results.add(h.try_snapshot_options("view_db", &tolerant()));
+        h.get_by_label("Recording").click();
+        h.run_steps(3);
+        results.add(h.try_snapshot_options("view_recording", &tolerant()));
+        drop(h);
+        let mut a = args(trace());
+        a.compare = Some("--no-autofocus".into());
+        let mut h = open(&a);
+        results.add(h.try_snapshot_options("view_compare", &tolerant()));
+        results.unwrap();
+    }
+}

@@ -8,6 +8,8 @@
 //! [motion.speed]
 //! variation = 0.1                # relative standard deviation of the swipe speed
 //! smooth_chirps = 8.0
+//! [motion.arc]
+//! radius_m = 0.45                # a swipe from the elbow: a circle about a pivot behind the device
 //! ```
 //! Motion uses its own random stream (seeded from the scene seed by the caller), so a scene with
 //! jitter has the same scatterers as the same scene without it.
@@ -24,6 +26,17 @@ pub struct MotionSpec {
     pub jitter: Option<JitterSpec>,
     /// Swipe-speed variation along the line, when present.
     pub speed: Option<SpeedSpec>,
+    /// A swipe along an arc instead of a line, when present.
+    pub arc: Option<ArcSpec>,
+}
+
+/// A swipe that turns about a pivot behind the device (an elbow): the device keeps its x but
+/// falls back from the line by R - sqrt(R^2 - x^2) (27 mm at the ends of 25 cm for R = 0.3 m).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArcSpec {
+    /// Radius of the arc, m (larger than half the aperture).
+    pub radius_m: f64,
 }
 
 /// Smooth zero-mean Gaussian position error, per axis, with no constant, linear or second-order
@@ -160,6 +173,12 @@ pub fn trajectory(spec: &MotionSpec, acq: &Acquisition, rng: &mut SmallRng) -> V
             }
         }
     }
+    if let Some(a) = &spec.arc {
+        let r = a.radius_m.abs();
+        for p in pos.iter_mut() {
+            p[1] -= r - (r * r - p[0] * p[0]).max(0.0).sqrt();
+        }
+    }
     if let Some(j) = &spec.jitter {
         for (axis, &sd) in j.sd_m.iter().enumerate() {
             if sd != 0.0 {
@@ -213,6 +232,7 @@ mod tests {
         let spec = MotionSpec {
             jitter: Some(JitterSpec::default()),
             speed: None,
+            arc: None,
         };
         let mut rng = SmallRng::seed_from_u64(7);
         let p = trajectory(&spec, &acq, &mut rng);
@@ -247,6 +267,7 @@ mod tests {
                 variation: 0.3,
                 smooth_chirps: 5.0,
             }),
+            arc: None,
         };
         let p = trajectory(&spec, &acq, &mut SmallRng::seed_from_u64(3));
         assert!((p[0][0] + 0.125).abs() < 1e-12);
@@ -258,5 +279,21 @@ mod tests {
             .map(|(n, q)| (q[0] - acq.nominal_x(n)).abs())
             .fold(0.0, f64::max);
         assert!(dev > 1e-3, "speed variation should move the chirps: {dev}");
+    }
+
+    #[test]
+    fn an_arc_falls_back_at_the_ends_by_its_sagitta() {
+        let acq = Acquisition::default();
+        let spec = MotionSpec {
+            arc: Some(ArcSpec { radius_m: 0.3 }),
+            ..MotionSpec::default()
+        };
+        let p = trajectory(&spec, &acq, &mut SmallRng::seed_from_u64(1));
+        // Sagitta of a 0.3 m circle at x = 0.125 m: 0.3 - sqrt(0.09 - 0.015625).
+        let sag = 0.3 - (0.09f64 - 0.015625).sqrt();
+        assert!((p[0][1] + sag).abs() < 1e-12, "{:?}", p[0]);
+        assert!((p[49][1] + sag).abs() < 1e-12);
+        assert!(p.iter().all(|q| q[1] <= 0.0 && q[2] == 0.0));
+        assert!(p.iter().enumerate().all(|(n, q)| q[0] == acq.nominal_x(n)));
     }
 }

@@ -255,6 +255,14 @@ impl Scene {
         range_check("acquisition.chirp_ms", a.chirp.duration_s * 1e3, 1e-3, 1e4)?;
         range_check("acquisition.period_ms", a.period_s * 1e3, 1e-3, 1e4)?;
         range_check("acquisition.aperture_m", a.aperture_m, 1e-3, MAX_M)?;
+        if let Some(arc) = &self.motion.arc {
+            range_check(
+                "motion.arc.radius_m",
+                arc.radius_m,
+                0.5 * a.aperture_m,
+                MAX_M,
+            )?;
+        }
         range_check("acquisition.range_m", a.range_m, 1e-3, MAX_M)?;
         range_check(
             "acquisition.sound_speed",

@@ -1,6 +1,7 @@
 //! Autofocus on the IF matrix, before image formation: PGA (the baseline, section 4.1, in `pga`)
 //! and MPGA (section 4.3, the default, in `mpga`). Both report the motion error per chirp in the
 //! same units so that they compare.
+mod detect;
 mod mpga;
 mod pga;
 mod shared;
@@ -9,6 +10,7 @@ mod subband;
 #[cfg(any(test, feature = "experimental"))]
 pub mod testdata;
 
+pub use detect::{motion_test, MotionTest, RELEVANT_PHASE_RAD, STILL_THRESHOLD};
 pub use mpga::{
     mpga, mpga_cached, theorem1, MpgaOptions, MpgaResult, QuantisationCache, QuantisationTable,
 };
@@ -58,12 +60,21 @@ pub struct AutofocusOptions {
     pub space_variant_bands: usize,
     /// MPGA: rounds of the space-variant stage.
     pub space_variant_rounds: usize,
+    /// Correct only when the data show motion common to the scene ([`motion_test`]: a false
+    /// alarm under 0.5 % on still swipes); off = always correct (the paper). Exact dechirp only.
+    pub detect: bool,
 }
 
 /// Theorem 1's azimuth sub-bands by default. Measured (docs/motion.md): 3 sub-bands take the
 /// median phase error from 0.254 to 0.242 rad but cost ~60 ms instead of ~1 ms; the paper's
 /// single sum stays the default (and the only choice without the `experimental` feature).
 const THEOREM1_BANDS: usize = 1;
+
+/// Coherence of neighbouring chirps after autofocus ([`MotionTest::coherence`]) under which the
+/// image is past recovery. Measured (docs/motion.md, "The breaking point", `motion_sweep`): 0.82
+/// to 0.93 up to 5 mm of jitter on every axis, where the default recovers the image; 0.69 to 0.84
+/// at 10 mm, where it recovers part; 0.42 to 0.50 at 20 mm, where it does nothing.
+pub const UNEVEN_COHERENCE: f64 = 0.75;
 
 impl AutofocusOptions {
     /// Theorem 1's sub-bands and whether to fit their slope: the research knobs where enabled.
@@ -89,6 +100,9 @@ impl AutofocusOptions {
             // MPGA + strips take 4.2 ms against MPGA's 0.7 ms.
             space_variant_bands: 3,
             space_variant_rounds: 4,
+            // Measured (docs/motion.md): without the test MPGA moves still swipes' images by a
+            // phantom motion of 0.2 to 1.6 mm rms.
+            detect: true,
         }
     }
 }
@@ -116,6 +130,11 @@ pub struct AutofocusReport {
     pub space_variant_m: Vec<Vec<f64>>,
     /// Rounds of the space-variant stage.
     pub space_variant_rounds: usize,
+    /// The test for motion to correct, when it ran; when it found none nothing was corrected.
+    pub motion_test: Option<MotionTest>,
+    /// The same test on the corrected data, when a correction ran (its coherence tells whether
+    /// the swipe was past what autofocus recovers).
+    pub after_test: Option<MotionTest>,
     /// Things the user should know.
     pub warnings: Vec<String>,
 }
@@ -165,6 +184,16 @@ pub fn autofocus_cached(
         method: alloc::format!("{:?}", opts.method).to_lowercase(),
         ..Default::default()
     };
+    // The test runs on the exact dechirp (the default); the paper's whole-sample dechirp leaves
+    // quantisation errors that MPGA's table must remove whatever the motion.
+    if opts.detect && ifm.mode == crate::dechirp::DechirpMode::Exact {
+        let t = motion_test(ifm, c, fc, fft);
+        rep.motion_test = t;
+        if t.is_some_and(|t| !t.motion) {
+            rep.motion_m = alloc::vec![0.0; ifm.spectra.n_chirps];
+            return Ok(rep);
+        }
+    }
     match opts.method {
         AutofocusMethod::Mpga => {
             let r = mpga_cached(
@@ -204,6 +233,17 @@ pub fn autofocus_cached(
             rep.motion_m = r.phase_rad.iter().map(|e| -e / kc).collect();
             rep.iterations = r.iterations;
             rep.warnings = r.warnings;
+        }
+    }
+    // Past what the method recovers (docs/motion.md, "The breaking point"): neighbouring chirps
+    // still decorrelated after the correction.
+    if rep.motion_test.is_some_and(|t| t.motion) {
+        rep.after_test = motion_test(ifm, c, fc, fft);
+        if let Some(t) = rep.after_test.filter(|t| t.coherence < UNEVEN_COHERENCE) {
+            rep.warnings.push(alloc::format!(
+                "the swipe was too uneven: neighbouring chirps cohere {:.2} after autofocus, under the {:.2} it recovers; swipe again, slower and steadier",
+                t.coherence, UNEVEN_COHERENCE
+            ));
         }
     }
     Ok(rep)

@@ -110,8 +110,8 @@ fn jitter_is_recovered_from_a_rough_rectangle() {
 fn ideal_trajectory_gives_near_zero() {
     let (est, truth) = run("scenes/three_points.toml", "mot0");
     assert!(rms(&truth) < 1e-12);
-    // 0.2 mm is 0.12 rad at 16 kHz.
-    assert!(rms(&est) < 2e-4, "{}", rms(&est));
+    // Issue 29's bar: at most 0.1 mm (0.06 rad at 16 kHz) applied to a steady swipe.
+    assert!(rms(&est) <= 1e-4, "{}", rms(&est));
 }
 
 /// Similarity to the ground truth of a hollow rectangle (seed `seed`, with or without the paper's

@@ -77,17 +77,16 @@ pub(crate) fn active_power(x: &[f64]) -> f64 {
     }
 }
 
-/// Adds every source to `out` (echo power `echo_power` sets the white noise's level, the direct
-/// path the speaker's level).
+/// Adds every source to `out` (echo power `echo_power` sets the white noise's level, `a1` is the
+/// speaker's chirp amplitude at 1 m, [`speaker_at_1m`] or the sound budget's).
 pub(crate) fn add(
     specs: &[AmbientSpec],
     seed: u64,
     acq: &Acquisition,
     echo_power: f64,
-    direct: Option<&crate::interference::DirectSpec>,
+    a1: f64,
     out: &mut [f64],
 ) -> Result<(), String> {
-    let a1 = speaker_at_1m(direct, acq);
     for (i, s) in specs.iter().enumerate() {
         let mut rng = SmallRng::seed_from_u64(seed ^ 0x616d_6269_656e_7400 ^ i as u64);
         let noise = match s.source.as_str() {
@@ -100,20 +99,8 @@ pub(crate) fn add(
                 if !(d.is_finite() && d > 0.0 && level.is_finite()) {
                     return Err("[[ambient]] distance_m must be > 0, level_db finite".into());
                 }
-                let mut x = if s.source == "music" && s.file.is_none() {
-                    music(acq.sample_rate, out.len(), &mut rng)
-                } else {
-                    let (fs, clip) = match &s.file {
-                        Some(p) => {
-                            let b =
-                                std::fs::read(p).map_err(|e| format!("[[ambient]] {p}: {e}"))?;
-                            parse_wav16(&b).map_err(|e| format!("[[ambient]] {p}: {e}"))?
-                        }
-                        None => parse_wav16(SPEECH_WAV)?,
-                    };
-                    let y = resample(&clip, fs, acq.sample_rate);
-                    looped(&y, out.len(), &mut rng)?
-                };
+                let mut x = clip(&s.source, s.file.as_deref(), acq, out.len(), &mut rng)
+                    .map_err(|e| format!("[[ambient]] {e}"))?;
                 let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt();
                 if rms == 0.0 {
                     return Err("[[ambient]] the clip is silent".into());
@@ -154,6 +141,30 @@ pub(crate) fn add(
         out.iter_mut().zip(&noise).for_each(|(o, v)| *o += v);
     }
     Ok(())
+}
+
+/// `n` samples of a source at the acquisition's rate: the built-in synthetic music
+/// (`source = "music"` without a file), else the WAV `file` or the built-in speech clip,
+/// resampled and looped from a seeded offset.
+pub(crate) fn clip(
+    source: &str,
+    file: Option<&str>,
+    acq: &Acquisition,
+    n: usize,
+    rng: &mut SmallRng,
+) -> Result<Vec<f64>, String> {
+    if source == "music" && file.is_none() {
+        return Ok(music(acq.sample_rate, n, rng));
+    }
+    let (fs, clip) = match file {
+        Some(p) => {
+            let b = std::fs::read(p).map_err(|e| format!("{p}: {e}"))?;
+            parse_wav16(&b).map_err(|e| format!("{p}: {e}"))?
+        }
+        None => parse_wav16(SPEECH_WAV)?,
+    };
+    let y = resample(&clip, fs, acq.sample_rate);
+    looped(&y, n, rng)
 }
 
 /// The first channel of a 16-bit PCM WAV as (rate, samples in -1..1).
@@ -225,7 +236,7 @@ pub(crate) fn resample(x: &[f64], fs_in: f64, fs_out: f64) -> Vec<f64> {
 /// `n` samples of `clip` played in a loop from a seeded offset.
 fn looped(clip: &[f64], n: usize, rng: &mut SmallRng) -> Result<Vec<f64>, String> {
     if clip.is_empty() {
-        return Err("[[ambient]] the clip is empty".into());
+        return Err("the clip is empty".into());
     }
     let off = rng.gen_range(0..clip.len());
     Ok((0..n).map(|i| clip[(off + i) % clip.len()]).collect())
@@ -319,7 +330,7 @@ mod tests {
             1,
             &acq,
             4.0,
-            None,
+            1.0,
             &mut out,
         )
         .unwrap();
@@ -338,7 +349,7 @@ mod tests {
                 distance_m: Some(2.0),
                 ..Default::default()
             };
-            add(&[spec], 3, &acq, 0.0, None, &mut out).unwrap();
+            add(&[spec], 3, &acq, 0.0, speaker_at_1m(None, &acq), &mut out).unwrap();
             let rms = (out.iter().map(|v| v * v).sum::<f64>() / out.len() as f64).sqrt();
             // The speaker 90 dB over a unit echo at 5 mm: at 1 m, 10^4.5 * 0.005 / 0.4^2; half at 2 m.
             let a1 = 10f64.powf(4.5) * 0.005 / 0.16;
@@ -395,7 +406,7 @@ mod tests {
                 ..Default::default()
             },
         ] {
-            assert!(add(&[s], 1, &acq, 1.0, None, &mut out).is_err());
+            assert!(add(&[s], 1, &acq, 1.0, 1.0, &mut out).is_err());
         }
         assert!(parse_wav16(b"RIFF0000WAVEjunk").is_err());
     }

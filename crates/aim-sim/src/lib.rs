@@ -4,6 +4,7 @@
 #![deny(unreachable_pub)]
 
 mod ambient;
+pub mod budget;
 mod echo;
 pub mod interference;
 pub mod motion;

@@ -142,11 +142,25 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         &scat,
         &mut samples,
     )?;
-    let echo_power = crate::ambient::active_power(&samples);
+    let budget = scene.budget.as_ref().map(|b| b.resolve()).transpose()?;
+    let mut echo_power = crate::ambient::active_power(&samples);
+    if let Some(b) = &budget {
+        // The filter spreads the echoes' zeros: their power over the same samples, scaled.
+        let energy = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+        let before = energy(&samples);
+        b.absorb_echoes(&acq, &mut samples);
+        if before > 0.0 {
+            echo_power *= energy(&samples) / before;
+        }
+    }
+    // The speaker's level: the budget's, else from the direct path (`ambient::speaker_at_1m`).
+    let a1 = budget.as_ref().map_or_else(
+        || crate::ambient::speaker_at_1m(scene.interference.direct.as_ref(), &acq),
+        |b| b.speaker_at_1m(),
+    );
     // The room's echoes of the device's own chirps (before the AGC and noise of `interference`).
     if let Some(spec) = &scene.room {
         let room = crate::room::resolve(spec, &acq)?;
-        let a1 = crate::ambient::speaker_at_1m(scene.interference.direct.as_ref(), &acq);
         crate::room::render(&room, &acq, start, &positions, a1, scene.seed, &mut samples);
     }
     crate::interference::add(
@@ -162,12 +176,18 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         scene.seed,
         &acq,
         echo_power,
-        scene.interference.direct.as_ref(),
+        a1,
         &mut samples,
     )?;
+    if let Some(b) = &budget {
+        b.add_acoustic(&acq, scene.seed, &mut samples)?;
+    }
     let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
     // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
     crate::response_fx::apply(&scene.response, &acq, &mut samples)?;
+    if let Some(b) = &budget {
+        b.add_mic(&acq, scene.seed, &mut samples);
+    }
     if let Some(c) = calibration.as_mut() {
         crate::response_fx::apply(&scene.response, &acq, c)?;
     }

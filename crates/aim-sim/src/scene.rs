@@ -35,6 +35,8 @@ pub struct Scene {
     pub ambient: Vec<crate::ambient::AmbientSpec>,
     /// A reverberant room around the device (see `room`).
     pub room: Option<crate::room::RoomSpec>,
+    /// The sound budget in dB: speaker, surface, mic self-noise, room, air, sources (see `budget`).
+    pub budget: Option<crate::budget::BudgetSpec>,
 }
 
 /// Acquisition overrides (SI units; chirp length in ms as on the CLI).
@@ -332,6 +334,9 @@ impl Scene {
                 _ => w * h * 1e4 * density,
             };
             scatterers += n;
+        }
+        if let Some(b) = &self.budget {
+            b.resolve().map_err(SceneError::Parse)?;
         }
         if scatterers > MAX_SCATTERERS {
             return Err(SceneError::TooBig(

@@ -8,6 +8,7 @@
 
 extern crate alloc;
 
+pub mod ambient;
 pub mod autofocus;
 pub mod backprojection;
 pub mod cancel;

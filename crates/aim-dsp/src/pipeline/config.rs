@@ -125,6 +125,8 @@ pub struct Config {
     pub window: Window,
     /// Interference cancellation.
     pub cancel: CancelConfig,
+    /// The ambient stage's levers (all off by default; docs/room.md, "Ambient-aware processing").
+    pub ambient: crate::ambient::AmbientConfig,
     /// How dechirp applies the reference delay (`Exact` by default: docs/motion.md).
     pub dechirp: DechirpMode,
     /// Autofocus (None = off).
@@ -161,6 +163,7 @@ impl Config {
             acq,
             window,
             cancel: CancelConfig::default(),
+            ambient: crate::ambient::AmbientConfig::default(),
             dechirp: DechirpMode::Exact,
             autofocus: Some(AutofocusOptions::new(AutofocusMethod::Mpga)),
             looks: LooksConfig::default(),

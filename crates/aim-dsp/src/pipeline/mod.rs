@@ -90,6 +90,8 @@ fn chain(
     ctx.check()?;
     let cleaned = steps::clean(periods, cfg, ctx, &mut report, &mut laps)?;
     ctx.check()?;
+    let cleaned = steps::ambient(cleaned, cfg, ctx, &mut report, &mut laps)?;
+    ctx.check()?;
     let ifm = steps::dechirp(&cleaned, cfg, ctx, &mut report, &mut laps)?;
     ctx.check()?;
     let train = Train {

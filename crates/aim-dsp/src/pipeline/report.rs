@@ -13,6 +13,8 @@ pub enum Stage {
     Sync,
     /// Interference cancellation.
     Cancel,
+    /// The ambient stage: gap noise, chirp and cell weights, tones, transients.
+    Ambient,
     /// Dechirp to the IF matrix.
     Dechirp,
     /// Autofocus on the IF matrix.
@@ -31,6 +33,7 @@ impl Stage {
         match self {
             Stage::Sync => "sync",
             Stage::Cancel => "cancel",
+            Stage::Ambient => "ambient",
             Stage::Dechirp => "dechirp",
             Stage::Autofocus => "autofocus",
             Stage::Focus => "focus",
@@ -95,6 +98,8 @@ pub struct Report {
     pub dechirp: DechirpReport,
     /// The cancellation stage's figures, when it ran.
     pub cancel: Option<CancelReport>,
+    /// The ambient stage's figures, when it ran.
+    pub ambient: Option<crate::ambient::AmbientReport>,
     /// The autofocus stage's figures, when it ran.
     pub autofocus: Option<AutofocusReport>,
     /// The focus stage's figures, when it ran.

@@ -118,6 +118,36 @@ pub(super) fn clean<'a>(
     })
 }
 
+/// The ambient stage (`cfg.ambient`), when any of its levers is on.
+pub(super) fn ambient<'a>(
+    c: Cleaned<'a>,
+    cfg: &Config,
+    ctx: &mut Context,
+    report: &mut Report,
+    laps: &mut Laps,
+) -> Result<Cleaned<'a>, DspError> {
+    if !cfg.ambient.any() {
+        return Ok(c);
+    }
+    let (out, ar) = crate::ambient::ambient(
+        &c.samples,
+        &cfg.acq,
+        c.start_s,
+        &cfg.window,
+        &cfg.ambient,
+        &mut ctx.fft,
+    )?;
+    report.ambient = Some(ar);
+    laps.lap(Stage::Ambient);
+    Ok(match out {
+        Some(v) => Cleaned {
+            samples: Cow::Owned(v),
+            ..c
+        },
+        None => c,
+    })
+}
+
 /// Dechirp of every period into the IF matrix (`cfg.dechirp` sets how the reference delay goes).
 pub(super) fn dechirp(
     c: &Cleaned<'_>,

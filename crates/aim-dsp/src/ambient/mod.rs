@@ -1,0 +1,381 @@
+//! The ambient stage (issue 26): the gaps between chirps hear only the room, so they measure each
+//! chirp's ambient noise, and the echo windows are weighted by it before dechirp. Four levers,
+//! each on or off in [`AmbientConfig`]:
+//!
+//! - `weight`: chirp weighting, amplitude min(1, 2 L_med / L_n) for a chirp whose in-band gap
+//!   noise L_n is over twice the median chirp's (the 1/sigma^2 weighting of a noisy row, clamped so
+//!   that an ordinary chirp keeps its weight);
+//! - `whiten`: the same per time-frequency cell (187.5 Hz bins of each chirp's gap spectrum):
+//!   gain min(1, F(k) / N_n(k)) with the floor F(k) the larger of twice the median cell and a tenth
+//!   of the median echo window's power in that bin (noise well under the echoes is left alone);
+//! - `tones`: bins of the whole recording's gap spectrum over 10 dB above their neighbourhood
+//!   (+-1.5 kHz), and not 20 dB under the echo windows' power there, are notched in every echo window (a tone at a multiple of 10 Hz repeats every
+//!   100 ms period and would image as a bright line);
+//! - `excise`: transients (drum hits, clicks), quarter echo windows whose in-band energy is over
+//!   four times the median chirp's, are zeroed (0.5 ms raised-cosine edges).
+//!
+//! A chirp's noise is the mean of the gap before and the gap after its echo window (Welch, Hann,
+//! 256 samples, non-overlapping). Each echo window (plus 2 ms each side) is filtered by its gains in
+//! one FFT; chirps with every gain 1 are not touched, so a quiet recording comes out unchanged.
+use crate::cancel::window_delays;
+use crate::fft::Fft;
+use crate::geometry::{Acquisition, Window};
+use crate::{m, DspError, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+
+/// Which levers run (all off: the stage is skipped).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
+pub struct AmbientConfig {
+    /// Chirp weighting by the gap noise.
+    pub weight: bool,
+    /// Per time-frequency cell weighting (whitening).
+    pub whiten: bool,
+    /// Removal of tones coherent from chirp to chirp.
+    pub tones: bool,
+    /// Transient excision.
+    pub excise: bool,
+}
+
+impl AmbientConfig {
+    /// Every lever on.
+    pub fn all() -> Self {
+        AmbientConfig {
+            weight: true,
+            whiten: true,
+            tones: true,
+            excise: true,
+        }
+    }
+
+    /// True when some lever is on.
+    pub fn any(&self) -> bool {
+        self.weight || self.whiten || self.tones || self.excise
+    }
+}
+
+/// What the stage measured and did.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AmbientReport {
+    /// Each chirp's in-band gap noise over the median chirp's, dB.
+    pub noise_db: Vec<f64>,
+    /// The median chirp's in-band gap noise over the median echo window's in-band power, dB
+    /// (about minus the in-band SNR; -inf-like -300 on a silent gap).
+    pub noise_over_echo_db: f64,
+    /// Chirp weights (1 where `weight` is off).
+    pub weights: Vec<f64>,
+    /// Centre frequencies of the notched tones, Hz.
+    pub tones_hz: Vec<f64>,
+    /// Time-frequency cells whitened (gain under 1).
+    pub cells_whitened: usize,
+    /// Quarter echo windows excised.
+    pub excised: usize,
+}
+
+/// Welch segment, samples.
+const SEG: usize = 256;
+/// Margin around every echo window, s.
+const GUARD_S: f64 = 2e-3;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// In-band Welch power per bin of `x[a..b]` (non-overlapping Hann segments), with `bins` the
+/// FFT bins of the chirp band; None when the piece is shorter than a segment.
+fn psd(
+    x: &[f64],
+    a: usize,
+    b: usize,
+    bins: &[usize],
+    fft: &mut Fft,
+    hann: &[f64],
+) -> Option<Vec<f64>> {
+    let b = b.min(x.len());
+    if b < a + SEG {
+        return None;
+    }
+    let segs = (b - a) / SEG;
+    let mut acc = vec![0.0; bins.len()];
+    let mut buf = vec![0.0; SEG];
+    let mut spec = vec![C64::new(0.0, 0.0); SEG / 2 + 1];
+    for s in 0..segs {
+        let o = a + s * SEG;
+        for (i, v) in buf.iter_mut().enumerate() {
+            *v = x[o + i] * hann[i];
+        }
+        fft.forward_real(&mut buf, &mut spec);
+        for (j, &k) in bins.iter().enumerate() {
+            acc[j] += spec[k].norm_sqr();
+        }
+    }
+    acc.iter_mut().for_each(|v| *v /= segs as f64);
+    Some(acc)
+}
+
+/// The ambient stage over a recording whose first chirp was emitted at `start_s`: the weighted
+/// samples (None when nothing changed) and what it measured.
+pub fn ambient(
+    rec: &[f64],
+    acq: &Acquisition,
+    start_s: f64,
+    window: &Window,
+    cfg: &AmbientConfig,
+    fft: &mut Fft,
+) -> Result<(Option<Vec<f64>>, AmbientReport), DspError> {
+    acq.validate()?;
+    window.validate()?;
+    let fs = acq.sample_rate;
+    let n = acq.n_chirps;
+    let positions = acq.nominal_positions();
+    let guard = (GUARD_S * fs).ceil() as usize;
+    let hann: Vec<f64> = (0..SEG)
+        .map(|i| 0.5 - 0.5 * m::cos(core::f64::consts::TAU * i as f64 / SEG as f64))
+        .collect();
+    let bin_hz = fs / SEG as f64;
+    let bins: Vec<usize> = (1..SEG / 2)
+        .filter(|&k| {
+            let f = k as f64 * bin_hz;
+            f >= acq.chirp.f0 && f <= acq.chirp.f1
+        })
+        .collect();
+    if bins.is_empty() {
+        return Err(DspError::InvalidParameter(
+            "the chirp band holds no analysis bin".into(),
+        ));
+    }
+    // Echo windows [a_n, b_n) and the gaps between them.
+    let to_s = |t: f64| m::floor(t * fs).max(0.0) as usize;
+    let mut win = Vec::with_capacity(n);
+    for (c, &p) in positions.iter().enumerate() {
+        let (lo, hi) = window_delays(acq, p, window);
+        let t = start_s + c as f64 * acq.period_s;
+        let a = to_s(t + lo).saturating_sub(guard).min(rec.len());
+        let b = (to_s(t + hi + acq.chirp.duration_s) + guard).min(rec.len());
+        win.push((a, b));
+    }
+    let emit = |c: usize| to_s(start_s + c as f64 * acq.period_s);
+    // Gap g: after chirp g's echo window up to chirp g + 1's emission (gap n - 1: the tail);
+    // the lead-in before the first chirp is gap "-1".
+    let mut gaps: Vec<Option<Vec<f64>>> = Vec::with_capacity(n + 1);
+    let lead = emit(0).saturating_sub(guard);
+    let lead_from = lead.saturating_sub(win[0].1 - win[0].0 + 4 * SEG);
+    gaps.push(psd(rec, lead_from, lead, &bins, fft, &hann));
+    for (c, w) in win.iter().enumerate() {
+        let end = if c + 1 < n {
+            emit(c + 1).saturating_sub(guard)
+        } else {
+            rec.len()
+        };
+        gaps.push(psd(rec, w.1, end, &bins, fft, &hann));
+    }
+    if 2 * gaps[1..].iter().filter(|g| g.is_some()).count() < n {
+        return Err(DspError::InvalidParameter(format!(
+            "the ambient stage needs {SEG} samples of gap after most echo windows: a longer period"
+        )));
+    }
+    let mut noise: Vec<Vec<f64>> = Vec::with_capacity(n);
+    for c in 0..n {
+        let (before, after) = (&gaps[c], &gaps[c + 1]);
+        let v = match (before, after) {
+            (Some(x), Some(y)) => x.iter().zip(y).map(|(a, b)| 0.5 * (a + b)).collect(),
+            (Some(x), None) | (None, Some(x)) => x.clone(),
+            (None, None) => Vec::new(),
+        };
+        noise.push(v);
+    }
+    // A chirp without a gap of its own takes the median chirp's spectrum.
+    let level = |v: &Vec<f64>| v.iter().sum::<f64>();
+    let l_med = median(noise.iter().filter(|v| !v.is_empty()).map(level).collect());
+    let med_spec: Vec<f64> = (0..bins.len())
+        .map(|j| {
+            median(
+                noise
+                    .iter()
+                    .filter(|v| !v.is_empty())
+                    .map(|v| v[j])
+                    .collect(),
+            )
+        })
+        .collect();
+    for v in noise.iter_mut() {
+        if v.is_empty() {
+            *v = med_spec.clone();
+        }
+    }
+    // Echo windows' own in-band power (the signal plus the noise under it).
+    let echo: Vec<Vec<f64>> = win
+        .iter()
+        .map(|&(a, b)| psd(rec, a, b, &bins, fft, &hann).unwrap_or_else(|| vec![0.0; bins.len()]))
+        .collect();
+    let echo_med: Vec<f64> = (0..bins.len())
+        .map(|j| median(echo.iter().map(|v| v[j]).collect()))
+        .collect();
+    let mut report = AmbientReport {
+        noise_db: noise
+            .iter()
+            .map(|v| 10.0 * m::log10(level(v).max(1e-300) / l_med.max(1e-300)))
+            .collect(),
+        noise_over_echo_db: 10.0
+            * m::log10(l_med.max(1e-300) / echo_med.iter().sum::<f64>().max(1e-300)),
+        weights: vec![1.0; n],
+        ..AmbientReport::default()
+    };
+    // Per-chirp gains: a scalar, per-bin gains, and excised quarters.
+    let mut bin_gain = vec![vec![1.0; bins.len()]; n];
+    if cfg.weight && l_med > 0.0 {
+        for (c, v) in noise.iter().enumerate() {
+            report.weights[c] = (2.0 * l_med / level(v)).min(1.0);
+        }
+    }
+    if cfg.tones {
+        let mean: Vec<f64> = (0..bins.len())
+            .map(|j| noise.iter().map(|v| v[j]).sum::<f64>() / n as f64)
+            .collect();
+        let reach = (1500.0 / bin_hz).round() as usize;
+        let mut notch = vec![false; bins.len()];
+        for j in 0..bins.len() {
+            let (lo, hi) = (j.saturating_sub(reach), (j + reach + 1).min(bins.len()));
+            let local = median(mean[lo..hi].to_vec());
+            // Over 10 dB above its neighbourhood and not 20 dB under the echo windows' power
+            // there (a line that faint images under the echoes' own sidelobes).
+            if local > 0.0 && mean[j] > 10.0 * local && mean[j] > 0.01 * echo_med[j] {
+                report.tones_hz.push(bins[j] as f64 * bin_hz);
+                let hi = (j + 2).min(bins.len());
+                notch[j.saturating_sub(1)..hi].fill(true);
+            }
+        }
+        for g in bin_gain.iter_mut() {
+            for (j, v) in g.iter_mut().enumerate() {
+                if notch[j] {
+                    *v = 0.0;
+                }
+            }
+        }
+    }
+    if cfg.whiten {
+        let cell_med = median(noise.iter().flat_map(|v| v.iter().copied()).collect());
+        for (c, v) in noise.iter().enumerate() {
+            for (j, &p) in v.iter().enumerate() {
+                let floor = (2.0 * cell_med).max(0.1 * echo_med[j]);
+                if p > floor && floor > 0.0 {
+                    bin_gain[c][j] *= floor / p;
+                    report.cells_whitened += 1;
+                }
+            }
+        }
+    }
+    let mut quarters = vec![[1.0f64; 4]; n];
+    if cfg.excise {
+        let energy: Vec<[f64; 4]> = win
+            .iter()
+            .map(|&(a, b)| {
+                let q = (b - a) / 4;
+                let mut e = [0.0; 4];
+                for (i, v) in e.iter_mut().enumerate() {
+                    let (s, t) = (a + i * q, a + (i + 1) * q);
+                    // In-band energy of the quarter: its Welch power times its length.
+                    let mid = (s + t) / 2;
+                    let o = mid.saturating_sub(SEG / 2);
+                    *v = psd(rec, o, o + SEG, &bins, fft, &hann).map_or(0.0, |p| p.iter().sum());
+                }
+                e
+            })
+            .collect();
+        for i in 0..4 {
+            let med = median(energy.iter().map(|e| e[i]).collect());
+            for (c, e) in energy.iter().enumerate() {
+                if med > 0.0 && e[i] > 4.0 * med {
+                    quarters[c][i] = 0.0;
+                    report.excised += 1;
+                }
+            }
+        }
+    }
+    let touched: Vec<bool> = (0..n)
+        .map(|c| {
+            report.weights[c] < 1.0
+                || bin_gain[c].iter().any(|&g| g < 1.0)
+                || quarters[c].iter().any(|&q| q < 1.0)
+        })
+        .collect();
+    if !touched.iter().any(|&t| t) {
+        return Ok((None, report));
+    }
+    let mut out = rec.to_vec();
+    let edge = (0.5e-3 * fs).ceil().max(1.0) as usize;
+    for c in (0..n).filter(|&c| touched[c]) {
+        let (a, b) = win[c];
+        let (s, t) = (a.saturating_sub(guard), (b + guard).min(rec.len()));
+        if t <= s {
+            continue;
+        }
+        let len = crate::fft::fast_len(t - s).next_multiple_of(2).max(2 * SEG);
+        let mut buf = vec![0.0; len];
+        buf[..t - s].copy_from_slice(&rec[s..t]);
+        if bin_gain[c].iter().any(|&g| g < 1.0) {
+            let mut spec = vec![C64::new(0.0, 0.0); len / 2 + 1];
+            fft.forward_real(&mut buf, &mut spec);
+            for (k, v) in spec.iter_mut().enumerate() {
+                // Linear between the analysis bins' centres; 1 outside the band.
+                let pos = k as f64 * fs / len as f64 / bin_hz;
+                let g = gain_at(&bins, &bin_gain[c], pos);
+                *v *= g / len as f64;
+            }
+            fft.inverse_real(&mut spec, &mut buf);
+        }
+        let w = report.weights[c];
+        let q = (b - a) / 4;
+        for (i, o) in out[s..t].iter_mut().enumerate() {
+            let idx = s + i;
+            let mut g = w;
+            if idx >= a && idx < b && q > 0 {
+                let k = ((idx - a) / q).min(3);
+                if quarters[c][k] == 0.0 {
+                    let (qs, qe) = (a + k * q, a + (k + 1) * q);
+                    let d = (idx - qs).min(qe - 1 - idx);
+                    let ramp = if d >= edge {
+                        0.0
+                    } else {
+                        0.5 + 0.5 * m::cos(core::f64::consts::PI * d as f64 / edge as f64)
+                    };
+                    g *= ramp;
+                }
+            }
+            *o = buf[i] * g;
+        }
+    }
+    Ok((Some(out), report))
+}
+
+/// The gain at fractional analysis bin `pos`: linear between the band's bins, 1 outside.
+fn gain_at(bins: &[usize], gains: &[f64], pos: f64) -> f64 {
+    let (first, last) = (bins[0] as f64, bins[bins.len() - 1] as f64);
+    if pos < first - 1.0 || pos > last + 1.0 {
+        return 1.0;
+    }
+    let p = (pos - first).clamp(0.0, last - first);
+    let j = m::floor(p) as usize;
+    let fr = p - j as f64;
+    let g0 = gains[j.min(gains.len() - 1)];
+    let g1 = gains[(j + 1).min(gains.len() - 1)];
+    let g = g0 + (g1 - g0) * fr;
+    // Out to one bin beyond the band edges, back to 1.
+    if pos < first {
+        g + (1.0 - g) * (first - pos)
+    } else if pos > last {
+        g + (1.0 - g) * (pos - last)
+    } else {
+        g
+    }
+}
+
+#[cfg(test)]
+mod tests;

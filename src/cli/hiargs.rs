@@ -73,6 +73,9 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
             CancelArg::S1s2 => CancelMethod::S1S2,
         });
     }
+    if let Some(amb) = a.ambient {
+        cfg.ambient = amb;
+    }
     cfg.dechirp = match a.dechirp {
         DechirpArg::Exact => DechirpMode::Exact,
         DechirpArg::Paper => DechirpMode::Paper,
@@ -251,5 +254,17 @@ mod tests {
         assert!(cfg(&["--looks", "0"]).is_err());
         assert!(cfg(&["--grid", "ax3"]).is_err());
         assert!(cfg(&["--window", "0.1,-0.1,0.3,0.5"]).is_err());
+    }
+
+    #[test]
+    fn ambient_levers_are_set_one_by_one_or_all() {
+        assert!(!cfg(&[]).unwrap().ambient.any(), "off by default");
+        let a = cfg(&["--ambient", "weight, tones"]).unwrap().ambient;
+        assert!(a.weight && a.tones && !a.whiten && !a.excise);
+        let all = cfg(&["--ambient", "all"]).unwrap().ambient;
+        assert_eq!(all, aim_dsp::ambient::AmbientConfig::all());
+        assert!(!cfg(&["--ambient", "none"]).unwrap().ambient.any());
+        let e = crate::cli::process::parse_ambient("weigth").unwrap_err();
+        assert!(e.contains("unknown lever 'weigth'"), "{e}");
     }
 }

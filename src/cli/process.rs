@@ -182,6 +182,11 @@ pub struct ProcessArgs {
     /// Turn interference cancellation off.
     #[arg(long)]
     pub no_cancel: bool,
+    /// The ambient stage before dechirp (docs/room.md): what the gaps between chirps hear of the
+    /// room, used by the levers named here, comma-separated: weight, whiten, tones, excise; or all,
+    /// or none [default none].
+    #[arg(long, value_parser = parse_ambient, value_name = "LEVERS")]
+    pub ambient: Option<aim_dsp::ambient::AmbientConfig>,
     /// Pre-recorded direct path (from `aim calibrate direct`).
     #[arg(long)]
     pub direct: Option<PathBuf>,
@@ -252,6 +257,27 @@ pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
         [a, b] => Ok((n(a)?, n(b)?)),
         _ => Err(bad()),
     }
+}
+
+/// Parses `--ambient`'s levers: a comma list of weight, whiten, tones, excise; all; none.
+pub fn parse_ambient(v: &str) -> Result<aim_dsp::ambient::AmbientConfig, String> {
+    let mut a = aim_dsp::ambient::AmbientConfig::default();
+    for k in v.split(',').map(str::trim) {
+        match k {
+            "none" => {}
+            "all" => a = aim_dsp::ambient::AmbientConfig::all(),
+            "weight" => a.weight = true,
+            "whiten" => a.whiten = true,
+            "tones" => a.tones = true,
+            "excise" => a.excise = true,
+            _ => {
+                return Err(format!(
+                    "unknown lever '{k}' (known: weight, whiten, tones, excise, all, none)"
+                ))
+            }
+        }
+    }
+    Ok(a)
 }
 
 /// Parses "COLSxROWS" into (cols, rows).

@@ -9,6 +9,7 @@ pub mod decode;
 mod error;
 pub mod limits;
 pub mod npy;
+pub mod ply;
 #[cfg(feature = "png")]
 pub mod png;
 pub mod presets;

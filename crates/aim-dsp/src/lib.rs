@@ -18,6 +18,7 @@ mod error;
 pub mod fft;
 pub mod focus;
 pub mod geometry;
+pub mod height;
 pub mod image;
 mod interp;
 pub mod lasso;

@@ -1,5 +1,5 @@
 //! Rendering a scene to a microphone signal with exact delays, plus its ground truth.
-use crate::echo::render_echoes;
+use crate::echo::{render_echoes, render_echoes_3d};
 use crate::scene::Scene;
 use crate::shapes::{parse_kind, Placed, Shape};
 use aim_dsp::geometry::{Acquisition, Window};
@@ -16,6 +16,13 @@ pub struct Simulated {
     pub acq: Acquisition,
     /// Every scatterer: (x, y, amplitude).
     pub scatterers: Vec<[f64; 3]>,
+    /// Every scatterer's height z, m (0 but for points and shapes placed at a height or tilted).
+    pub scatterers_z: Vec<f64>,
+    /// Each channel's mic relative to the speaker (x, y, z), m: one entry unless the scene gives
+    /// `mics_m`. Channel 0 is `samples`, channel k >= 1 is `more_channels[k - 1]`.
+    pub mics: Vec<[f64; 3]>,
+    /// The channels after the first, at the same gain as `samples` (levels compare).
+    pub more_channels: Vec<Vec<f64>>,
     /// Point targets and shape centres, (x, y).
     pub points: Vec<[f64; 2]>,
     /// Shape names.
@@ -49,6 +56,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     crate::interference::validate(&scene.interference)?;
     let mut rng = SmallRng::seed_from_u64(scene.seed);
     let mut scat: Vec<[f64; 3]> = Vec::new();
+    let mut scat_z: Vec<f64> = Vec::new();
     let mut points = Vec::new();
     let mut shapes = Vec::new();
     let mut placed = Vec::new();
@@ -60,6 +68,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
             ));
         }
         scat.push([p.x, p.y, p.reflectivity]);
+        scat_z.push(p.z);
         points.push([p.x, p.y]);
     }
     for s in &scene.shapes {
@@ -116,8 +125,11 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
             (None, Some("array")) => pl.area() * 1e4 * density / qs.len() as f64,
             (None, _) => 1.0,
         };
+        let slope = s.tilt_deg.unwrap_or(0.0).to_radians().tan();
+        let z0 = s.z.unwrap_or(0.0);
         for q in qs {
             scat.push([q[0], q[1], each]);
+            scat_z.push(z0 + (q[1] - pl.center[1]) * slope);
         }
         points.push(pl.center);
         shapes.push(s.kind.clone());
@@ -129,63 +141,55 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
     // Motion has its own random stream, so jitter does not move the scatterers.
     let mut motion_rng = SmallRng::seed_from_u64(scene.seed ^ 0x6d6f_7469_6f6e);
     let positions = crate::motion::trajectory(&scene.motion, &acq, &mut motion_rng);
-    let tail = scene.acquisition.tail_s.unwrap_or(0.1);
     let start = acq.start_s.unwrap_or(0.2);
-    let total_s = start + acq.n_chirps as f64 * acq.period_s + tail;
-    let mut samples = vec![0.0; (total_s * acq.sample_rate).ceil() as usize];
-    crate::occluder::render(
-        &scene.occluders,
-        scene.seed,
-        &acq,
+    let mics: Vec<[f64; 3]> = match &scene.acquisition.mics_m {
+        Some(m) if !m.is_empty() => m.clone(),
+        _ => vec![[acq.mic_offset_m[0], acq.mic_offset_m[1], 0.0]],
+    };
+    let flat = scat_z.iter().all(|z| *z == 0.0) && mics.iter().all(|m| m[2] == 0.0);
+    if !flat && !scene.occluders.is_empty() {
+        return Err("occluders are modelled in the z = 0 plane only: no heights, no mic z".into());
+    }
+    let geo = Geometry {
         start,
-        &positions,
-        &scat,
-        &mut samples,
-    )?;
-    let echo_power = crate::ambient::active_power(&samples);
-    // The room's echoes of the device's own chirps (before the AGC and noise of `interference`).
-    if let Some(spec) = &scene.room {
-        let room = crate::room::resolve(spec, &acq)?;
-        let a1 = crate::ambient::speaker_at_1m(scene.interference.direct.as_ref(), &acq);
-        crate::room::render(&room, &acq, start, &positions, a1, scene.seed, &mut samples);
-    }
-    crate::interference::add(
-        &scene.interference,
-        &acq,
-        &positions,
-        &mut samples,
-        &mut rng,
-        |s, scat| render_echoes(s, &acq, start, &positions, scat),
-    );
-    crate::ambient::add(
-        &scene.ambient,
-        scene.seed,
-        &acq,
-        echo_power,
-        scene.interference.direct.as_ref(),
-        &mut samples,
-    )?;
-    let mut calibration = crate::interference::calibration(&scene.interference, &acq, &mut rng);
-    // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
-    crate::response_fx::apply(&scene.response, &acq, &mut samples)?;
-    if let Some(c) = calibration.as_mut() {
-        crate::response_fx::apply(&scene.response, &acq, c)?;
-    }
-    let peak = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if peak > 0.0 {
-        let g = scene.output.peak / peak;
-        samples.iter_mut().for_each(|v| *v *= g);
-    }
-    // The calibration recording keeps the trace's gain so that levels compare.
-    let calibration = calibration.map(|mut c| {
-        let g = if peak > 0.0 {
-            scene.output.peak / peak
-        } else {
-            1.0
+        positions: &positions,
+        scat: &scat,
+        scat_z: (!flat).then_some(&scat_z[..]),
+    };
+    let mut rendered = Vec::with_capacity(mics.len());
+    for (k, &mic) in mics.iter().enumerate() {
+        let acq_k = Acquisition {
+            mic_offset_m: [mic[0], mic[1]],
+            ..acq.clone()
         };
-        c.iter_mut().for_each(|v| *v *= g);
-        c
+        // Channel 0 keeps the scene's stream (a one-mic scene renders as before); each further
+        // channel has its own, so its noise is independent.
+        let mut own = SmallRng::seed_from_u64(scene.seed ^ (0x6368_616e_0000 + k as u64));
+        let r = if k == 0 { &mut rng } else { &mut own };
+        rendered.push(render_channel(scene, &acq_k, mic, &geo, r)?);
+    }
+    // One gain for every channel: the loudest channel's peak is the scene's output peak.
+    let peak = rendered
+        .iter()
+        .flat_map(|(s, _)| s.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let g = if peak > 0.0 {
+        scene.output.peak / peak
+    } else {
+        1.0
+    };
+    let mut channels = rendered.into_iter().map(|(mut s, c)| {
+        s.iter_mut().for_each(|v| *v *= g);
+        (
+            s,
+            c.map(|mut c| {
+                c.iter_mut().for_each(|v| *v *= g);
+                c
+            }),
+        )
     });
+    let (samples, calibration) = channels.next().expect("at least one mic");
+    let more_channels = channels.map(|(s, _)| s).collect();
     let mask_window = metric_window(acq.range_m);
     let mask = (!placed.is_empty()).then(|| {
         let mut m = Vec::with_capacity(mask_window.rows * mask_window.cols);
@@ -210,6 +214,9 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         samples,
         acq,
         scatterers: scat,
+        scatterers_z: scat_z,
+        mics,
+        more_channels,
         points,
         shapes,
         positions,
@@ -217,6 +224,87 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         mask_window,
         calibration,
     })
+}
+
+/// What every channel shares: the first chirp's emission time, the speaker positions and the
+/// scatterers (heights only for a 3-D scene).
+struct Geometry<'a> {
+    start: f64,
+    positions: &'a [[f64; 3]],
+    scat: &'a [[f64; 3]],
+    scat_z: Option<&'a [f64]>,
+}
+
+/// One channel before the output gain: the echoes for a mic at speaker + `mic`, then the room,
+/// interference, ambient noise and response; also the calibration recording when described.
+fn render_channel(
+    scene: &Scene,
+    acq: &Acquisition,
+    mic: [f64; 3],
+    geo: &Geometry,
+    rng: &mut SmallRng,
+) -> Result<(Vec<f64>, Option<Vec<f64>>), String> {
+    let tail = scene.acquisition.tail_s.unwrap_or(0.1);
+    let total_s = geo.start + acq.n_chirps as f64 * acq.period_s + tail;
+    let mut samples = vec![0.0; (total_s * acq.sample_rate).ceil() as usize];
+    match geo.scat_z {
+        None => crate::occluder::render(
+            &scene.occluders,
+            scene.seed,
+            acq,
+            geo.start,
+            geo.positions,
+            geo.scat,
+            &mut samples,
+        )?,
+        Some(z) => render_echoes_3d(
+            &mut samples,
+            acq,
+            geo.start,
+            geo.positions,
+            mic,
+            geo.scat,
+            Some(z),
+        ),
+    }
+    let echo_power = crate::ambient::active_power(&samples);
+    // The room's echoes of the device's own chirps (before the AGC and noise of `interference`).
+    if let Some(spec) = &scene.room {
+        let room = crate::room::resolve(spec, acq)?;
+        let a1 = crate::ambient::speaker_at_1m(scene.interference.direct.as_ref(), acq);
+        crate::room::render(
+            &room,
+            acq,
+            geo.start,
+            geo.positions,
+            a1,
+            scene.seed,
+            &mut samples,
+        );
+    }
+    crate::interference::add(
+        &scene.interference,
+        acq,
+        geo.positions,
+        &mut samples,
+        rng,
+        |s, scat| render_echoes(s, acq, geo.start, geo.positions, scat),
+    );
+    crate::ambient::add(
+        &scene.ambient,
+        scene.seed,
+        acq,
+        echo_power,
+        scene.interference.direct.as_ref(),
+        &mut samples,
+    )?;
+    let mut calibration = crate::interference::calibration(&scene.interference, acq, rng);
+    // The speaker and mic shape everything they play and hear: echoes, direct path, calibration.
+    crate::response_fx::apply(&scene.response, acq, &mut samples)?;
+    if let Some(c) = calibration.as_mut() {
+        crate::response_fx::apply(&scene.response, acq, c)?;
+    }
+    Ok((samples, calibration))
 }
 
 #[cfg(test)]

@@ -67,6 +67,9 @@ pub struct AcqSpec {
     pub tail_s: Option<f64>,
     /// Mic position relative to the speaker, m (default monostatic).
     pub mic_offset_m: Option<[f64; 2]>,
+    /// Several mics, one channel each: (x, y, z) relative to the speaker, m (x along the swipe,
+    /// y towards the object, z up). Replaces `mic_offset_m`; channel 0 is the first.
+    pub mics_m: Option<Vec<[f64; 3]>>,
     /// Two devices: the recorder's clock runs this many ppm fast against the player's (a sample
     /// every 1 / (fs (1 + ppm 1e-6)) true seconds, labelled fs), within +-1000 (default 0).
     pub clock_ppm: Option<f64>,
@@ -83,6 +86,9 @@ pub struct PointSpec {
     pub x: f64,
     /// Range position, m.
     pub y: f64,
+    /// Height, m (default 0: the image plane).
+    #[serde(default)]
+    pub z: f64,
     /// Reflectivity (default 1: an echo of amplitude 1 / R^2).
     #[serde(default = "one")]
     pub reflectivity: f64,
@@ -107,6 +113,11 @@ pub struct ShapeSpec {
     pub width: Option<f64>,
     /// Extent along y (range), m; default the paper's for the kind.
     pub height: Option<f64>,
+    /// Height of the centre above the image plane, m (default 0).
+    pub z: Option<f64>,
+    /// Tilt about the x axis, degrees: z rises by tan(tilt) per metre of range beyond the centre
+    /// (the shape keeps its extent along y, its projection on the image plane).
+    pub tilt_deg: Option<f64>,
     /// Border width of a hollow rectangle, m (default 0.05).
     pub thickness: Option<f64>,
     /// Scatterers per square centimetre (default 1.0).
@@ -161,7 +172,10 @@ impl Scene {
             range_m: a.range_m.unwrap_or(d.range_m),
             sound_speed: a.sound_speed.unwrap_or(d.sound_speed),
             start_s: Some(a.start_s.unwrap_or(0.2)),
-            mic_offset_m: a.mic_offset_m.unwrap_or([0.0, 0.0]),
+            mic_offset_m: match &a.mics_m {
+                Some(m) if !m.is_empty() => [m[0][0], m[0][1]],
+                _ => a.mic_offset_m.unwrap_or([0.0, 0.0]),
+            },
             waveform: a.waveform.unwrap_or_default(),
         }
     }
@@ -189,6 +203,8 @@ pub mod limits {
     pub const SOUND_SPEED: (f64, f64) = (100.0, 2000.0);
     /// Recorder clock offset, ppm: +-1000 (two audio clocks are within +-100 or so).
     pub const MAX_CLOCK_PPM: f64 = 1000.0;
+    /// Mics (channels) of one recording: 8 (laptop arrays hold 2 to 4, phones 2 or 3).
+    pub const MAX_MICS: usize = 8;
     /// Smallest lattice pitch of an "array" surface, m (0.1 mm).
     pub const MIN_PITCH_M: f64 = 1e-4;
 }
@@ -279,6 +295,26 @@ impl Scene {
         for (i, v) in a.mic_offset_m.iter().enumerate() {
             range_check(&format!("acquisition.mic_offset_m[{i}]"), *v, -2.0, 2.0)?;
         }
+        if let Some(mics) = &s.mics_m {
+            range_check(
+                "acquisition.mics_m (count)",
+                mics.len() as f64,
+                1.0,
+                MAX_MICS as f64,
+            )?;
+            if s.mic_offset_m.is_some() {
+                return Err(SceneError::OutOfRange(
+                    "acquisition.mic_offset_m".into(),
+                    0.0,
+                    "give either mic_offset_m or mics_m, not both".into(),
+                ));
+            }
+            for (i, m) in mics.iter().enumerate() {
+                for (j, v) in m.iter().enumerate() {
+                    range_check(&format!("acquisition.mics_m[{i}][{j}]"), *v, -2.0, 2.0)?;
+                }
+            }
+        }
         range_check("output.peak", self.output.peak, 1e-6, 1.0)?;
         let total_s =
             a.start_s.unwrap_or(0.2) + a.n_chirps as f64 * a.period_s + s.tail_s.unwrap_or(0.1);
@@ -294,6 +330,7 @@ impl Scene {
         for (i, p) in self.points.iter().enumerate() {
             range_check(&format!("point[{i}].x"), p.x, -MAX_M, MAX_M)?;
             range_check(&format!("point[{i}].y"), p.y, 0.0, MAX_M)?;
+            range_check(&format!("point[{i}].z"), p.z, -MAX_M, MAX_M)?;
             range_check(
                 &format!("point[{i}].reflectivity"),
                 p.reflectivity,
@@ -318,6 +355,12 @@ impl Scene {
             }
             if let Some(r) = sh.reflectivity {
                 range_check(&k("reflectivity"), r, -1e9, 1e9)?;
+            }
+            if let Some(z) = sh.z {
+                range_check(&k("z"), z, -MAX_M, MAX_M)?;
+            }
+            if let Some(t) = sh.tilt_deg {
+                range_check(&k("tilt_deg"), t, -80.0, 80.0)?;
             }
             let density = sh.density_per_cm2.unwrap_or(1.0);
             range_check(&k("density_per_cm2"), density, 1e-6, 1e4)?;

@@ -125,16 +125,45 @@ pub fn colour(v: f64, gray: bool) -> [u8; 3] {
 
 /// The picture of `im` with axes in centimetres. `gray` selects a grayscale map like the paper's.
 pub fn render(im: &Image, gray: bool) -> Picture {
+    render_with(im, |v| colour(v, gray), |v| colour(v, gray), ["1", "0"])
+}
+
+/// A height map's picture: z in metres coloured from `lo_m` (dark) to `hi_m` (bright), NaN (no
+/// confident height) light grey, the colour bar labelled in centimetres.
+pub fn render_height(z: &Image, lo_m: f64, hi_m: f64) -> Picture {
+    let span = (hi_m - lo_m).max(1e-9);
+    let cmap = |v: f64| {
+        if v.is_nan() {
+            [200, 200, 200]
+        } else {
+            inferno((v - lo_m) / span)
+        }
+    };
+    let (top, bottom) = (
+        format!("{:.0}cm", hi_m * 100.0),
+        format!("{:.0}cm", lo_m * 100.0),
+    );
+    render_with(z, cmap, inferno, [&top, &bottom])
+}
+
+/// The picture of `im` under the colour map `cmap`, with the colour bar's ends labelled `ends`
+/// (top, bottom); `bar` colours a fraction 0..1 of the bar.
+fn render_with(
+    im: &Image,
+    cmap: impl Fn(f64) -> [u8; 3],
+    bar: impl Fn(f64) -> [u8; 3],
+    ends: [&str; 2],
+) -> Picture {
     let w = &im.window;
     let scale = (480 / w.cols.max(1)).clamp(1, 8) as i64;
     let (pw, ph) = (w.cols as i64 * scale, w.rows as i64 * scale);
     let (ml, mb, mt, mr) = (44i64, 34i64, 10i64, 40i64);
+    let mr = mr.max(28 + 8 * ends.iter().map(|e| e.len() as i64).max().unwrap_or(1));
     let mut img = Picture::filled(
         (ml + pw + mr) as u32,
         (mt + ph + mb) as u32,
         [255, 255, 255],
     );
-    let cmap = |v: f64| colour(v, gray);
     for r in 0..w.rows {
         for c in 0..w.cols {
             let col = cmap(im.at(r, c));
@@ -186,15 +215,15 @@ pub fn render(im: &Image, gray: bool) -> Picture {
     text(&mut img, ml + pw - 40, mt + ph + 22, "x cm", 2, black);
     text(&mut img, 2, mt, "y", 2, black);
     text(&mut img, 2, mt + 12, "cm", 2, black);
-    // Colour bar 0..1 on the right.
+    // Colour bar on the right, bottom value to top value.
     for py in 0..ph {
         let v = 1.0 - py as f64 / (ph - 1).max(1) as f64;
         for dx in 0..10 {
-            put(&mut img, ml + pw + 12 + dx, mt + py, cmap(v));
+            put(&mut img, ml + pw + 12 + dx, mt + py, bar(v));
         }
     }
-    text(&mut img, ml + pw + 25, mt, "1", 2, black);
-    text(&mut img, ml + pw + 25, mt + ph - 10, "0", 2, black);
+    text(&mut img, ml + pw + 25, mt, ends[0], 2, black);
+    text(&mut img, ml + pw + 25, mt + ph - 10, ends[1], 2, black);
     img
 }
 

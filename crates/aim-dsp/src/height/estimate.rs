@@ -1,0 +1,369 @@
+//! Per pixel: the path difference between the mics as the maximum likelihood over the sub-bands'
+//! cross-products within the unambiguous interval (the slope across the sub-bands resolves the
+//! carrier's wraps, the carrier gives the precision: split-spectrum unwrapping), the coherence
+//! after compensating it, an envelope check for heights beyond the interval, and z by the exact
+//! geometry.
+use super::former3d::dist3;
+use super::HeightConfig;
+use crate::geometry::Window;
+use crate::image::ComplexImage;
+use crate::{m, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// What the estimator found at one pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightPixel {
+    /// Height, m, when confident.
+    pub z_m: Option<f64>,
+    /// Two-mic coherence over the window, after compensating the estimated path difference in
+    /// each sub-band.
+    pub coherence: f64,
+    /// Mean full-band magnitude of both channels relative to the peak.
+    pub level: f64,
+    /// Bright and coherent, but its height lies beyond the unambiguous interval.
+    pub beyond: bool,
+    /// The estimated path difference (mic b minus mic a), m, when estimated.
+    pub path_m: f64,
+}
+
+/// The Cramer-Rao bound of the path difference between the mics, m: a phase difference measured
+/// at `f_hz` with `looks` independent looks at coherence `gamma` has variance
+/// (1 - gamma^2) / (2 looks gamma^2) (Rodriguez and Martin 1992), and the path is c phi / (2 pi f).
+pub fn crb_path_m(gamma: f64, looks: f64, f_hz: f64, c: f64) -> f64 {
+    let var_phi = (1.0 - gamma * gamma) / (2.0 * looks * gamma * gamma);
+    c * m::sqrt(var_phi) / (2.0 * PI * f_hz)
+}
+
+/// The bound of the height, m: the path's bound times R / B (the path difference is B z / R).
+pub fn crb_height_m(
+    gamma: f64,
+    looks: f64,
+    f_hz: f64,
+    c: f64,
+    range_m: f64,
+    baseline_m: f64,
+) -> f64 {
+    crb_path_m(gamma, looks, f_hz, c) * range_m / baseline_m
+}
+
+/// Distance between the two mics, m.
+pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
+    dist3(a, b)
+}
+
+/// Sums of a quantity over the averaging window around every pixel (edges: what lies inside).
+fn box_sum<T: Copy + core::ops::AddAssign + Default>(
+    v: &[T],
+    rows: usize,
+    cols: usize,
+    hy: usize,
+    hx: usize,
+) -> Vec<T> {
+    // Separable: along x, then along y.
+    let mut tmp = vec![T::default(); v.len()];
+    for r in 0..rows {
+        for c in 0..cols {
+            let mut acc = T::default();
+            for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
+                acc += v[r * cols + cc];
+            }
+            tmp[r * cols + c] = acc;
+        }
+    }
+    let mut out = vec![T::default(); v.len()];
+    for r in 0..rows {
+        for c in 0..cols {
+            let mut acc = T::default();
+            for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
+                acc += tmp[rr * cols + c];
+            }
+            out[r * cols + c] = acc;
+        }
+    }
+    out
+}
+
+pub(crate) struct Estimator<'a> {
+    window: &'a Window,
+    cfg: &'a HeightConfig,
+    centres: &'a [f64],
+    /// Every few chirps' speakers (the forward model's mean over the aperture).
+    speakers: Vec<[f64; 3]>,
+    mics: [[f64; 3]; 2],
+    full: [Vec<C64>; 2],
+    /// Per sub-band: window sums of b conj(a), and of each channel's power.
+    sub_cross: Vec<Vec<C64>>,
+    sub_power: [Vec<Vec<f64>>; 2],
+    ycen: [Vec<f64>; 2],
+}
+
+impl<'a> Estimator<'a> {
+    pub(crate) fn new(
+        ia: &[ComplexImage],
+        ib: &[ComplexImage],
+        centres: &'a [f64],
+        window: &'a Window,
+        cfg: &'a HeightConfig,
+        speakers: &[[f64; 3]],
+        mics: [[f64; 3]; 2],
+    ) -> Self {
+        let (rows, cols) = (window.rows, window.cols);
+        let n = rows * cols;
+        let sum_bands = |im: &[ComplexImage]| {
+            (0..n)
+                .map(|i| im.iter().map(|b| b.data[i]).sum::<C64>())
+                .collect::<Vec<C64>>()
+        };
+        let full = [sum_bands(ia), sum_bands(ib)];
+        let hx = (0.5 * cfg.window_m / window.dx().max(1e-12)).round() as usize;
+        let hy = (0.5 * cfg.window_m / window.dy().max(1e-12)).round() as usize;
+        let sub_cross = ia
+            .iter()
+            .zip(ib)
+            .map(|(a, b)| {
+                let p: Vec<C64> = (0..n).map(|i| b.data[i] * a.data[i].conj()).collect();
+                box_sum(&p, rows, cols, hy, hx)
+            })
+            .collect();
+        let pw = |f: &[C64]| f.iter().map(|v| v.norm_sqr()).collect::<Vec<f64>>();
+        let sub_power = [ia, ib].map(|im| {
+            im.iter()
+                .map(|b| box_sum(&pw(&b.data), rows, cols, hy, hx))
+                .collect::<Vec<_>>()
+        });
+        let (pa, pb) = (pw(&full[0]), pw(&full[1]));
+        let he = (0.5 * cfg.envelope_m / window.dy().max(1e-12)).round() as usize;
+        let ycen = |p: &[f64]| {
+            let wy: Vec<f64> = (0..n).map(|i| p[i] * window.y(i / cols)).collect();
+            let (s, sy) = (
+                box_sum(p, rows, cols, he, hx),
+                box_sum(&wy, rows, cols, he, hx),
+            );
+            (0..n)
+                .map(|i| sy[i] / s[i].max(1e-300))
+                .collect::<Vec<f64>>()
+        };
+        let ycen = [ycen(&pa), ycen(&pb)];
+        let step = speakers.len().div_ceil(9).max(1);
+        Estimator {
+            window,
+            cfg,
+            centres,
+            speakers: speakers.iter().step_by(step).copied().collect(),
+            mics,
+            full,
+            sub_cross,
+            sub_power,
+            ycen,
+        }
+    }
+
+    /// Half-width of the coarse estimate's unambiguous path interval, m: c / (2 spacing).
+    fn path_interval(&self) -> f64 {
+        let k = self.centres.len();
+        let spacing = (self.centres[k - 1] - self.centres[0]) / (k - 1) as f64;
+        self.cfg.sound_speed / (2.0 * spacing)
+    }
+
+    /// The forward model: path difference (mic b minus mic a) of a scatterer at height z seen at
+    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture.
+    pub(crate) fn path_of_z(&self, x: f64, y: f64, z: f64) -> f64 {
+        let p0 = [x, y, 0.0];
+        let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
+        let mut acc = 0.0;
+        for &s in &self.speakers {
+            let mic = |i: usize| {
+                let o = self.mics[i];
+                [s[0] + o[0], s[1] + o[1], s[2] + o[2]]
+            };
+            let d = |i: usize| dist3(mic(i), pz) - dist3(mic(i), p0);
+            acc += d(1) - d(0);
+        }
+        acc / self.speakers.len() as f64
+    }
+
+    /// z whose path difference is `path` at pixel (x, y), by bisection within +-0.9 y; None when the
+    /// geometry holds no such height.
+    fn invert(&self, x: f64, y: f64, path: f64) -> Option<f64> {
+        let zmax = 0.9 * y;
+        let (mut lo, mut hi) = (-zmax, zmax);
+        let f = |z: f64| self.path_of_z(x, y, z) - path;
+        let (mut flo, fhi) = (f(lo), f(hi));
+        if flo * fhi > 0.0 {
+            return None;
+        }
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            let fm = f(mid);
+            if (fm < 0.0) == (flo < 0.0) {
+                lo = mid;
+                flo = fm;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(0.5 * (lo + hi))
+    }
+
+    /// The unambiguous height interval at pixel (x, y), +- m (the smaller side).
+    pub(crate) fn unambiguous_z(&self, p: [f64; 2]) -> f64 {
+        let d = self.path_interval();
+        let up = self.invert(p[0], p[1], d).map_or(0.9 * p[1], m::fabs);
+        let down = self.invert(p[0], p[1], -d).map_or(0.9 * p[1], m::fabs);
+        up.min(down)
+    }
+
+    /// Coarse path difference: the maximum over the interval of Re sum_k C_k e^{j 2 pi f_k d / c}.
+    fn coarse(&self, i: usize) -> f64 {
+        let c = self.cfg.sound_speed;
+        let d = self.path_interval();
+        let fmax = self.centres.iter().cloned().fold(0.0, f64::max);
+        let steps = ((2.0 * d) / (c / (fmax * 48.0))).ceil() as usize;
+        let j = |p: f64| -> f64 {
+            self.sub_cross
+                .iter()
+                .zip(self.centres)
+                .map(|(cc, &f)| {
+                    let ph = 2.0 * PI * f * p / c;
+                    (cc[i] * C64::new(m::cos(ph), m::sin(ph))).re
+                })
+                .sum()
+        };
+        let h = 2.0 * d / steps as f64;
+        let (mut best, mut bv) = (0.0, f64::NEG_INFINITY);
+        for s in 0..=steps {
+            let p = -d + h * s as f64;
+            let v = j(p);
+            if v > bv {
+                bv = v;
+                best = p;
+            }
+        }
+        // Parabolic refinement on the grid's neighbours.
+        let (a, b) = (j(best - h), j(best + h));
+        let den = a - 2.0 * bv + b;
+        if den < 0.0 {
+            best += 0.5 * h * (a - b) / den;
+        }
+        best
+    }
+
+    /// Each channel's full-band magnitude over the peak of the two channels' mean.
+    pub(crate) fn channel_magnitudes(&self) -> [Vec<f32>; 2] {
+        let n = self.full[0].len();
+        let peak = (0..n)
+            .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
+            .fold(0.0, f64::max)
+            .max(1e-300);
+        let m = |k: usize| {
+            self.full[k]
+                .iter()
+                .map(|v| (v.norm() / peak) as f32)
+                .collect()
+        };
+        [m(0), m(1)]
+    }
+
+    /// Leaves NaN every height whose path lies more than `max_wrap_share` of a carrier period
+    /// from the median path of the confident pixels around it (a wrong wrap: the likelihood's
+    /// sidelobe won); a pixel with no confident neighbour keeps its height.
+    pub(crate) fn reject_wraps(&self, px: &mut [HeightPixel]) {
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let fc = self.centres.iter().sum::<f64>() / self.centres.len() as f64;
+        let limit = self.cfg.max_wrap_share * self.cfg.sound_speed / fc;
+        let hx = (self.cfg.window_m / self.window.dx().max(1e-12)).round() as usize;
+        let hy = (self.cfg.window_m / self.window.dy().max(1e-12)).round() as usize;
+        let keep: Vec<bool> = (0..rows * cols)
+            .map(|i| {
+                if px[i].z_m.is_none() {
+                    return false;
+                }
+                let (r, c) = (i / cols, i % cols);
+                let mut near: Vec<f64> = Vec::new();
+                for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
+                    for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
+                        let j = rr * cols + cc;
+                        if j != i && px[j].z_m.is_some() {
+                            near.push(px[j].path_m);
+                        }
+                    }
+                }
+                if near.is_empty() {
+                    return true;
+                }
+                let mid = near.len() / 2;
+                let med = *near.select_nth_unstable_by(mid, f64::total_cmp).1;
+                m::fabs(px[i].path_m - med) <= limit
+            })
+            .collect();
+        for (p, k) in px.iter_mut().zip(keep) {
+            if !k {
+                p.z_m = None;
+            }
+        }
+    }
+
+    pub(crate) fn run(&self) -> Vec<HeightPixel> {
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let c = self.cfg.sound_speed;
+        let mag: Vec<f64> = (0..rows * cols)
+            .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
+            .collect();
+        let peak = mag.iter().cloned().fold(0.0, f64::max).max(1e-300);
+        // The background: the median pixel power (noise, sidelobes) when the object fills less
+        // than half the window; a pixel must stand `min_contrast_db` above it.
+        let mut pw: Vec<f64> = mag.iter().map(|v| v * v).collect();
+        let mid = pw.len() / 2;
+        let median = if pw.is_empty() {
+            0.0
+        } else {
+            *pw.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
+        let floor = median * m::exp(self.cfg.min_contrast_db / 10.0 * core::f64::consts::LN_10);
+        let interval = self.path_interval();
+        (0..rows * cols)
+            .map(|i| {
+                let level = mag[i] / peak;
+                let mut px = HeightPixel {
+                    z_m: None,
+                    coherence: 0.0,
+                    level,
+                    beyond: false,
+                    path_m: f64::NAN,
+                };
+                if level < self.cfg.min_level || mag[i] * mag[i] < floor {
+                    return px;
+                }
+                // The maximum likelihood over the sub-bands: coarse and fine at once, and free of
+                // the full-band images' misregistration (b's image sits path / 2 further).
+                let path = self.coarse(i);
+                px.path_m = path;
+                let (mut acc, mut pa, mut pb) = (C64::new(0.0, 0.0), 0.0, 0.0);
+                for (k, &f) in self.centres.iter().enumerate() {
+                    let ph = 2.0 * PI * f * path / c;
+                    acc += self.sub_cross[k][i] * C64::new(m::cos(ph), m::sin(ph));
+                    pa += self.sub_power[0][k][i];
+                    pb += self.sub_power[1][k][i];
+                }
+                px.coherence = (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0);
+                if px.coherence < self.cfg.min_coherence {
+                    return px;
+                }
+                // The envelope: b's image sits (path b - path a) / 2 further in range.
+                let env = 2.0 * (self.ycen[1][i] - self.ycen[0][i]);
+                if m::fabs(env - path) > interval {
+                    px.beyond = true;
+                    return px;
+                }
+                let (x, y) = (self.window.x(i % cols), self.window.y(i / cols));
+                match self.invert(x, y, path) {
+                    Some(z) => px.z_m = Some(z),
+                    None => px.beyond = true,
+                }
+                px
+            })
+            .collect()
+    }
+}

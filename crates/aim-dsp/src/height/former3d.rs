@@ -1,0 +1,168 @@
+//! A 3-D bistatic back-projection into sub-band complex images: every pixel of the z = 0 plane,
+//! every chirp, with the speaker and the mic at their own 3-D positions, summed exactly over each
+//! sub-band's frequencies. The height stage needs each sub-band's complex image separately (their
+//! phases give the coarse, unambiguous height); the full-band image is their sum.
+//!
+//! It shares the delay model of `backprojection.rs` (the two-way path over the speaker and the mic)
+//! generalised to z; issue 30 generalises that file to 3-D positions, after which this former is its
+//! exact mode split by sub-band.
+use crate::geometry::Window;
+use crate::image::ComplexImage;
+use crate::spectra::RangeSpectra;
+use crate::{m, DspError, C64};
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// Distance between two 3-D points, m.
+pub fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    m::sqrt(dx * dx + dy * dy + dz * dz)
+}
+
+/// Two-way path speaker -> `p` -> mic (mic at speaker + `mic`), m.
+pub fn two_way3(spk: [f64; 3], mic: [f64; 3], p: [f64; 3]) -> f64 {
+    dist3(spk, p) + dist3([spk[0] + mic[0], spk[1] + mic[1], spk[2] + mic[2]], p)
+}
+
+/// The spectra re-referenced to each chirp's delay to the window centre and averaged over `d`
+/// neighbouring frequencies (a boxcar: its frequency is the group's mean, so no phase error; the
+/// residual delays of the window, under 1 ms, lose under 1 % of amplitude at d = 4 and 25 Hz bins).
+/// Returns the decimated spectra and each chirp's reference delay, s.
+fn decimate(
+    s: &RangeSpectra,
+    speakers: &[[f64; 3]],
+    mic: [f64; 3],
+    c: f64,
+    window: &Window,
+    d: usize,
+) -> (RangeSpectra, Vec<f64>) {
+    let d = d.max(1);
+    let centre = [
+        0.5 * (window.x_m[0] + window.x_m[1]),
+        0.5 * (window.y_m[0] + window.y_m[1]),
+        0.0,
+    ];
+    let nf = s.n_freq / d;
+    let mut data = Vec::with_capacity(s.n_chirps * nf);
+    let mut refs = Vec::with_capacity(s.n_chirps);
+    for (n, &spk) in speakers.iter().enumerate() {
+        let tau = two_way3(spk, mic, centre) / c;
+        refs.push(tau);
+        let row = s.row(n);
+        for g in 0..nf {
+            let mut acc = C64::new(0.0, 0.0);
+            for (k, v) in row.iter().enumerate().skip(g * d).take(d) {
+                let ph = 2.0 * PI * s.freq(k) * tau;
+                acc += v * C64::new(m::cos(ph), m::sin(ph));
+            }
+            data.push(acc / d as f64);
+        }
+    }
+    let out = RangeSpectra {
+        n_chirps: s.n_chirps,
+        n_freq: nf,
+        f_start: s.f_start + 0.5 * (d - 1) as f64 * s.df,
+        df: s.df * d as f64,
+        data,
+    };
+    (out, refs)
+}
+
+/// Sub-band edges: `bands` equal pieces of the columns in [lo, hi] Hz, as column ranges.
+pub(crate) fn band_columns(
+    s: &RangeSpectra,
+    lo: f64,
+    hi: f64,
+    bands: usize,
+) -> Vec<(usize, usize)> {
+    let ks: Vec<usize> = (0..s.n_freq)
+        .filter(|&k| s.freq(k) >= lo && s.freq(k) <= hi)
+        .collect();
+    let (k0, n) = (ks.first().copied().unwrap_or(0), ks.len());
+    (0..bands)
+        .map(|b| (k0 + b * n / bands, k0 + (b + 1) * n / bands))
+        .collect()
+}
+
+/// Sub-band complex images on `window` (z = 0) and each band's centre frequency, Hz.
+///
+/// `s` has phase -2 pi f R / c referenced to zero delay; `speakers[n]` is the speaker of chirp n in
+/// 3-D, `mic` the mic's position relative to the speaker. The band [lo, hi] is split into `bands`
+/// equal sub-bands after decimating the frequencies by `decimate`.
+#[allow(clippy::too_many_arguments)]
+pub fn subband_images(
+    s: &RangeSpectra,
+    speakers: &[[f64; 3]],
+    mic: [f64; 3],
+    c: f64,
+    window: &Window,
+    band_hz: [f64; 2],
+    bands: usize,
+    decimate_by: usize,
+) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
+    window.validate()?;
+    if speakers.len() != s.n_chirps || s.n_freq == 0 || bands == 0 {
+        return Err(DspError::InvalidParameter(
+            "one 3-D speaker position per chirp and at least one sub-band are needed".into(),
+        ));
+    }
+    if !(c.is_finite() && c > 0.0) || mic.iter().any(|v| !v.is_finite()) {
+        return Err(DspError::InvalidParameter(
+            "the sound speed and the mic position must be finite".into(),
+        ));
+    }
+    let (sd, refs) = decimate(s, speakers, mic, c, window, decimate_by);
+    let cols_of = band_columns(&sd, band_hz[0], band_hz[1], bands);
+    if cols_of.iter().any(|&(a, b)| b <= a) {
+        return Err(DspError::InvalidParameter(
+            "a sub-band holds no frequency: fewer sub-bands or a wider band are needed".into(),
+        ));
+    }
+    let centres: Vec<f64> = cols_of
+        .iter()
+        .map(|&(a, b)| 0.5 * (sd.freq(a) + sd.freq(b - 1)))
+        .collect();
+    let (rows, cols) = (window.rows, window.cols);
+    let per_row = |r: usize, out: &mut [C64]| {
+        // out holds bands x cols values of image row r.
+        let y = window.y(r);
+        for (n, &spk) in speakers.iter().enumerate() {
+            let row = sd.row(n);
+            for c_ in 0..cols {
+                let p = [window.x(c_), y, 0.0];
+                let t = two_way3(spk, mic, p) / c - refs[n];
+                let w = C64::new(m::cos(2.0 * PI * sd.df * t), m::sin(2.0 * PI * sd.df * t));
+                for (b, &(k0, k1)) in cols_of.iter().enumerate() {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for &x in row[k0..k1].iter().rev() {
+                        acc = acc * w + x;
+                    }
+                    let ph = 2.0 * PI * sd.freq(k0) * t;
+                    out[b * cols + c_] += acc * C64::new(m::cos(ph), m::sin(ph));
+                }
+            }
+        }
+    };
+    let mut buf = vec![C64::new(0.0, 0.0); rows * bands * cols];
+    #[cfg(feature = "std")]
+    {
+        use rayon::prelude::*;
+        buf.par_chunks_mut(bands * cols)
+            .enumerate()
+            .for_each(|(r, out)| per_row(r, out));
+    }
+    #[cfg(not(feature = "std"))]
+    for (r, out) in buf.chunks_mut(bands * cols).enumerate() {
+        per_row(r, out);
+    }
+    let images = (0..bands)
+        .map(|b| ComplexImage {
+            window: *window,
+            data: (0..rows * cols)
+                .map(|i| buf[(i / cols) * bands * cols + b * cols + i % cols])
+                .collect(),
+        })
+        .collect();
+    Ok((images, centres))
+}

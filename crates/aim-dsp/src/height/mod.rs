@@ -1,0 +1,242 @@
+//! Height from two microphones (the paper's section 6 future work, docs/height.md): each channel's
+//! complex image on the z = 0 plane with its exact 3-D geometry, split into sub-bands; per pixel
+//! the interferometric phase of the pair gives the path difference between the mics (about
+//! B z / R for a vertical baseline B), unwrapped by the sub-bands' phase slope (split-spectrum),
+//! then inverted to z through the exact geometry. Pixels whose two-mic coherence is low, or whose
+//! height lies beyond the sub-bands' unambiguous interval, are NaN, never a height shown as right.
+mod estimate;
+pub mod former3d;
+#[cfg(test)]
+mod tests;
+
+pub use estimate::{crb_height_m, crb_path_m, HeightPixel};
+
+use crate::geometry::Window;
+use crate::spectra::RangeSpectra;
+use crate::DspError;
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
+
+/// The height stage's settings; every default is here.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct HeightConfig {
+    /// Sub-bands the band is split into for the coarse (unambiguous) estimate: 2 gives the
+    /// widest sub-bands (finest sub-band range resolution) and an interval of +-c / (2 df_centres).
+    pub sub_bands: usize,
+    /// Side of the square averaging window (coherence, cross-products), m: about one resolution cell.
+    pub window_m: f64,
+    /// Extent along range of the envelope check (the two images' range centroids), m: a few
+    /// range cells, so that the shift between the mics (half the path difference) stays inside.
+    pub envelope_m: f64,
+    /// Pixels below this two-mic coherence are NaN.
+    pub min_coherence: f64,
+    /// A pixel whose path difference lies more than this share of a carrier period from its
+    /// neighbours' median (over twice `window_m`) picked a wrong wrap (section 3): NaN.
+    pub max_wrap_share: f64,
+    /// Pixels dimmer than this fraction of the image's peak magnitude are NaN (no echo there).
+    pub min_level: f64,
+    /// Pixels less than this far above the median pixel power (the background when the object
+    /// covers under half the window) are NaN, dB: noise alone then shows nothing.
+    pub min_contrast_db: f64,
+    /// Frequencies averaged together before forming (speed; exact to 1 % at 4, docs/height.md).
+    pub decimate: usize,
+    /// Band used, Hz (the chirp's by default: the caller sets it).
+    pub band_hz: [f64; 2],
+    /// Sound speed, m/s.
+    pub sound_speed: f64,
+}
+
+impl Default for HeightConfig {
+    fn default() -> Self {
+        HeightConfig {
+            sub_bands: 2,
+            window_m: 0.015,
+            envelope_m: 0.05,
+            min_coherence: 0.5,
+            max_wrap_share: 0.35,
+            min_level: 0.1,
+            min_contrast_db: 10.0,
+            decimate: 4,
+            band_hz: [10_000.0, 22_000.0],
+            sound_speed: 343.0,
+        }
+    }
+}
+
+/// A height map on the image grid: z per pixel (NaN where not confident), the coherence and the
+/// full-band magnitude of both channels, and what the map cannot say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightMap {
+    /// The grid (rows = y ascending, cols = x ascending).
+    pub window: Window,
+    /// Height z of the scatterer seen at each pixel, m; NaN where not confident.
+    pub z_m: Vec<f32>,
+    /// Two-mic coherence per pixel, 0 to 1.
+    pub coherence: Vec<f32>,
+    /// Mean full-band magnitude of the two channels (the second look), max 1.
+    pub magnitude: Vec<f32>,
+    /// Each channel's full-band magnitude, on the scale of `magnitude`.
+    pub channel_magnitude: [Vec<f32>; 2],
+    /// Pixels with a height.
+    pub confident: usize,
+    /// Bright, coherent pixels left NaN because their height lies beyond the unambiguous interval.
+    pub beyond: usize,
+    /// The unambiguous height interval at the window's centre, +- m.
+    pub unambiguous_m: f64,
+    /// One line each: heights beyond the interval, no coherent scatterers.
+    pub warnings: Vec<String>,
+}
+
+/// The geometry of one channel: the speaker of every chirp in 3-D and the mic relative to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel<'a> {
+    /// Range spectra, phase referenced to zero delay.
+    pub spectra: &'a RangeSpectra,
+    /// The mic's position relative to the speaker (x along the swipe, y to the object, z up), m.
+    pub mic: [f64; 3],
+}
+
+/// The height map from two channels recorded over the same swipe (`speakers[n]`: chirp n's speaker
+/// in 3-D). Channel `a` is the reference: z comes from b's path minus a's.
+pub fn height_map(
+    a: &Channel,
+    b: &Channel,
+    speakers: &[[f64; 3]],
+    window: &Window,
+    cfg: &HeightConfig,
+) -> Result<HeightMap, DspError> {
+    let bad = |m: &str| Err(DspError::InvalidParameter(m.into()));
+    if cfg.sub_bands < 2 {
+        return bad("the height stage needs at least 2 sub-bands");
+    }
+    let settings_ok = cfg.window_m.is_finite()
+        && cfg.window_m >= 0.0
+        && cfg.envelope_m.is_finite()
+        && cfg.envelope_m >= 0.0
+        && (0.0..=1.0).contains(&cfg.min_coherence)
+        && (0.0..=1.0).contains(&cfg.min_level)
+        && cfg.min_contrast_db.is_finite()
+        && (0.0..=0.5).contains(&cfg.max_wrap_share);
+    if !settings_ok {
+        return bad(
+            "height settings out of range (windows >= 0, coherence and level in [0, 1], wrap share in [0, 0.5])",
+        );
+    }
+    let base = estimate::baseline(a.mic, b.mic);
+    if !(base > 1e-4) {
+        return bad("the two mics must be at least 0.1 mm apart for a height");
+    }
+    let form = |ch: &Channel| {
+        former3d::subband_images(
+            ch.spectra,
+            speakers,
+            ch.mic,
+            cfg.sound_speed,
+            window,
+            cfg.band_hz,
+            cfg.sub_bands,
+            cfg.decimate,
+        )
+    };
+    let (ia, centres) = form(a)?;
+    let (ib, _) = form(b)?;
+    let est = estimate::Estimator::new(&ia, &ib, &centres, window, cfg, speakers, [a.mic, b.mic]);
+    let mut px = est.run();
+    est.reject_wraps(&mut px);
+    let channel_magnitude = est.channel_magnitudes();
+    let n = window.rows * window.cols;
+    let mut z_m = Vec::with_capacity(n);
+    let (mut coherence, mut magnitude) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut confident, mut beyond) = (0, 0);
+    for p in &px {
+        coherence.push(p.coherence as f32);
+        magnitude.push(p.level as f32);
+        z_m.push(match p.z_m {
+            Some(z) => {
+                confident += 1;
+                z as f32
+            }
+            None => f32::NAN,
+        });
+        beyond += p.beyond as usize;
+    }
+    let centre = [
+        0.5 * (window.x_m[0] + window.x_m[1]),
+        0.5 * (window.y_m[0] + window.y_m[1]),
+    ];
+    let unambiguous_m = est.unambiguous_z(centre);
+    let mut warnings = Vec::new();
+    if beyond > 0 {
+        warnings.push(format!(
+            "{beyond} bright coherent pixels lie beyond the unambiguous height interval (+-{:.1} cm at {:.2} m): left without a height",
+            unambiguous_m * 100.0,
+            centre[1]
+        ));
+    }
+    if confident == 0 {
+        warnings.push("no coherent scatterers: the two mics' images do not agree anywhere".into());
+    }
+    Ok(HeightMap {
+        window: *window,
+        z_m,
+        coherence,
+        magnitude,
+        channel_magnitude,
+        confident,
+        beyond,
+        unambiguous_m,
+        warnings,
+    })
+}
+
+/// The height map straight from two channels of a recording whose first chirp was emitted at
+/// `start_s`: each is dechirped exactly with its own mic ([`crate::dechirp::dechirp`]) over the
+/// nominal swipe (speaker at (x_n, 0, 0)), then [`height_map`]. No cancellation, no autofocus:
+/// the caller runs those first when the recording needs them.
+#[allow(clippy::too_many_arguments)]
+pub fn from_recordings(
+    rec_a: &[f64],
+    rec_b: &[f64],
+    mics: [[f64; 3]; 2],
+    acq: &crate::geometry::Acquisition,
+    start_s: f64,
+    window: &Window,
+    cfg: &HeightConfig,
+    fft: &mut crate::fft::Fft,
+) -> Result<HeightMap, DspError> {
+    let pos2 = acq.nominal_positions();
+    let spectra = |rec: &[f64], mic: [f64; 3], fft: &mut crate::fft::Fft| {
+        let acq_k = crate::geometry::Acquisition {
+            mic_offset_m: [mic[0], mic[1]],
+            ..acq.clone()
+        };
+        crate::dechirp::dechirp(rec, &acq_k, start_s, &pos2, window, fft).map(|m| m.to_spectra())
+    };
+    let sa = spectra(rec_a, mics[0], fft)?;
+    let sb = spectra(rec_b, mics[1], fft)?;
+    let speakers: Vec<[f64; 3]> = pos2.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let cfg = HeightConfig {
+        band_hz: [
+            acq.chirp.f0.min(acq.chirp.f1),
+            acq.chirp.f0.max(acq.chirp.f1),
+        ],
+        sound_speed: acq.sound_speed,
+        ..cfg.clone()
+    };
+    height_map(
+        &Channel {
+            spectra: &sa,
+            mic: mics[0],
+        },
+        &Channel {
+            spectra: &sb,
+            mic: mics[1],
+        },
+        &speakers,
+        window,
+        &cfg,
+    )
+}

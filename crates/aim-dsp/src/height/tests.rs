@@ -1,0 +1,312 @@
+//! The height stage against theory and a naive 3-D back-projection: analytic range spectra of
+//! points at known 3-D positions (no simulator, no dechirp), so every effect but geometry is absent.
+use super::former3d::{dist3, subband_images, two_way3};
+use super::*;
+use crate::C64;
+use core::f64::consts::PI;
+use proptest::prelude::*;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+const C: f64 = 343.0;
+
+/// 50 speakers along x over `l`, at y = z = 0.
+fn speakers(l: f64) -> Vec<[f64; 3]> {
+    (0..50)
+        .map(|n| [-0.5 * l + l * n as f64 / 49.0, 0.0, 0.0])
+        .collect()
+}
+
+/// S(n, f) of point scatterers (x, y, z, amplitude) for a mic at speaker + `mic`, 10-22 kHz at
+/// 100 Hz, plus complex white noise of standard deviation `noise` per sample.
+fn spectra(
+    spk: &[[f64; 3]],
+    mic: [f64; 3],
+    pts: &[[f64; 4]],
+    noise: f64,
+    seed: u64,
+) -> RangeSpectra {
+    let (f0, df, nf) = (10_000.0, 100.0, 121);
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let mut data = Vec::with_capacity(spk.len() * nf);
+    for &s in spk {
+        for k in 0..nf {
+            let f = f0 + df * k as f64;
+            let mut v = C64::new(0.0, 0.0);
+            for p in pts {
+                let r = two_way3(s, mic, [p[0], p[1], p[2]]);
+                let ph = -2.0 * PI * f * r / C;
+                v += C64::new(ph.cos(), ph.sin()) * p[3];
+            }
+            let g = || -> f64 {
+                // Box-Muller.
+                let (u, w): (f64, f64) = (rng.gen::<f64>().max(1e-300), rng.gen());
+                (-2.0 * u.ln()).sqrt() * (2.0 * PI * w).cos()
+            };
+            let mut g = g;
+            v += C64::new(g(), g()) * (noise / 2f64.sqrt());
+            data.push(v);
+        }
+    }
+    RangeSpectra {
+        n_chirps: spk.len(),
+        n_freq: nf,
+        f_start: f0,
+        df,
+        data,
+    }
+}
+
+/// The exact path difference (mic b minus mic a at the origin) of a point at height z seen at the
+/// pixel of the same slant range, for the central chirp's speaker at the origin.
+fn exact_path(b: f64, r: f64, z: f64) -> f64 {
+    let (p, p0) = ([0.0, r, z], [0.0, (r * r + z * z).sqrt(), 0.0]);
+    let m = [0.0, 0.0, b];
+    (dist3(m, p) - dist3(m, p0)) - (dist3([0.0; 3], p) - dist3([0.0; 3], p0))
+}
+
+fn cfg() -> HeightConfig {
+    HeightConfig {
+        band_hz: [10_000.0, 22_000.0],
+        decimate: 1,
+        ..HeightConfig::default()
+    }
+}
+
+fn window_around(x: f64, y: f64, half: f64, px: f64) -> Window {
+    let n = (2.0 * half / px).round() as usize + 1;
+    Window {
+        x_m: [x - half, x + half],
+        y_m: [y - half, y + half],
+        cols: n,
+        rows: n,
+    }
+}
+
+/// The height at the brightest pixel, the map and that pixel's index.
+fn peak_height(mic_b: [f64; 3], p: [f64; 3], spk: &[[f64; 3]], half: f64) -> (HeightMap, usize) {
+    let a = spectra(spk, [0.0; 3], &[[p[0], p[1], p[2], 1.0]], 0.0, 1);
+    let b = spectra(spk, mic_b, &[[p[0], p[1], p[2], 1.0]], 0.0, 1);
+    let y_img = (p[1] * p[1] + p[2] * p[2]).sqrt();
+    let w = window_around(p[0], y_img, half, 0.003);
+    let map = height_map(
+        &Channel {
+            spectra: &a,
+            mic: [0.0; 3],
+        },
+        &Channel {
+            spectra: &b,
+            mic: mic_b,
+        },
+        spk,
+        &w,
+        &cfg(),
+    )
+    .unwrap();
+    let i = (0..map.magnitude.len())
+        .max_by(|&i, &j| map.magnitude[i].total_cmp(&map.magnitude[j]))
+        .unwrap();
+    (map, i)
+}
+
+/// The former equals the naive sum over chirps and every frequency, e^{+j 2 pi f tau} per
+/// pixel, computed here without decimation or Horner's rule; decimating by 4 changes it by under 2 %.
+#[test]
+fn former_matches_a_naive_3d_backprojection() {
+    let spk = speakers(0.25);
+    let mic = [0.01, 0.0, 0.14];
+    let pts = [[0.02, 0.40, 0.03, 1.0], [-0.03, 0.43, -0.02, 0.7]];
+    let s = spectra(&spk, mic, &pts, 0.0, 1);
+    let w = Window {
+        x_m: [-0.06, 0.06],
+        y_m: [0.36, 0.48],
+        cols: 13,
+        rows: 13,
+    };
+    for (d, tol) in [(1usize, 1e-9), (4, 0.02)] {
+        let (im, _) = subband_images(&s, &spk, mic, C, &w, [10_000.0, 22_000.0], 1, d).unwrap();
+        let mut err: f64 = 0.0;
+        let mut peak: f64 = 0.0;
+        for r in 0..w.rows {
+            for c in 0..w.cols {
+                let p = [w.x(c), w.y(r), 0.0];
+                let mut v = C64::new(0.0, 0.0);
+                for (n, &sp) in spk.iter().enumerate() {
+                    let tau = two_way3(sp, mic, p) / C;
+                    for k in 0..s.n_freq {
+                        let ph = 2.0 * PI * s.freq(k) * tau;
+                        v += s.row(n)[k] * C64::new(ph.cos(), ph.sin());
+                    }
+                }
+                // Decimation keeps the mean, not the sum, of each group of frequencies.
+                let got = im[0].data[r * w.cols + c] * d as f64;
+                err = err.max((got - v).norm());
+                peak = peak.max(v.norm());
+            }
+        }
+        assert!(
+            err <= tol * peak,
+            "decimate {d}: error {err:.3e} of peak {peak:.3e}"
+        );
+    }
+}
+
+/// The path difference between the mics is B z / R to first order (the physics), and the
+/// full-band phase repeats every lambda R / B: 4.5 cm at 22 kHz, 9.8 cm at 10 kHz (R 0.4, B 0.14).
+#[test]
+fn path_difference_and_ambiguity_heights_follow_theory() {
+    let (r, b) = (0.4, 0.14);
+    for z in [-0.02, 0.005, 0.03] {
+        let exact = (dist3([0.0, 0.0, b], [0.0, r, z]) - dist3([0.0, 0.0, b], [0.0, r, 0.0]))
+            - (dist3([0.0; 3], [0.0, r, z]) - r);
+        // Second order: the z^2 terms cancel between the mics only up to B^2 z / R^3 terms.
+        assert!(
+            (exact + b * z / r).abs() < 0.1 * (b * z / r).abs(),
+            "z {z}: {exact}"
+        );
+    }
+    let amb = |f: f64| C / f * r / b;
+    assert!((amb(22_000.0) - 0.0445).abs() < 5e-4 && (amb(10_000.0) - 0.098).abs() < 5e-4);
+}
+
+/// The phase-difference estimator over `looks` looks reaches the Cramer-Rao bound
+/// (1 - g^2) / (2 N g^2) within 25 % at high coherence (Monte Carlo, 3000 trials each; the excess is
+/// small-sample, largest at 4 looks).
+#[test]
+fn phase_estimator_reaches_the_cramer_rao_bound() {
+    let mut rng = SmallRng::seed_from_u64(7);
+    let mut gauss = move || -> C64 {
+        let (u, w): (f64, f64) = (rng.gen::<f64>().max(1e-300), rng.gen());
+        let r = (-u.ln()).sqrt();
+        C64::new(r * (2.0 * PI * w).cos(), r * (2.0 * PI * w).sin())
+    };
+    for (gamma, looks) in [(0.9f64, 16usize), (0.97, 9), (0.99, 4)] {
+        let trials = 3000;
+        let phi0: f64 = 0.7;
+        let mut var = 0.0;
+        for _ in 0..trials {
+            let mut acc = C64::new(0.0, 0.0);
+            for _ in 0..looks {
+                let s = gauss();
+                let (na, nb) = (gauss(), gauss());
+                // Coherence gamma: signal power gamma / (1 - gamma) over unit noise.
+                let g = (gamma / (1.0 - gamma)).sqrt();
+                let a = s * g + na;
+                let b = s * g * C64::new(phi0.cos(), phi0.sin()) + nb;
+                acc += b * a.conj();
+            }
+            let e = (acc.arg() - phi0 + PI).rem_euclid(2.0 * PI) - PI;
+            var += e * e / trials as f64;
+        }
+        let bound = (1.0 - gamma * gamma) / (2.0 * looks as f64 * gamma * gamma);
+        let ratio = (var / bound).sqrt();
+        assert!(
+            (0.9..1.25).contains(&ratio),
+            "gamma {gamma}, {looks} looks: std / bound {ratio:.3}"
+        );
+    }
+    // The height bound scales as R / B: at 0.4 m, 14 cm, 16 kHz, coherence 0.9 and 4 looks, 1.7 mm.
+    let z = crb_height_m(0.9, 4.0, 16_000.0, C, 0.4, 0.14);
+    assert!((z - 1.67e-3).abs() < 0.02e-3, "{z}");
+}
+
+/// Only noise: no pixel is confident and the map says so.
+#[test]
+fn noise_alone_gives_no_coherent_scatterers() {
+    let spk = speakers(0.25);
+    let mic = [0.0, 0.0, 0.14];
+    let a = spectra(&spk, [0.0; 3], &[], 1.0, 3);
+    let b = spectra(&spk, mic, &[], 1.0, 4);
+    let w = window_around(0.0, 0.4, 0.06, 0.003);
+    let map = height_map(
+        &Channel {
+            spectra: &a,
+            mic: [0.0; 3],
+        },
+        &Channel { spectra: &b, mic },
+        &spk,
+        &w,
+        &cfg(),
+    )
+    .unwrap();
+    assert!(
+        map.confident < map.z_m.len() / 100,
+        "{} confident",
+        map.confident
+    );
+    let c = map.confident;
+    assert!(
+        c > 0
+            || map
+                .warnings
+                .iter()
+                .any(|w| w.contains("no coherent scatterers")),
+        "{:?}",
+        map.warnings
+    );
+}
+
+/// Bad settings are typed errors, not panics.
+#[test]
+fn bad_settings_are_errors() {
+    let spk = speakers(0.25);
+    let a = spectra(&spk, [0.0; 3], &[[0.0, 0.4, 0.0, 1.0]], 0.0, 1);
+    let w = window_around(0.0, 0.4, 0.03, 0.003);
+    let ch = Channel {
+        spectra: &a,
+        mic: [0.0; 3],
+    };
+    assert!(
+        height_map(&ch, &ch, &spk, &w, &cfg()).is_err(),
+        "zero baseline"
+    );
+    let b = Channel {
+        spectra: &a,
+        mic: [0.0, 0.0, 0.1],
+    };
+    let one = HeightConfig {
+        sub_bands: 1,
+        ..cfg()
+    };
+    assert!(height_map(&ch, &b, &spk, &w, &one).is_err());
+    assert!(height_map(&ch, &b, &spk[..10], &w, &cfg()).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// A point within the unambiguous interval gets its height at its brightest pixel, to 2 mm or
+    /// 3 % of z, over baselines 2-30 cm, ranges 0.2-1.5 m and heights up to 0.85 of the interval
+    /// (and half the range), including beyond the full-band phase's own ambiguity lambda R / B.
+    #[test]
+    fn heights_within_the_interval_are_right(
+        b in 0.02f64..0.30, r in 0.2f64..1.5, frac in -0.85f64..0.85, x in -0.05f64..0.05
+    ) {
+        let spk = speakers(0.25);
+        let mic = [0.0, 0.0, b];
+        let half_path = C / (2.0 * 6_000.0); // sub-band centres 6 kHz apart (2 sub-bands)
+        let z = (frac * half_path * r / b).clamp(-0.5 * r, 0.5 * r);
+        prop_assume!(exact_path(b, r, z).abs() < 0.85 * half_path);
+        let (map, i) = peak_height(mic, [x, r, z], &spk, 0.04);
+        let got = map.z_m[i];
+        prop_assert!(got.is_finite(), "no height at the peak: {:?}", map.warnings);
+        let tol = 0.002f64.max(0.03 * z.abs());
+        prop_assert!((got as f64 - z).abs() < tol, "z {z:.4} got {got:.4} (B {b:.3}, R {r:.2})");
+    }
+
+    /// A point beyond the interval is never shown with a height at its peak: NaN and a warning.
+    #[test]
+    fn heights_beyond_the_interval_are_flagged(
+        b in 0.02f64..0.30, r in 0.2f64..1.5, frac in 1.15f64..1.6, sign in prop::bool::ANY
+    ) {
+        let half_path = C / (2.0 * 6_000.0);
+        let z = frac * half_path * r / b * if sign { 1.0 } else { -1.0 };
+        prop_assume!(z.abs() < 0.6 * r);
+        let d = exact_path(b, r, z).abs();
+        prop_assume!(d > 1.15 * half_path && d < 1.9 * half_path);
+        let spk = speakers(0.25);
+        let (map, i) = peak_height([0.0, 0.0, b], [0.0, r, z], &spk, 0.04);
+        prop_assert!(map.z_m[i].is_nan(), "z {z:.4} shown as {} (B {b:.3}, R {r:.2})", map.z_m[i]);
+        prop_assert!(map.warnings.iter().any(|w| w.contains("beyond")), "{:?}", map.warnings);
+    }
+}

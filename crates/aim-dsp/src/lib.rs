@@ -14,6 +14,7 @@ pub mod cancel;
 pub mod chirp;
 mod czt;
 pub mod dechirp;
+pub mod denoise;
 mod error;
 pub mod fft;
 pub mod focus;

@@ -3,6 +3,7 @@
 use crate::autofocus::{AutofocusMethod, AutofocusOptions};
 use crate::cancel::CancelMethod;
 use crate::dechirp::DechirpMode;
+use crate::denoise::DenoiseConfig;
 use crate::focus::FocusConfig;
 use crate::geometry::{Acquisition, Window};
 use std::vec::Vec;
@@ -138,6 +139,9 @@ pub struct Config {
     pub range_gain: bool,
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
+    /// Denoise the final image: its floor measured from the image, what lies under it suppressed
+    /// (total variation then the floor by default, with or without a response: docs/focus.md).
+    pub denoise: DenoiseConfig,
     /// Keep the full-band single-look complex image in `Output::complex` (off by default: with
     /// several looks it is an extra image formation that only analysis uses).
     pub complex: bool,
@@ -153,7 +157,7 @@ impl Default for Config {
 impl Config {
     /// Defaults for an acquisition: the paper's window, S1 + S2 cancellation, exact dechirp, MPGA,
     /// RMA (back-projection for a bistatic pair: [`FormerConfig::for_acquisition`]), 3 x 3 looks
-    /// at 50 % overlap, range gain, no focus.
+    /// at 50 % overlap, range gain, no focus, the default denoise.
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);
         let former = FormerConfig::for_acquisition(&acq);
@@ -167,6 +171,7 @@ impl Config {
             former,
             range_gain: true,
             focus: None,
+            denoise: DenoiseConfig::default(),
             complex: false,
         }
     }

@@ -16,6 +16,7 @@ pub use context::Context;
 pub use report::{DechirpReport, Report, Stage, SyncReport};
 
 use crate::dechirp::IfMatrix;
+use crate::denoise::{self, DenoiseMethod};
 use crate::geometry::Acquisition;
 use crate::image::{ComplexImage, Image};
 use crate::DspError;
@@ -66,6 +67,17 @@ pub fn apply_spreading_gain(image: &mut Image, acq: &Acquisition) {
         for c in 0..w.cols {
             image.data[r * w.cols + c] *= acq.spreading_m2([w.x(c), w.y(r)]) / r2;
         }
+    }
+}
+
+/// The resolution cell of `acq` on `w`'s grid, in pixels: c / 2B along y, lambda_c R / 2L along x.
+pub fn resolution_cell(acq: &Acquisition, w: &crate::geometry::Window) -> denoise::Cell {
+    let c = acq.sound_speed;
+    let band = (acq.chirp.f1 - acq.chirp.f0).abs().max(1.0);
+    let fc = 0.5 * (acq.chirp.f0 + acq.chirp.f1);
+    denoise::Cell {
+        rows: c / (2.0 * band) / w.dy(),
+        cols: (c / fc) * acq.range_m / (2.0 * acq.aperture_m.max(1e-6)) / w.dx(),
     }
 }
 
@@ -120,7 +132,14 @@ fn after_if(
     let mut spectra = ifm.to_spectra();
     drop(ifm);
     laps.lap(former_stage);
-    let focus = cfg.focus.as_ref();
+    // `--denoise lasso` without a response: the paper's Lasso with a flat device.
+    let flat_lasso =
+        (cfg.focus.is_none() && cfg.denoise.method == DenoiseMethod::Lasso).then(|| {
+            let mut fc = crate::focus::FocusConfig::new(crate::response::Response::flat());
+            fc.method = crate::focus::FocusMethod::Lasso;
+            fc
+        });
+    let focus = cfg.focus.as_ref().or(flat_lasso.as_ref());
     let prepared = match focus {
         Some(fc) => Some(focus_step::prepare(
             &mut spectra,
@@ -166,8 +185,14 @@ fn after_if(
     if cfg.range_gain {
         apply_spreading_gain(&mut image, &cfg.acq);
     }
-    image.normalise();
     laps.lap(former_stage);
+    report.denoise = Some(denoise::denoise(
+        &mut image,
+        resolution_cell(&cfg.acq, &cfg.window),
+        &cfg.denoise,
+    ));
+    image.normalise();
+    laps.lap(Stage::Denoise);
     report.timings_ms = laps.into_timings();
     if image.data.iter().any(|v| !v.is_finite()) {
         return Err(DspError::NonFinite);

@@ -23,6 +23,8 @@ pub enum Stage {
     Rma,
     /// Image formation with back-projection, the looks and their combination.
     Backprojection,
+    /// The denoise stage on the final image (floor measured, smoother, suppression).
+    Denoise,
 }
 
 impl Stage {
@@ -36,6 +38,7 @@ impl Stage {
             Stage::Focus => "focus",
             Stage::Rma => "rma",
             Stage::Backprojection => "backprojection",
+            Stage::Denoise => "denoise",
         }
     }
 }
@@ -99,6 +102,8 @@ pub struct Report {
     pub autofocus: Option<AutofocusReport>,
     /// The focus stage's figures, when it ran.
     pub focus: Option<FocusReport>,
+    /// The denoise stage's figures: the method that ran and the floor it measured.
+    pub denoise: Option<crate::denoise::DenoiseReport>,
     /// Looks averaged.
     pub looks: usize,
     /// (stage, milliseconds) in [`Stage`] order, for the stages that ran (an object by name when

@@ -1,0 +1,208 @@
+//! Denoise the final magnitude image: measure its noise and speckle floor from the image itself
+//! ([`floor_of`]: a CFAR level of a Rayleigh background fitted to the image's lowest quartile) and suppress what lies under it, after one
+//! of several smoothers. Why, and the measurements: docs/focus.md, section "Denoise".
+//!
+//! Methods, each selectable ([`DenoiseMethod`]): `floor` (the floor alone, suppressed by the
+//! non-negative garrote, [`Shrink`]; soft thresholding is the l1 prior's proximal step), `lee` (Lee's adaptive
+//! speckle filter over a window of about two resolution cells, with the speckle's own equivalent
+//! number of looks measured under the floor, then the floor), `tv` (total-variation denoising,
+//! Chambolle's projection, with a weight set by the measured background spread, then the floor),
+//! and `lasso` (the paper's Lasso with the real forward model, run by the focus stage; a flat
+//! device when no response is given).
+mod floor;
+mod lee;
+#[cfg(test)]
+mod tests;
+mod tv;
+
+pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
+pub use lee::lee;
+pub use tv::tv;
+
+use crate::image::Image;
+use alloc::vec::Vec;
+
+/// Which denoiser runs on the final image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum DenoiseMethod {
+    /// Off: the image as formed.
+    None,
+    /// The measured floor alone ([`Shrink`]).
+    Floor,
+    /// Lee's adaptive speckle filter, then the floor.
+    Lee,
+    /// Total-variation denoising, then the floor (the default: measured best of the three on
+    /// seeds 1 to 3 of the paper suite, docs/focus.md).
+    #[default]
+    Tv,
+    /// The paper's Lasso (the focus stage's, with a flat device when no response is given);
+    /// nothing more here.
+    Lasso,
+}
+
+impl DenoiseMethod {
+    /// The name `--denoise` and the report use.
+    pub fn name(self) -> &'static str {
+        match self {
+            DenoiseMethod::None => "none",
+            DenoiseMethod::Floor => "floor",
+            DenoiseMethod::Lee => "lee",
+            DenoiseMethod::Tv => "tv",
+            DenoiseMethod::Lasso => "lasso",
+        }
+    }
+
+    /// Every method, in the order the report lists them.
+    pub const ALL: [DenoiseMethod; 5] = [
+        DenoiseMethod::None,
+        DenoiseMethod::Floor,
+        DenoiseMethod::Lee,
+        DenoiseMethod::Tv,
+        DenoiseMethod::Lasso,
+    ];
+}
+
+impl core::str::FromStr for DenoiseMethod {
+    type Err = alloc::string::String;
+
+    /// A method by its [`name`](DenoiseMethod::name).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        DenoiseMethod::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                alloc::format!("unknown denoise method '{s}' (none, floor, lee, tv, lasso)")
+            })
+    }
+}
+
+/// Settings of the denoise stage; [`DenoiseConfig::default`] holds every default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
+pub struct DenoiseConfig {
+    /// The method.
+    pub method: DenoiseMethod,
+    /// False-alarm probability of the floor: the share of a Rayleigh background above it.
+    pub pfa: f64,
+    /// How pixels under the floor are suppressed.
+    pub shrink: Shrink,
+    /// Lee's window half-size, in resolution cells along each axis.
+    pub lee_cells: f64,
+    /// TV weight, in units of the background's standard deviation times one pixel.
+    pub tv_weight: f64,
+    /// TV iterations (Chambolle's projection).
+    pub tv_iters: usize,
+}
+
+impl Default for DenoiseConfig {
+    /// TV (weight 2 sigma, 60 iterations), then the floor at 20 % false alarm suppressed by the
+    /// garrote; Lee over half a cell each side: chosen on seeds 1 to 3 of the paper suite's
+    /// line-of-sight and interference groups (docs/focus.md).
+    fn default() -> Self {
+        DenoiseConfig {
+            method: DenoiseMethod::default(),
+            pfa: 0.2,
+            shrink: Shrink::Garrote,
+            lee_cells: 0.5,
+            tv_weight: 2.0,
+            tv_iters: 60,
+        }
+    }
+}
+
+impl DenoiseConfig {
+    /// The defaults with another method.
+    pub fn with(method: DenoiseMethod) -> Self {
+        DenoiseConfig {
+            method,
+            ..Self::default()
+        }
+    }
+}
+
+/// What the denoise stage measured and did.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct DenoiseReport {
+    /// The method that ran.
+    pub method: &'static str,
+    /// The floor suppressed, relative to the image's maximum before the stage.
+    pub floor_rel: f64,
+    /// The background's median, relative to the image's maximum (what the floor comes from).
+    pub median_rel: f64,
+    /// Equivalent number of looks of the background (mean^2 / variance of the intensity under
+    /// the floor): 1 for fully developed single-look speckle.
+    pub enl: f64,
+    /// Share of pixels left above zero.
+    pub kept_share: f64,
+}
+
+/// The resolution cell in pixels (rows, cols): c / 2B along y, lambda_c R / 2L along x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// Along y (rows), pixels.
+    pub rows: f64,
+    /// Along x (cols), pixels.
+    pub cols: f64,
+}
+
+/// The level under which the background's spread and looks are measured.
+const STATS_PFA: f64 = 0.05;
+
+/// Denoises `image` in place with `cfg` (the resolution `cell` sets Lee's window). The image
+/// need not be normalised; it is not renormalised.
+pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseReport {
+    let (rows, cols) = (image.window.rows, image.window.cols);
+    let fl = floor_of(&image.data, cfg.pfa);
+    // The background's spread and looks are measured under a fixed 5 % level, whatever `pfa`.
+    let bg = floor_of(&image.data, STATS_PFA);
+    let mut report = DenoiseReport {
+        method: cfg.method.name(),
+        floor_rel: 0.0,
+        median_rel: fl.median_rel(),
+        enl: bg.enl,
+        kept_share: 1.0,
+    };
+    if image.data.len() != rows * cols || !(fl.max > 0.0) {
+        return report;
+    }
+    let smoothed: Option<Vec<f64>> = match cfg.method {
+        DenoiseMethod::None | DenoiseMethod::Lasso => return report,
+        DenoiseMethod::Floor => None,
+        DenoiseMethod::Lee => {
+            let h = (
+                half(cell.rows, cfg.lee_cells),
+                half(cell.cols, cfg.lee_cells),
+            );
+            Some(lee(&image.data, rows, cols, h, bg.enl))
+        }
+        DenoiseMethod::Tv => Some(tv(
+            &image.data,
+            rows,
+            cols,
+            cfg.tv_weight * bg.sigma,
+            cfg.tv_iters,
+        )),
+    };
+    // The floor of the smoothed image: smoothing narrows the background's spread, so its level
+    // is measured again rather than carried over.
+    let fl = match smoothed {
+        Some(s) => {
+            image.data = s;
+            floor_of(&image.data, cfg.pfa)
+        }
+        None => fl,
+    };
+    shrink(&mut image.data, fl.level, cfg.shrink);
+    report.floor_rel = fl.level / fl.max;
+    report.kept_share =
+        image.data.iter().filter(|&&v| v > 0.0).count() as f64 / image.data.len().max(1) as f64;
+    report
+}
+
+/// Half-size in pixels of `cells` resolution cells of `cell_px` pixels (at least 1).
+fn half(cell_px: f64, cells: f64) -> usize {
+    (crate::m::ceil(cell_px * cells) as usize).max(1)
+}

@@ -1,0 +1,211 @@
+//! Tests of the denoise stage against theory (the Rayleigh CFAR level, Lee's limits, TV's
+//! constant-preserving and l1-shrinking behaviour) and independent naive implementations.
+use super::*;
+use crate::geometry::Window;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+/// Rayleigh magnitudes of scale `s`, by inversion: sqrt(-2 s^2 ln U).
+fn rayleigh(n: usize, s: f64, seed: u64) -> Vec<f64> {
+    let mut g = SmallRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let u: f64 = g.gen_range(1e-12..1.0);
+            (-2.0 * s * s * u.ln()).sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn floor_of_a_rayleigh_background_is_exceeded_by_pfa_of_it() {
+    for &pfa in &[0.01, 0.05, 0.2] {
+        let v = rayleigh(200_000, 0.3, 7);
+        let f = floor_of(&v, pfa);
+        let above = v.iter().filter(|&&x| x > f.level).count() as f64 / v.len() as f64;
+        assert!(
+            (above - pfa).abs() < 0.1 * pfa + 0.002,
+            "pfa {pfa}: {above}"
+        );
+        // Theory: the median of a Rayleigh(s) is s sqrt(2 ln 2).
+        assert!((f.median - 0.3 * (2.0 * 2f64.ln()).sqrt()).abs() < 0.005);
+        // Single-look intensity is exponential: ENL 1 (truncated under the floor: a bit above).
+        assert!(f.enl > 0.9 && f.enl < 2.5, "enl {}", f.enl);
+    }
+}
+
+#[test]
+fn soft_threshold_is_the_l1_prox() {
+    // Independent: argmin over a fine grid of (u - v)^2 / 2 + t |u|, u >= 0.
+    let t = 0.23;
+    for &v in &[0.0, 0.1, 0.23, 0.5, 1.0] {
+        let mut d = [v];
+        soft_threshold(&mut d, t);
+        let best = (0..=20_000)
+            .map(|i| i as f64 * 1e-4)
+            .min_by(|a, b| {
+                let f = |u: f64| 0.5 * (u - v) * (u - v) + t * u;
+                f(*a).total_cmp(&f(*b))
+            })
+            .unwrap();
+        assert!((d[0] - best).abs() < 2e-4, "{v}: {} vs {best}", d[0]);
+    }
+}
+
+#[test]
+fn lee_flattens_a_homogeneous_field_and_keeps_a_point() {
+    let (rows, cols) = (60, 60);
+    let mut v = rayleigh(rows * cols, 0.1, 3);
+    v[30 * cols + 30] = 5.0;
+    let f = floor_of(&v, 0.05);
+    let out = lee(&v, rows, cols, (4, 4), f.enl);
+    let sd = |x: &[f64]| {
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        (x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / n).sqrt()
+    };
+    let bg = |x: &[f64]| x[..20 * cols].to_vec();
+    assert!(
+        sd(&bg(&out)) < 0.5 * sd(&bg(&v)),
+        "{} {}",
+        sd(&bg(&out)),
+        sd(&bg(&v))
+    );
+    assert!(
+        out[30 * cols + 30] > 0.9 * 5.0,
+        "point {}",
+        out[30 * cols + 30]
+    );
+}
+
+#[test]
+fn lee_matches_a_naive_window_loop() {
+    let (rows, cols) = (17, 23);
+    let v = rayleigh(rows * cols, 1.0, 11);
+    let (h, enl) = ((2, 3), 1.3);
+    let out = lee(&v, rows, cols, h, enl);
+    for r in 0..rows {
+        for c in 0..cols {
+            let mut xs = Vec::new();
+            for rr in r.saturating_sub(h.0)..(r + h.0 + 1).min(rows) {
+                for cc in c.saturating_sub(h.1)..(c + h.1 + 1).min(cols) {
+                    xs.push(v[rr * cols + cc] * v[rr * cols + cc]);
+                }
+            }
+            let n = xs.len() as f64;
+            let mu = xs.iter().sum::<f64>() / n;
+            let var = xs.iter().map(|x| (x - mu) * (x - mu)).sum::<f64>() / n;
+            let k = (1.0 - (1.0 / enl) / (var / (mu * mu))).max(0.0);
+            let i = v[r * cols + c] * v[r * cols + c];
+            let want = (mu + k * (i - mu)).max(0.0).sqrt();
+            assert!((out[r * cols + c] - want).abs() < 1e-9, "({r},{c})");
+        }
+    }
+}
+
+#[test]
+fn tv_keeps_a_constant_and_shrinks_a_disc_by_its_perimeter_over_area() {
+    let (rows, cols) = (40, 40);
+    let flat = vec![0.7; rows * cols];
+    let out = tv(&flat, rows, cols, 0.5, 100);
+    assert!(out.iter().all(|v| (v - 0.7).abs() < 1e-9));
+    // A square of side a on zero: ROF lowers it by weight * perimeter / area = 4 weight / a
+    // (away from the domain's edge), and keeps its mean: the theory of the ROF model.
+    let a = 12;
+    let mut f = vec![0.0; rows * cols];
+    for r in 14..14 + a {
+        for c in 14..14 + a {
+            f[r * cols + c] = 1.0;
+        }
+    }
+    let w = 0.6;
+    let out = tv(&f, rows, cols, w, 3000);
+    let inside = out[20 * cols + 20];
+    let want = 1.0 - 4.0 * w / a as f64;
+    assert!((inside - want).abs() < 0.03, "{inside} vs {want}");
+    let (s0, s1): (f64, f64) = (f.iter().sum(), out.iter().sum());
+    assert!((s0 - s1).abs() < 1e-6 * s0.max(1.0));
+}
+
+#[test]
+fn denoise_quiets_the_background_and_keeps_the_object() {
+    let w = Window {
+        x_m: [-0.2, 0.2],
+        y_m: [0.275, 0.525],
+        cols: 161,
+        rows: 101,
+    };
+    let (rows, cols) = (w.rows, w.cols);
+    // Speckled object (4x the background's scale) on a Rayleigh background.
+    let bg = rayleigh(rows * cols, 0.1, 5);
+    let ob = rayleigh(rows * cols, 0.4, 6);
+    let inside = |r: usize, c: usize| (40..60).contains(&r) && (60..100).contains(&c);
+    let data: Vec<f64> = (0..rows * cols)
+        .map(|i| {
+            if inside(i / cols, i % cols) {
+                ob[i]
+            } else {
+                bg[i]
+            }
+        })
+        .collect();
+    let cell = Cell {
+        rows: 6.0,
+        cols: 7.0,
+    };
+    for m in [DenoiseMethod::Floor, DenoiseMethod::Lee, DenoiseMethod::Tv] {
+        let mut im = Image {
+            window: w,
+            data: data.clone(),
+        };
+        let rep = denoise(&mut im, cell, &DenoiseConfig::with(m));
+        im.normalise();
+        let share = |pred: &dyn Fn(usize, usize) -> bool, lvl: f64| {
+            let idx: Vec<usize> = (0..rows * cols)
+                .filter(|&i| pred(i / cols, i % cols))
+                .collect();
+            idx.iter().filter(|&&i| im.data[i] >= lvl).count() as f64 / idx.len() as f64
+        };
+        let out_share = share(&|r, c| !inside(r, c), 0.1);
+        let before = {
+            let mx = data.iter().cloned().fold(0.0, f64::max);
+            data.iter()
+                .enumerate()
+                .filter(|(i, &v)| !inside(i / cols, i % cols) && v >= 0.1 * mx)
+                .count() as f64
+                / (rows * cols - 800) as f64
+        };
+        assert!(
+            out_share < 0.5 * before,
+            "{}: {out_share} vs {before}",
+            m.name()
+        );
+        assert!(share(&|r, c| inside(r, c), 1e-9) > 0.6, "{}", m.name());
+        assert!(rep.floor_rel > 0.0 && rep.floor_rel < 0.5, "{rep:?}");
+        assert_eq!(rep.method, m.name());
+    }
+}
+
+#[test]
+fn none_leaves_the_image_alone() {
+    let w = Window {
+        x_m: [-0.2, 0.2],
+        y_m: [0.275, 0.525],
+        cols: 30,
+        rows: 20,
+    };
+    let data = rayleigh(600, 1.0, 9);
+    let mut im = Image {
+        window: w,
+        data: data.clone(),
+    };
+    let rep = denoise(
+        &mut im,
+        Cell {
+            rows: 3.0,
+            cols: 3.0,
+        },
+        &DenoiseConfig::with(DenoiseMethod::None),
+    );
+    assert_eq!(im.data, data);
+    assert_eq!(rep.floor_rel, 0.0);
+}

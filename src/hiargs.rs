@@ -74,6 +74,11 @@ fn contradictions(a: &ProcessArgs) -> Result<(), String> {
     }
 }
 
+/// `--denoise`'s value: a [`DenoiseMethod`](aim_dsp::denoise::DenoiseMethod) by name.
+pub fn parse_denoise(s: &str) -> Result<aim_dsp::denoise::DenoiseMethod, String> {
+    s.parse()
+}
+
 /// The pipeline's configuration for these flags and acquisition (the direct-path recording and
 /// the response, which need files read, are set by the caller: see [`focus_config`]).
 pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
@@ -97,6 +102,9 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
     crate::limits::check_window(&cfg.window, &cfg.acq)?;
     cfg.window.validate().map_err(|e| e.to_string())?;
     (cfg.looks.sub_bands, cfg.looks.sub_apertures) = parse_looks(&a.looks)?;
+    if let Some(m) = a.denoise {
+        cfg.denoise.method = m;
+    }
     cfg.former.method = match a.former {
         // Config::new chose from the mic offset; the midpoint approximation is an RMA's.
         FormerArg::Auto if a.rma_midpoint => Former::Rma,

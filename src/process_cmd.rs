@@ -221,6 +221,11 @@ pub struct ProcessArgs {
     /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
     #[arg(long, value_enum, default_value_t = crate::hiargs::default_focus())]
     pub focus: FocusArg,
+    /// Denoise the final image under the floor it measures from itself: none, floor (soft
+    /// threshold), lee (adaptive despeckle, then the floor), tv (total variation, then the
+    /// floor), lasso (the paper's Lasso; a flat device without --response). Default: Config's.
+    #[arg(long, value_parser = crate::hiargs::parse_denoise)]
+    pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -353,7 +358,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                     crate::recording_check::check_response(&resp, &acq, &mut side_warnings);
                     cfg.focus = Some(crate::hiargs::focus_config(a, resp));
                 }
-                None => side_warnings.push("no --response given: focus and denoise skipped".into()),
+                None => side_warnings.push("no --response given: focus skipped".into()),
             }
         }
         Ok(())
@@ -491,6 +496,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         "cancel": take("cancel"),
         "autofocus": take("autofocus"),
         "focus": focus,
+        "denoise": take("denoise"),
         "truth": truth,
         "timings_ms": timings,
         "peak_rss_mib": crate::bench_cmd::peak_rss_mib(),

@@ -1,5 +1,6 @@
 //! `aim eval`: the paper's evaluation as one command (docs/eval.md), and `aim eval --pareto`,
 //! accuracy against time (docs/accuracy-vs-time.md).
+mod methods;
 mod montage;
 mod pareto;
 mod report;
@@ -37,6 +38,11 @@ pub struct EvalArgs {
     /// Keep the simulated traces (WAV, sidecar, calibration) in OUT/traces.
     #[arg(long)]
     pub keep_traces: bool,
+    /// Also image every trace with each of these `--denoise` methods (comma-separated) and write
+    /// methods.md, a column per method beside the default; with `none` among them, the montage
+    /// of the images before the denoise too (montage_before.png).
+    #[arg(long, value_delimiter = ',', value_parser = crate::hiargs::parse_denoise)]
+    pub methods: Vec<aim_dsp::denoise::DenoiseMethod>,
 }
 
 /// A progress bar on stderr with the time left (hidden when stderr is not a terminal).
@@ -138,7 +144,7 @@ fn seeds_of(s: &suite::Suite, a: &EvalArgs) -> Result<Vec<u64>, String> {
     if !(1..=100).contains(&k) {
         return Err(format!("--seeds must be 1 to 100 (got {k})"));
     }
-    Ok((1..=k as u64).collect())
+    Ok((s.first_seed..s.first_seed + k as u64).collect())
 }
 
 fn evaluate(a: &EvalArgs) -> Result<(), String> {
@@ -148,18 +154,31 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
     let (traces, responses) = simulate_all(&s, &seeds, &a.out)?;
     let img_dir = a.out.join("images");
     std::fs::create_dir_all(&img_dir).map_err(|e| format!("{}: {e}", img_dir.display()))?;
-    let pb = bar(traces.len(), "image");
-    let rows: Vec<Row> = traces
+    // The default, then each `--methods` method: (config name, extra flags).
+    let mut configs: Vec<(String, Vec<String>)> = vec![("default".into(), Vec::new())];
+    for m in &a.methods {
+        configs.push((
+            format!("denoise {}", m.name()),
+            vec!["--denoise".into(), m.name().into()],
+        ));
+    }
+    let jobs: Vec<(usize, usize)> = (0..traces.len())
+        .flat_map(|t| (0..configs.len()).map(move |k| (t, k)))
+        .collect();
+    let pb = bar(jobs.len(), "image");
+    let all: Vec<Row> = jobs
         .par_iter()
-        .map(|(i, k, t)| {
+        .map(|&(t, k)| {
+            let (i, seed, trace) = &traces[t];
             let c = &s.conditions[*i];
-            let row = match t {
-                Ok(p) => run::image_and_score(&s, c, *k, p, ("default", &[]), &responses, &img_dir),
+            let (name, flags) = &configs[k];
+            let row = match trace {
+                Ok(p) => run::image_and_score(&s, c, *seed, p, (name, flags), &responses, &img_dir),
                 Err(e) => Row {
                     group: c.group.clone(),
                     condition: c.name.clone(),
-                    config: "default".into(),
-                    seed: *k,
+                    config: name.clone(),
+                    seed: *seed,
                     error: Some(e.clone()),
                     ..Default::default()
                 },
@@ -169,18 +188,42 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
         })
         .collect();
     pb.finish_and_clear();
+    let rows: Vec<Row> = all
+        .iter()
+        .filter(|r| r.config == "default")
+        .cloned()
+        .collect();
     if !a.keep_traces {
         remove_traces(&traces);
     }
     let wall = t0.elapsed().as_secs_f64();
-    let cmd = format!("aim eval --suite {} --seeds {}", a.suite, seeds.len());
+    let mut cmd = format!("aim eval --suite {} --seeds {}", a.suite, seeds.len());
+    if !a.methods.is_empty() {
+        let names: Vec<&str> = a.methods.iter().map(|m| m.name()).collect();
+        cmd += &format!(" --methods {}", names.join(","));
+    }
     write_atomic(
         &a.out.join("eval.md"),
         report::markdown(&s, &rows, &cmd).as_bytes(),
     )?;
-    write_atomic(&a.out.join("eval.csv"), report::csv(&rows).as_bytes())?;
+    write_atomic(&a.out.join("eval.csv"), report::csv(&all).as_bytes())?;
+    if !a.methods.is_empty() {
+        let names: Vec<String> = configs.iter().map(|c| c.0.clone()).collect();
+        write_atomic(
+            &a.out.join("methods.md"),
+            methods::markdown(&s, &all, &names, &cmd).as_bytes(),
+        )?;
+        let before: Vec<Row> = all
+            .iter()
+            .filter(|r| r.config == "denoise none")
+            .cloned()
+            .collect();
+        if !before.is_empty() {
+            montage::write(&a.out.join("montage_before.png"), &s, &before)?;
+        }
+    }
     let json = serde_json::json!({"suite": s.name, "seeds": seeds, "command": cmd,
-        "wall_s": wall, "conditions": s.conditions, "rows": rows});
+        "wall_s": wall, "conditions": s.conditions, "rows": all});
     write_atomic(
         &a.out.join("eval.json"),
         serde_json::to_string_pretty(&json)
@@ -188,7 +231,7 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
             .as_bytes(),
     )?;
     montage::write(&a.out.join("montage.png"), &s, &rows)?;
-    let failed = rows.iter().filter(|r| r.error.is_some()).count();
+    let failed = all.iter().filter(|r| r.error.is_some()).count();
     eprintln!(
         "evaluated {} traces ({} conditions x {} seeds) in {wall:.1} s; {failed} failed; wrote {}",
         rows.len(),
@@ -196,18 +239,19 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
         seeds.len(),
         a.out.join("eval.md").display()
     );
-    for r in rows.iter().filter(|r| r.error.is_some()) {
+    for r in all.iter().filter(|r| r.error.is_some()) {
         eprintln!(
-            "warning: {} seed {}: {}",
+            "warning: {} ({}) seed {}: {}",
             r.condition,
+            r.config,
             r.seed,
             r.error.as_deref().unwrap_or("")
         );
     }
     if failed > 0 {
         return Err(format!(
-            "{failed} of {} traces failed (see eval.md)",
-            rows.len()
+            "{failed} of {} images failed (see eval.md, eval.csv)",
+            all.len()
         ));
     }
     Ok(())

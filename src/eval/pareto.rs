@@ -13,7 +13,10 @@ use std::fmt::Write;
 /// the response scenes only).
 pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
-        ("default (rma, 3x3, mpga+strips, exact, focus auto)", vec![]),
+        (
+            "default (rma, 3x3, mpga+strips, exact, focus auto, no denoise)",
+            vec![],
+        ),
         ("former bp", vec!["--former", "bp"]),
         ("looks 1", vec!["--looks", "1"]),
         ("looks 3", vec!["--looks", "3"]),
@@ -27,6 +30,10 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("focus equalise", vec!["--focus", "equalise"]),
         ("focus clean", vec!["--focus", "clean"]),
         ("focus lasso", vec!["--focus", "lasso"]),
+        ("denoise lee", vec!["--denoise", "lee"]),
+        ("denoise floor", vec!["--denoise", "floor"]),
+        ("denoise tv", vec!["--denoise", "tv"]),
+        ("denoise lasso", vec!["--denoise", "lasso"]),
         ("dechirp paper", vec!["--dechirp", "paper"]),
         ("grid 321x201", vec!["--grid", "321x201"]),
         (

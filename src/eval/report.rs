@@ -38,12 +38,49 @@ fn mw(
     }
 }
 
+/// The verdict of ours (the mean over seeds) against the paper's figure: "better", "within"
+/// (0.02 of it: 2 points for the artefact share, whose figures are in %) or "worse".
+pub fn verdict(ours: f64, paper: f64, high_is_bad: bool, tol: f64) -> &'static str {
+    let d = if high_is_bad {
+        paper - ours
+    } else {
+        ours - paper
+    };
+    if d.abs() <= tol {
+        "within"
+    } else if d > 0.0 {
+        "better"
+    } else {
+        "worse"
+    }
+}
+
+/// [`mw`] with the verdict against `paper` appended when the paper has a figure.
+fn mwv(
+    rows: &[&Row],
+    f: impl Fn(&Row) -> Option<f64> + Copy,
+    high_is_bad: bool,
+    prec: usize,
+    paper: Option<f64>,
+    tol: f64,
+) -> String {
+    let cell = mw(rows, f, high_is_bad, 1.0, prec);
+    let v: Vec<Option<f64>> = rows.iter().map(|r| f(r)).collect();
+    match (paper, mean_worst(&v, high_is_bad)) {
+        (Some(p), Some((m, _))) => format!("{cell} ({})", verdict(m, p, high_is_bad, tol)),
+        _ => cell,
+    }
+}
+
 fn paper(v: Option<f64>, prec: usize) -> String {
     v.map_or(String::new(), |x| format!("{x:.prec$}"))
 }
 
+/// How close to the paper's figure counts as "within" (the issue's 0.02).
+pub const TOL: f64 = 0.02;
+
 /// The rows of one condition.
-fn of<'a>(rows: &'a [Row], c: &Condition) -> Vec<&'a Row> {
+pub fn of<'a>(rows: &'a [Row], c: &Condition) -> Vec<&'a Row> {
     rows.iter()
         .filter(|r| r.condition == c.name && r.error.is_none())
         .collect()
@@ -59,7 +96,9 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
         "Command: `{cmd}`. {} traces ({} conditions x {} seeds: {:?}), each simulated with only the \
          effect it names, imaged by `aim process`'s own code with its defaults plus the condition's \
          flags, scored against its truth. Each cell of ours is *mean / worst* over the seeds \
-         (worst: lowest similarity, highest error). Paper: Table 2 and Figure 24 of the AIM paper.\n",
+         (worst: lowest similarity, highest error); in brackets the verdict of the mean against the \
+         paper's figure: better, within 0.02 of it (2 points for the artefact share) or worse. \
+         Paper: Table 2 and Figure 24 of the AIM paper.\n",
         rows.len(),
         s.conditions.len(),
         seeds.len(),
@@ -130,15 +169,15 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
                     "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     c.name,
                     paper(p.similarity, 2),
-                    mw(&r, |r| r.similarity, false, 1.0, 3),
+                    mwv(&r, |r| r.similarity, false, 3, p.similarity, TOL),
                     paper(p.height_error, 2),
-                    mw(&r, |r| r.height_error, true, 1.0, 2),
+                    mwv(&r, |r| r.height_error, true, 2, p.height_error, TOL),
                     paper(p.width_error, 2),
-                    mw(&r, |r| r.width_error, true, 1.0, 2),
+                    mwv(&r, |r| r.width_error, true, 2, p.width_error, TOL),
                     paper(p.ratio_error, 2),
-                    mw(&r, |r| r.ratio_error, true, 1.0, 2),
+                    mwv(&r, |r| r.ratio_error, true, 2, p.ratio_error, TOL),
                     paper(p.artifact_pct, 0),
-                    mw(&r, |r| r.artifact_pct, true, 1.0, 1),
+                    mwv(&r, |r| r.artifact_pct, true, 1, p.artifact_pct, 100.0 * TOL),
                 );
                 if jitter {
                     let _ = write!(o, " {} |", mw(&r, |r| r.motion_corr, false, 1.0, 3));
@@ -207,4 +246,20 @@ pub fn csv(rows: &[Row]) -> String {
         let _ = writeln!(o, ",{}", r.error.as_deref().map(q).unwrap_or_default());
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::verdict;
+
+    #[test]
+    fn verdicts_against_the_paper() {
+        // Similarity: higher is better; errors: lower is better; 0.02 either side is within.
+        assert_eq!(verdict(0.92, 0.89, false, 0.02), "better");
+        assert_eq!(verdict(0.88, 0.89, false, 0.02), "within");
+        assert_eq!(verdict(0.80, 0.89, false, 0.02), "worse");
+        assert_eq!(verdict(0.15, 0.02, true, 0.02), "worse");
+        assert_eq!(verdict(0.01, 0.05, true, 0.02), "better");
+        assert_eq!(verdict(7.5, 7.0, true, 2.0), "within");
+    }
 }

@@ -31,6 +31,9 @@ pub struct Row {
     pub islr_y_db: Option<f64>,
     /// Correlation of the autofocus motion estimate with the received-signal truth (jitter scenes).
     pub motion_corr: Option<f64>,
+    /// The denoise method that ran and the floor it measured, relative to the image's peak.
+    pub denoise_method: Option<String>,
+    pub denoise_floor: Option<f64>,
     /// `timings_ms` of the report: stage -> ms, plus total.
     pub timings_ms: BTreeMap<String, f64>,
     /// Why the trace failed, if it did.
@@ -204,6 +207,8 @@ fn image_into(
     row.peak_error_m = f("peak_error_m");
     row.pslr_db = f("pslr_db");
     row.islr_y_db = f("islr_y_db");
+    row.denoise_method = rep["denoise"]["method"].as_str().map(String::from);
+    row.denoise_floor = rep["denoise"]["floor_rel"].as_f64();
     if let Some(t) = rep["timings_ms"].as_object() {
         for (k, v) in t {
             row.timings_ms.insert(k.clone(), v.as_f64().unwrap_or(0.0));

@@ -13,12 +13,19 @@ pub struct Suite {
     /// Seeds 1..=seeds when `--seeds` is not given (default 3).
     #[serde(default = "three")]
     pub seeds: usize,
+    /// The first seed (default 1): a held-out suite runs seeds its thresholds were not chosen on.
+    #[serde(default = "one")]
+    pub first_seed: u64,
     /// The conditions, in report order (groups in order of first appearance).
     #[serde(rename = "condition")]
     pub conditions: Vec<Condition>,
     /// Where relative scene paths are resolved (the suite file's folder); None for built-ins.
     #[serde(skip)]
     pub base: Option<PathBuf>,
+}
+
+fn one() -> u64 {
+    1
 }
 
 fn three() -> usize {

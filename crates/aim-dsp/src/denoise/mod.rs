@@ -26,15 +26,16 @@ use alloc::vec::Vec;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DenoiseMethod {
-    /// Off: the image as formed.
+    /// Off: the image as formed (the default: the measured methods cost the hand-jitter and
+    /// loud-noise scenes 0.2 of similarity, docs/focus.md section 6).
+    #[default]
     None,
     /// The measured floor alone ([`Shrink`]).
     Floor,
     /// Lee's adaptive speckle filter, then the floor.
     Lee,
-    /// Total-variation denoising, then the floor (the default: measured best of the three on
-    /// seeds 1 to 3 of the paper suite, docs/focus.md).
-    #[default]
+    /// Total-variation denoising, then the floor (measured best of the three on seeds 1 to 3 of
+    /// the paper suite, docs/focus.md).
     Tv,
     /// The paper's Lasso (the focus stage's, with a flat device when no response is given);
     /// nothing more here.
@@ -97,7 +98,7 @@ pub struct DenoiseConfig {
 }
 
 impl Default for DenoiseConfig {
-    /// TV (weight 2 sigma, 60 iterations), then the floor at 20 % false alarm suppressed by the
+    /// Off; when on: TV (weight 2 sigma, 60 iterations), then the floor at 20 % false alarm suppressed by the
     /// garrote; Lee over half a cell each side: chosen on seeds 1 to 3 of the paper suite's
     /// line-of-sight and interference groups (docs/focus.md).
     fn default() -> Self {

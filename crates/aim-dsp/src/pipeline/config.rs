@@ -140,7 +140,7 @@ pub struct Config {
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
     /// Denoise the final image: its floor measured from the image, what lies under it suppressed
-    /// (total variation then the floor by default, with or without a response: docs/focus.md).
+    /// (off by default; `tv` measured best, with or without a response: docs/focus.md).
     pub denoise: DenoiseConfig,
     /// Keep the full-band single-look complex image in `Output::complex` (off by default: with
     /// several looks it is an extra image formation that only analysis uses).
@@ -157,7 +157,7 @@ impl Default for Config {
 impl Config {
     /// Defaults for an acquisition: the paper's window, S1 + S2 cancellation, exact dechirp, MPGA,
     /// RMA (back-projection for a bistatic pair: [`FormerConfig::for_acquisition`]), 3 x 3 looks
-    /// at 50 % overlap, range gain, no focus, the default denoise.
+    /// at 50 % overlap, range gain, no focus, no denoise.
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);
         let former = FormerConfig::for_acquisition(&acq);

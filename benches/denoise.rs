@@ -1,0 +1,34 @@
+//! Denoise timings at the default grid (161 x 101): the floor, Lee (the default) and TV on a
+//! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise).
+//!
+//! `cargo bench --bench denoise` (the bar: the default at most 10 ms, median).
+use aim_dsp::denoise::{denoise, DenoiseConfig, DenoiseMethod};
+use aim_dsp::pipeline::{resolution_cell, run, Config};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let scene =
+        aim_sim::parse_scene(include_str!("../fixtures/scenes/rectangle.toml")).expect("scene");
+    let sim = aim_sim::simulate(&scene).expect("simulate");
+    let mut cfg = Config::new(scene.acquisition());
+    cfg.denoise = DenoiseConfig::with(DenoiseMethod::None);
+    let image = run(&sim.samples, &cfg).expect("pipeline").image;
+    let cell = resolution_cell(&cfg.acq, &cfg.window);
+    println!(
+        "image {} x {} (cols x rows), cell {:.1} x {:.1} px",
+        image.window.cols, image.window.rows, cell.cols, cell.rows
+    );
+    for m in [DenoiseMethod::Floor, DenoiseMethod::Lee, DenoiseMethod::Tv] {
+        let d = DenoiseConfig::with(m);
+        c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {
+            b.iter(|| {
+                let mut im = image.clone();
+                black_box(denoise(&mut im, cell, &d))
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -17,7 +17,7 @@ pub fn write_trace(scene: &Scene, out: &Path, force_float: bool) -> Result<Sidec
 }
 
 /// [`write_trace`], refusing outputs that would land on one of `inputs` (the scene file); all
-/// files are committed together (crate::outputs).
+/// files are committed together (crate::app::outputs).
 pub fn write_trace_from(
     scene: &Scene,
     out: &Path,

@@ -26,4 +26,9 @@ pub struct EvalArgs {
     /// Keep the simulated traces (WAV, sidecar, calibration) in OUT/traces.
     #[arg(long)]
     pub keep_traces: bool,
+    /// Also image every trace with each of these `--denoise` methods (comma-separated) and write
+    /// methods.md, a column per method beside the default; with `none` among them, the montage
+    /// of the images before the denoise too (montage_before.png).
+    #[arg(long, value_delimiter = ',', value_parser = crate::cli::process::parse_denoise)]
+    pub methods: Vec<aim_dsp::denoise::DenoiseMethod>,
 }

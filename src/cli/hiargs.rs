@@ -55,6 +55,9 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
     crate::cli::limits::check_window(&cfg.window, &cfg.acq)?;
     cfg.window.validate().map_err(|e| e.to_string())?;
     (cfg.looks.sub_bands, cfg.looks.sub_apertures) = parse_looks(&a.looks)?;
+    if let Some(m) = a.denoise {
+        cfg.denoise.method = m;
+    }
     cfg.former.method = match a.former {
         // Config::new chose from the mic offset; the midpoint approximation is an RMA's.
         FormerArg::Auto if a.rma_midpoint => Former::Rma,

@@ -217,6 +217,11 @@ pub struct ProcessArgs {
     /// Lasso (one full-resolution look), or equalise (divide the response out; keeps --looks).
     #[arg(long, value_enum, default_value_t = default_focus())]
     pub focus: FocusArg,
+    /// Denoise the final image under the floor it measures from itself: none, floor (soft
+    /// threshold), lee (adaptive despeckle, then the floor), tv (total variation, then the
+    /// floor), lasso (the paper's Lasso; a flat device without --response). Default: Config's.
+    #[arg(long, value_parser = parse_denoise)]
+    pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -257,6 +262,11 @@ pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
         [a, b] => Ok((n(a)?, n(b)?)),
         _ => Err(bad()),
     }
+}
+
+/// `--denoise`'s value: a [`DenoiseMethod`](aim_dsp::denoise::DenoiseMethod) by name.
+pub fn parse_denoise(s: &str) -> Result<aim_dsp::denoise::DenoiseMethod, String> {
+    s.parse()
 }
 
 /// Parses `--ambient`'s levers: a comma list of weight, whiten, tones, excise; all; none.

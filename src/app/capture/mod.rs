@@ -199,7 +199,7 @@ pub fn unless_interrupted(r: CaptureReport) -> Result<CaptureReport, String> {
 }
 
 /// The recording, its sidecar and `more` (the images of `--process`, the screenshot of `--view`)
-/// may be written (crate::outputs: a folder that exists, not a folder, not an input such as the
+/// may be written (crate::app::outputs: a folder that exists, not a folder, not an input such as the
 /// `--devices` table, not the same file twice). The capture itself writes them atomically.
 pub fn check_out(path: &Path, inputs: &[&Path], more: &[PathBuf]) -> Result<(), String> {
     let mut outs = crate::app::outputs::Outputs::new();

@@ -2,7 +2,7 @@
 //! block to a thread running `aim_dsp::stream::StreamProcessor` (sync on the first chirps, then
 //! cancellation and dechirp per period); after the last chirp's rows it forms the image with the
 //! default chain of `aim process` and writes the PNG, the npy and a report (to temporaries, flushed,
-//! renamed into place with the WAV when the capture ends: crate::outputs), while the capture is
+//! renamed into place with the WAV when the capture ends: crate::app::outputs), while the capture is
 //! still recording its tail. It prints how long after the end of the last chirp's period the image
 //! was on disk.
 use crate::app::outputs::Outputs;
@@ -28,7 +28,7 @@ pub struct Streamed {
     pub last_block_frames: usize,
 }
 
-/// The streamed result with its files written to temporaries (crate::outputs), to be committed
+/// The streamed result with its files written to temporaries (crate::app::outputs), to be committed
 /// once the capture has kept its recording.
 pub type Written = (Streamed, Outputs);
 

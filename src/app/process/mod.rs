@@ -96,7 +96,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                     crate::app::recording_check::check_response(&resp, &acq, &mut side_warnings);
                     cfg.focus = Some(crate::cli::hiargs::focus_config(a, resp));
                 }
-                None => side_warnings.push("no --response given: focus and denoise skipped".into()),
+                None => side_warnings.push("no --response given: focus skipped".into()),
             }
         }
         Ok(())
@@ -234,6 +234,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         "cancel": take("cancel"),
         "autofocus": take("autofocus"),
         "focus": focus,
+        "denoise": take("denoise"),
         "truth": truth,
         "timings_ms": timings,
         "peak_rss_mib": crate::app::memory::peak_rss_mib(),

@@ -151,12 +151,24 @@ impl Window {
         }
     }
 
-    /// Checks for a finite, non-empty, increasing window.
+    /// Checks for a finite, non-empty, increasing window in front of the device (y > 0).
     pub fn validate(&self) -> Result<(), DspError> {
+        if self.validate_anywhere().is_ok() && self.y_m[0] > 0.0 {
+            Ok(())
+        } else {
+            Err(DspError::InvalidParameter(
+                "image window must be finite, in front of the device (y > 0), at least 2x2 pixels"
+                    .into(),
+            ))
+        }
+    }
+
+    /// Checks for a finite, non-empty, increasing window anywhere (a radar scene is centred on
+    /// its origin, so y may be negative).
+    pub fn validate_anywhere(&self) -> Result<(), DspError> {
         let ok = self.x_m.iter().chain(&self.y_m).all(|v| v.is_finite())
             && self.x_m[1] > self.x_m[0]
             && self.y_m[1] > self.y_m[0]
-            && self.y_m[0] > 0.0
             && self.cols >= 2
             && self.rows >= 2
             && self.cols * self.rows <= 16_000_000;
@@ -164,7 +176,8 @@ impl Window {
             Ok(())
         } else {
             Err(DspError::InvalidParameter(
-                "image window must be finite, in front of the device (y > 0), at least 2x2 pixels"
+                "image window must be finite, increasing, at least 2x2 and at most 16 million \
+                 pixels"
                     .into(),
             ))
         }

@@ -123,7 +123,27 @@ pub fn colour(v: f64, gray: bool) -> [u8; 3] {
     }
 }
 
-/// The picture of `im` with axes in centimetres. `gray` selects a grayscale map like the paper's.
+/// Tick step (m), the label's scale from metres and its unit for window `w`.
+fn ticks(w: &crate::geometry::Window) -> (f64, f64, &'static str) {
+    let span = (w.x_m[1] - w.x_m[0]).max(w.y_m[1] - w.y_m[0]);
+    if span <= 1.0 {
+        return (0.05, 100.0, "cm");
+    }
+    let raw = span / 6.0;
+    let p = libm::pow(10.0, m::floor(m::log10(raw)));
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|k| k * p)
+        .min_by(|a, b| m::fabs(m::log10(a / raw)).total_cmp(&m::fabs(m::log10(b / raw))))
+        .unwrap_or(p);
+    if step < 1.0 {
+        (step, 100.0, "cm")
+    } else {
+        (step, 1.0, "m")
+    }
+}
+
+/// The picture of `im` with axes in centimetres (metres for a window wider than a few metres). `gray` selects a grayscale map like the paper's.
 pub fn render(im: &Image, gray: bool) -> Picture {
     let w = &im.window;
     let scale = (480 / w.cols.max(1)).clamp(1, 8) as i64;
@@ -148,15 +168,20 @@ pub fn render(im: &Image, gray: bool) -> Picture {
         }
     }
     let black = [0, 0, 0];
-    // Ticks every 5 cm, labelled in cm.
-    let first = |lo: f64| m::ceil(lo * 20.0) as i64;
-    for k in first(w.x_m[0])..=(m::floor(w.x_m[1] * 20.0) as i64) {
-        let x = k as f64 / 20.0;
+    // Ticks every 5 cm for a window up to a metre (the acoustic images), else at a round step
+    // (1, 2 or 5 times a power of ten) giving about six ticks, labelled in cm below a metre's
+    // step and in m from it (radar scenes).
+    let (step, unit_scale, unit) = ticks(w);
+    let first = |lo: f64| m::ceil(lo / step - 1e-9) as i64;
+    let last = |hi: f64| m::floor(hi / step + 1e-9) as i64;
+    let label = |k: i64| format!("{}", m::round(k as f64 * step * unit_scale) as i64);
+    for k in first(w.x_m[0])..=last(w.x_m[1]) {
+        let x = k as f64 * step;
         let px = ml + m::round((x - w.x_m[0]) / w.dx() * scale as f64 + 0.5 * scale as f64) as i64;
         for t in 0..5 {
             put(&mut img, px, mt + ph + t, black);
         }
-        let label = format!("{}", k * 5);
+        let label = label(k);
         text(
             &mut img,
             px - (label.len() as i64 * 4) / 2 * 2,
@@ -166,14 +191,14 @@ pub fn render(im: &Image, gray: bool) -> Picture {
             black,
         );
     }
-    for k in first(w.y_m[0])..=(m::floor(w.y_m[1] * 20.0) as i64) {
-        let y = k as f64 / 20.0;
+    for k in first(w.y_m[0])..=last(w.y_m[1]) {
+        let y = k as f64 * step;
         let py =
             mt + ph - m::round((y - w.y_m[0]) / w.dy() * scale as f64 + 0.5 * scale as f64) as i64;
         for t in 0..5 {
             put(&mut img, ml - 1 - t, py, black);
         }
-        let label = format!("{}", k * 5);
+        let label = label(k);
         text(
             &mut img,
             ml - 8 - label.len() as i64 * 8,
@@ -183,9 +208,16 @@ pub fn render(im: &Image, gray: bool) -> Picture {
             black,
         );
     }
-    text(&mut img, ml + pw - 40, mt + ph + 22, "x cm", 2, black);
+    text(
+        &mut img,
+        ml + pw - 40,
+        mt + ph + 22,
+        &format!("x {unit}"),
+        2,
+        black,
+    );
     text(&mut img, 2, mt, "y", 2, black);
-    text(&mut img, 2, mt + 12, "cm", 2, black);
+    text(&mut img, 2, mt + 12, unit, 2, black);
     // Colour bar 0..1 on the right.
     for py in 0..ph {
         let v = 1.0 - py as f64 / (ph - 1).max(1) as f64;

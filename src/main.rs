@@ -11,6 +11,7 @@ mod demo_cmd;
 mod eval;
 mod geometry_args;
 mod hiargs;
+mod image_cmd;
 mod limits;
 mod outputs;
 mod picture;
@@ -43,6 +44,8 @@ enum Cmd {
     Simulate(simulate_cmd::SimulateArgs),
     /// Image a recording: PNG, npy and a JSON report.
     Process(process_cmd::ProcessArgs),
+    /// Image a recorded phase history from any rig (radar, sonar): .npy arrays or AFRL .mat files.
+    Image(image_cmd::ImageArgs),
     /// Speed figures: whole `aim process`, each stage, the simulator.
     Bench(bench_cmd::BenchArgs),
     /// Play the chirp train and record the echoes while you swipe (live, with cpal).
@@ -180,6 +183,7 @@ fn main() {
         Cmd::Simulate(a) => simulate_cmd::run_simulate(a),
         Cmd::Process(a) if batch::is_batch(a) => batch::run_batch(a),
         Cmd::Process(a) => process_cmd::process(a).map(|_| ()),
+        Cmd::Image(a) => image_cmd::run_image(a),
         Cmd::Bench(a) => bench_cmd::run_bench(a),
         Cmd::Eval(a) => eval::run_eval(a),
         Cmd::Capture(a) => capture_then_process(a),

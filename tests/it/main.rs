@@ -10,5 +10,6 @@ mod imaging;
 mod interference;
 mod motion;
 mod phone;
+mod real_data;
 mod stream;
 mod util;

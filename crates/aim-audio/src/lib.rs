@@ -7,6 +7,7 @@
 pub mod capture;
 pub mod decode;
 mod error;
+pub mod history;
 pub mod limits;
 pub mod npy;
 #[cfg(feature = "png")]

@@ -33,6 +33,7 @@ mod spectra;
 #[cfg(feature = "std")]
 pub mod stream;
 pub mod sync;
+pub mod taper;
 
 pub use error::DspError;
 // The bistatic former lives beside the monostatic one (rma/), at its own path too.

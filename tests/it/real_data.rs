@@ -1,0 +1,169 @@
+//! `aim image` on real recorded radar data: one file of the AFRL Gotcha sample (fixtures/gotcha,
+//! a US government public release, origin in its README), read from its MATLAB .mat without
+//! conversion, against RITSAR's own back-projection of the same file on the same grid (stored
+//! there as a small .npy by crates/aim-lab/py/ritsar_compare.py), and bad input to the command.
+use crate::util::{aim, scratch};
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/gotcha")
+        .join(name)
+}
+
+fn pearson(a: &[f32], b: &[f32]) -> f64 {
+    let n = a.len() as f64;
+    let ma = a.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let mb = b.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        let (x, y) = (f64::from(x) - ma, f64::from(y) - mb);
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    ab / (aa * bb).sqrt()
+}
+
+fn argmax(v: &[f32]) -> usize {
+    (0..v.len()).max_by(|&i, &j| v[i].total_cmp(&v[j])).unwrap()
+}
+
+/// The Gotcha file through `aim image` (20 dB Taylor taper, as RITSAR's demo) against RITSAR's
+/// image of it (its backprojection, its own 20 dB Taylor and |k| weights, upsample 6): the
+/// magnitudes correlate at 0.99 or more (measured 0.997: the residual is the two weightings'
+/// difference and RITSAR's coarser range profile, docs/real-data.md) and the brightest pixel is
+/// the same one.
+#[test]
+fn gotcha_file_matches_ritsar() {
+    let d = scratch("gotcha");
+    let out = d.join("aim.npy");
+    let o = aim(&[
+        "image",
+        fixture("data_3dsar_pass1_az001_HH.mat").to_str().unwrap(),
+        "--window",
+        "-30,10,-10,30",
+        "--grid",
+        "96x96",
+        "--taylor",
+        "20",
+        "--npy",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (r, c, mine) = aim_audio::npy::read_npy_f32(&out).unwrap();
+    let (rr, rc, reference) =
+        aim_audio::npy::read_npy_f32(&fixture("ritsar_az001_96x96.npy")).unwrap();
+    assert_eq!((r, c), (rr, rc));
+    let k = pearson(&mine, &reference);
+    println!("Gotcha az001: correlation with RITSAR {k:.4}");
+    assert!(k >= 0.99, "correlation {k}");
+    assert_eq!(argmax(&mine), argmax(&reference));
+}
+
+/// Every bad input is one `error:` line and a non-zero exit.
+#[test]
+fn bad_phase_histories_are_one_error_line() {
+    let d = scratch("image-bad");
+    let p = |n: &str| d.join(n);
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let c64 = |path: &Path, shape: &[usize], v: f64| {
+        let data = vec![aim_dsp::C64::new(v, 0.0); shape.iter().product()];
+        aim_audio::history::write_npy_complex(path, shape, &data).unwrap();
+    };
+    let real = |path: &Path, shape: &[usize], v: &[f32]| {
+        aim_audio::history::write_npy_real(path, shape, v).unwrap();
+    };
+    c64(&p("ph.npy"), &[4, 3], 1.0);
+    c64(&p("ph3d.npy"), &[4, 3, 1], 1.0);
+    c64(&p("nan.npy"), &[4, 3], f64::NAN);
+    c64(&p("empty.npy"), &[0, 3], 1.0);
+    real(&p("f.npy"), &[3], &[1000.0, 1100.0, 1200.0]);
+    real(&p("f2.npy"), &[2], &[1000.0, 1100.0]);
+    real(&p("pos.npy"), &[4, 3], &[0.0; 12]);
+    real(&p("pos2.npy"), &[4, 2], &[0.0; 8]);
+    real(&p("pos0.npy"), &[0, 3], &[]);
+    std::fs::write(p("junk.mat"), b"not a mat file").unwrap();
+    let out = s(&p("out.npy"));
+    let base = |ph: &str, f: &str, pos: &str| {
+        vec![
+            "image".to_string(),
+            s(&p(ph)),
+            "--freqs-hz".into(),
+            s(&p(f)),
+            "--positions-m".into(),
+            s(&p(pos)),
+            "--speed-m-s".into(),
+            "343".into(),
+            "--window".into(),
+            "-0.1,0.1,0.2,0.4".into(),
+            "--npy".into(),
+            out.clone(),
+        ]
+    };
+    let cases: Vec<(&str, Vec<String>, &str)> = vec![
+        (
+            "frequency count",
+            base("ph.npy", "f2.npy", "pos.npy"),
+            "3 frequencies",
+        ),
+        (
+            "positions shape",
+            base("ph.npy", "f.npy", "pos2.npy"),
+            "4 x 3",
+        ),
+        (
+            "3-D samples",
+            base("ph3d.npy", "f.npy", "pos.npy"),
+            "must be 2-D",
+        ),
+        (
+            "real samples",
+            base("f.npy", "f.npy", "pos.npy"),
+            "complex64 or complex128",
+        ),
+        ("non-finite", base("nan.npy", "f.npy", "pos.npy"), "NaN"),
+        (
+            "empty",
+            base("empty.npy", "f.npy", "pos0.npy"),
+            "no positions",
+        ),
+        (
+            "not a .mat",
+            vec![
+                "image".into(),
+                s(&p("junk.mat")),
+                "--npy".into(),
+                out.clone(),
+            ],
+            "MATLAB",
+        ),
+        (
+            "sign",
+            [
+                base("ph.npy", "f.npy", "pos.npy"),
+                vec!["--phase-sign".into(), "x".into()],
+            ]
+            .concat(),
+            "--phase-sign",
+        ),
+    ];
+    for (what, args, says) in cases {
+        let args: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
+        let o = aim(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{what}: succeeded");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{what}: {err}");
+        assert!(
+            lines[0].starts_with("error:") && lines[0].contains(says),
+            "{what}: {err}"
+        );
+        assert!(!p("out.npy").exists(), "{what}: wrote an output");
+    }
+    // The good inputs image.
+    let args = base("ph.npy", "f.npy", "pos.npy");
+    let args: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
+    let o = aim(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

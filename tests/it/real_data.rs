@@ -31,7 +31,7 @@ fn argmax(v: &[f32]) -> usize {
 
 /// The Gotcha file through `aim image` (20 dB Taylor taper, as RITSAR's demo) against RITSAR's
 /// image of it (its backprojection, its own 20 dB Taylor and |k| weights, upsample 6): the
-/// magnitudes correlate at 0.99 or more (measured 0.997: the residual is the two weightings'
+/// magnitudes correlate at 0.99 or more (measured 0.9907: the residual is the two weightings'
 /// difference and RITSAR's coarser range profile, docs/real-data.md) and the brightest pixel is
 /// the same one.
 #[test]

@@ -27,6 +27,7 @@ fn main() {
         Cmd::Demo(a) => commands::demo::run(a),
         Cmd::Simulate(a) => commands::simulate::run(a),
         Cmd::Process(a) => commands::process::run(a),
+        Cmd::Image(a) => commands::image::run(a),
         Cmd::Bench(a) => commands::bench::run(a),
         Cmd::Eval(a) => commands::eval::run(a),
         Cmd::Capture(a) => commands::capture::run(a),

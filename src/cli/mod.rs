@@ -8,6 +8,7 @@ pub mod demo;
 pub mod eval;
 pub mod geometry;
 pub mod hiargs;
+pub mod image;
 pub mod limits;
 pub mod process;
 pub mod simulate;
@@ -34,6 +35,8 @@ pub enum Cmd {
     Simulate(simulate::SimulateArgs),
     /// Image a recording: PNG, npy and a JSON report.
     Process(process::ProcessArgs),
+    /// Image a recorded phase history from any rig (radar, sonar): .npy arrays or AFRL .mat files.
+    Image(image::ImageArgs),
     /// Speed figures: whole `aim process`, each stage, the simulator.
     Bench(bench::BenchArgs),
     /// Play the chirp train and record the echoes while you swipe (live, with cpal).

@@ -7,6 +7,7 @@ pub mod chirp;
 pub mod demo;
 pub mod devices;
 pub mod eval;
+pub mod image;
 pub mod process;
 pub mod simulate;
 pub mod view;

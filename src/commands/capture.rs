@@ -68,6 +68,10 @@ fn run_process(a: &CaptureArgs) -> Result<(), String> {
         }
         Ok(None) => return r.and(Err("the capture did not start".into())),
     };
+    // The chain's warnings on stderr, as `aim process` says them (before, only in the report).
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
     let names: Vec<String> = s.wrote.iter().map(|p| p.display().to_string()).collect();
     eprintln!(
         "image written {:.1} ms after the last chirp's period ended ({:.1} ms after the block of {} frames that completed it); wrote {}",

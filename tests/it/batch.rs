@@ -55,6 +55,19 @@ fn batch_images_equal_single_runs_and_failures_are_reported() {
     assert!(err.contains("missing.wav: no such file"), "{err}");
     assert!(err.contains("error: 1 of 2 traces failed"), "{err}");
     assert!(d.join("out2").join("a.png").is_file());
+    // Item 3 of issue 33: the batch says each trace's warnings, prefixed with its name, as
+    // `aim process` says them (before the mend they were only inside each report).
+    let named = format!("warning: {}: no --response given", a.display());
+    assert!(err.contains(&named), "'{named}' not in: {err}");
+    let o = aim(&[
+        "process",
+        a.to_str().unwrap(),
+        "--out-dir",
+        d.join("out5").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning:"));
     // Two traces of one name, or a single-output flag, are refused before any work.
     let o = aim(&[
         "process",

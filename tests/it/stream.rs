@@ -107,6 +107,16 @@ fn process_stream_sync_on_the_first_chirps_matches_offline_sync() {
         "start differs by {} samples",
         (so - ss).abs() * fs
     );
+    // The independent reference: the start the simulator wrote, moved by the lead-in (the
+    // assertion above compares two runs of `find_start`; issue 33, item 8).
+    let truth = truth.expect("the simulated sidecar gives the start");
+    for (name, s) in [("offline", so), ("stream", ss)] {
+        assert!(
+            (s - truth).abs() * fs < 1.0,
+            "{name} sync {s} s, sidecar {truth} s: {} samples",
+            (s - truth).abs() * fs
+        );
+    }
     let c = corr(&npy(&off), &npy(&st));
     eprintln!("sync after a lead-in: streamed vs offline correlation {c}");
     assert!(c >= 0.999, "correlation {c}");
@@ -126,6 +136,44 @@ fn process_stream_refuses_what_it_cannot_do() {
     crate::util::assert_clean_failure(&o, "stage 1");
     let o = aim(&["process", d.join("none.wav").to_str().unwrap(), "--stream"]);
     crate::util::assert_clean_failure(&o, "no such file");
+}
+
+/// Item 1 of issue 33: `--stream` holds the acquisition to the same limits as `aim process` (a
+/// train longer than the recording is refused with the same line) and says, on stderr and in the
+/// report, that the whole-recording checks did not run (before the mend: neither).
+#[test]
+fn process_stream_holds_the_limits_of_process_and_says_what_it_did_not_check() {
+    let d = scratch("stream-checks");
+    let t = simulate(&d, "point");
+    let long = ["--chirps", "100000"];
+    let mut args = vec!["process", t.to_str().unwrap()];
+    args.extend_from_slice(&long);
+    let offline = aim(&args);
+    crate::util::assert_clean_failure(&offline, "of recording");
+    args.push("--stream");
+    let streamed = aim(&args);
+    crate::util::assert_clean_failure(&streamed, "of recording");
+    assert_eq!(offline.stderr, streamed.stderr, "the same refusal");
+    let npy_out = d.join("st.npy");
+    let o = aim(&[
+        "process",
+        t.to_str().unwrap(),
+        "--stream",
+        "--npy",
+        npy_out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: --stream: the recording checks"),
+        "{err}"
+    );
+    let r = process(&t, &npy_out, &["--stream"]);
+    let said = r["warnings"].as_array().unwrap();
+    assert!(said.iter().any(|w| w
+        .as_str()
+        .unwrap()
+        .starts_with("--stream: the recording checks")));
 }
 
 /// One loopback capture at a time: the tests of this binary run in parallel, and two captures

@@ -26,6 +26,9 @@ pub struct Streamed {
     pub after_last_block_ms: f64,
     /// Frames in the block that completed the rows.
     pub last_block_frames: usize,
+    /// The chain's warnings (also in the report), for the command to say on stderr as
+    /// `aim process` does.
+    pub warnings: Vec<String>,
 }
 
 /// The streamed result with its files written to temporaries (crate::outputs), to be committed
@@ -120,6 +123,7 @@ fn run(cfg: Config, rx: Receiver<Vec<f32>>, wav: &Path) -> Result<Written, Strin
         after_train_end_ms,
         after_last_block_ms,
         last_block_frames: frames,
+        warnings: r.warnings.clone(),
     };
     Ok((s, outs))
 }

@@ -31,6 +31,25 @@ pub struct Processed {
     pub truth_mask: Option<(aim_dsp::geometry::Window, Vec<f32>)>,
 }
 
+/// The acquisition a recording is imaged with, the one way every entry gets it: the sidecar's
+/// (or the defaults) under the flags, validated, and held to the limits for `frames` samples
+/// (errors refuse the recording; the limits' warnings are pushed).
+pub fn acquisition(
+    a: &ProcessArgs,
+    acq: aim_dsp::geometry::Acquisition,
+    frames: usize,
+    warnings: &mut Vec<String>,
+) -> Result<aim_dsp::geometry::Acquisition, String> {
+    let mut acq = a.acq.apply(acq);
+    if let Some(off) = a.geometry.mic_offset()? {
+        acq.mic_offset_m = off;
+    }
+    acq.validate()
+        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    warnings.extend(crate::cli::limits::check_acquisition(&acq, frames)?);
+    Ok(acq)
+}
+
 /// Reads and images a recording as `aim process` does and builds its report, writing nothing,
 /// in the caller's pipeline context (plans and tables kept between traces; the viewer and batch
 /// keep one). "total" in the report's timings is this call's time.
@@ -58,14 +77,8 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             "encoder delay: the sidecar's start_s is the WAV's, ignored for lossy input; found by sync instead".into(),
         );
     }
-    let mut acq = a.acq.apply(acq);
-    if let Some(off) = a.geometry.mic_offset()? {
-        acq.mic_offset_m = off;
-    }
-    acq.validate()
-        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let acq = acquisition(a, acq, samples.len(), &mut warnings_pre)?;
     let mut cfg = crate::cli::hiargs::config(a, acq.clone())?;
-    warnings_pre.extend(crate::cli::limits::check_acquisition(&acq, samples.len())?);
     // Side files first (they do not depend on the recording's checks), their warnings kept for
     // after the checks' and their errors for after the checks' errors, as before.
     let mut side_warnings: Vec<String> = Vec::new();
@@ -173,13 +186,23 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         if let Some(tr) = &sc.truth {
             if let Some(mask_name) = &tr.mask_npy {
                 let mp = a.trace.parent().unwrap_or(Path::new(".")).join(mask_name);
-                if let Ok((r, c, mask)) = read_npy_f32(&mp) {
-                    let mw = tr.window.unwrap_or_else(|| metric_window(acq.range_m));
-                    if r == mw.rows && c == mw.cols {
+                // A mask that cannot be scored against is said, not a silent null truth.
+                let mw = tr.window.unwrap_or_else(|| metric_window(acq.range_m));
+                match read_npy_f32(&mp) {
+                    Ok((r, c, mask)) if r == mw.rows && c == mw.cols => {
                         let s = shape_score(&out.image, &mask, &mw, 0.3);
                         truth = json!({"similarity": s.similarity, "height_error": s.height_error,
                             "width_error": s.width_error, "ratio_error": s.ratio_error});
                         truth_mask = Some((mw, mask));
+                    }
+                    Ok((r, c, _)) => warnings.push(format!(
+                        "truth: the mask {} is {r}x{c}, its window {}x{}: not scored",
+                        mp.display(),
+                        mw.rows,
+                        mw.cols
+                    )),
+                    Err(e) => {
+                        warnings.push(format!("truth: the mask cannot be read ({e}): not scored"))
                     }
                 }
             } else if tr.points.len() == 1 {

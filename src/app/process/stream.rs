@@ -14,7 +14,14 @@ use std::time::Instant;
 /// Frames read per chunk (about 85 ms at 48 kHz).
 const CHUNK_FRAMES: usize = 4096;
 
-fn config(a: &ProcessArgs, fs: f64) -> Result<Config, String> {
+/// The chain's configuration: the acquisition as [`crate::app::process::acquisition`] gives it
+/// to `aim process` (same limits, same warnings), for a recording of `frames` samples.
+fn config(
+    a: &ProcessArgs,
+    fs: f64,
+    frames: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Config, String> {
     if a.direct.is_some() {
         return Err(
             "--stream runs cancellation stage 2 only: --direct (stage 1) needs the whole trace"
@@ -28,14 +35,17 @@ fn config(a: &ProcessArgs, fs: f64) -> Result<Config, String> {
         );
     }
     let sidecar = Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+    if sidecar.is_none() && a.acq.start_s.is_none() {
+        warnings.push("no sidecar and no --start-s: acquisition defaults used".into());
+    }
     let mut acq = sidecar.map(|s| s.acquisition).unwrap_or_default();
     acq.sample_rate = fs;
-    let mut acq = a.acq.apply(acq);
-    if let Some(off) = a.geometry.mic_offset()? {
-        acq.mic_offset_m = off;
-    }
-    acq.validate()
-        .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    let acq = crate::app::process::acquisition(a, acq, frames, warnings)?;
+    // The band, noise and clock checks read the whole recording, which --stream never holds:
+    // said, not skipped in silence.
+    warnings.push(
+        "--stream: the recording checks (band, noise, in-band share, two-clock correction) need the whole recording and were not run; `aim process` without --stream runs them".into(),
+    );
     crate::cli::hiargs::config(a, acq)
 }
 
@@ -45,7 +55,8 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
     let t_all = Instant::now();
     let mut r = WavChunks::open(&a.trace, a.channel).map_err(|e| e.to_string())?;
     let fs = f64::from(r.sample_rate());
-    let cfg = config(a, fs)?;
+    let mut warnings = Vec::new();
+    let cfg = config(a, fs, r.frames(), &mut warnings)?;
     let mut sp = StreamProcessor::new(cfg.clone(), StreamOptions::default())
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     let mut buf = Vec::with_capacity(CHUNK_FRAMES);
@@ -90,7 +101,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         "autofocus": serde_json::to_value(&rep.autofocus).unwrap_or(Value::Null),
         "timings_ms": timings,
         "peak_rss_mib": crate::app::memory::peak_rss_mib(),
-        "warnings": rep.warnings,
+        "warnings": warnings.iter().chain(&rep.warnings).collect::<Vec<_>>(),
     });
     Ok(Processed {
         report,

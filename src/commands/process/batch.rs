@@ -82,7 +82,18 @@ pub fn run_batch(a: &ProcessArgs) -> Result<(), String> {
                 quiet: true,
                 ..a.clone()
             };
-            let r = process_in(&one, ctx).map(|_| ());
+            // Each run is quiet (one summary line for the batch), so its warnings are said here,
+            // each with the trace's name, as `aim process` says them for one trace.
+            let r = process_in(&one, ctx).map(|done| {
+                if !a.quiet {
+                    let name = t.display();
+                    for w in done.report["warnings"].as_array().into_iter().flatten() {
+                        bar.suspend(|| {
+                            eprintln!("warning: {name}: {}", w.as_str().unwrap_or_default())
+                        });
+                    }
+                }
+            });
             bar.inc(1);
             (t.clone(), r)
         })

@@ -402,7 +402,7 @@ fn sizes_and_values_at_the_boundary() {
     crafted(
         "side-mask-4e18-rows",
         r#"{"acquisition": {"start_s": 0.2}, "truth": {"mask_npy": "m.npy", "window": {"x_m": [-0.2, 0.2], "y_m": [0.3, 0.5], "cols": 2, "rows": 4000000000000000000}}}"#,
-        Expect::Ok,
+        Expect::Warn("truth:"),
     );
     let m = d.join("m.npy");
     let mut npy = b"\x93NUMPY\x01\x00".to_vec();

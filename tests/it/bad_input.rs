@@ -189,3 +189,37 @@ fn bad_flags_and_scene() {
         "reflectivty",
     );
 }
+
+/// Item 6 of issue 33: a truth mask that cannot be scored against (wrong shape, missing) is a
+/// warning with a null truth; before the mend the truth was null without a word.
+#[test]
+fn a_bad_truth_mask_is_warned_about() {
+    let d = crate::util::scratch("bad-mask");
+    let t = crate::util::simulate(&d, "rectangle");
+    let side = aim_audio::Sidecar::load_for(&t).unwrap().unwrap();
+    let mask = d.join(side.truth.unwrap().mask_npy.unwrap());
+    let rep = d.join("r.json");
+    let good = crate::util::process_report(&t, &rep, &["--looks", "1"]);
+    assert!(good["truth"]["similarity"].as_f64().is_some());
+    aim_audio::npy::write_npy_f32(&mask, 2, 2, &[0.0; 4]).unwrap();
+    let said = |r: &serde_json::Value, what: &str| {
+        assert!(r["truth"].is_null(), "{}", r["truth"]);
+        let w = r["warnings"].as_array().unwrap();
+        assert!(
+            w.iter().any(|w| w.as_str().unwrap().starts_with(what)),
+            "'{what}' not in {w:?}"
+        );
+    };
+    said(
+        &crate::util::process_report(&t, &rep, &["--looks", "1"]),
+        "truth: the mask",
+    );
+    std::fs::remove_file(&mask).unwrap();
+    let o = crate::util::aim(&["process", t.to_str().unwrap(), "--looks", "1"]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: truth: the mask cannot be read"),
+        "{err}"
+    );
+}

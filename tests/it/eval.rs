@@ -164,4 +164,15 @@ fn bad_suites_are_one_clean_error() {
         d.to_str().unwrap(),
     ]);
     assert_clean_failure(&out, "--seeds");
+    // Item 4 of issue 33: --pareto checks the seeds as the evaluation does (before the mend it
+    // wrote an empty report "the default is on the front" and exited 0).
+    let out = aim(&[
+        "eval",
+        "--pareto",
+        "--seeds",
+        "0",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, "--seeds");
 }

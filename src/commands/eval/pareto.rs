@@ -64,17 +64,18 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// Indices of the Pareto front: no other point is at least as fast and at least as accurate with
-/// one of the two strictly better.
+/// one of the two strictly better. A configuration that failed on any trace is never on it (its
+/// time and accuracy leave the failed traces out) and dominates nothing.
 fn front(p: &[Point]) -> Vec<usize> {
     (0..p.len())
-        .filter(|&i| dominating(p, i).is_empty())
+        .filter(|&i| p[i].failed == 0 && dominating(p, i).is_empty())
         .collect()
 }
 
 /// Runs the Pareto evaluation.
 pub fn run(a: &EvalArgs) -> Result<(), String> {
     let s = suite::load(&a.suite)?;
-    let seeds: Vec<u64> = (1..=a.seeds.unwrap_or(s.seeds) as u64).collect();
+    let seeds = super::seeds_of(&s, a)?;
     let out = a.out.join("pareto");
     let (traces, responses) = simulate_all(&s, &seeds, &out)?;
     let img_dir = out.join("images");
@@ -176,6 +177,14 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     )?;
     plot(&a.out.join("pareto.png"), &points, &f)?;
     eprintln!("wrote {} and pareto.png", a.out.join("pareto.md").display());
+    let failed: usize = points.iter().map(|q| q.failed).sum();
+    if failed > 0 {
+        return Err(format!(
+            "{failed} runs of {} configurations x {} traces failed (the `failed` column of pareto.md; pareto.csv has each error)",
+            points.len(),
+            traces.len()
+        ));
+    }
     Ok(())
 }
 
@@ -247,6 +256,7 @@ fn dominating(p: &[Point], i: usize) -> Vec<usize> {
     (0..p.len())
         .filter(|&j| {
             j != i
+                && p[j].failed == 0
                 && p[j].total_ms <= p[i].total_ms
                 && p[j].similarity >= p[i].similarity
                 && (p[j].total_ms < p[i].total_ms || p[j].similarity > p[i].similarity)
@@ -377,5 +387,16 @@ mod tests {
         assert_eq!(front(&p), vec![1, 2, 3, 4]);
         assert_eq!(dominating(&p, 0), vec![1, 4]);
         assert!(dominating(&p, 2).is_empty());
+    }
+
+    /// Item 4 of issue 33: a configuration with a failed trace (its failed trace adds 0 ms, so
+    /// it looks fast) is neither on the front nor dominating (before the mend it was both).
+    #[test]
+    fn a_configuration_with_a_failed_trace_is_not_on_the_front() {
+        let mut fast = pt(1.0, 0.95);
+        fast.failed = 1;
+        let p = [pt(10.0, 0.9), fast];
+        assert_eq!(front(&p), vec![0]);
+        assert!(dominating(&p, 0).is_empty());
     }
 }

@@ -178,6 +178,18 @@ impl Suite {
                 return std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()));
             }
         }
+        // Only a bare name may be a built-in scene: a path with a folder that is not there is an
+        // error (docs/eval.md), not the built-in of the same stem.
+        if Path::new(&c.scene).components().count() > 1 {
+            let at = match &self.base {
+                Some(b) => b.join(&c.scene).display().to_string(),
+                None => c.scene.clone(),
+            };
+            return Err(format!(
+                "condition '{}': scene '{}' not found ({at} does not exist)",
+                c.name, c.scene
+            ));
+        }
         let stem = Path::new(&c.scene)
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -239,6 +251,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Item 5 of issue 33: a suite's scene path that is not there is an error, never the built-in
+    /// scene of the same stem (before the mend, `mine/rectangle.toml` became `rectangle`).
+    #[test]
+    fn a_missing_scene_path_is_an_error_not_the_built_in_of_its_stem() {
+        let dir = std::env::temp_dir().join(format!("aim-suite-missing-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let s = Suite {
+            base: Some(dir.clone()),
+            ..load("quick").unwrap()
+        };
+        let mut c = s.conditions[0].clone();
+        c.scene = "mine/rectangle.toml".into();
+        let Err(e) = s.scene(&c, 1) else {
+            panic!("a missing scene file must be refused");
+        };
+        assert!(
+            e.contains("mine/rectangle.toml") && e.contains("not found"),
+            "{e}"
+        );
+        // A bare stem still names a built-in scene.
+        c.scene = "rectangle".into();
+        assert!(s.scene(&c, 1).is_ok());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -157,6 +157,12 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     let read = |t: &Path| -> Result<_, String> {
         let w = aim_audio::read_wav(t).map_err(|e| e.to_string())?;
         let sc = aim_audio::Sidecar::load_for(t).map_err(|e| e.to_string())?;
+        if sc.is_none() {
+            eprintln!(
+                "warning: no sidecar for {}: acquisition defaults used",
+                t.display()
+            );
+        }
         Ok((t.to_path_buf(), w, sc.unwrap_or_default()))
     };
     let given = a.trace.as_deref().map(read).transpose()?;
@@ -197,7 +203,12 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
         .filter(|k| *k != "total" && *k != UNTIMED)
         .collect();
     // 2. In-process imaging: single-look RMA and back-projection on the same spectra.
-    let acq = sc.acquisition.clone();
+    // The WAV's rate, whatever the sidecar says or (without one) the default 48 kHz: as
+    // `aim process` takes it.
+    let acq = aim_dsp::geometry::Acquisition {
+        sample_rate: f64::from(wav.sample_rate),
+        ..sc.acquisition.clone()
+    };
     let cfg = Config::new(acq.clone());
     let mut fft = Fft::new();
     let direct = aim_dsp::sync::direct_delay_s(&acq);

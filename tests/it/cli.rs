@@ -262,7 +262,12 @@ fn process_warns_of_a_reverberant_room_and_names_the_period() {
             .collect();
         match want {
             Some(p) => {
+                // The figure docs/room.md's table gives for this room (-25.1 dB, measured by
+                // `aim calibrate room`, whose test checks the RT60 behind it against the scene's
+                // 0.5 s): `process` reads the same room, within a dB, and over the -33 dB target
+                // that draws the warning.
                 assert!((tail + 25.1).abs() < 1.0, "{scene}: tail {tail} dB");
+                assert!(tail > -33.0, "{scene}: tail {tail} dB under the target");
                 assert!(room.len() == 1 && room[0].contains(p), "{scene}: {room:?}");
             }
             None => assert!(room.is_empty(), "{scene}: tail {tail} dB, {room:?}"),
@@ -318,4 +323,19 @@ fn bench_runs_on_a_given_recording_and_refuses_a_missing_one() {
         util::assert_clean_failure(&o, name);
         assert!(!fresh.exists(), "{name}: {} was written", fresh.display());
     }
+}
+
+/// Item 7 of issue 33: `aim calibrate room` on a recording without a sidecar says it uses the
+/// acquisition defaults, as `aim process` does (before the mend it used them without a word).
+#[test]
+fn calibrate_room_warns_without_a_sidecar() {
+    let d = scratch("room_nosidecar");
+    let t = crate::util::simulate(&d, "point");
+    std::fs::remove_file(t.with_extension("json")).unwrap();
+    let o = aim(&["calibrate", "room", t.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: no sidecar") && err.contains("acquisition defaults used"),
+        "{err}"
+    );
 }

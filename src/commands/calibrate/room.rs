@@ -2,7 +2,8 @@
 //! train (issue 18): its reverberation time, the level at which the earlier chirps' tails land on
 //! the object one period later, and the period to use.
 //!
-//! From a recording (its sidecar or the acquisition flags give the train; sync finds it) the decay
+//! From a recording (its sidecar gives the train, or without one the defaults with a warning, as
+//! `aim process` says; sync finds it) the decay
 //! after the last chirp is what is measured, so record a second of silence after the train
 //! (`aim capture` records 0.1 s: the estimate then rests on little decay and says so). With
 //! `--scene` the scene is simulated with a second of recording after its train.
@@ -49,6 +50,12 @@ pub fn run(a: &RoomArgs) -> Result<(), String> {
                 .map_err(|e| format!("{}: {e}", p.display()))?
                 .to_vec();
             let side = aim_audio::sidecar::Sidecar::load_for(p).map_err(|e| e.to_string())?;
+            if side.is_none() {
+                eprintln!(
+                    "warning: no sidecar for {}: acquisition defaults used",
+                    p.display()
+                );
+            }
             let mut acq = side.map(|s| s.acquisition).unwrap_or_default();
             acq.sample_rate = d.wav.sample_rate as f64;
             acq.start_s = None;

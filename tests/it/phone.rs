@@ -27,7 +27,9 @@ fn sim(v: &Value) -> f64 {
 }
 
 /// Shapes: the exact bistatic RMA images as back-projection (the exact reference) does, at offsets
-/// up to 0.35 m along the swipe and 0.10 m across, and beats the midpoint approximation.
+/// up to 0.35 m along the swipe and 0.10 m across. The midpoint approximation's similarity is
+/// printed beside them for comparison, not asserted (the former comment said "beats" it; issue
+/// 33, item 8).
 #[test]
 fn bistatic_rma_matches_backprojection_on_shapes() {
     let d = scratch("phone-bistatic-shapes");

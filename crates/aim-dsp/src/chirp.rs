@@ -399,7 +399,12 @@ mod tests {
         assert!((f(0.010) - 22_000.0).abs() < 1e-3);
         assert_eq!(c.value(-1e-6), 0.0);
         assert_eq!(c.value(0.0101), 0.0);
-        assert!((c.value(0.005).abs()) <= 1.0);
+        // Inside the tapers the value is the unit envelope times the cosine of the phase (the
+        // former `abs() <= 1` held for any cosine; issue 33, item 8).
+        for t in [0.003, 0.005, 0.007] {
+            assert_eq!(c.envelope(t), 1.0, "t = {t}");
+            assert!((c.value(t) - m::cos(c.phase(t))).abs() < 1e-15, "t = {t}");
+        }
     }
 
     #[test]

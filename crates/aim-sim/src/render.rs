@@ -280,7 +280,11 @@ mod tests {
                 "{:?}",
                 c.agc_scale
             );
-            assert!((c.clock_offset_ppm.unwrap().abs() - 20.0).abs() < 2.0);
+            // The calibration is rendered at fs (1 + 20 ppm) (interference/mod.rs): its period
+            // in samples is 20 ppm longer than the trace's, so stage 1 reads +20 ppm. The sign is
+            // asserted (the former `abs()` let a sign error pass; issue 33, item 8).
+            let ppm = c.clock_offset_ppm.unwrap();
+            assert!((ppm - 20.0).abs() < 2.0, "{}: clock {ppm} ppm", w.name());
             got.push((c.cancellation_db.unwrap(), out.image.data));
         }
         for (w, other) in [("updown", &got[1]), ("coded", &got[2])] {

@@ -528,16 +528,31 @@ pub(crate) mod tests {
         assert!(num / den > 1e-2, "{}", num / den);
     }
 
+    /// The fit removes a polynomial of its order exactly (a cubic with order 3, a quadratic with
+    /// order 2) and not one of a higher order (a cubic with order 2 leaves its cubic part): the
+    /// former name said "cubic" over a quadratic (issue 33, item 8).
     #[test]
-    fn poly_fit_on_normalised_index_is_exact_for_a_cubic() {
-        let y: Vec<f64> = (0..500)
-            .map(|i| {
-                let t = i as f64;
-                1.0 + 2e-3 * t - 3e-6 * t * t
-            })
-            .collect();
-        let r = remove_poly(&y, 2);
-        assert!(r.iter().all(|v| m::fabs(*v) < 1e-9), "{:?}", &r[..3]);
+    fn poly_fit_on_normalised_index_is_exact_for_its_order_only() {
+        let poly = |c3: f64| -> Vec<f64> {
+            (0..500)
+                .map(|i| {
+                    let t = i as f64;
+                    1.0 + 2e-3 * t - 3e-6 * t * t + c3 * t * t * t
+                })
+                .collect()
+        };
+        let quadratic = remove_poly(&poly(0.0), 2);
+        assert!(
+            quadratic.iter().all(|v| m::fabs(*v) < 1e-9),
+            "{:?}",
+            &quadratic[..3]
+        );
+        let cubic = poly(1e-8);
+        let r3 = remove_poly(&cubic, 3);
+        assert!(r3.iter().all(|v| m::fabs(*v) < 1e-9), "{:?}", &r3[..3]);
+        let r2 = remove_poly(&cubic, 2);
+        let worst = r2.iter().fold(0.0f64, |a, v| a.max(m::fabs(*v)));
+        assert!(worst > 1e-3, "order 2 left only {worst} of a cubic");
     }
 
     /// Focus on each point after the paper's MPGA and after MPGA with the space-variant stage.

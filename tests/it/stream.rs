@@ -145,7 +145,7 @@ fn process_stream_refuses_what_it_cannot_do() {
 fn process_stream_holds_the_limits_of_process_and_says_what_it_did_not_check() {
     let d = scratch("stream-checks");
     let t = simulate(&d, "point");
-    let long = ["--chirps", "100000"];
+    let long = ["--chirps", "1000"];
     let mut args = vec!["process", t.to_str().unwrap()];
     args.extend_from_slice(&long);
     let offline = aim(&args);

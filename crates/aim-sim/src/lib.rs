@@ -13,6 +13,7 @@ mod render;
 pub mod response_fx;
 pub mod room;
 pub mod scene;
+pub mod schema;
 mod shapes;
 pub mod truth;
 

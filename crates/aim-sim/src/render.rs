@@ -46,7 +46,7 @@ pub fn simulate(scene: &Scene) -> Result<Simulated, String> {
         sample_rate: nominal.sample_rate * rho,
         ..nominal.clone()
     };
-    crate::interference::validate(&scene.interference)?;
+    crate::interference::validate(&scene.interference, &acq)?;
     let mut rng = SmallRng::seed_from_u64(scene.seed);
     let mut scat: Vec<[f64; 3]> = Vec::new();
     let mut points = Vec::new();

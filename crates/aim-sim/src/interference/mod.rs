@@ -140,8 +140,8 @@ pub fn noise_rms(spec: &InterferenceSpec, acq: &Acquisition) -> Option<f64> {
         .map(|n| base / 2f64.sqrt() * 10f64.powf(n.level_db / 20.0))
 }
 
-/// Checks the tables; one line naming the fault.
-pub fn validate(spec: &InterferenceSpec) -> Result<(), String> {
+/// Checks the tables against the acquisition they render with; one line naming the fault.
+pub fn validate(spec: &InterferenceSpec, acq: &Acquisition) -> Result<(), String> {
     for r in &spec.reflectors {
         match r.kind.as_str() {
             "specular" => {
@@ -170,11 +170,50 @@ pub fn validate(spec: &InterferenceSpec) -> Result<(), String> {
         }
     }
     if let Some(c) = &spec.calibration {
-        if spec.direct.is_none() || c.chirps == 0 || !c.clock_ppm.is_finite() {
-            return Err(
-                "[interference.calibration] needs [interference.direct] and chirps >= 1".into(),
-            );
-        }
+        validate_calibration(c, spec.direct.is_some(), acq)?;
+    }
+    Ok(())
+}
+
+/// Bounds `[interference.calibration]` as the trace is bounded ([`crate::scene::limits`]): its
+/// chirps, its clock offset, its start offset, and the samples it renders.
+fn validate_calibration(
+    c: &CalibrationSpec,
+    has_direct: bool,
+    acq: &Acquisition,
+) -> Result<(), String> {
+    use crate::scene::limits::{MAX_CHIRPS, MAX_CLOCK_PPM, MAX_PAD_S, MAX_SAMPLES};
+    if !has_direct || c.chirps == 0 {
+        return Err(
+            "[interference.calibration] needs [interference.direct] and chirps >= 1".into(),
+        );
+    }
+    if c.chirps > MAX_CHIRPS {
+        return Err(format!(
+            "[interference.calibration] chirps = {}: at most {MAX_CHIRPS}",
+            c.chirps
+        ));
+    }
+    if !(c.clock_ppm.is_finite() && c.clock_ppm.abs() <= MAX_CLOCK_PPM) {
+        return Err(format!(
+            "[interference.calibration] clock_ppm = {}: must be within +-{MAX_CLOCK_PPM}",
+            c.clock_ppm
+        ));
+    }
+    let max_off = MAX_PAD_S * acq.sample_rate;
+    if !(c.start_offset_samples.is_finite() && c.start_offset_samples.abs() <= max_off) {
+        return Err(format!(
+            "[interference.calibration] start_offset_samples = {}: must be within +-{max_off} ({MAX_PAD_S} s)",
+            c.start_offset_samples
+        ));
+    }
+    let t0 = 0.1 + c.start_offset_samples / acq.sample_rate;
+    let len =
+        (t0 + c.chirps as f64 * acq.period_s + 0.05) * acq.sample_rate * (1.0 + c.clock_ppm * 1e-6);
+    if !(0.0..=MAX_SAMPLES).contains(&len) {
+        return Err(format!(
+            "[interference.calibration]: its recording would hold {len:.3e} samples, limit {MAX_SAMPLES:.3e}"
+        ));
     }
     Ok(())
 }
@@ -290,4 +329,31 @@ pub fn calibration(
         }
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    /// `[interference.calibration]` is bounded as the trace is (issue 31: chirps = 1e9 aborted on
+    /// a 38 TB allocation, clock_ppm = 1e9 rendered for minutes): each is refused before rendering.
+    #[test]
+    fn calibration_table_is_bounded() {
+        let base =
+            "[[point]]\nx = 0.0\ny = 0.4\n[interference.direct]\n[interference.calibration]\n";
+        for (line, key) in [
+            ("chirps = 1000000000", "chirps"),
+            ("chirps = 10001", "chirps"),
+            ("clock_ppm = 1e9", "clock_ppm"),
+            ("clock_ppm = -1001.0", "clock_ppm"),
+            ("start_offset_samples = 1e12", "start_offset_samples"),
+            ("start_offset_samples = nan", "start_offset_samples"),
+        ] {
+            let sc = crate::scene::parse_scene(&format!("{base}{line}\n")).unwrap();
+            let e = crate::simulate(&sc).err().unwrap_or_default();
+            assert!(e.contains(key), "{line}: {e}");
+        }
+        // Within the limits it renders (the limits refuse only what they must).
+        let sc =
+            crate::scene::parse_scene(&format!("{base}chirps = 3\nclock_ppm = 999.0\n")).unwrap();
+        assert!(crate::simulate(&sc).unwrap().calibration.is_some());
+    }
 }

@@ -1,7 +1,9 @@
 //! Every file a command writes goes through [`Outputs`]: planned first (refused when it resolves to
 //! an input or to another output of the same run), written to a temporary name in its own folder,
 //! and renamed into place only when every output of the run was written. A failure leaves the
-//! previous files untouched and no temporaries behind.
+//! previous files untouched and no temporaries behind. A device or other special file named as an
+//! output (`/dev/null`, `/dev/full`, a FIFO) cannot be staged: it is written directly, and its
+//! write errors are reported like any other.
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -56,6 +58,8 @@ struct Item {
     tmp: PathBuf,
     resolved: Resolved,
     written: bool,
+    /// A device or FIFO: written in place (`tmp == dest`), never synced, renamed or removed.
+    direct: bool,
 }
 
 /// The outputs of one run (see the module doc). Dropping it uncommitted removes its temporaries.
@@ -100,7 +104,13 @@ impl Outputs {
                 p.display()
             ));
         }
-        if let Some(o) = self.items.iter().find(|o| o.resolved.same(&r)) {
+        let direct = aim_audio::temp::is_special(dest);
+        // A device named twice (`--npy /dev/null --png /dev/null`) is written twice, in place.
+        if let Some(o) = self
+            .items
+            .iter()
+            .find(|o| !(direct && o.direct) && o.resolved.same(&r))
+        {
             return Err(format!(
                 "{}: the same file as the output {}: give each output its own name",
                 dest.display(),
@@ -109,9 +119,14 @@ impl Outputs {
         }
         self.items.push(Item {
             dest: dest.to_path_buf(),
-            tmp: aim_audio::temp::temp_for(dest),
+            tmp: if direct {
+                dest.to_path_buf()
+            } else {
+                aim_audio::temp::temp_for(dest)
+            },
             resolved: r,
             written: false,
+            direct,
         });
         Ok(())
     }
@@ -131,11 +146,14 @@ impl Outputs {
         dest: &Path,
         write: impl FnOnce(&Path) -> Result<(), E>,
     ) -> Result<(), String> {
-        let item = self
+        // The first unwritten plan of `dest` (a device may be planned twice), else its last.
+        let i = self
             .items
-            .iter_mut()
-            .find(|o| o.dest == dest)
+            .iter()
+            .position(|o| o.dest == dest && !o.written)
+            .or_else(|| self.items.iter().rposition(|o| o.dest == dest))
             .ok_or_else(|| format!("{}: output written without being planned", dest.display()))?;
+        let item = &mut self.items[i];
         item.written = true; // from here on the temporary may exist: Drop removes it
         write(&item.tmp).map_err(|e| {
             let m = e.to_string();
@@ -145,10 +163,10 @@ impl Outputs {
         })
     }
 
-    /// Writes `bytes` to the planned `dest`.
+    /// Writes `bytes` to the planned `dest` (every byte written and flushed, or an error).
     pub fn write_bytes(&mut self, dest: &Path, bytes: &[u8]) -> Result<(), String> {
         self.write(dest, |t| {
-            fs::write(t, bytes).map_err(|e| format!("{}: {e}", dest.display()))
+            aim_audio::temp::write_all(t, bytes).map_err(|e| format!("{}: {e}", dest.display()))
         })
     }
 
@@ -161,6 +179,9 @@ impl Outputs {
             return Err(format!("{}: planned but never written", o.dest.display()));
         }
         let flush = |o: &Item| {
+            if o.direct {
+                return Ok(()); // written and flushed by its writer; a device has nothing to sync
+            }
             fs::File::open(&o.tmp)
                 .and_then(|f| f.sync_all())
                 .map_err(|e| format!("{}: {e}", o.dest.display()))
@@ -189,8 +210,12 @@ impl Outputs {
         let items = std::mem::take(&mut self.items);
         let mut done = Vec::new();
         for (i, o) in items.iter().enumerate() {
+            if o.direct {
+                done.push(o.dest.clone());
+                continue;
+            }
             if let Err(e) = fs::rename(&o.tmp, &o.dest) {
-                for rest in &items[i..] {
+                for rest in items[i..].iter().filter(|r| !r.direct) {
                     let _ = fs::remove_file(&rest.tmp);
                 }
                 return Err(format!("{}: {e}", o.dest.display()));
@@ -203,7 +228,7 @@ impl Outputs {
 
 impl Drop for Outputs {
     fn drop(&mut self) {
-        for o in self.items.iter().filter(|o| o.written) {
+        for o in self.items.iter().filter(|o| o.written && !o.direct) {
             let _ = fs::remove_file(&o.tmp);
         }
     }
@@ -307,5 +332,68 @@ mod tests {
         let e = o.plan(&d.join("sub/../x.npy")).unwrap_err();
         assert!(e.contains("same file as the output"), "{e}");
         assert_eq!(fs::read_to_string(&t).unwrap(), "trace");
+    }
+    /// A device as an output is written directly: `/dev/null` takes the bytes, `/dev/full`'s
+    /// ENOSPC is the run's error, and the regular output planned with it keeps its old content.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn devices_are_written_directly_and_their_errors_reported() {
+        let d = dir("devices");
+        let a = d.join("a.npy");
+        fs::write(&a, "old a").unwrap();
+        let mut o = Outputs::new();
+        o.plan_all([a.as_path(), Path::new("/dev/null")]).unwrap();
+        o.write_bytes(&a, b"new a").unwrap();
+        o.write_bytes(Path::new("/dev/null"), b"picture").unwrap();
+        assert_eq!(o.commit().unwrap().len(), 2);
+        assert_eq!(fs::read_to_string(&a).unwrap(), "new a");
+        let mut o = Outputs::new();
+        o.plan_all([a.as_path(), Path::new("/dev/full")]).unwrap();
+        o.write_bytes(&a, b"newer a").unwrap();
+        let e = o
+            .write_bytes(Path::new("/dev/full"), b"picture")
+            .unwrap_err();
+        assert!(e.starts_with("/dev/full: "), "{e}");
+        drop(o);
+        assert_eq!(fs::read_to_string(&a).unwrap(), "new a");
+        assert_eq!(listing(&d), vec!["a.npy"]);
+        // The devices are still devices (a rename onto them would have replaced them).
+        assert!(aim_audio::temp::is_special(Path::new("/dev/full")));
+        assert!(aim_audio::temp::is_special(Path::new("/dev/null")));
+    }
+
+    /// A file system that fills mid-run (a 300 KiB tmpfs, where this machine lets us mount one):
+    /// the write that does not fit is an error naming the file, the earlier file keeps its
+    /// content, and no temporary is left behind to hold the space.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_file_system_that_fills_mid_run_fails_the_run_and_keeps_old_files() {
+        let d = dir("tmpfs");
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "size=300k", "tmpfs"])
+            .arg(&d)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!("skipped: cannot mount a tmpfs here (needs root)");
+            return;
+        }
+        let res = std::panic::catch_unwind(|| {
+            let (a, b) = (d.join("a.npy"), d.join("b.png"));
+            fs::write(&a, vec![1u8; 100_000]).unwrap();
+            let mut o = Outputs::new();
+            o.plan_all([a.as_path(), b.as_path()]).unwrap();
+            o.write_bytes(&a, &[2u8; 100_000]).unwrap();
+            let e = o.write_bytes(&b, &[3u8; 200_000]).unwrap_err();
+            assert!(e.starts_with(&format!("{}: ", b.display())), "{e}");
+            drop(o);
+            assert_eq!(fs::read(&a).unwrap(), vec![1u8; 100_000]);
+            assert_eq!(listing(&d), vec!["a.npy"]);
+        });
+        let _ = std::process::Command::new("umount").arg(&d).status();
+        if let Err(p) = res {
+            std::panic::resume_unwind(p);
+        }
     }
 }

@@ -94,13 +94,10 @@ fn load(a: &ImageArgs) -> Result<Loaded, String> {
     } else {
         return Err("give one .npy phase history, or one or more .mat files, not a mix".into());
     }
-    if a.ph.len() == mats {
-        if a.freqs_hz.is_some() || a.positions_m.is_some() {
-            return Err(
-                "--freqs-hz and --positions-m are for .npy input: a .mat file carries its own"
-                    .into(),
-            );
-        }
+    if a.ph.len() == mats && (a.freqs_hz.is_some() || a.positions_m.is_some()) {
+        return Err(
+            "--freqs-hz and --positions-m are for .npy input: a .mat file carries its own".into(),
+        );
     }
     let refs = match &a.ref_range_m {
         Some(p) => {

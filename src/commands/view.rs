@@ -84,6 +84,24 @@ mod tests {
         .clone()
     }
 
+    /// A trace of the paper's hand motion (`fixtures/scenes/rectangle_jitter.toml`): motion the
+    /// autofocus's motion test finds, so switching autofocus changes the image (on the still
+    /// built-in scene it now leaves the image alone: docs/motion.md).
+    fn jitter_trace() -> PathBuf {
+        static T: OnceLock<PathBuf> = OnceLock::new();
+        T.get_or_init(|| {
+            let dir = std::env::temp_dir().join("aim-view-tests");
+            std::fs::create_dir_all(&dir).unwrap();
+            let wav = dir.join("jitter.wav");
+            let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("fixtures/scenes/rectangle_jitter.toml");
+            let scene = crate::app::trace::load_scene(&scene).unwrap();
+            crate::app::trace::write_trace(&scene, &wav, false).unwrap();
+            wav
+        })
+        .clone()
+    }
+
     fn args(input: PathBuf) -> ViewArgs {
         ViewArgs {
             input: Some(input),
@@ -116,7 +134,7 @@ mod tests {
 
     #[test]
     fn toggling_autofocus_reprocesses_and_changes_image_and_report() {
-        let mut h = open(&args(trace()));
+        let mut h = open(&args(jitter_trace()));
         let (img0, rep0, n0) = {
             let app = h.state_mut().app();
             assert!(app.a.error.is_none(), "{:?}", app.a.error);

@@ -10,6 +10,9 @@
 //! limit and a time limit (a hang or an abort counts as a failed case), inputs an earlier case
 //! changed are restored, and the classes print their counts instead of failing. The fixtures
 //! (traces, scenes) are still made by this build's binary.
+// Its cases use Unix special files (/dev/zero, FIFOs, symbolic links): Unix only. What differs on
+// Windows is in tests/platform.rs.
+#![cfg(unix)]
 
 mod numerics;
 mod wavgen;

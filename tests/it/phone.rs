@@ -283,7 +283,11 @@ fn two_device_clock_offset_is_measured_and_corrected() {
         eprintln!("clock {ppm:+} ppm: measured {got:+.4}, similarity {s:.3}");
         match one_clock {
             None => one_clock = Some(s),
-            Some(s0) => assert!((s - s0).abs() < 0.02, "{ppm}: {s:.3} vs one clock {s0:.3}"),
+            // Corrected, the image is as good as one clock's: not worse by more than 0.02 (with
+            // the motion test of issue 29 the still one-clock trace is left alone, while a
+            // residual of the correction may be taken up by the autofocus: +100 ppm scored 0.911
+            // against 0.890).
+            Some(s0) => assert!(s > s0 - 0.02, "{ppm}: {s:.3} vs one clock {s0:.3}"),
         }
     }
 }

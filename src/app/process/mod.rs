@@ -46,6 +46,8 @@ pub fn acquisition(
     }
     acq.validate()
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
+    // A bad flag is reported before the recording's limits, as `aim process` always did.
+    crate::cli::hiargs::config(a, acq.clone())?;
     warnings.extend(crate::cli::limits::check_acquisition(&acq, frames)?);
     Ok(acq)
 }

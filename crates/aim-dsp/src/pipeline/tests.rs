@@ -112,7 +112,8 @@ fn timings_keep_their_names_in_stage_order() {
         .into_iter()
         .map(|(k, _)| k)
         .collect();
-    assert_eq!(names, ["sync", "dechirp", "autofocus", "rma"]);
+    // "denoise": the image's floor is measured and reported even with the method off.
+    assert_eq!(names, ["sync", "dechirp", "autofocus", "rma", "denoise"]);
 }
 
 /// A caller's own sync (the CLI's recording check) stands for the sync step: the same report and

@@ -8,6 +8,9 @@
 
 extern crate alloc;
 
+// The ambient stage and the height map use std's float methods and formatting (they serve the
+// pipeline, itself std-only).
+#[cfg(feature = "std")]
 pub mod ambient;
 pub mod autofocus;
 pub mod backprojection;
@@ -20,6 +23,7 @@ mod error;
 pub mod fft;
 pub mod focus;
 pub mod geometry;
+#[cfg(feature = "std")]
 pub mod height;
 pub mod image;
 mod interp;

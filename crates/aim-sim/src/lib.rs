@@ -7,6 +7,7 @@ mod ambient;
 pub mod budget;
 mod echo;
 pub mod interference;
+pub mod limits;
 pub mod motion;
 mod occluder;
 mod polygon;

@@ -175,14 +175,14 @@ pub fn validate(spec: &InterferenceSpec, acq: &Acquisition) -> Result<(), String
     Ok(())
 }
 
-/// Bounds `[interference.calibration]` as the trace is bounded ([`crate::scene::limits`]): its
+/// Bounds `[interference.calibration]` as the trace is bounded ([`crate::limits`]): its
 /// chirps, its clock offset, its start offset, and the samples it renders.
 fn validate_calibration(
     c: &CalibrationSpec,
     has_direct: bool,
     acq: &Acquisition,
 ) -> Result<(), String> {
-    use crate::scene::limits::{MAX_CHIRPS, MAX_CLOCK_PPM, MAX_PAD_S, MAX_SAMPLES};
+    use crate::limits::{MAX_CHIRPS, MAX_CLOCK_PPM, MAX_PAD_S, MAX_SAMPLES};
     if !has_direct || c.chirps == 0 {
         return Err(
             "[interference.calibration] needs [interference.direct] and chirps >= 1".into(),

@@ -267,7 +267,7 @@ mod tests {
         let all = cfg(&["--ambient", "all"]).unwrap().ambient;
         assert_eq!(all, aim_dsp::ambient::AmbientConfig::all());
         assert!(!cfg(&["--ambient", "none"]).unwrap().ambient.any());
-        let e = crate::cli::process::parse_ambient("weigth").unwrap_err();
+        let e = aim_dsp::ambient::AmbientConfig::parse("weigth").unwrap_err();
         assert!(e.contains("unknown lever 'weigth'"), "{e}");
     }
 }

@@ -185,7 +185,7 @@ pub struct ProcessArgs {
     /// The ambient stage before dechirp (docs/room.md): what the gaps between chirps hear of the
     /// room, used by the levers named here, comma-separated: weight, whiten, tones, excise; or all,
     /// or none [default none].
-    #[arg(long, value_parser = parse_ambient, value_name = "LEVERS")]
+    #[arg(long, value_parser = aim_dsp::ambient::AmbientConfig::parse, value_name = "LEVERS")]
     pub ambient: Option<aim_dsp::ambient::AmbientConfig>,
     /// Pre-recorded direct path (from `aim calibrate direct`).
     #[arg(long)]
@@ -267,27 +267,6 @@ pub fn parse_looks(s: &str) -> Result<(usize, usize), String> {
 /// `--denoise`'s value: a [`DenoiseMethod`](aim_dsp::denoise::DenoiseMethod) by name.
 pub fn parse_denoise(s: &str) -> Result<aim_dsp::denoise::DenoiseMethod, String> {
     s.parse()
-}
-
-/// Parses `--ambient`'s levers: a comma list of weight, whiten, tones, excise; all; none.
-pub fn parse_ambient(v: &str) -> Result<aim_dsp::ambient::AmbientConfig, String> {
-    let mut a = aim_dsp::ambient::AmbientConfig::default();
-    for k in v.split(',').map(str::trim) {
-        match k {
-            "none" => {}
-            "all" => a = aim_dsp::ambient::AmbientConfig::all(),
-            "weight" => a.weight = true,
-            "whiten" => a.whiten = true,
-            "tones" => a.tones = true,
-            "excise" => a.excise = true,
-            _ => {
-                return Err(format!(
-                    "unknown lever '{k}' (known: weight, whiten, tones, excise, all, none)"
-                ))
-            }
-        }
-    }
-    Ok(a)
 }
 
 /// Parses "COLSxROWS" into (cols, rows).

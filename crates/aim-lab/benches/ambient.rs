@@ -21,7 +21,10 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("ambient");
     for (name, amb) in [
         ("all levers", AmbientConfig::all()),
-        ("weight", aim_lab::parse_ambient("weight").unwrap()),
+        (
+            "weight",
+            aim_dsp::ambient::AmbientConfig::parse("weight").unwrap(),
+        ),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| ambient(&sim.samples, &acq, start, &cfg.window, &amb, &mut fft).unwrap())

@@ -62,20 +62,3 @@ pub fn autofocus_refined(
     }
     Ok(rep)
 }
-
-/// The ambient stage's levers from a list: `none`, `all`, or any of `weight,whiten,tones,excise`.
-pub fn parse_ambient(v: &str) -> Result<aim_dsp::ambient::AmbientConfig, String> {
-    let mut a = aim_dsp::ambient::AmbientConfig::default();
-    for k in v.split(',') {
-        match k {
-            "none" => {}
-            "all" => a = aim_dsp::ambient::AmbientConfig::all(),
-            "weight" => a.weight = true,
-            "whiten" => a.whiten = true,
-            "tones" => a.tones = true,
-            "excise" => a.excise = true,
-            _ => return Err(format!("unknown lever {k}")),
-        }
-    }
-    Ok(a)
-}

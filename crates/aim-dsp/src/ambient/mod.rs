@@ -54,6 +54,28 @@ impl AmbientConfig {
     pub fn any(&self) -> bool {
         self.weight || self.whiten || self.tones || self.excise
     }
+
+    /// The levers from a comma list of `weight`, `whiten`, `tones`, `excise`, or `all` / `none`
+    /// (`aim process --ambient`, the lab scripts).
+    pub fn parse(v: &str) -> Result<Self, alloc::string::String> {
+        let mut a = AmbientConfig::default();
+        for k in v.split(',').map(str::trim) {
+            match k {
+                "none" => {}
+                "all" => a = AmbientConfig::all(),
+                "weight" => a.weight = true,
+                "whiten" => a.whiten = true,
+                "tones" => a.tones = true,
+                "excise" => a.excise = true,
+                _ => {
+                    return Err(alloc::format!(
+                        "unknown lever '{k}' (known: weight, whiten, tones, excise, all, none)"
+                    ))
+                }
+            }
+        }
+        Ok(a)
+    }
 }
 
 /// What the stage measured and did.

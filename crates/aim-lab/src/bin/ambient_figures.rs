@@ -112,7 +112,12 @@ fn main() {
     let mut levers: Vec<(String, AmbientConfig)> =
         ["none", "weight", "whiten", "tones", "excise", "all"]
             .iter()
-            .map(|k| (k.to_string(), aim_lab::parse_ambient(k).unwrap()))
+            .map(|k| {
+                (
+                    k.to_string(),
+                    aim_dsp::ambient::AmbientConfig::parse(k).unwrap(),
+                )
+            })
             .collect();
     for a in std::env::args().skip(1) {
         let (k, v) = a.split_once('=').expect("key=value");
@@ -124,7 +129,12 @@ fn main() {
             "levers" => {
                 levers = v
                     .split(';')
-                    .map(|k| (k.to_string(), aim_lab::parse_ambient(k).unwrap()))
+                    .map(|k| {
+                        (
+                            k.to_string(),
+                            aim_dsp::ambient::AmbientConfig::parse(k).unwrap(),
+                        )
+                    })
                     .collect()
             }
             _ => panic!("unknown key {k}"),

@@ -92,7 +92,7 @@ fn main() {
             "seeds" => seeds = v.parse().expect("a count"),
             "ranges" => ranges = v.split(',').map(|x| x.parse().expect("a range")).collect(),
             "columns" => cols = v.split(',').map(String::from).collect(),
-            "ambient" => amb = aim_lab::parse_ambient(v).unwrap(),
+            "ambient" => amb = aim_dsp::ambient::AmbientConfig::parse(v).unwrap(),
             _ => panic!("unknown key {k}"),
         }
     }

@@ -116,6 +116,75 @@ paper = { similarity = 0.5 }
     assert!(a.iter().all(|(_, s)| *s > 0.6), "{a:?}");
 }
 
+/// A budget source read as real recordings ship (the Vorbis fixture) runs through `aim eval`; a
+/// row whose recording is not installed reads "skipped: not installed (...)" and the run passes.
+#[test]
+fn a_vorbis_source_runs_and_a_missing_recording_is_skipped() {
+    let d = scratch("eval-music");
+    let suite = d.join("music.toml");
+    let ogg = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/audio/tones_1k_14k_44k1.ogg"
+    );
+    let absent = d.join("not-installed.ogg");
+    std::fs::write(
+        &suite,
+        format!(
+            r#"name = "music"
+seeds = 1
+[[condition]]
+group = "g"
+name = "rectangle, tones"
+scene = "rectangle"
+installed_by = "scripts/setup-system --music"
+set = {{ budget = {{ preset = "paper", source = [{{ clip = "tones", file = "{ogg}", dba = 49.0, at_m = 0.5, distance_m = 1.0 }}] }} }}
+[[condition]]
+group = "g"
+name = "rectangle, absent"
+scene = "rectangle"
+installed_by = "scripts/setup-system --music"
+set = {{ budget = {{ preset = "paper", source = [{{ clip = "m", file = "{}", dba = 49.0 }}] }} }}
+"#,
+            absent.display()
+        ),
+    )
+    .unwrap();
+    let o = d.join("out");
+    let out = aim(&[
+        "eval",
+        "--suite",
+        suite.to_str().unwrap(),
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(o.join("eval.md")).unwrap();
+    assert!(md.contains("Failed traces: 0."), "{md}");
+    let line = |name: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("{name}: {md}"))
+            .to_string()
+    };
+    assert!(
+        line("rectangle, absent").contains("skipped: not installed (scripts/setup-system --music)")
+    );
+    let j: Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("eval.json")).unwrap()).unwrap();
+    let s = j["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["condition"] == "rectangle, tones")
+        .and_then(|r| r["similarity"].as_f64())
+        .unwrap();
+    assert!(s > 0.6, "{s}");
+}
+
 #[test]
 fn bad_suites_are_one_clean_error() {
     let d = scratch("eval-bad");

@@ -163,8 +163,7 @@ pub(crate) fn clip(
         }
         None => parse_wav16(SPEECH_WAV)?,
     };
-    let y = resample(&clip, fs, acq.sample_rate);
-    looped(&y, n, rng)
+    looped_resampled(&clip, fs, acq.sample_rate, n, rng)
 }
 
 /// The first channel of a 16-bit PCM WAV as (rate, samples in -1..1).
@@ -205,32 +204,76 @@ pub(crate) fn parse_wav16(b: &[u8]) -> Result<(f64, Vec<f64>), String> {
 
 /// Band-limited resampling by a Hann-windowed sinc (32 taps of the slower rate), cut-off at the
 /// lower of the two Nyquist frequencies.
+#[cfg(test)]
 pub(crate) fn resample(x: &[f64], fs_in: f64, fs_out: f64) -> Vec<f64> {
     if x.is_empty() || fs_in == fs_out {
         return x.to_vec();
     }
-    let ratio = fs_in / fs_out;
-    let cut = ratio.min(1.0); // cut-off as a fraction of the input Nyquist
-    let half = (16.0 / cut).ceil() as i64;
-    let n_out = (x.len() as f64 / ratio).floor() as usize;
-    (0..n_out)
-        .map(|m| {
-            let t = m as f64 * ratio;
-            let k0 = t.floor() as i64;
-            let mut acc = 0.0;
-            for k in (k0 - half + 1)..=(k0 + half) {
-                if k < 0 || k as usize >= x.len() {
-                    continue;
-                }
-                let d = t - k as f64;
-                let w = 0.5 + 0.5 * (core::f64::consts::PI * d / half as f64).cos();
-                let a = core::f64::consts::PI * d * cut;
-                let s = if a.abs() < 1e-12 { 1.0 } else { a.sin() / a };
-                acc += x[k as usize] * cut * s * w;
+    let r = Resampler::new(x, fs_in, fs_out);
+    (0..r.n_out).map(|m| r.at(m)).collect()
+}
+
+/// The windowed-sinc resampler of [`resample`], one output sample at a time.
+struct Resampler<'a> {
+    x: &'a [f64],
+    ratio: f64,
+    cut: f64,
+    half: i64,
+    n_out: usize,
+}
+
+impl<'a> Resampler<'a> {
+    fn new(x: &'a [f64], fs_in: f64, fs_out: f64) -> Self {
+        let ratio = fs_in / fs_out;
+        let cut = ratio.min(1.0); // cut-off as a fraction of the input Nyquist
+        Resampler {
+            x,
+            ratio,
+            cut,
+            half: (16.0 / cut).ceil() as i64,
+            n_out: (x.len() as f64 / ratio).floor() as usize,
+        }
+    }
+
+    /// Output sample `m` (the clip's edges see a truncated kernel).
+    fn at(&self, m: usize) -> f64 {
+        let (x, half, cut) = (self.x, self.half, self.cut);
+        let t = m as f64 * self.ratio;
+        let k0 = t.floor() as i64;
+        let mut acc = 0.0;
+        for k in (k0 - half + 1)..=(k0 + half) {
+            if k < 0 || k as usize >= x.len() {
+                continue;
             }
-            acc
-        })
-        .collect()
+            let d = t - k as f64;
+            let w = 0.5 + 0.5 * (core::f64::consts::PI * d / half as f64).cos();
+            let a = core::f64::consts::PI * d * cut;
+            let s = if a.abs() < 1e-12 { 1.0 } else { a.sin() / a };
+            acc += x[k as usize] * cut * s * w;
+        }
+        acc
+    }
+}
+
+/// `n` samples of `clip` (at `fs_in`) resampled to `fs_out` and played in a loop from a seeded
+/// offset: the same samples as [`resample`] then [`looped`], but only the `n` played are
+/// computed (a whole recorded track is minutes long, a scene seconds).
+pub(crate) fn looped_resampled(
+    clip: &[f64],
+    fs_in: f64,
+    fs_out: f64,
+    n: usize,
+    rng: &mut SmallRng,
+) -> Result<Vec<f64>, String> {
+    if clip.is_empty() || fs_in == fs_out {
+        return looped(clip, n, rng);
+    }
+    let r = Resampler::new(clip, fs_in, fs_out);
+    if r.n_out == 0 {
+        return Err("the clip is empty".into());
+    }
+    let off = rng.gen_range(0..r.n_out);
+    Ok((0..n).map(|i| r.at((off + i) % r.n_out)).collect())
 }
 
 /// `n` samples of `clip` played in a loop from a seeded offset.
@@ -362,6 +405,21 @@ mod tests {
                 assert!(band_fraction(&out, acq.sample_rate, 12_100.0, 24_000.0) < 1e-5);
                 assert!(band_fraction(&out, acq.sample_rate, 8_000.0, 12_000.0) > 1e-4);
             }
+        }
+    }
+
+    #[test]
+    fn resampling_only_the_played_samples_equals_resampling_the_whole_clip() {
+        let x: Vec<f64> = (0..4_410)
+            .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0)
+            .collect();
+        for (fs_in, fs_out) in [(44_100.0, 48_000.0), (96_000.0, 48_000.0)] {
+            let whole = resample(&x, fs_in, fs_out);
+            let mut r1 = SmallRng::seed_from_u64(9);
+            let mut r2 = SmallRng::seed_from_u64(9);
+            let want = looped(&whole, 12_000, &mut r1).unwrap();
+            let got = looped_resampled(&x, fs_in, fs_out, 12_000, &mut r2).unwrap();
+            assert_eq!(want, got, "{fs_in} -> {fs_out}");
         }
     }
 

@@ -9,7 +9,8 @@
 //! room_dba = 35.0         # the room's ambient noise, RC spectrum (-5 dB per octave band)
 //! air = { temperature_c = 20.0, humidity_pct = 50.0 }   # ISO 9613-1 absorption
 //! [[budget.source]]       # a noise source at its level, e.g. two people talking
-//! clip = "speech"         # "speech" (built-in espeak-ng), "music" (synthetic) or file = "x.wav"
+//! clip = "speech"         # "speech" (built-in espeak-ng), "music" (synthetic) or a label
+//! file = "x.ogg"          # a recording instead (see [`clip`]: aim decodes Vorbis, FLAC, WAV...)
 //! dba = 62.0              # A-weighted level at at_m (default 1 m)
 //! distance_m = 1.0        # from the device (default at_m)
 //! ```
@@ -24,6 +25,7 @@
 //! preset: speaker 49 dBA at 0.5 m, room 35 dBA (both the paper's, section 8.2), mic 31 dBA (ours:
 //! the middle of MEMS microphones' 29-33 dBA), air 20 C, 50 % (ours), Lambert surface (ours).
 pub mod air;
+pub mod clip;
 pub mod weighting;
 
 use aim_dsp::geometry::Acquisition;
@@ -61,7 +63,9 @@ pub struct SourceSpec {
     /// "speech" (the built-in espeak-ng clip) or "music" (the built-in synthetic piece); with
     /// `file`, a label.
     pub clip: String,
-    /// A 16-bit PCM WAV instead of the built-in clip (a real recording).
+    /// A recording instead of the built-in clip: any format the caller's decoder reads
+    /// ([`BudgetSpec::decode_files`]; aim's commands decode Ogg Vorbis, FLAC, MP3 and WAV of any
+    /// depth), else a 16-bit PCM WAV.
     pub file: Option<String>,
     /// Its A-weighted level at `at_m`, dB.
     pub dba: f64,
@@ -69,6 +73,9 @@ pub struct SourceSpec {
     pub at_m: Option<f64>,
     /// The source's distance from the device, m (default `at_m`).
     pub distance_m: Option<f64>,
+    /// `file` decoded by [`BudgetSpec::decode_files`] (not a scene key).
+    #[serde(skip)]
+    pub decoded: Option<clip::Clip>,
 }
 
 /// Lambert's law: backscattering strength 10 log10(1 / pi) dB per m^2.
@@ -92,6 +99,39 @@ pub struct Budget {
 }
 
 impl BudgetSpec {
+    /// The files the sources name, in order.
+    pub fn files(&self) -> impl Iterator<Item = &str> {
+        self.sources.iter().filter_map(|s| s.file.as_deref())
+    }
+
+    /// Decodes every source's `file` with `decode` (once per file of this budget) and keeps the
+    /// samples in the source; the error names the source's file.
+    pub fn decode_files(&mut self, decode: clip::Decoder) -> Result<(), String> {
+        for i in 0..self.sources.len() {
+            let Some(f) = self.sources[i].file.clone() else {
+                continue;
+            };
+            if self.sources[i].decoded.is_some() {
+                continue;
+            }
+            let same = self.sources[..i]
+                .iter()
+                .find(|s| s.file.as_deref() == Some(f.as_str()))
+                .and_then(|s| s.decoded.clone());
+            let c = match same {
+                Some(c) => c,
+                None => {
+                    let (rate, ch) = decode(std::path::Path::new(&f))
+                        .map_err(|e| format!("[[budget.source]] {e}"))?;
+                    clip::Clip::mono(rate, &ch)
+                        .map_err(|e| format!("[[budget.source]] {f}: {e}"))?
+                }
+            };
+            self.sources[i].decoded = Some(c);
+        }
+        Ok(())
+    }
+
     /// Fills the preset and checks every value; one line naming the key.
     pub fn resolve(&self) -> Result<Budget, String> {
         let paper = match self.preset.as_deref() {
@@ -237,8 +277,18 @@ impl Budget {
         }
         for (i, s) in self.sources.iter().enumerate() {
             let mut rng = SmallRng::seed_from_u64(seed ^ 0x736f_7572_6365_0000 ^ i as u64);
-            let mut x = crate::ambient::clip(&s.clip, s.file.as_deref(), acq, out.len(), &mut rng)
-                .map_err(|e| format!("[[budget.source]] {e}"))?;
+            let mut x = match &s.decoded {
+                Some(c) => {
+                    crate::ambient::looped_resampled(&c.samples, c.rate, fs, out.len(), &mut rng)
+                }
+                // Not decoded by a caller: the simulator's own 16-bit WAV reader.
+                None => crate::ambient::clip(&s.clip, s.file.as_deref(), acq, out.len(), &mut rng)
+                    .map_err(|e| match &s.file {
+                        Some(_) => format!("{e} (other formats: BudgetSpec::decode_files)"),
+                        None => e,
+                    }),
+            }
+            .map_err(|e| format!("[[budget.source]] {e}"))?;
             let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt();
             let q = a_weighted_fraction(&x, fs);
             if rms == 0.0 || q == 0.0 {

@@ -44,6 +44,7 @@ fn simulate_all(
     for c in &s.conditions {
         s.scene(c, 1)?;
     }
+    let skip = skipped(s)?;
     let mut responses = BTreeMap::new();
     for c in &s.conditions {
         if let Some(r) = &c.response {
@@ -58,6 +59,7 @@ fn simulate_all(
     let dir = out.join("traces");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let tasks: Vec<(usize, u64)> = (0..s.conditions.len())
+        .filter(|&i| skip[i].is_none())
         .flat_map(|i| seeds.iter().map(move |&k| (i, k)))
         .collect();
     let pb = bar(tasks.len(), "simulate");
@@ -71,6 +73,11 @@ fn simulate_all(
         .collect();
     pb.finish_and_clear();
     Ok((traces, responses))
+}
+
+/// Per condition, why it is skipped (a recording not installed), if it is.
+fn skipped(s: &suite::Suite) -> Result<Vec<Option<String>>, String> {
+    s.conditions.iter().map(|c| s.skipped(c)).collect()
 }
 
 /// Removes the traces (WAV, sidecar, calibration), keeping the truth masks for the montage.
@@ -157,6 +164,23 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
         })
         .collect();
     pb.finish_and_clear();
+    // A skipped condition keeps its rows, saying why (not installed), in every configuration.
+    let mut all = all;
+    for (i, why) in skipped(&s)?.into_iter().enumerate() {
+        let Some(why) = why else { continue };
+        for &seed in &seeds {
+            for (name, _) in &configs {
+                all.push(Row {
+                    group: s.conditions[i].group.clone(),
+                    condition: s.conditions[i].name.clone(),
+                    config: name.clone(),
+                    seed,
+                    skipped: Some(why.clone()),
+                    ..Default::default()
+                });
+            }
+        }
+    }
     let rows: Vec<Row> = all
         .iter()
         .filter(|r| r.config == "default")
@@ -199,15 +223,28 @@ fn evaluate(a: &EvalArgs) -> Result<(), String> {
             .unwrap_or_default()
             .as_bytes(),
     )?;
-    montage::write(&a.out.join("montage.png"), &s, &rows)?;
+    if rows.iter().any(|r| r.npy.is_some()) {
+        montage::write(&a.out.join("montage.png"), &s, &rows)?;
+    }
     let failed = all.iter().filter(|r| r.error.is_some()).count();
+    let skipped = rows.iter().filter(|r| r.skipped.is_some()).count();
     eprintln!(
-        "evaluated {} traces ({} conditions x {} seeds) in {wall:.1} s; {failed} failed; wrote {}",
-        rows.len(),
+        "evaluated {} traces ({} conditions x {} seeds) in {wall:.1} s; {failed} failed; {skipped} skipped; wrote {}",
+        rows.len() - skipped,
         s.conditions.len(),
         seeds.len(),
         a.out.join("eval.md").display()
     );
+    for r in rows
+        .iter()
+        .filter(|r| r.skipped.is_some() && r.seed == seeds[0])
+    {
+        eprintln!(
+            "note: {}: {}",
+            r.condition,
+            r.skipped.as_deref().unwrap_or("")
+        );
+    }
     for r in all.iter().filter(|r| r.error.is_some()) {
         eprintln!(
             "warning: {} ({}) seed {}: {}",

@@ -82,8 +82,15 @@ pub const TOL: f64 = 0.02;
 /// The rows of one condition.
 pub fn of<'a>(rows: &'a [Row], c: &Condition) -> Vec<&'a Row> {
     rows.iter()
-        .filter(|r| r.condition == c.name && r.error.is_none())
+        .filter(|r| r.condition == c.name && r.error.is_none() && r.skipped.is_none())
         .collect()
+}
+
+/// Why a condition was skipped, if it was.
+fn skipped<'a>(rows: &'a [Row], c: &Condition) -> Option<&'a str> {
+    rows.iter()
+        .find(|r| r.condition == c.name && r.skipped.is_some())
+        .and_then(|r| r.skipped.as_deref())
 }
 
 /// The Markdown report.
@@ -99,7 +106,7 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
          (worst: lowest similarity, highest error); in brackets the verdict of the mean against the \
          paper's figure: better, within 0.02 of it (2 points for the artefact share) or worse. \
          Paper: Table 2 and Figure 24 of the AIM paper.\n",
-        rows.len(),
+        rows.iter().filter(|r| r.skipped.is_none()).count(),
         s.conditions.len(),
         seeds.len(),
         seeds
@@ -114,6 +121,18 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
             r.seed,
             r.error.as_deref().unwrap_or("")
         );
+    }
+    let skips: Vec<(&str, &str)> = s
+        .conditions
+        .iter()
+        .filter_map(|c| skipped(rows, c).map(|w| (c.name.as_str(), w)))
+        .collect();
+    if !skips.is_empty() {
+        let _ = writeln!(o, "Skipped conditions: {}.\n", skips.len());
+        for (name, why) in &skips {
+            let _ = writeln!(o, "- {name}: {why}");
+        }
+        let _ = writeln!(o);
     }
     let mut groups: Vec<&str> = Vec::new();
     for c in &s.conditions {
@@ -138,6 +157,10 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
                 if jitter { "---|" } else { "" }
             );
             for c in conds {
+                if let Some(why) = skipped(rows, c) {
+                    let _ = writeln!(o, "| {} | {why} | | | | |", c.name);
+                    continue;
+                }
                 let r = of(rows, c);
                 let _ = write!(
                     o,
@@ -162,8 +185,17 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
                 if jitter { "---|" } else { "" }
             );
             for c in conds {
-                let r = of(rows, c);
                 let p = c.paper.unwrap_or_default();
+                if let Some(why) = skipped(rows, c) {
+                    let _ = writeln!(
+                        o,
+                        "| {} | {} | {why} | | | | | | | | |",
+                        c.name,
+                        paper(p.similarity, 2)
+                    );
+                    continue;
+                }
+                let r = of(rows, c);
                 let _ = write!(
                     o,
                     "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -186,7 +218,7 @@ pub fn markdown(s: &Suite, rows: &[Row], cmd: &str) -> String {
             }
             let all: Vec<&Row> = rows
                 .iter()
-                .filter(|r| r.group == g && r.error.is_none())
+                .filter(|r| r.group == g && r.error.is_none() && r.skipped.is_none())
                 .collect();
             let _ = writeln!(
                 o,
@@ -243,7 +275,9 @@ pub fn csv(rows: &[Row]) -> String {
         for s in &stages {
             let _ = write!(o, ",{}", opt(r.timings_ms.get(s).copied()));
         }
-        let _ = writeln!(o, ",{}", r.error.as_deref().map(q).unwrap_or_default());
+        // A skipped condition says so where a failure would (not counted as one).
+        let why = r.error.as_deref().or(r.skipped.as_deref());
+        let _ = writeln!(o, ",{}", why.map(q).unwrap_or_default());
     }
     o
 }
@@ -251,6 +285,28 @@ pub fn csv(rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::verdict;
+
+    /// A skipped condition shows its reason in its row and in the list, and is not a failure.
+    #[test]
+    fn a_skipped_condition_says_why() {
+        let s = super::super::suite::load("quick").unwrap();
+        let c = &s.conditions[0];
+        let rows = vec![super::Row {
+            group: c.group.clone(),
+            condition: c.name.clone(),
+            config: "default".into(),
+            seed: 1,
+            skipped: Some("skipped: not installed (scripts/setup-system --music)".into()),
+            ..Default::default()
+        }];
+        let md = super::markdown(&s, &rows, "aim eval");
+        assert!(md.contains("Failed traces: 0."), "{md}");
+        assert!(md.contains("Skipped conditions: 1."), "{md}");
+        let row = format!("| {} |", c.name);
+        let line = md.lines().find(|l| l.starts_with(&row)).unwrap();
+        assert!(line.contains("skipped: not installed"), "{line}");
+        assert!(super::csv(&rows).contains("skipped: not installed"));
+    }
 
     #[test]
     fn verdicts_against_the_paper() {

@@ -39,6 +39,8 @@ pub struct Row {
     pub timings_ms: BTreeMap<String, f64>,
     /// Why the trace failed, if it did.
     pub error: Option<String>,
+    /// Why the condition was not run ("skipped: not installed (...)"): not a failure.
+    pub skipped: Option<String>,
     /// The image (.npy) and the truth mask (.truth.npy), for the montage.
     #[serde(skip)]
     pub npy: Option<PathBuf>,

@@ -60,6 +60,11 @@ pub struct Condition {
     /// The paper's figures for this condition (Table 2, Figure 24).
     #[serde(default)]
     pub paper: Option<Paper>,
+    /// What installs the recordings its `[[budget.source]]` files name (e.g.
+    /// "scripts/setup-system --music"): when one is missing the row reads "skipped: not
+    /// installed (...)" instead of failing the run; without it a missing file is an error.
+    #[serde(default)]
+    pub installed_by: Option<String>,
 }
 
 /// The paper's published figures for a condition.
@@ -228,6 +233,20 @@ fn merge(dst: &mut toml::Table, src: &toml::Table) {
 }
 
 impl Suite {
+    /// Why a condition is skipped: a recording its sources name is not installed (only for a
+    /// condition with `installed_by`).
+    pub fn skipped(&self, c: &Condition) -> Result<Option<String>, String> {
+        let Some(by) = &c.installed_by else {
+            return Ok(None);
+        };
+        let sc = self.scene(c, self.first_seed)?;
+        let missing = sc
+            .budget
+            .as_ref()
+            .is_some_and(|b| b.files().any(|f| !Path::new(f).exists()));
+        Ok(missing.then(|| format!("skipped: not installed ({by})")))
+    }
+
     /// The text of a condition's scene file.
     fn scene_text(&self, c: &Condition) -> Result<String, String> {
         if let Some(base) = &self.base {
@@ -389,6 +408,56 @@ mod tests {
         c.scene = "rectangle".into();
         assert!(s.scene(&c, 1).is_ok());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A condition whose recording is not installed is skipped with the command that installs
+    /// it; installed, or without `installed_by`, it runs (a missing file then fails the trace).
+    #[test]
+    fn a_recording_not_installed_skips_its_condition() {
+        let dir = std::env::temp_dir().join(format!("aim-suite-skip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let here = dir.join("here.ogg");
+        std::fs::write(&here, b"x").unwrap();
+        let cond = |file: &std::path::Path, by: bool| {
+            format!(
+                "[[condition]]\ngroup = \"g\"\nname = \"{}{by}\"\nscene = \"point\"\n{}set = {{ budget = {{ preset = \"paper\", source = [{{ clip = \"m\", file = \"{}\", dba = 49.0 }}] }} }}\n",
+                file.display(),
+                if by { "installed_by = \"scripts/setup-system --music\"\n" } else { "" },
+                file.display()
+            )
+        };
+        let absent = dir.join("absent.ogg");
+        let text = format!(
+            "name = \"s\"\n{}{}{}",
+            cond(&absent, true),
+            cond(&here, true),
+            cond(&absent, false)
+        );
+        let p = dir.join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        let s = load(p.to_str().unwrap()).unwrap();
+        let why: Vec<Option<String>> = s.conditions.iter().map(|c| s.skipped(c).unwrap()).collect();
+        assert_eq!(
+            why,
+            vec![
+                Some("skipped: not installed (scripts/setup-system --music)".into()),
+                None,
+                None
+            ]
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The repository's music suite parses and every scene builds (its recordings need not be
+    /// installed to build the scenes).
+    #[test]
+    fn the_music_suite_parses() {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/suites/music.toml");
+        let s = load(p).unwrap();
+        assert_eq!(s.conditions.len(), 55);
+        for c in &s.conditions {
+            s.scene(c, 1).unwrap();
+        }
     }
 
     #[test]

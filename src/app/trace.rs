@@ -266,7 +266,7 @@ mod tests {
             .unwrap();
         assert_eq!(c.samples.len(), 48_000);
         assert!(db(tone(&c.samples, 48_000.0, 12_000.0), 0.5).abs() < 0.01);
-        assert!(aim_sim::simulate(&*d).is_ok());
+        assert!(aim_sim::simulate(&d).is_ok());
 
         let bad = dir.join("noise.ogg");
         std::fs::write(&bad, b"OggS but not really a Vorbis stream at all").unwrap();

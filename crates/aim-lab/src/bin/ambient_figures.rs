@@ -164,6 +164,7 @@ fn main() {
                         dba: 49.0 + l,
                         at_m: Some(0.5),
                         distance_m: Some(1.0),
+                        ..Default::default()
                     })
                 }),
             ));

@@ -1,4 +1,4 @@
-//! Denoise timings at the default grid (161 x 101): the floor, Lee (the default) and TV on a
+//! Denoise timings at the default grid (161 x 101): the floor, the capped cut, the guarded floor, Lee and TV on a
 //! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise).
 //!
 //! `cargo bench --bench denoise` (the bar: the default at most 10 ms, median).
@@ -19,7 +19,13 @@ fn bench(c: &mut Criterion) {
         "image {} x {} (cols x rows), cell {:.1} x {:.1} px",
         image.window.cols, image.window.rows, cell.cols, cell.rows
     );
-    for m in [DenoiseMethod::Floor, DenoiseMethod::Lee, DenoiseMethod::Tv] {
+    for m in [
+        DenoiseMethod::Floor,
+        DenoiseMethod::Cut,
+        DenoiseMethod::Guard,
+        DenoiseMethod::Lee,
+        DenoiseMethod::Tv,
+    ] {
         let d = DenoiseConfig::with(m);
         c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {
             b.iter(|| {

@@ -14,7 +14,7 @@ use std::fmt::Write;
 pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
         (
-            "default (rma, 3x3, mpga+strips, exact, focus auto, no denoise)",
+            "default (rma, 3x3, mpga+strips, exact, focus auto, denoise cut)",
             vec![],
         ),
         ("former bp", vec!["--former", "bp"]),
@@ -32,6 +32,8 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("focus lasso", vec!["--focus", "lasso"]),
         ("denoise lee", vec!["--denoise", "lee"]),
         ("denoise floor", vec!["--denoise", "floor"]),
+        ("denoise none", vec!["--denoise", "none"]),
+        ("denoise guard", vec!["--denoise", "guard"]),
         ("denoise tv", vec!["--denoise", "tv"]),
         ("denoise lasso", vec!["--denoise", "lasso"]),
         ("dechirp paper", vec!["--dechirp", "paper"]),

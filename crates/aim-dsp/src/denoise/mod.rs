@@ -7,8 +7,11 @@
 //! speckle filter over a window of about two resolution cells, with the speckle's own equivalent
 //! number of looks measured under the floor, then the floor), `tv` (total-variation denoising,
 //! Chambolle's projection, with a weight set by the measured background spread, then the floor),
-//! and `lasso` (the paper's Lasso with the real forward model, run by the focus stage; a flat
-//! device when no response is given).
+//! `lasso` (the paper's Lasso with the real forward model, run by the focus stage; a flat
+//! device when no response is given), and `guard` (the floor, guarded against faint objects: a
+//! hard cut at the floor capped under the 0.3 outline, and the garrote only as far as the floor
+//! lies clear of the outline, [`guarded`]; where it does not, the garrote ate the object's own
+//! edge: hand jitter, loud noise).
 mod floor;
 mod lee;
 #[cfg(test)]
@@ -26,9 +29,7 @@ use alloc::vec::Vec;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DenoiseMethod {
-    /// Off: the image as formed (the default: the measured methods cost the hand-jitter and
-    /// loud-noise scenes 0.2 of similarity, docs/focus.md section 6).
-    #[default]
+    /// Off: the image as formed.
     None,
     /// The measured floor alone ([`Shrink`]).
     Floor,
@@ -40,6 +41,17 @@ pub enum DenoiseMethod {
     /// The paper's Lasso (the focus stage's, with a flat device when no response is given);
     /// nothing more here.
     Lasso,
+    /// `guard`'s hard cut alone: zero under the floor capped at [`DenoiseConfig::guard`] of the
+    /// peak, everything else as it was, so the 0.3 outline (similarity, extents) cannot move.
+    /// The default: the one method that cost no scene any similarity, on the tuning and the
+    /// held-out seeds alike (the others cost hand jitter and loud noise up to 0.2; docs/focus.md
+    /// section 6).
+    #[default]
+    Cut,
+    /// The floor, guarded ([`guarded`]): a hard cut at the floor capped at
+    /// [`DenoiseConfig::guard`] of the peak, the garrote fading out as the floor rises from
+    /// [`DenoiseConfig::guard_from`] to the cap (faint objects: hand jitter, loud noise).
+    Guard,
 }
 
 impl DenoiseMethod {
@@ -51,16 +63,20 @@ impl DenoiseMethod {
             DenoiseMethod::Lee => "lee",
             DenoiseMethod::Tv => "tv",
             DenoiseMethod::Lasso => "lasso",
+            DenoiseMethod::Cut => "cut",
+            DenoiseMethod::Guard => "guard",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 5] = [
+    pub const ALL: [DenoiseMethod; 7] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
         DenoiseMethod::Tv,
         DenoiseMethod::Lasso,
+        DenoiseMethod::Cut,
+        DenoiseMethod::Guard,
     ];
 }
 
@@ -73,7 +89,9 @@ impl core::str::FromStr for DenoiseMethod {
             .into_iter()
             .find(|m| m.name() == s)
             .ok_or_else(|| {
-                alloc::format!("unknown denoise method '{s}' (none, floor, lee, tv, lasso)")
+                alloc::format!(
+                    "unknown denoise method '{s}' (none, floor, lee, tv, lasso, cut, guard)"
+                )
             })
     }
 }
@@ -95,12 +113,19 @@ pub struct DenoiseConfig {
     pub tv_weight: f64,
     /// TV iterations (Chambolle's projection).
     pub tv_iters: usize,
+    /// `guard`'s cap on the floor, relative to the peak: under the 0.3 outline (so a capped cut
+    /// never moves it) and over the 0.1 artefact level (so the cut still clears the background);
+    /// the garrote is off from a floor this high.
+    pub guard: f64,
+    /// `guard`: the floor, relative to the peak, up to which the garrote runs in full.
+    pub guard_from: f64,
 }
 
 impl Default for DenoiseConfig {
-    /// Off; when on: TV (weight 2 sigma, 60 iterations), then the floor at 20 % false alarm suppressed by the
-    /// garrote; Lee over half a cell each side: chosen on seeds 1 to 3 of the paper suite's
-    /// line-of-sight and interference groups (docs/focus.md).
+    /// `cut` (the floor at 20 % false alarm, capped at 0.25 of the peak); for the others: the
+    /// garrote under the floor, TV weight 2 sigma over 60 iterations, Lee over half a cell each
+    /// side, `guard`'s garrote fading from a floor of 0.15 to 0.25 of the peak: chosen on seeds
+    /// 1 to 3 of the paper suite (docs/focus.md).
     fn default() -> Self {
         DenoiseConfig {
             method: DenoiseMethod::default(),
@@ -109,6 +134,8 @@ impl Default for DenoiseConfig {
             lee_cells: 0.5,
             tv_weight: 2.0,
             tv_iters: 60,
+            guard: 0.25,
+            guard_from: 0.15,
         }
     }
 }
@@ -138,6 +165,11 @@ pub struct DenoiseReport {
     pub enl: f64,
     /// Share of pixels left above zero.
     pub kept_share: f64,
+    /// `guard` and `cut`: the measured floor reached the cap, so the cut ran at the cap and the
+    /// garrote not at all.
+    pub capped: bool,
+    /// `guard`: the garrote's level, relative to the maximum (the floor's, faded).
+    pub garrote_rel: f64,
 }
 
 /// The resolution cell in pixels (rows, cols): c / 2B along y, lambda_c R / 2L along x.
@@ -165,13 +197,15 @@ pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseRep
         median_rel: fl.median_rel(),
         enl: bg.enl,
         kept_share: 1.0,
+        capped: false,
+        garrote_rel: 0.0,
     };
     if image.data.len() != rows * cols || !(fl.max > 0.0) {
         return report;
     }
     let smoothed: Option<Vec<f64>> = match cfg.method {
         DenoiseMethod::None | DenoiseMethod::Lasso => return report,
-        DenoiseMethod::Floor => None,
+        DenoiseMethod::Floor | DenoiseMethod::Cut | DenoiseMethod::Guard => None,
         DenoiseMethod::Lee => {
             let h = (
                 half(cell.rows, cfg.lee_cells),
@@ -196,11 +230,47 @@ pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseRep
         }
         None => fl,
     };
-    shrink(&mut image.data, fl.level, cfg.shrink);
-    report.floor_rel = fl.level / fl.max;
+    let level = if matches!(cfg.method, DenoiseMethod::Guard | DenoiseMethod::Cut) {
+        let (cut, mut garrote) = guarded(fl.level / fl.max, cfg.guard_from, cfg.guard);
+        if cfg.method == DenoiseMethod::Cut {
+            garrote = 0.0;
+        }
+        report.capped = fl.level > cfg.guard * fl.max;
+        report.garrote_rel = garrote;
+        let (cut, garrote) = (cut * fl.max, garrote * fl.max);
+        for v in &mut image.data {
+            *v = if *v < cut {
+                0.0
+            } else {
+                *v - garrote * garrote / *v
+            };
+        }
+        cut
+    } else {
+        shrink(&mut image.data, fl.level, cfg.shrink);
+        fl.level
+    };
+    report.floor_rel = level / fl.max;
     report.kept_share =
         image.data.iter().filter(|&&v| v > 0.0).count() as f64 / image.data.len().max(1) as f64;
     report
+}
+
+/// `guard`'s two levels for a floor at `floor` of the peak, both relative to the peak: the hard
+/// cut, min(floor, `cap`), and the garrote's level, the floor in full up to `from`, fading
+/// linearly to 0 at `cap`. Chosen on seeds 1 to 3 of the paper suite (docs/focus.md): the garrote
+/// narrows the outline where speckle lobes hang on it, and where the floor nears the outline
+/// it erodes a faint object's edge instead (the hand-jitter rectangle's floors are 0.21 of its
+/// peak); the hard cut under the cap never moves the 0.3 outline.
+pub fn guarded(floor: f64, from: f64, cap: f64) -> (f64, f64) {
+    let w = if floor <= from {
+        1.0
+    } else if floor >= cap {
+        0.0
+    } else {
+        (cap - floor) / (cap - from)
+    };
+    (floor.min(cap), floor * w)
 }
 
 /// Half-size in pixels of `cells` resolution cells of `cell_px` pixels (at least 1).

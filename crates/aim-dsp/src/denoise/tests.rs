@@ -152,7 +152,12 @@ fn denoise_quiets_the_background_and_keeps_the_object() {
         rows: 6.0,
         cols: 7.0,
     };
-    for m in [DenoiseMethod::Floor, DenoiseMethod::Lee, DenoiseMethod::Tv] {
+    for m in [
+        DenoiseMethod::Floor,
+        DenoiseMethod::Lee,
+        DenoiseMethod::Tv,
+        DenoiseMethod::Guard,
+    ] {
         let mut im = Image {
             window: w,
             data: data.clone(),
@@ -208,4 +213,84 @@ fn none_leaves_the_image_alone() {
     );
     assert_eq!(im.data, data);
     assert_eq!(rep.floor_rel, 0.0);
+}
+
+#[test]
+fn guarded_runs_the_garrote_in_full_then_fades_it_out_and_caps_the_cut() {
+    assert_eq!(guarded(0.1, 0.15, 0.25), (0.1, 0.1));
+    assert_eq!(guarded(0.15, 0.15, 0.25), (0.15, 0.15));
+    let (cut, g) = guarded(0.2, 0.15, 0.25);
+    assert!(
+        (cut - 0.2).abs() < 1e-15 && (g - 0.1).abs() < 1e-12,
+        "{cut} {g}"
+    );
+    assert_eq!(guarded(0.25, 0.15, 0.25), (0.25, 0.0));
+    assert_eq!(guarded(0.6, 0.15, 0.25), (0.25, 0.0));
+}
+
+#[test]
+fn guard_is_the_floor_on_a_clean_image_and_a_hard_cut_under_the_outline_on_a_faint_one() {
+    let w = Window {
+        x_m: [-0.2, 0.2],
+        y_m: [0.275, 0.525],
+        cols: 40,
+        rows: 30,
+    };
+    let cell = Cell {
+        rows: 3.0,
+        cols: 3.0,
+    };
+    let run = |data: &[f64], m| {
+        let mut im = Image {
+            window: w,
+            data: data.to_vec(),
+        };
+        let rep = denoise(&mut im, cell, &DenoiseConfig::with(m));
+        (im.data, rep)
+    };
+    // Clean: a Rayleigh(1) background and one strong point: the floor (~1.8) is far under
+    // guard_from (0.15 x 100), so guard does what floor does.
+    let mut clean = rayleigh(1200, 1.0, 3);
+    clean[615] = 100.0;
+    let (g, rg) = run(&clean, DenoiseMethod::Guard);
+    let (f, rf) = run(&clean, DenoiseMethod::Floor);
+    for (a, b) in g.iter().zip(&f) {
+        assert!((a - b).abs() < 1e-12, "{a} {b}");
+    }
+    assert!(
+        !rg.capped && (rg.floor_rel - rf.floor_rel).abs() < 1e-12,
+        "{rg:?}"
+    );
+    assert!((rg.garrote_rel - rf.floor_rel).abs() < 1e-12, "{rg:?}");
+    // Faint: the peak only ~4x the background scale, so the floor (~1.8) passes the cap:
+    // everything under 0.25 of the peak goes, everything at or above it is kept as it was, so
+    // the 0.3 outline (similarity, extents) cannot move.
+    let mut faint = rayleigh(1200, 1.0, 4);
+    let peak = faint.iter().cloned().fold(0.0, f64::max).max(3.0);
+    faint[615] = peak;
+    let (g, rg) = run(&faint, DenoiseMethod::Guard);
+    assert!(rg.capped && (rg.floor_rel - 0.25).abs() < 1e-12, "{rg:?}");
+    assert_eq!(rg.garrote_rel, 0.0);
+    for (a, b) in faint.iter().zip(&g) {
+        let want = if *a >= 0.25 * peak { *a } else { 0.0 };
+        assert_eq!(*b, want);
+    }
+    // `cut` is the same cut on both images, without the garrote.
+    let (c, rc) = run(&faint, DenoiseMethod::Cut);
+    assert_eq!(c, g);
+    assert!(rc.capped && rc.garrote_rel == 0.0, "{rc:?}");
+    let (c, _) = run(&clean, DenoiseMethod::Cut);
+    let t = rf.floor_rel * 100.0;
+    for (a, b) in clean.iter().zip(&c) {
+        assert_eq!(*b, if *a < t { 0.0 } else { *a });
+    }
+    // The unguarded floor eats into the outline there: some pixel at >= 0.3 of the peak drops.
+    let (f, _) = run(&faint, DenoiseMethod::Floor);
+    let fmax = f.iter().cloned().fold(0.0, f64::max);
+    let lost = faint
+        .iter()
+        .zip(&f)
+        .filter(|(a, b)| **a >= 0.3 * peak && **b < 0.3 * fmax)
+        .count();
+    assert!(lost > 0);
 }

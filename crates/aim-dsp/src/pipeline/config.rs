@@ -142,7 +142,7 @@ pub struct Config {
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
     /// Denoise the final image: its floor measured from the image, what lies under it suppressed
-    /// (off by default; `tv` measured best, with or without a response: docs/focus.md).
+    /// (default `cut`: zero under the floor, capped under the 0.3 outline; docs/focus.md).
     pub denoise: DenoiseConfig,
     /// Keep the full-band single-look complex image in `Output::complex` (off by default: with
     /// several looks it is an extra image formation that only analysis uses).

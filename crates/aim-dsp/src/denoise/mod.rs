@@ -239,7 +239,8 @@ pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseRep
         report.garrote_rel = garrote;
         let (cut, garrote) = (cut * fl.max, garrote * fl.max);
         for v in &mut image.data {
-            *v = if *v < cut {
+            // Exact zeros stay zero (a zero floor would make the garrote 0/0); NaN passes on.
+            *v = if *v < cut || *v == 0.0 {
                 0.0
             } else {
                 *v - garrote * garrote / *v

@@ -284,6 +284,15 @@ fn guard_is_the_floor_on_a_clean_image_and_a_hard_cut_under_the_outline_on_a_fai
     for (a, b) in clean.iter().zip(&c) {
         assert_eq!(*b, if *a < t { 0.0 } else { *a });
     }
+    // A quarter or more of exact zeros (a zero floor): still finite, the zeros stay zero.
+    let mut sparse = vec![0.0; 1200];
+    sparse[615] = 1.0;
+    sparse[100] = 0.5;
+    for m in [DenoiseMethod::Cut, DenoiseMethod::Guard] {
+        let (out, _) = run(&sparse, m);
+        assert!(out.iter().all(|v| v.is_finite()), "{}", m.name());
+        assert_eq!(out[615], 1.0);
+    }
     // The unguarded floor eats into the outline there: some pixel at >= 0.3 of the peak drops.
     let (f, _) = run(&faint, DenoiseMethod::Floor);
     let fmax = f.iter().cloned().fold(0.0, f64::max);

@@ -271,7 +271,11 @@ mod with_viewer {
         } else {
             match a.autofocus.unwrap_or_default() {
                 AutofocusArg::Pga => Autofocus::Pga,
-                AutofocusArg::Mpga => Autofocus::Mpga,
+                // The viewer offers PGA and MPGA; the other methods open there as MPGA.
+                AutofocusArg::Mpga
+                | AutofocusArg::Entropy
+                | AutofocusArg::MapDrift
+                | AutofocusArg::MpgaEntropy => Autofocus::Mpga,
             }
         };
         s.strips = a.space_variant_bands;

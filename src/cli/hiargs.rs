@@ -89,6 +89,9 @@ pub fn config(a: &ProcessArgs, acq: Acquisition) -> Result<Config, String> {
         cfg.set_autofocus(Some(match m {
             AutofocusArg::Pga => AutofocusMethod::Pga,
             AutofocusArg::Mpga => AutofocusMethod::Mpga,
+            AutofocusArg::Entropy => AutofocusMethod::Entropy,
+            AutofocusArg::MapDrift => AutofocusMethod::MapDrift,
+            AutofocusArg::MpgaEntropy => AutofocusMethod::MpgaEntropy,
         }));
     }
     if let Some(o) = cfg.autofocus.as_mut() {
@@ -194,6 +197,13 @@ mod tests {
             af(&["--autofocus", "mpga"]).unwrap().method,
             AutofocusMethod::Mpga
         );
+        for (flag, m) in [
+            ("entropy", AutofocusMethod::Entropy),
+            ("map-drift", AutofocusMethod::MapDrift),
+            ("mpga-entropy", AutofocusMethod::MpgaEntropy),
+        ] {
+            assert_eq!(af(&["--autofocus", flag]).unwrap().method, m);
+        }
         let sv = af(&["--space-variant-bands", "0"]).unwrap();
         assert_eq!(sv.space_variant_bands, 0);
         let d = cfg(&["--dechirp", "paper"]).unwrap();

@@ -47,6 +47,12 @@ pub enum AutofocusArg {
     Pga,
     #[default]
     Mpga,
+    /// Minimum-entropy autofocus (not the paper's).
+    Entropy,
+    /// Map drift over sub-apertures (not the paper's).
+    MapDrift,
+    /// MPGA, then minimum entropy.
+    MpgaEntropy,
 }
 
 /// Dechirp modes on the command line.

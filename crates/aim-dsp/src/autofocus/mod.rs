@@ -1,7 +1,11 @@
 //! Autofocus on the IF matrix, before image formation: PGA (the baseline, section 4.1, in `pga`)
 //! and MPGA (section 4.3, the default, in `mpga`). Both report the motion error per chirp in the
-//! same units so that they compare.
+//! same units so that they compare; and two families of SAR practice the paper does not use,
+//! minimum-entropy (`entropy`) and map drift over sub-apertures (`map_drift`), and MPGA refined by
+//! minimum entropy.
 mod detect;
+mod entropy;
+mod map_drift;
 mod mpga;
 mod pga;
 mod shared;
@@ -11,6 +15,8 @@ mod subband;
 pub mod testdata;
 
 pub use detect::{motion_test, MotionTest, RELEVANT_PHASE_RAD, STILL_THRESHOLD};
+pub use entropy::{min_entropy, EntropyResult, Imager, ENTROPY_ITERATIONS};
+pub use map_drift::{map_drift, MapDriftResult, MAP_DRIFT_APERTURES, MAP_DRIFT_ROUNDS};
 pub use mpga::{
     mpga, mpga_cached, theorem1, MpgaOptions, MpgaResult, QuantisationCache, QuantisationTable,
 };
@@ -35,6 +41,13 @@ pub enum AutofocusMethod {
     Pga,
     /// Modified PGA on IF signals with quantisation compensation (section 4.3, the default).
     Mpga,
+    /// Minimum-entropy autofocus: one range per chirp minimising the range-Doppler image's
+    /// entropy (not the paper's).
+    Entropy,
+    /// Map drift over sub-apertures (not the paper's).
+    MapDrift,
+    /// MPGA (with its options), then minimum entropy from where it left the data.
+    MpgaEntropy,
 }
 
 /// Autofocus knobs beyond the method.
@@ -60,6 +73,10 @@ pub struct AutofocusOptions {
     pub space_variant_bands: usize,
     /// MPGA: rounds of the space-variant stage.
     pub space_variant_rounds: usize,
+    /// Minimum entropy: gradient iterations.
+    pub entropy_iterations: usize,
+    /// Map drift: sub-apertures.
+    pub map_drift_apertures: usize,
     /// Correct only when the data show motion common to the scene ([`motion_test`]: a false
     /// alarm under 0.5 % on still swipes); off = always correct (the paper). Exact dechirp only.
     pub detect: bool,
@@ -100,6 +117,8 @@ impl AutofocusOptions {
             // MPGA + strips take 4.2 ms against MPGA's 0.7 ms.
             space_variant_bands: 3,
             space_variant_rounds: 4,
+            entropy_iterations: ENTROPY_ITERATIONS,
+            map_drift_apertures: MAP_DRIFT_APERTURES,
             // Measured (docs/motion.md): without the test MPGA moves still swipes' images by a
             // phantom motion of 0.2 to 1.6 mm rms.
             detect: true,
@@ -195,7 +214,7 @@ pub fn autofocus_cached(
         }
     }
     match opts.method {
-        AutofocusMethod::Mpga => {
+        AutofocusMethod::Mpga | AutofocusMethod::MpgaEntropy => {
             let r = mpga_cached(
                 ifm,
                 c,
@@ -225,6 +244,24 @@ pub fn autofocus_cached(
                 rep.space_variant_rate_m = sv.rate_m;
                 rep.space_variant_rounds = sv.rounds;
             }
+            if opts.method == AutofocusMethod::MpgaEntropy {
+                let e = min_entropy(ifm, c, opts.entropy_iterations, 2, fft)?;
+                rep.motion_m
+                    .iter_mut()
+                    .zip(&e.motion_m)
+                    .for_each(|(a, b)| *a += b);
+                rep.iterations += e.iterations;
+            }
+        }
+        AutofocusMethod::Entropy => {
+            let e = min_entropy(ifm, c, opts.entropy_iterations, 2, fft)?;
+            rep.motion_m = e.motion_m;
+            rep.iterations = e.iterations;
+        }
+        AutofocusMethod::MapDrift => {
+            let r = map_drift(ifm, c, opts.map_drift_apertures, MAP_DRIFT_ROUNDS, 2, fft)?;
+            rep.motion_m = r.motion_m;
+            rep.iterations = r.iterations;
         }
         AutofocusMethod::Pga => {
             let r = pga(ifm, opts.max_iterations, fft)?;

@@ -172,8 +172,8 @@ fn entropy_weights(img: &[C64]) -> (f64, Vec<f64>) {
     (ln(s) - h0, lu.iter().map(|l| l - h0).collect())
 }
 
-/// Gradient iterations of minimum-entropy autofocus by default. Tuned on seeds 1-10
-/// (docs/motion.md, "Autofocus families").
+/// Gradient iterations of minimum-entropy autofocus by default (set, not tuned; the method is
+/// not the default, docs/motion.md "Autofocus families").
 pub const ENTROPY_ITERATIONS: usize = 30;
 
 /// Runs minimum-entropy autofocus on `ifm` in place: at most `iterations` L-BFGS steps on the

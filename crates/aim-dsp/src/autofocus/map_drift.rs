@@ -13,7 +13,8 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
-/// Sub-apertures of map drift by default (tuned on seeds 1-10, docs/motion.md).
+/// Sub-apertures of map drift by default (set, not tuned; the method is not the default,
+/// docs/motion.md "Autofocus families").
 pub const MAP_DRIFT_APERTURES: usize = 6;
 
 /// Rounds of map drift by default (each re-images the corrected data).

@@ -25,7 +25,7 @@ pub struct EntropyResult {
 
 /// The range-Doppler image of an IF matrix: rows to range bins (inverse FFT, zero-padded), the
 /// bins that hold the scene kept, each bin's chirps to Doppler (forward FFT, zero-padded).
-pub struct Imager {
+pub(crate) struct Imager {
     nc: usize,
     nf: usize,
     nr: usize,
@@ -38,7 +38,7 @@ pub struct Imager {
 
 impl Imager {
     /// The imager of `ifm`'s grid, its range bins chosen on `ifm`'s own energy.
-    pub fn new(ifm: &IfMatrix, sound_speed: f64, fft: &mut Fft) -> Self {
+    pub(crate) fn new(ifm: &IfMatrix, sound_speed: f64, fft: &mut Fft) -> Self {
         let s = &ifm.spectra;
         let (nc, nf) = (s.n_chirps, s.n_freq);
         let nr = nf.next_power_of_two();
@@ -70,7 +70,7 @@ impl Imager {
     }
 
     /// The image of `y` (chirps x frequencies, row-major): bins x Doppler, row-major.
-    pub fn image(&self, y: &[C64], fft: &mut Fft) -> Vec<C64> {
+    pub(crate) fn image(&self, y: &[C64], fft: &mut Fft) -> Vec<C64> {
         let (nc, nf, nr, na) = (self.nc, self.nf, self.nr, self.na);
         let mut prof = vec![C64::new(0.0, 0.0); nc * nr];
         for n in 0..nc {
@@ -121,7 +121,7 @@ impl Imager {
 
     /// Entropy of the image intensity of `data` turned by `r`, nats, and its gradient w.r.t. r
     /// (nats per m).
-    pub fn entropy_grad(&self, data: &[C64], r: &[f64], fft: &mut Fft) -> (f64, Vec<f64>) {
+    pub(crate) fn entropy_grad(&self, data: &[C64], r: &[f64], fft: &mut Fft) -> (f64, Vec<f64>) {
         let y = self.turned(data, r);
         let mut img = self.image(&y, fft);
         let (e, w) = entropy_weights(&img);

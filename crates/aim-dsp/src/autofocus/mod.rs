@@ -15,7 +15,7 @@ mod subband;
 pub mod testdata;
 
 pub use detect::{motion_test, MotionTest, RELEVANT_PHASE_RAD, STILL_THRESHOLD};
-pub use entropy::{min_entropy, EntropyResult, Imager, ENTROPY_ITERATIONS};
+pub use entropy::{min_entropy, EntropyResult, ENTROPY_ITERATIONS};
 pub use map_drift::{map_drift, MapDriftResult, MAP_DRIFT_APERTURES, MAP_DRIFT_ROUNDS};
 pub use mpga::{
     mpga, mpga_cached, theorem1, MpgaOptions, MpgaResult, QuantisationCache, QuantisationTable,

@@ -52,6 +52,11 @@ pub fn crb_height_m(
 /// (0.07 mm at 0 dB SNR, docs/height.md section 6), so no figure depends on it.
 const Z_TOLERANCE_M: f64 = 1e-6;
 
+/// A pixel takes a wrap other than its own maximum likelihood's only when that wrap's likelihood
+/// is at least this share of the maximum: well above the 0.385 a noiseless pixel's neighbouring
+/// wrap has with two sub-bands (docs/height.md section 3), so only near-ties are re-wrapped.
+const REWRAP_TIE: f64 = 0.7;
+
 /// Distance between the two mics, m.
 pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
     dist3(a, b)
@@ -219,22 +224,59 @@ impl<'a> Estimator<'a> {
         up.min(down)
     }
 
+    /// The likelihood of path difference `p` at pixel `i`: Re sum_k C_k e^{j 2 pi f_k p / c}.
+    fn likelihood(&self, i: usize, p: f64) -> f64 {
+        let c = self.cfg.sound_speed;
+        self.sub_cross
+            .iter()
+            .zip(self.centres)
+            .map(|(cc, &f)| {
+                let ph = 2.0 * PI * f * p / c;
+                (cc[i] * C64::new(m::cos(ph), m::sin(ph))).re
+            })
+            .sum()
+    }
+
+    /// The coarse search's step, m: a 48th of the highest sub-band's wavelength.
+    fn search_step(&self) -> f64 {
+        let fmax = self.centres.iter().cloned().fold(0.0, f64::max);
+        self.cfg.sound_speed / (fmax * 48.0)
+    }
+
+    /// The carrier's period in path, m: the likelihood's neighbouring maxima lie this far apart.
+    fn carrier_period(&self) -> f64 {
+        let fc = self.centres.iter().sum::<f64>() / self.centres.len() as f64;
+        self.cfg.sound_speed / fc
+    }
+
+    /// The likelihood's local maximum nearest `p` at pixel `i` (hill climb on the search grid,
+    /// then a parabola through the neighbours) and its value.
+    fn local_max(&self, i: usize, p: f64) -> (f64, f64) {
+        let h = self.search_step();
+        let (mut best, mut bv) = (p, self.likelihood(i, p));
+        for _ in 0..48 {
+            let (lo, hi) = (self.likelihood(i, best - h), self.likelihood(i, best + h));
+            if hi > bv && hi >= lo {
+                (best, bv) = (best + h, hi);
+            } else if lo > bv {
+                (best, bv) = (best - h, lo);
+            } else {
+                let den = lo - 2.0 * bv + hi;
+                if den < 0.0 {
+                    best += 0.5 * h * (lo - hi) / den;
+                }
+                return (best, self.likelihood(i, best));
+            }
+        }
+        (best, bv)
+    }
+
     /// Coarse path difference: the maximum over the interval of Re sum_k C_k e^{j 2 pi f_k d / c}.
     fn coarse(&self, i: usize) -> f64 {
         let c = self.cfg.sound_speed;
         let d = self.path_interval();
-        let fmax = self.centres.iter().cloned().fold(0.0, f64::max);
-        let steps = ((2.0 * d) / (c / (fmax * 48.0))).ceil() as usize;
-        let j = |p: f64| -> f64 {
-            self.sub_cross
-                .iter()
-                .zip(self.centres)
-                .map(|(cc, &f)| {
-                    let ph = 2.0 * PI * f * p / c;
-                    (cc[i] * C64::new(m::cos(ph), m::sin(ph))).re
-                })
-                .sum()
-        };
+        let steps = ((2.0 * d) / self.search_step()).ceil() as usize;
+        let j = |p: f64| self.likelihood(i, p);
         let h = 2.0 * d / steps as f64;
         let (mut best, mut bv) = (0.0, f64::NEG_INFINITY);
         // The grid's phasors by recurrence (one complex product per sub-band and step instead of
@@ -284,6 +326,156 @@ impl<'a> Estimator<'a> {
                 .collect()
         };
         [m(0), m(1)]
+    }
+
+    /// Resolves the carrier's wrap over connected surfaces instead of pixel by pixel (the sub-band
+    /// envelope alone picks a neighbouring wrap once a sub-band's phase noise passes about
+    /// 0.3 rad, docs/height.md section 3). Quality-guided: from the most coherent unvisited pixel,
+    /// each next pixel of the frontier (most coherent first) takes the likelihood maximum nearest
+    /// its placed neighbours' mean path; a pixel farther than `max_wrap_share` of a carrier period
+    /// from them starts its own region. Each region then takes the whole-period shift that
+    /// maximises its summed likelihood (the envelope's evidence pooled over the region) within
+    /// the unambiguous interval, and its heights are recomputed.
+    pub(crate) fn unwrap_regions(&self, px: &mut [HeightPixel]) {
+        use alloc::collections::BinaryHeap;
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let n = rows * cols;
+        let period = self.carrier_period();
+        let limit = self.cfg.max_wrap_share * period;
+        let hx = (0.5 * self.cfg.window_m / self.window.dx().max(1e-12)).round() as usize;
+        let hy = (0.5 * self.cfg.window_m / self.window.dy().max(1e-12)).round() as usize;
+        // Coherence as an orderable key (in [0, 1]).
+        let key = |i: usize| (px[i].coherence * 1e9) as u64;
+        let mut region = vec![usize::MAX; n];
+        let mut path = vec![f64::NAN; n];
+        let mut seeds: Vec<usize> = (0..n).filter(|&i| px[i].z_m.is_some()).collect();
+        seeds.sort_by_key(|&i| core::cmp::Reverse(key(i)));
+        let mut regions: Vec<Vec<usize>> = Vec::new();
+        let neighbours = |i: usize| {
+            let (r, c) = ((i / cols) as isize, (i % cols) as isize);
+            (-1isize..=1)
+                .flat_map(move |dr| (-1isize..=1).map(move |dc| (r + dr, c + dc)))
+                .filter(move |&(rr, cc)| {
+                    (rr, cc) != (r, c)
+                        && rr >= 0
+                        && cc >= 0
+                        && (rr as usize) < rows
+                        && (cc as usize) < cols
+                })
+                .map(move |(rr, cc)| rr as usize * cols + cc as usize)
+        };
+        for &s in &seeds {
+            if region[s] != usize::MAX {
+                continue;
+            }
+            let id = regions.len();
+            let mut members = vec![s];
+            region[s] = id;
+            path[s] = px[s].path_m;
+            let mut heap = BinaryHeap::new();
+            let queued = |i: usize, heap: &mut BinaryHeap<(u64, usize)>, region: &[usize]| {
+                for j in neighbours(i) {
+                    if region[j] == usize::MAX && px[j].z_m.is_some() {
+                        heap.push((key(j), j));
+                    }
+                }
+            };
+            queued(s, &mut heap, &region);
+            while let Some((_, j)) = heap.pop() {
+                if region[j] != usize::MAX {
+                    continue;
+                }
+                // The reference: the median of the region's placed pixels within the averaging
+                // window (not just the 8 neighbours, so that a chain of noisy pixels cannot walk
+                // the region onto the next wrap).
+                let (r, c) = (j / cols, j % cols);
+                let mut placed: Vec<f64> = Vec::new();
+                for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
+                    for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
+                        let q = rr * cols + cc;
+                        if region[q] == id {
+                            placed.push(path[q]);
+                        }
+                    }
+                }
+                let mid = placed.len() / 2;
+                let reference = *placed.select_nth_unstable_by(mid, f64::total_cmp).1;
+                let k = m::round((reference - px[j].path_m) / period);
+                let (p, jp) = self.local_max(j, px[j].path_m + k * period);
+                // Continuity may overrule a pixel's own evidence only where it is nearly tied
+                // (a clean pixel's neighbouring wrap holds 0.385 of its peak): otherwise the
+                // pixel belongs to another surface (a step in height, a bridge of sidelobes).
+                let own = self.likelihood(j, px[j].path_m);
+                if m::fabs(p - reference) > limit || (k != 0.0 && jp < REWRAP_TIE * own) {
+                    continue;
+                }
+                region[j] = id;
+                path[j] = p;
+                members.push(j);
+                queued(j, &mut heap, &region);
+            }
+            regions.push(members);
+        }
+        // A region smaller than two averaging windows holds too few independent looks for a
+        // pooled wrap: it keeps its pixels' own.
+        let min_px = 2.0 * self.cfg.window_m * self.cfg.window_m
+            / (self.window.dx() * self.window.dy()).max(1e-300);
+        for members in &regions {
+            if (members.len() as f64) < min_px {
+                // A point's response, a fragment: each pixel's own evidence, as flooded.
+                for &i in members {
+                    self.place(&mut px[i], i, path[i]);
+                }
+                continue;
+            }
+            // The shift the region's pooled likelihood prefers (its pixels then beyond the
+            // interval are left without a height by `place`).
+            let mut best = (0i32, f64::NEG_INFINITY);
+            for shift in -2i32..=2 {
+                let d = shift as f64 * period;
+                let total: f64 = members
+                    .iter()
+                    .map(|&i| self.likelihood(i, path[i] + d))
+                    .sum();
+                if total > best.1 {
+                    best = (shift, total);
+                }
+            }
+            for &i in members {
+                let p = if best.0 == 0 {
+                    path[i]
+                } else {
+                    self.local_max(i, path[i] + best.0 as f64 * period).0
+                };
+                self.place(&mut px[i], i, p);
+            }
+        }
+    }
+
+    /// Sets a pixel's path to `p`: its coherence at that path, the envelope check and its height.
+    fn place(&self, px: &mut HeightPixel, i: usize, p: f64) {
+        if p == px.path_m {
+            return;
+        }
+        let c = self.cfg.sound_speed;
+        let (mut acc, mut pa, mut pb) = (C64::new(0.0, 0.0), 0.0, 0.0);
+        for (k, &f) in self.centres.iter().enumerate() {
+            let ph = 2.0 * PI * f * p / c;
+            acc += self.sub_cross[k][i] * C64::new(m::cos(ph), m::sin(ph));
+            pa += self.sub_power[0][k][i];
+            pb += self.sub_power[1][k][i];
+        }
+        px.coherence = (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0);
+        px.path_m = p;
+        let cols = self.window.cols;
+        let env = 2.0 * (self.ycen[1][i] - self.ycen[0][i]);
+        let (x, y) = (self.window.x(i % cols), self.window.y(i / cols));
+        px.z_m = if m::fabs(env - p) > self.path_interval() || m::fabs(p) >= self.path_interval() {
+            None
+        } else {
+            self.invert(x, y, p)
+        };
+        px.beyond = px.z_m.is_none();
     }
 
     /// Leaves NaN every height whose path lies more than `max_wrap_share` of a carrier period

@@ -36,6 +36,9 @@ pub struct HeightConfig {
     /// A pixel whose path difference lies more than this share of a carrier period from its
     /// neighbours' median (over twice `window_m`) picked a wrong wrap (section 3): NaN.
     pub max_wrap_share: f64,
+    /// Resolve the carrier's wrap over connected surfaces (quality-guided region growing, each
+    /// region's wrap by its pooled likelihood) rather than pixel by pixel: docs/height.md section 3.
+    pub regions: bool,
     /// Pixels dimmer than this fraction of the image's peak magnitude are NaN (no echo there).
     pub min_level: f64,
     /// Pixels less than this far above the median pixel power (the background when the object
@@ -57,6 +60,7 @@ impl Default for HeightConfig {
             envelope_m: 0.05,
             min_coherence: 0.5,
             max_wrap_share: 0.35,
+            regions: true,
             min_level: 0.1,
             min_contrast_db: 10.0,
             decimate: 4,
@@ -158,6 +162,9 @@ fn height_map_in(
     let (ib, _) = form(b)?;
     let est = estimate::Estimator::new(&ia, &ib, &centres, window, cfg, speakers, [a.mic, b.mic]);
     let mut px = est.run();
+    if cfg.regions {
+        est.unwrap_regions(&mut px);
+    }
     est.reject_wraps(&mut px);
     let channel_magnitude = est.channel_magnitudes();
     let n = window.rows * window.cols;

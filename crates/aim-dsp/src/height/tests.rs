@@ -351,3 +351,60 @@ fn the_fast_former_matches_the_exact_one() {
         assert!(dphi.abs() < 0.01, "phase at the peak off by {dphi} rad");
     }
 }
+
+/// A rough plate tilted 30 degrees (400 random scatterers, heights -4.6 to +4.6 cm over 16 cm of
+/// range at 0.4 m) in white noise: pixel by pixel (35 of 1689 heights off by over 3 cm, RMS 1.3 cm) the sub-band envelope picks neighbouring wraps
+/// on part of it (errors of a whole ambiguity height); resolving the wrap over connected regions
+/// removes them (0 of 1796, RMS 0.39 cm; the height_figures run of docs/height.md on the simulator's plate, in small).
+#[test]
+fn regions_resolve_the_wraps_of_a_tilted_surface() {
+    let spk = speakers(0.25);
+    let mic_b = [0.0, 0.0, 0.14];
+    let t = 30f64.to_radians().tan();
+    let mut rng = SmallRng::seed_from_u64(5);
+    let pts: Vec<[f64; 4]> = (0..400)
+        .map(|_| {
+            let (x, y) = (rng.gen_range(-0.05..0.05), rng.gen_range(0.32..0.48));
+            [x, y, (y - 0.4) * t, rng.gen_range(0.5..1.0)]
+        })
+        .collect();
+    let a = spectra(&spk, [0.0; 3], &pts, 0.5, 11);
+    let b = spectra(&spk, mic_b, &pts, 0.5, 12);
+    let w = Window {
+        x_m: [-0.12, 0.12],
+        y_m: [0.26, 0.54],
+        cols: 81,
+        rows: 95,
+    };
+    // The plate's height at image range y' (slant range sqrt(y^2 + z^2) = y').
+    let truth = |yp: f64| {
+        let (qa, qb, qc) = (1.0 + t * t, -0.8 * t * t, 0.16 * t * t - yp * yp);
+        ((-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa) - 0.4) * t
+    };
+    let run = |regions: bool| {
+        let c = HeightConfig { regions, ..cfg() };
+        let chan = |s, mic| Channel { spectra: s, mic };
+        let map = height_map(&chan(&a, [0.0; 3]), &chan(&b, mic_b), &spk, &w, &c).unwrap();
+        let e: Vec<f64> = (0..map.z_m.len())
+            .filter(|&i| map.z_m[i].is_finite())
+            .map(|i| map.z_m[i] as f64 - truth(w.y(i / w.cols)))
+            .collect();
+        let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
+        let wrapped = e.iter().filter(|v| v.abs() > 0.03).count();
+        (rms, wrapped, e.len())
+    };
+    let (per_pixel, with) = (run(false), run(true));
+    std::println!("per pixel {per_pixel:?}, regions {with:?}");
+    assert!(
+        per_pixel.1 > 0,
+        "the scene must make some pixels wrap: {per_pixel:?}"
+    );
+    assert!(
+        with.0 < 0.01 && with.1 * 4 < per_pixel.1,
+        "{with:?} vs {per_pixel:?}"
+    );
+    assert!(
+        with.2 * 10 >= per_pixel.2 * 8,
+        "regions keep most heights: {with:?} vs {per_pixel:?}"
+    );
+}

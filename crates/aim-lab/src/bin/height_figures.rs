@@ -2,7 +2,7 @@
 //! object), the precision against SNR beside the Cramer-Rao bound, the second look (both mics'
 //! magnitudes averaged) and the tilted plate's height map (PNG) and point cloud (PLY).
 //! Usage: cargo run --release -p aim-lab --bin height_figures -- `[FIRST_SEED] [SEEDS] [TRIALS]`
-//! (default 2 5 20: seeds 2 to 6, the ones not tuned on; seed 1 was the tuning seed).
+//! (default 2 5 20: seeds 2 to 6). `AIM_HEIGHT_STRIPS=1` also prints the plate's error by range strip.
 use aim_audio::ply::{write_ply, CloudPoint};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
@@ -59,6 +59,34 @@ fn plate_truth(yp: f64) -> f64 {
     let (a, b, c) = (1.0 + t * t, -0.8 * t * t, 0.16 * t * t - yp * yp);
     let y = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
     (y - 0.4) * t
+}
+
+/// The plate's error by range strip (4 cm): pixels, mean error, RMS, share off by over 2 cm.
+fn plate_strips(map: &HeightMap) -> String {
+    let px = confident(map);
+    let mut out = String::new();
+    for k in 0..6 {
+        let (lo, hi) = (0.28 + 0.04 * k as f64, 0.32 + 0.04 * k as f64);
+        let e: Vec<f64> = px
+            .iter()
+            .filter(|p| (lo..hi).contains(&p.1))
+            .map(|p| p.2 - plate_truth(p.1))
+            .collect();
+        let n = e.len().max(1) as f64;
+        let mean = e.iter().sum::<f64>() / n;
+        let rms = (e.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+        let off = e.iter().filter(|v| v.abs() > 0.02).count();
+        out += &format!(
+            "{:.2}-{:.2} m: {} px, mean {:+.2} cm, rms {:.2} cm, {} off >2 cm; ",
+            lo,
+            hi,
+            e.len(),
+            mean * 100.0,
+            rms * 100.0,
+            off
+        );
+    }
+    out
 }
 
 fn plate_figures(map: &HeightMap, sim: &Simulated, out: Option<&Path>) -> (f64, usize, f64) {
@@ -152,6 +180,9 @@ fn main() {
         let mp = map_of(&p, &p.samples, &p.more_channels[0], &full);
         let out = (seed == first).then_some(img.as_path());
         let (rms, n, share) = plate_figures(&mp, &p, out);
+        if std::env::var_os("AIM_HEIGHT_STRIPS").is_some() {
+            eprintln!("seed {seed} plate by range: {}", plate_strips(&mp));
+        }
         let s = scene("height_squares", seed);
         let ms = map_of(&s, &s.samples, &s.more_channels[0], &full);
         let sq = confident(&ms);

@@ -452,11 +452,8 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    /// Sets a pixel's path to `p`: its coherence at that path, the envelope check and its height.
-    fn place(&self, px: &mut HeightPixel, i: usize, p: f64) {
-        if p == px.path_m {
-            return;
-        }
+    /// The two-mic coherence at pixel `i` with path difference `p` compensated in each sub-band.
+    fn coherence_at(&self, i: usize, p: f64) -> f64 {
         let c = self.cfg.sound_speed;
         let (mut acc, mut pa, mut pb) = (C64::new(0.0, 0.0), 0.0, 0.0);
         for (k, &f) in self.centres.iter().enumerate() {
@@ -465,8 +462,20 @@ impl<'a> Estimator<'a> {
             pa += self.sub_power[0][k][i];
             pb += self.sub_power[1][k][i];
         }
-        px.coherence = (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0);
+        (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0)
+    }
+
+    /// Sets a pixel's path to `p`: its coherence at that path, the envelope check and its height.
+    fn place(&self, px: &mut HeightPixel, i: usize, p: f64) {
+        if p == px.path_m {
+            return;
+        }
+        px.coherence = self.coherence_at(i, p);
         px.path_m = p;
+        if px.coherence < self.cfg.min_coherence {
+            px.z_m = None;
+            return;
+        }
         let cols = self.window.cols;
         let env = 2.0 * (self.ycen[1][i] - self.ycen[0][i]);
         let (x, y) = (self.window.x(i % cols), self.window.y(i / cols));

@@ -252,6 +252,30 @@ impl<'a> Estimator<'a> {
     /// The likelihood's local maximum nearest `p` at pixel `i` (hill climb on the search grid,
     /// then a parabola through the neighbours) and its value.
     fn local_max(&self, i: usize, p: f64) -> (f64, f64) {
+        // Newton on the closed-form derivatives while the curvature is negative (a few steps
+        // from a start within a quarter period), else a hill climb on the search grid.
+        let c = self.cfg.sound_speed;
+        let mut q = p;
+        for _ in 0..6 {
+            let (mut d1, mut d2) = (0.0, 0.0);
+            for (cc, &f) in self.sub_cross.iter().zip(self.centres) {
+                let w = 2.0 * PI * f / c;
+                let v = cc[i] * C64::new(m::cos(w * q), m::sin(w * q));
+                d1 -= w * v.im;
+                d2 -= w * w * v.re;
+            }
+            if !(d2 < 0.0) {
+                break;
+            }
+            let step = -d1 / d2;
+            q += step;
+            if m::fabs(step) < 1e-9 {
+                if m::fabs(q - p) < 0.5 * self.carrier_period() {
+                    return (q, self.likelihood(i, q));
+                }
+                break;
+            }
+        }
         let h = self.search_step();
         let (mut best, mut bv) = (p, self.likelihood(i, p));
         for _ in 0..48 {
@@ -381,6 +405,7 @@ impl<'a> Estimator<'a> {
                 }
             };
             queued(s, &mut heap, &region);
+            let mut placed: Vec<f64> = Vec::new();
             while let Some((_, j)) = heap.pop() {
                 if region[j] != usize::MAX {
                     continue;
@@ -389,7 +414,7 @@ impl<'a> Estimator<'a> {
                 // window (not just the 8 neighbours, so that a chain of noisy pixels cannot walk
                 // the region onto the next wrap).
                 let (r, c) = (j / cols, j % cols);
-                let mut placed: Vec<f64> = Vec::new();
+                placed.clear();
                 for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
                     for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
                         let q = rr * cols + cc;
@@ -401,12 +426,16 @@ impl<'a> Estimator<'a> {
                 let mid = placed.len() / 2;
                 let reference = *placed.select_nth_unstable_by(mid, f64::total_cmp).1;
                 let k = m::round((reference - px[j].path_m) / period);
-                let (p, jp) = self.local_max(j, px[j].path_m + k * period);
+                let (p, jp) = if k == 0.0 {
+                    (px[j].path_m, 0.0)
+                } else {
+                    self.local_max(j, px[j].path_m + k * period)
+                };
                 // Continuity may overrule a pixel's own evidence only where it is nearly tied
                 // (a clean pixel's neighbouring wrap holds 0.385 of its peak): otherwise the
                 // pixel belongs to another surface (a step in height, a bridge of sidelobes).
-                let own = self.likelihood(j, px[j].path_m);
-                if m::fabs(p - reference) > limit || (k != 0.0 && jp < REWRAP_TIE * own) {
+                let tied = || jp >= REWRAP_TIE * self.likelihood(j, px[j].path_m);
+                if m::fabs(p - reference) > limit || (k != 0.0 && !tied()) {
                     continue;
                 }
                 region[j] = id;

@@ -98,6 +98,8 @@ pub fn write_trace_from(
             scatterers: sim.scatterers.len(),
         }),
         mics_m: (sim.mics.len() > 1).then(|| sim.mics.clone()),
+        orientation: None,
+        channel: None,
         extra,
     };
     outs.write(&side, |t| sc.save(t))?;

@@ -89,6 +89,13 @@ pub struct CaptureArgs {
     /// rooms. Written to the sidecar.
     #[arg(long, default_value = "up", value_parser = parse_waveform)]
     pub waveform: Waveform,
+    /// The input channel imaged (`--process`, `--view`, and `aim process` by the sidecar), 0-based.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub channel: usize,
+    /// Keep only the imaging channel (a mono file) instead of every channel the input offers
+    /// (up to 8, or the --device preset's mics): a smaller file, no height map.
+    #[arg(long)]
+    pub mono: bool,
     /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
     #[arg(long)]
     pub view: bool,
@@ -130,6 +137,22 @@ pub struct ChirpArgs {
     /// so `aim process` of a recording of the file needs that sidecar (or `--waveform`).
     #[arg(long, default_value = "up", value_parser = parse_waveform)]
     pub waveform: Waveform,
+}
+
+impl CaptureArgs {
+    /// The input channels these flags ask for, with `mics` the preset's mic count (it narrows
+    /// how many are opened).
+    pub fn input_channels(&self, mics: Option<usize>) -> aim_audio::capture::stream::InputChannels {
+        use aim_audio::capture::stream::{InputChannels, Keep, MAX_INPUT_CHANNELS};
+        InputChannels {
+            imaging: self.channel,
+            keep: if self.mono { Keep::One } else { Keep::All },
+            want: mics.map_or(MAX_INPUT_CHANNELS, |n| {
+                let n = n.max(self.channel.saturating_add(1));
+                n.min(usize::from(MAX_INPUT_CHANNELS)) as u16
+            }),
+        }
+    }
 }
 
 /// `--waveform`'s parser: a name of [`Waveform::name`].

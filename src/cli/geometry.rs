@@ -1,5 +1,6 @@
 //! The speaker-to-mic geometry flags every geometry-taking command shares: `--mic-offset X,Y`,
 //! `--device NAME` (a preset of crates/aim-audio/devices.toml or a user file), `--speaker left|right|both`.
+use aim_audio::presets::Orientation;
 use aim_audio::Speaker;
 use std::path::PathBuf;
 
@@ -42,6 +43,29 @@ pub struct GeometryArgs {
     /// Which loudspeaker plays (capture), or played (the preset's left/right geometry).
     #[arg(long, value_enum, default_value_t = SpeakerArg::Both)]
     pub speaker: SpeakerArg,
+    /// How the --device was held, for its mics' 3-D positions (the sidecar's mics_m; the
+    /// height map): upright (a phone's long side vertical) or landscape.
+    #[arg(long, value_enum, default_value_t = OrientationArg::Upright)]
+    pub orientation: OrientationArg,
+}
+
+/// `--orientation` on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum OrientationArg {
+    /// A phone's long side vertical: its two mics one above the other.
+    #[default]
+    Upright,
+    /// A phone's long side along the swipe.
+    Landscape,
+}
+
+impl From<OrientationArg> for Orientation {
+    fn from(o: OrientationArg) -> Orientation {
+        match o {
+            OrientationArg::Upright => Orientation::Upright,
+            OrientationArg::Landscape => Orientation::Landscape,
+        }
+    }
 }
 
 impl GeometryArgs {
@@ -58,5 +82,16 @@ impl GeometryArgs {
                 .map_err(|e| e.to_string()),
             None => Ok(None),
         }
+    }
+
+    /// The --device preset's 3-D mics for the chosen orientation and speaker; None without a
+    /// --device or when the preset gives none for that orientation (a user's table may not).
+    pub fn mics(&self) -> Result<Option<(Vec<[f64; 3]>, Orientation)>, String> {
+        let Some(name) = &self.device else {
+            return Ok(None);
+        };
+        let p = aim_audio::presets::find(name, self.devices.as_deref()).map_err(|e| e.0)?;
+        let o: Orientation = self.orientation.into();
+        Ok(p.mics(o, self.speaker.into()).map(|m| (m, o)))
     }
 }

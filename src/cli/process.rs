@@ -173,9 +173,10 @@ pub struct ProcessArgs {
     /// bistatic RMA (for comparison only).
     #[arg(long)]
     pub rma_midpoint: bool,
-    /// Channel of a multi-channel recording.
-    #[arg(long, default_value_t = 0)]
-    pub channel: usize,
+    /// Channel of a multi-channel recording [default: the sidecar's `channel` (a capture's
+    /// `--channel`), else 0].
+    #[arg(long)]
+    pub channel: Option<usize>,
     /// Image former.
     #[arg(long, value_enum, default_value_t = default_former())]
     pub former: FormerArg,

@@ -59,6 +59,8 @@ pub fn run(a: &ChirpArgs) -> Result<PathBuf, String> {
         source: "chirp".into(),
         truth: None,
         mics_m: None,
+        orientation: None,
+        channel: None,
         extra,
     };
     outs.write(&sp, |t| side.save(t))?;

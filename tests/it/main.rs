@@ -16,4 +16,5 @@ mod phone;
 mod real_data;
 mod room_auto;
 mod stream;
+mod two_mic_loopback;
 mod util;

@@ -19,6 +19,11 @@ pub struct Sidecar {
     /// towards the object, z up), for a recording of several mics: what the two-mic height map
     /// (docs/height.md) is formed with when `--mic-positions` is not given.
     pub mics_m: Option<Vec<[f64; 3]>>,
+    /// How the device was held when `mics_m` came from a preset (upright or landscape).
+    pub orientation: Option<crate::presets::Orientation>,
+    /// The channel `aim process` images when `--channel` is not given (a capture's `--channel`),
+    /// 0-based; None is channel 0.
+    pub channel: Option<usize>,
     /// Free-form extra fields (devices, stream delay, scene name, ...).
     pub extra: serde_json::Map<String, serde_json::Value>,
 }

@@ -309,6 +309,10 @@ fn devices_and_geometry(a: &CaptureArgs, c: &mut CaptureConfig) -> Result<(), St
         c.acquisition.mic_offset_m = off;
     }
     c.speaker = a.geometry.speaker.into();
+    // Every input channel (or --mono's one), each mic's 3-D position from the --device preset.
+    let mics = a.geometry.mics()?;
+    c.channels = a.input_channels(mics.as_ref().map(|m| m.0.len()));
+    (c.mics_m, c.orientation) = mics.map_or((None, None), |(m, o)| (Some(m), Some(o)));
     Ok(())
 }
 

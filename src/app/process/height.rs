@@ -23,11 +23,17 @@ pub fn wanted(a: &ProcessArgs) -> bool {
 /// The flags that ask for it, for messages.
 const FLAGS: &str = "--height-npy, --height-png and --ply";
 
-/// The two mics (channels 0 and 1), from `--mic-positions`, else the sidecar's `mics_m`.
+/// The two mics (channels 0 and 1), from `--mic-positions`, else the `--device` preset's (held
+/// `--orientation`), else the sidecar's `mics_m`: as the 2-D offset, a flag over a preset over
+/// the sidecar.
 pub fn mics(a: &ProcessArgs, sidecar: Option<&[[f64; 3]]>) -> Result<[[f64; 3]; 2], String> {
+    let preset = match &a.mic_positions {
+        Some(_) => None,
+        None => a.geometry.mics()?.map(|m| m.0),
+    };
     let given = a.mic_positions.as_ref().map(|m| m.0.as_slice());
-    let list = given.or(sidecar).ok_or_else(|| {
-        format!("{FLAGS} need each mic's position: give --mic-positions \"X,Y,Z;X,Y,Z\" (m, relative to the speaker), or a sidecar with mics_m")
+    let list = given.or(preset.as_deref()).or(sidecar).ok_or_else(|| {
+        format!("{FLAGS} need each mic's position: give --mic-positions \"X,Y,Z;X,Y,Z\" (m, relative to the speaker), a --device with mics_m, or a sidecar with mics_m")
     })?;
     if list.len() < 2 {
         return Err(format!(

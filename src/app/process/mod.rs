@@ -30,6 +30,16 @@ pub struct Processed {
     pub height: Option<aim_dsp::height::HeightMap>,
 }
 
+/// The channel imaged: `--channel`, else the sidecar's `channel` (what a capture's `--channel`
+/// chose), else 0.
+pub fn imaging_channel(a: &ProcessArgs) -> Result<usize, String> {
+    if let Some(c) = a.channel {
+        return Ok(c);
+    }
+    let side = aim_audio::Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+    Ok(side.and_then(|s| s.channel).unwrap_or(0))
+}
+
 /// The acquisition a recording is imaged with, the one way every entry gets it: the sidecar's
 /// (or the defaults) under the flags, validated, and held to the limits for `frames` samples
 /// (errors refuse the recording; the limits' warnings are pushed).
@@ -58,7 +68,8 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let t_all = Instant::now();
     let decoded = read_audio(&a.trace).map_err(|e| e.to_string())?;
     let mut wav = decoded.wav;
-    wav.channel(a.channel)
+    let channel = imaging_channel(a)?;
+    wav.channel(channel)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     // The height map needs both mics' channels before anything is imaged.
     if height::wanted(a) && wav.channels.len() < 2 {
@@ -68,9 +79,20 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             wav.channels.len()
         ));
     }
+    // And both mics' positions: a missing one is refused before any work.
+    let height_mics = match height::wanted(a) {
+        true => {
+            let side = aim_audio::Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+            Some(height::mics(
+                a,
+                side.as_ref().and_then(|s| s.mics_m.as_deref()),
+            )?)
+        }
+        false => None,
+    };
     let pair = height::wanted(a).then(|| [wav.channels[0].clone(), wav.channels[1].clone()]);
     // The channel moves out of the decoded file (the other channels are dropped): no copy.
-    let samples = std::mem::take(&mut wav.channels[a.channel]);
+    let samples = std::mem::take(&mut wav.channels[channel]);
     wav.channels.clear();
     let t_read = t_all.elapsed().as_secs_f64() * 1e3;
     // The one checked path: acquisition, limits, the recording's checks, the clock.
@@ -98,7 +120,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
                 ));
             }
             cfg.cancel.direct = Some(
-                dw.channel(a.channel)
+                dw.channel(channel)
                     .map_err(|e| format!("{}: {e}", d.display()))?
                     .to_vec(),
             );
@@ -160,16 +182,15 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let t_truth = t_truth0.elapsed().as_secs_f64() * 1e3;
     // The height map on the image's grid, from the chain's acquisition (clock-corrected when the
     // checks corrected it) and the start sync found.
-    let (height, height_report) = match &pair {
-        Some([c0, c1]) => {
+    let (height, height_report) = match (&pair, height_mics) {
+        (Some([c0, c1]), Some(mics)) => {
             let t0 = Instant::now();
-            let mics = height::mics(a, sidecar.as_ref().and_then(|s| s.mics_m.as_deref()))?;
             let map = height::compute(c0, c1, mics, &chain_acq, out.report.sync.start_s, w)?;
             warnings.extend(map.warnings.iter().map(|m| format!("height: {m}")));
             let r = height::report(&map, mics, t0.elapsed().as_secs_f64() * 1e3);
             (Some(map), r)
         }
-        None => (None, Value::Null),
+        _ => (None, Value::Null),
     };
     // The stages' part is the library's report as it serialises; the CLI adds its own fields.
     // Timings: read, check (sidecar, recording check, side files), the chain's stages, truth

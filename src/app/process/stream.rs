@@ -52,15 +52,16 @@ enum Source {
 
 impl Source {
     fn open(a: &ProcessArgs) -> Result<Self, String> {
-        match WavChunks::open(&a.trace, a.channel) {
+        let channel = crate::app::process::imaging_channel(a)?;
+        match WavChunks::open(&a.trace, channel) {
             Ok(r) => Ok(Source::Chunks(r)),
             Err(_) => {
                 let d = aim_audio::read_audio(&a.trace).map_err(|e| e.to_string())?;
                 let mut wav = d.wav;
-                wav.channel(a.channel)
+                wav.channel(channel)
                     .map_err(|e| format!("{}: {e}", a.trace.display()))?;
                 Ok(Source::Decoded {
-                    samples: std::mem::take(&mut wav.channels[a.channel]),
+                    samples: std::mem::take(&mut wav.channels[channel]),
                     at: 0,
                     fs: wav.sample_rate,
                     info: d.info,

@@ -75,6 +75,12 @@ pub struct CaptureConfig {
     pub source: String,
     /// Which loudspeaker plays (left, right or both; written to the sidecar).
     pub speaker: crate::capture::stream::Speaker,
+    /// The input channels kept and the one imaged (every channel by default).
+    pub channels: crate::capture::stream::InputChannels,
+    /// Each input channel's mic in 3-D relative to the speaker, m (a preset's), for the sidecar.
+    pub mics_m: Option<Vec<[f64; 3]>>,
+    /// How the device is held, when `mics_m` came from a preset (for the sidecar).
+    pub orientation: Option<crate::presets::Orientation>,
 }
 
 impl CaptureConfig {
@@ -94,6 +100,9 @@ impl CaptureConfig {
             stall_timeout: Duration::from_secs(3),
             source: "capture".into(),
             speaker: Default::default(),
+            channels: Default::default(),
+            mics_m: None,
+            orientation: None,
         }
     }
 
@@ -313,6 +322,7 @@ impl Capture {
             &out_dev,
             cfg.preferred_rate,
             cfg.buffer_frames,
+            cfg.channels,
             |r| chirp.validate(f64::from(r)).is_ok(),
         )?;
         let co = match cfg.speaker {
@@ -441,6 +451,10 @@ impl Capture {
             wav.tmp(),
             wav.dest(),
             self.rate,
+            crate::capture::writer::Layout {
+                channels: self.ci.keep.len() as u16,
+                imaging: self.ci.imaging,
+            },
             rx,
             self.total,
             self.writer.clone(),
@@ -554,6 +568,28 @@ impl Capture {
         }
     }
 
+    /// Each recorded channel's mic (the configuration's, one per device channel kept): None
+    /// without positions, and a warning when the device gave more channels than mics are known.
+    fn recorded_mics(&self, warnings: &mut Vec<String>) -> Option<Vec<[f64; 3]>> {
+        let mics = self.cfg.mics_m.as_ref()?;
+        let got: Vec<[f64; 3]> = self
+            .ci
+            .keep
+            .iter()
+            .map_while(|&k| mics.get(k).copied())
+            .collect();
+        if got.len() < self.ci.keep.len() {
+            warnings.push(format!(
+                "the input gave {} channels but the device's positions name {} mics: the sidecar's \
+                 mics_m lists {} (give --mic-positions to `aim process` for the others)",
+                self.ci.keep.len(),
+                mics.len(),
+                got.len()
+            ));
+        }
+        (!got.is_empty()).then_some(got)
+    }
+
     /// Aligns the WAV on the direct path, writes the sidecar, and renames both into place.
     fn finish(
         self,
@@ -613,8 +649,9 @@ impl Capture {
                 &wav.dest().display().to_string(),
             ))
         };
-        let rec = read_wav(wav.tmp()).map_err(named)?;
-        let rec = rec.channel(0).map_err(named)?;
+        let all = read_wav(wav.tmp()).map_err(named)?;
+        // Aligned on the imaging channel's direct path; every channel is repaired alike.
+        let rec = all.channel(self.ci.imaging).map_err(named)?;
         // With several sweeps (updown) the first sweep's chirps are timed (every k-th).
         let k = acq0.waveform.sweeps().len();
         let aligned = |x: &[f64]| {
@@ -661,7 +698,18 @@ impl Capture {
             alignment = aligned(&x);
             let w = crate::wav::Wav {
                 sample_rate: self.rate,
-                channels: vec![x],
+                channels: all
+                    .channels
+                    .iter()
+                    .enumerate()
+                    .map(|(c, ch)| {
+                        if c == self.ci.imaging {
+                            x.clone()
+                        } else {
+                            inserted(ch, &device, written)
+                        }
+                    })
+                    .collect(),
             };
             crate::wav::write_wav(wav.tmp(), &w, crate::wav::SampleFormat::Float32)
                 .map_err(named)?;
@@ -812,12 +860,15 @@ impl Capture {
             json!(format!("{:?}", self.cfg.speaker).to_lowercase()),
         );
         extra.insert("chirps_planned".into(), json!(acq0.n_chirps));
+        let mics_m = self.recorded_mics(&mut warnings);
         extra.insert("warnings".into(), json!(warnings));
         let side = Sidecar {
             acquisition: acq,
             source: self.cfg.source.clone(),
             truth: None,
-            mics_m: None,
+            mics_m,
+            orientation: self.cfg.orientation,
+            channel: Some(self.ci.imaging),
             extra,
         };
         side.save(side_file.tmp()).map_err(|e| {

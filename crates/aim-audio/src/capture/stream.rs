@@ -1,6 +1,7 @@
 //! cpal stream setup for a capture: choosing a rate both devices support (48 kHz preferred),
-//! a configuration per device (mono and float preferred), a fixed buffer that holds under load,
-//! and the input/output callbacks for whatever sample format the device speaks.
+//! a configuration per device (the input with every channel it offers, the output with the
+//! fewest; float preferred), a fixed buffer that holds under load, and the input/output callbacks
+//! for whatever sample format the device speaks.
 use crate::capture::devices::{clean, device_id, device_name, hint, CaptureError};
 pub use crate::presets::Speaker;
 use cpal::traits::DeviceTrait;
@@ -65,6 +66,90 @@ pub struct Chosen {
     pub config: StreamConfig,
     /// Its sample format.
     pub format: SampleFormat,
+    /// The device channels kept, in the recording's channel order (an input's; every channel
+    /// for an output).
+    pub keep: Vec<usize>,
+    /// Where the imaging channel is among `keep` (what `aim capture --process` images).
+    pub imaging: usize,
+}
+
+/// Most input channels a capture opens: a phone has two or three mics, a laptop two to four; a
+/// sound server's plugin (ALSA `default` on PulseAudio or PipeWire) offers up to 32 made by
+/// upmixing its source, of which this many are kept. A preset's mic count narrows it.
+pub const MAX_INPUT_CHANNELS: u16 = 8;
+
+/// Which of the input's channels a capture keeps (`aim capture --mono`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Keep {
+    /// Every channel the device offers, up to [`InputChannels::want`]: one per mic.
+    #[default]
+    All,
+    /// The imaging channel alone: a mono file, a quarter or less of the size.
+    One,
+}
+
+/// The input channels a capture asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputChannels {
+    /// The device channel imaged (`--channel`), 0-based.
+    pub imaging: usize,
+    /// Whether every channel is kept or the imaging one alone.
+    pub keep: Keep,
+    /// Channels opened at most with [`Keep::All`]: [`MAX_INPUT_CHANNELS`], or the preset's mics.
+    pub want: u16,
+}
+
+impl Default for InputChannels {
+    fn default() -> Self {
+        InputChannels {
+            imaging: 0,
+            keep: Keep::default(),
+            want: MAX_INPUT_CHANNELS,
+        }
+    }
+}
+
+impl InputChannels {
+    /// The input configuration at `rate` for these channels: with [`Keep::All`] the most
+    /// channels up to `want` (the fewest above it when the device offers none at or under it),
+    /// with [`Keep::One`] the fewest that hold the imaging channel; then the best format.
+    fn pick(
+        &self,
+        ranges: &[SupportedStreamConfigRange],
+        rate: u32,
+        buffer_frames: u32,
+    ) -> Option<Chosen> {
+        let ok: Vec<_> = supported(ranges, rate)
+            .into_iter()
+            .filter(|r| usize::from(r.channels()) > self.imaging)
+            .collect();
+        let want = self.want.max(1);
+        let best = match self.keep {
+            Keep::One => ok
+                .iter()
+                .min_by_key(|r| (r.channels(), format_rank(r.sample_format()))),
+            Keep::All => ok
+                .iter()
+                .filter(|r| r.channels() <= want)
+                .min_by_key(|r| {
+                    (
+                        std::cmp::Reverse(r.channels()),
+                        format_rank(r.sample_format()),
+                    )
+                })
+                .or_else(|| {
+                    ok.iter()
+                        .min_by_key(|r| (r.channels(), format_rank(r.sample_format())))
+                }),
+        }?;
+        let mut c = chosen(best, rate, buffer_frames);
+        let n = usize::from(c.config.channels);
+        (c.keep, c.imaging) = match self.keep {
+            Keep::One => (vec![self.imaging], 0),
+            Keep::All => ((0..n).collect(), self.imaging),
+        };
+        Some(c)
+    }
 }
 
 fn format_rank(f: SampleFormat) -> u32 {
@@ -87,32 +172,41 @@ fn supported(ranges: &[SupportedStreamConfigRange], rate: u32) -> Vec<&Supported
         .collect()
 }
 
-/// The best configuration of one direction at `rate`: fewest channels, then the best format.
+/// The output's configuration at `rate`: fewest channels, then the best format.
 fn pick(ranges: &[SupportedStreamConfigRange], rate: u32, buffer_frames: u32) -> Option<Chosen> {
     let best = supported(ranges, rate)
         .into_iter()
         .min_by_key(|r| (r.channels(), format_rank(r.sample_format())))?;
+    Some(chosen(best, rate, buffer_frames))
+}
+
+/// `best` at `rate` with the buffer clamped to its range; every channel kept.
+fn chosen(best: &SupportedStreamConfigRange, rate: u32, buffer_frames: u32) -> Chosen {
     let frames = match best.buffer_size() {
         SupportedBufferSize::Range { min, max } => buffer_frames.clamp(*min, (*max).max(*min)),
         SupportedBufferSize::Unknown => buffer_frames,
     };
-    Some(Chosen {
+    Chosen {
         config: StreamConfig {
             channels: best.channels(),
             sample_rate: rate,
             buffer_size: BufferSize::Fixed(frames),
         },
         format: best.sample_format(),
-    })
+        keep: (0..usize::from(best.channels())).collect(),
+        imaging: 0,
+    }
 }
 
 /// Picks a rate both devices support (the preferred one first, then [`RATE_PREFERENCE`]) for
-/// which `ok(rate)` holds (e.g. the chirp fits under Nyquist), and a configuration for each.
+/// which `ok(rate)` holds (e.g. the chirp fits under Nyquist), and a configuration for each (the
+/// input's with the channels `chans` asks for).
 pub fn negotiate(
     input: &Device,
     output: &Device,
     preferred: Option<u32>,
     buffer_frames: u32,
+    chans: InputChannels,
     ok: impl Fn(u32) -> bool,
 ) -> Result<(u32, Chosen, Chosen), CaptureError> {
     let ins: Vec<_> = input
@@ -137,6 +231,17 @@ pub fn negotiate(
             ))
         })?
         .collect();
+    let most = ins.iter().map(|r| r.channels()).max().unwrap_or(0);
+    if chans.imaging >= usize::from(most) {
+        return Err(CaptureError(format!(
+            "--channel {}: input {} ({}) offers {most} channel{} (0 to {})",
+            chans.imaging,
+            device_id(input),
+            device_name(input),
+            if most == 1 { "" } else { "s" },
+            most.saturating_sub(1)
+        )));
+    }
     let mut order: Vec<u32> = preferred.into_iter().collect();
     order.extend(
         RATE_PREFERENCE
@@ -149,7 +254,7 @@ pub fn negotiate(
             continue;
         }
         if let (Some(i), Some(o)) = (
-            pick(&ins, rate, buffer_frames),
+            chans.pick(&ins, rate, buffer_frames),
             pick(&outs, rate, buffer_frames),
         ) {
             return Ok((rate, i, o));
@@ -191,6 +296,7 @@ fn on_error(shared: Arc<StreamShared>, input: bool) -> impl FnMut(cpal::Error) +
 fn build_in<T>(
     dev: &Device,
     cfg: StreamConfig,
+    keep: Vec<usize>,
     shared: Arc<StreamShared>,
     tx: SyncSender<Vec<f32>>,
     total: u64,
@@ -205,6 +311,7 @@ where
         sent: 0,
         owed: 0,
         total,
+        width: keep.len(),
     };
     let s2 = shared.clone();
     dev.build_input_stream::<T, _, _>(
@@ -222,9 +329,12 @@ where
             if let Ok(mut t) = s2.in_timeline.try_lock() {
                 t.push((before, info.timestamp().capture));
             }
-            // Channel 0 only: the imaging is mono, and a stereo mic's channels are not one aperture.
-            let mono = data.chunks_exact(ch).map(|f| f[0].to_sample::<f32>());
-            feed.push(mono, frames, |b| tx.try_send(b).is_ok(), &s2);
+            // The kept channels of each frame, interleaved (one per mic; the imaging channel is
+            // one of them).
+            let kept = data
+                .chunks_exact(ch)
+                .flat_map(|f| keep.iter().map(move |&k| f[k].to_sample::<f32>()));
+            feed.push(kept, frames, |b| tx.try_send(b).is_ok(), &s2);
         },
         on_error(shared, true),
         Some(timeout),
@@ -237,12 +347,15 @@ struct Feed {
     sent: u64,
     owed: u64,
     total: u64,
+    /// Samples per frame (the channels kept).
+    width: usize,
 }
 
 impl Feed {
-    /// Takes the frames still wanted of `frames` (`count` of them) and sends them after any owed
-    /// silence; when `send` refuses the block (the channel is full) its frames are lost: counted
-    /// in `shared.dropped`, located in `shared.gaps`, and owed as silence.
+    /// Takes the frames still wanted of `frames` (`count` frames of `width` interleaved samples)
+    /// and sends them after any owed silence; when `send` refuses the block (the channel is
+    /// full) its frames are lost: counted in `shared.dropped`, located in `shared.gaps`, and
+    /// owed as silence.
     fn push(
         &mut self,
         frames: impl Iterator<Item = f32>,
@@ -254,8 +367,9 @@ impl Feed {
         if n == 0 && self.owed == 0 {
             return;
         }
-        let block: Vec<f32> = std::iter::repeat_n(0.0, self.owed as usize)
-            .chain(frames.take(n))
+        let w = self.width.max(1);
+        let block: Vec<f32> = std::iter::repeat_n(0.0, self.owed as usize * w)
+            .chain(frames.take(n * w))
             .collect();
         let at = self.sent;
         self.sent += n as u64;
@@ -326,7 +440,8 @@ fn build_error(dir: &str, dev: &Device, e: cpal::Error) -> CaptureError {
     ))
 }
 
-/// Builds the (stopped) input stream: channel 0 of the first `total` frames goes to `tx`.
+/// Builds the (stopped) input stream: the kept channels (`c.keep`, interleaved) of the first
+/// `total` frames go to `tx`.
 pub fn input_stream(
     dev: &Device,
     c: &Chosen,
@@ -335,15 +450,15 @@ pub fn input_stream(
     total: u64,
     timeout: Duration,
 ) -> Result<cpal::Stream, CaptureError> {
-    let cfg = c.config;
+    let (cfg, keep) = (c.config, c.keep.clone());
     let r = match c.format {
-        SampleFormat::F32 => build_in::<f32>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::I32 => build_in::<i32>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::F64 => build_in::<f64>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::I16 => build_in::<i16>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::U16 => build_in::<u16>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::I8 => build_in::<i8>(dev, cfg, shared, tx, total, timeout),
-        SampleFormat::U8 => build_in::<u8>(dev, cfg, shared, tx, total, timeout),
+        SampleFormat::F32 => build_in::<f32>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::I32 => build_in::<i32>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::F64 => build_in::<f64>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::I16 => build_in::<i16>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::U16 => build_in::<u16>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::I8 => build_in::<i8>(dev, cfg, keep, shared, tx, total, timeout),
+        SampleFormat::U8 => build_in::<u8>(dev, cfg, keep, shared, tx, total, timeout),
         f => {
             return Err(CaptureError(format!(
                 "input sample format {f} is not supported"
@@ -433,6 +548,7 @@ mod tests {
             sent: 0,
             owed: 0,
             total: 10,
+            width: 1,
         };
         let mut out: Vec<f32> = Vec::new();
         fn deliver(ok: bool, out: &mut Vec<f32>) -> impl FnOnce(Vec<f32>) -> bool + '_ {
@@ -463,5 +579,77 @@ mod tests {
         assert_eq!(out, [1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 7.0, 8.0, 0.0, 0.0]);
         assert_eq!(shared.dropped.load(Ordering::SeqCst), 5);
         assert_eq!(*shared.gaps.lock().unwrap(), vec![(3, 3), (8, 2)]);
+    }
+
+    /// With several channels kept, a lost block is owed as that many samples a frame: the next
+    /// block's silence is whole frames, and the frame count (not the sample count) ends it.
+    #[test]
+    fn several_channels_are_owed_whole_frames() {
+        let shared = StreamShared::default();
+        let mut f = Feed {
+            sent: 0,
+            owed: 0,
+            total: 3,
+            width: 2,
+        };
+        let mut out: Vec<f32> = Vec::new();
+        f.push([1.0, -1.0].into_iter(), 1, |_| false, &shared);
+        f.push(
+            [2.0, -2.0, 3.0, -3.0, 4.0, -4.0].into_iter(),
+            3,
+            |b| {
+                out.extend(b);
+                true
+            },
+            &shared,
+        );
+        assert_eq!(out, [0.0, 0.0, 2.0, -2.0, 3.0, -3.0]);
+        assert_eq!(*shared.gaps.lock().unwrap(), vec![(0, 1)]);
+    }
+
+    /// The input keeps every channel it offers up to `want` (a sound server's 1..32 gives
+    /// `want`), or the fewest above it; `--mono` the fewest that hold the imaging channel, that
+    /// channel alone; the output the fewest.
+    #[test]
+    fn the_input_opens_every_channel_and_mono_keeps_one() {
+        let r = |ch: u16, f: SampleFormat| {
+            SupportedStreamConfigRange::new(ch, 8_000, 96_000, SupportedBufferSize::Unknown, f)
+        };
+        let server: Vec<_> = (1..=32).map(|c| r(c, SampleFormat::F32)).collect();
+        let all = InputChannels::default();
+        let c = all.pick(&server, 48_000, 4800).unwrap();
+        assert_eq!(c.config.channels, MAX_INPUT_CHANNELS);
+        assert_eq!(c.keep, (0..8).collect::<Vec<_>>());
+        let two = InputChannels {
+            want: 2,
+            imaging: 1,
+            ..all
+        };
+        let c = two.pick(&server, 48_000, 4800).unwrap();
+        assert_eq!((c.config.channels, c.imaging), (2, 1));
+        // A 4-channel-only array with a 2-mic preset: all four.
+        let quad = [r(4, SampleFormat::I16)];
+        assert_eq!(two.pick(&quad, 48_000, 4800).unwrap().keep.len(), 4);
+        let one = InputChannels {
+            keep: Keep::One,
+            imaging: 1,
+            ..all
+        };
+        let c = one.pick(&server, 48_000, 4800).unwrap();
+        assert_eq!(
+            (c.config.channels, c.keep.clone(), c.imaging),
+            (2, vec![1], 0)
+        );
+        // Float before integer at the same count; nothing at a rate outside the ranges.
+        let mixed = [
+            r(2, SampleFormat::I16),
+            r(2, SampleFormat::F32),
+            r(1, SampleFormat::F32),
+        ];
+        let c = all.pick(&mixed, 48_000, 4800).unwrap();
+        assert_eq!((c.config.channels, c.format), (2, SampleFormat::F32));
+        assert!(all.pick(&mixed, 192_000, 4800).is_none());
+        let out = pick(&mixed, 48_000, 4800).unwrap();
+        assert_eq!(out.config.channels, 1);
     }
 }

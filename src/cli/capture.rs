@@ -93,7 +93,7 @@ pub struct CaptureArgs {
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub channel: usize,
     /// Keep only the imaging channel (a mono file) instead of every channel the input offers
-    /// (up to 8, or the --device preset's mics): a smaller file, no height map.
+    /// (up to 2, or the --device preset's mic count up to 8): a smaller file, no height map.
     #[arg(long)]
     pub mono: bool,
     /// Follow the capture in the viewer (countdown, progress) and show the image when it ends.
@@ -144,13 +144,15 @@ impl CaptureArgs {
     /// how many are opened).
     pub fn input_channels(&self, mics: Option<usize>) -> aim_audio::capture::stream::InputChannels {
         use aim_audio::capture::stream::{InputChannels, Keep, MAX_INPUT_CHANNELS};
+        let most = usize::from(MAX_INPUT_CHANNELS);
         InputChannels {
             imaging: self.channel,
             keep: if self.mono { Keep::One } else { Keep::All },
-            want: mics.map_or(MAX_INPUT_CHANNELS, |n| {
-                let n = n.max(self.channel.saturating_add(1));
-                n.min(usize::from(MAX_INPUT_CHANNELS)) as u16
-            }),
+            // At least up to the imaging channel: --channel 3 opens 4 channels.
+            want: mics
+                .unwrap_or(usize::from(InputChannels::default().want))
+                .max(self.channel.saturating_add(1))
+                .min(most) as u16,
         }
     }
 }

@@ -49,6 +49,9 @@ pub struct GeometryArgs {
     pub orientation: OrientationArg,
 }
 
+/// A preset's mics (x, y, z per input channel, m) and how the device is held.
+pub type PresetMics = (Vec<[f64; 3]>, Orientation);
+
 /// `--orientation` on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum OrientationArg {
@@ -86,7 +89,7 @@ impl GeometryArgs {
 
     /// The --device preset's 3-D mics for the chosen orientation and speaker; None without a
     /// --device or when the preset gives none for that orientation (a user's table may not).
-    pub fn mics(&self) -> Result<Option<(Vec<[f64; 3]>, Orientation)>, String> {
+    pub fn mics(&self) -> Result<Option<PresetMics>, String> {
         let Some(name) = &self.device else {
             return Ok(None);
         };

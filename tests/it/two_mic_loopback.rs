@@ -76,6 +76,8 @@ fn best_lag(a: &[f64], b: &[f64], range: std::ops::Range<isize>) -> (isize, f64)
 
 #[test]
 fn two_channels_are_recorded_apart_and_give_a_height_map() {
+    // One capture at a time in this binary: a second one at once starves the first under load.
+    let _one = crate::stream::loopback();
     if let Err(e) = server() {
         if std::env::var("AIM_REQUIRE_LOOPBACK").is_ok_and(|v| v == "1") {
             panic!("AIM_REQUIRE_LOOPBACK=1 but no loopback capture can be opened: {e}");

@@ -73,9 +73,13 @@ pub struct Chosen {
     pub imaging: usize,
 }
 
-/// Most input channels a capture opens: a phone has two or three mics, a laptop two to four; a
-/// sound server's plugin (ALSA `default` on PulseAudio or PipeWire) offers up to 32 made by
-/// upmixing its source, of which this many are kept. A preset's mic count narrows it.
+/// Input channels a capture opens when no preset names its mics: a phone's two, a laptop's
+/// stereo pair. Not more: a sound server's plugin (ALSA `default` on PulseAudio or PipeWire)
+/// offers up to 32 channels made by upmixing its source, which are not microphones.
+pub const DEFAULT_INPUT_CHANNELS: u16 = 2;
+
+/// Most input channels a capture opens, when a preset names that many mics (a laptop's array,
+/// a USB interface): 8, as many as a simulated scene's mics (`aim_sim::limits::MAX_MICS`).
 pub const MAX_INPUT_CHANNELS: u16 = 8;
 
 /// Which of the input's channels a capture keeps (`aim capture --mono`).
@@ -84,7 +88,7 @@ pub enum Keep {
     /// Every channel the device offers, up to [`InputChannels::want`]: one per mic.
     #[default]
     All,
-    /// The imaging channel alone: a mono file, a quarter or less of the size.
+    /// The imaging channel alone: a mono file, half the size or less.
     One,
 }
 
@@ -95,7 +99,8 @@ pub struct InputChannels {
     pub imaging: usize,
     /// Whether every channel is kept or the imaging one alone.
     pub keep: Keep,
-    /// Channels opened at most with [`Keep::All`]: [`MAX_INPUT_CHANNELS`], or the preset's mics.
+    /// Channels opened at most with [`Keep::All`]: [`DEFAULT_INPUT_CHANNELS`], or the preset's
+    /// mic count up to [`MAX_INPUT_CHANNELS`].
     pub want: u16,
 }
 
@@ -104,7 +109,7 @@ impl Default for InputChannels {
         InputChannels {
             imaging: 0,
             keep: Keep::default(),
-            want: MAX_INPUT_CHANNELS,
+            want: DEFAULT_INPUT_CHANNELS,
         }
     }
 }
@@ -608,8 +613,8 @@ mod tests {
     }
 
     /// The input keeps every channel it offers up to `want` (a sound server's 1..32 gives
-    /// `want`), or the fewest above it; `--mono` the fewest that hold the imaging channel, that
-    /// channel alone; the output the fewest.
+    /// `want`: 2 by default, 8 for a preset of 8 mics), or the fewest above it; `--mono` the
+    /// fewest that hold the imaging channel, that channel alone; the output the fewest.
     #[test]
     fn the_input_opens_every_channel_and_mono_keeps_one() {
         let r = |ch: u16, f: SampleFormat| {
@@ -618,7 +623,12 @@ mod tests {
         let server: Vec<_> = (1..=32).map(|c| r(c, SampleFormat::F32)).collect();
         let all = InputChannels::default();
         let c = all.pick(&server, 48_000, 4800).unwrap();
-        assert_eq!(c.config.channels, MAX_INPUT_CHANNELS);
+        assert_eq!(c.config.channels, DEFAULT_INPUT_CHANNELS);
+        let eight = InputChannels {
+            want: MAX_INPUT_CHANNELS,
+            ..all
+        };
+        let c = eight.pick(&server, 48_000, 4800).unwrap();
         assert_eq!(c.keep, (0..8).collect::<Vec<_>>());
         let two = InputChannels {
             want: 2,

@@ -88,8 +88,22 @@ fn run_process(a: &CaptureArgs) -> Result<(), String> {
         // The device's losses are located from the timestamps when the capture ends, after the
         // rows were imaged without them: that image is not kept (the temporaries are dropped).
         return Err(format!(
-            "the input lost {} frames while recording (see the warning in {}'s sidecar): the              recording is kept, repaired with silence where they were, but the image formed              while recording is not; image it with `aim process {}`",
+            "the input lost {} frames while recording (see the warning in {}'s sidecar): the \
+             recording is kept, repaired with silence where they were, but the image formed \
+             while recording is not; image it with `aim process {}`",
             r.frames_lost_input,
+            wav.display(),
+            wav.display()
+        ));
+    }
+    if !r.off_slot.is_empty() {
+        // The direct path finds the late chirps when the capture ends, after the rows were
+        // imaged at their nominal times: that image is not kept; `aim process` drops them.
+        return Err(format!(
+            "{} chirps were played off their slots (see the warning in {}'s sidecar): the \
+             recording is kept with them listed (extra.off_slot), but the image formed while \
+             recording is not; image it with `aim process {}`, which drops them",
+            r.off_slot.len(),
             wav.display(),
             wav.display()
         ));

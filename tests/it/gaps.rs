@@ -133,3 +133,118 @@ fn the_chirps_a_gap_touches_are_dropped_from_imaging() {
     ]);
     assert_clean_failure(&o, "extra.gaps");
 }
+
+/// `trace` as a capture whose output ran `late` samples late from chirp `from` on (the microphone
+/// records on, the speaker pauses: every later sample comes `late` later, the length kept), with
+/// the capture's direct-path figure and, when `listed`, its off-slot chirps.
+fn played_late(
+    d: &Path,
+    trace: &Path,
+    name: &str,
+    from: usize,
+    late: usize,
+    listed: bool,
+) -> PathBuf {
+    let wav = read_wav(trace).unwrap();
+    let mut side = Sidecar::load_for(trace).unwrap().unwrap();
+    let acq = side.acquisition.clone();
+    let fs = wav.sample_rate as f64;
+    let mut x = wav.channel(0).unwrap().to_vec();
+    let n = x.len();
+    // Just before chirp `from`'s emission, where the previous chirp's echoes have died away.
+    let at = ((acq.start_s.unwrap() + from as f64 * acq.period_s) * fs).round() as usize - 48;
+    x.splice(at..at, std::iter::repeat_n(0.0, late));
+    x.truncate(n);
+    let p = d.join(format!("{name}.wav"));
+    let w = Wav {
+        sample_rate: wav.sample_rate,
+        channels: vec![x],
+    };
+    write_wav(&p, &w, SampleFormat::Float32).unwrap();
+    side.truth = None;
+    side.extra.insert(
+        "direct_path".into(),
+        json!({"chirps_found": acq.n_chirps, "spacing_error_max_samples": late as f64}),
+    );
+    if listed {
+        side.extra.insert(
+            "off_slot".into(),
+            json!((from..acq.n_chirps)
+                .map(|c| json!({"chirp": c, "samples": late as f64}))
+                .collect::<Vec<_>>()),
+        );
+    }
+    side.save_for(&p).unwrap();
+    p
+}
+
+/// A capture whose output ran 210 samples (4.4 ms, measured on a starved capture) late from
+/// chirp 30 on: imaged at the nominal times the late chirps give a wrong image; listed in the
+/// sidecar (`extra.off_slot`, as a capture now writes them) they are dropped with one warning,
+/// and the image is the intact recording's with those chirps dropped; the same through
+/// `--stream`. An older sidecar that shows the error but lists nothing is warned about, and so
+/// does sync where it runs; late from chirp 20 (30 of 50 late) is refused in one line.
+#[test]
+fn chirps_played_off_their_slots_are_dropped_from_imaging() {
+    let d = scratch("offslot");
+    let trace = simulate(&d, "rectangle_interference");
+    let whole = copy(&d, &trace, "whole", &[], &[]);
+    let intact = played_late(&d, &trace, "intact", 30, 0, true);
+    let marked = played_late(&d, &trace, "marked", 30, 210, true);
+    let unmarked = played_late(&d, &trace, "unmarked", 30, 210, false);
+    let (im_whole, _, _) = image(&whole, &[]);
+    let (im_intact, rep_i, _) = image(&intact, &[]);
+    let (im_marked, rep, err) = image(&marked, &[]);
+    let (im_unmarked, rep_u, err_u) = image(&unmarked, &[]);
+    let late: Vec<usize> = (30..50).collect();
+    assert_eq!(rep["dropped_chirps"], json!(late), "{err}");
+    assert_eq!(rep_i["dropped_chirps"], json!(late));
+    assert_eq!(rep_u["dropped_chirps"], json!([]));
+    let warn: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("dropped from imaging"))
+        .collect();
+    assert_eq!(warn.len(), 1, "{err}");
+    assert!(
+        warn[0].contains("20 of 50 chirps") && warn[0].contains("chirps 30-49 were played off"),
+        "{err}"
+    );
+    assert!(err_u.contains("does not list which"), "{err_u}");
+    let same = corr(&im_marked, &im_intact);
+    let c_marked = corr(&im_marked, &im_whole);
+    let c_unmarked = corr(&im_unmarked, &im_whole);
+    eprintln!(
+        "off slot (chirps 30-49, 210 samples late): dropped vs intact-with-them-dropped {same:.6}; \
+         vs whole: dropped {c_marked:.4}, imaged at nominal times {c_unmarked:.4}"
+    );
+    assert!(same > 0.999, "{same}");
+    assert!(c_marked > c_unmarked, "{c_marked} vs {c_unmarked}");
+    let (im_stream, rep_s, err_s) = image(&marked, &["--stream"]);
+    assert_eq!(rep_s["dropped_chirps"], json!(late), "{err_s}");
+    let cs = corr(&im_stream, &im_marked);
+    assert!(cs > 0.999, "stream vs offline {cs}");
+    // Without the capture's start, sync runs and names the late chirps itself.
+    let mut s = Sidecar::load_for(&unmarked).unwrap().unwrap();
+    s.acquisition.start_s = None;
+    s.extra.remove("direct_path");
+    let synced = d.join("synced.wav");
+    std::fs::copy(&unmarked, &synced).unwrap();
+    s.save_for(&synced).unwrap();
+    let (_, rep_y, err_y) = image(&synced, &[]);
+    eprintln!(
+        "sync on the late recording: missing {}",
+        rep_y["sync"]["missing"]
+    );
+    assert!(err_y.contains("off their slot"), "{err_y}");
+    // 30 of 50 late: refused in one line, nothing written.
+    let most = played_late(&d, &trace, "most", 20, 210, true);
+    let png = d.join("most.png");
+    let o = aim(&[
+        "process",
+        most.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "too few to image");
+    assert!(!png.exists());
+}

@@ -44,6 +44,13 @@ pub struct Truth {
 /// The key of `extra` listing a recording's gaps ([`Sidecar::gaps`]).
 pub const GAPS_KEY: &str = "gaps";
 
+/// The key of `extra` listing the chirps a capture found off their slots ([`Sidecar::off_slot`]).
+pub const OFF_SLOT_KEY: &str = "off_slot";
+
+/// Largest offset of a chirp's direct path from its slot (samples) a capture takes as on it: one
+/// capture's own clock gives 0, a starved output plays the chirps after it late (4.4 ms measured).
+pub const OFF_SLOT_SAMPLES: f64 = 2.0;
+
 /// The sidecar path for a trace: same stem, `.json`.
 pub fn sidecar_path(trace: &Path) -> PathBuf {
     trace.with_extension("json")
@@ -89,6 +96,34 @@ impl Sidecar {
                 let k = g.get("frames").and_then(|x| x.as_u64());
                 match (at, k) {
                     (Some(a), Some(k)) => Ok((a, k)),
+                    _ => Err(bad()),
+                }
+            })
+            .collect()
+    }
+
+    /// The chirps played off their slots (`extra.off_slot`, written by a capture whose output ran
+    /// late): their numbers, counted from the sidecar's `start_s`. None listed is none; a list
+    /// that is not one of `{"chirp": whole number, "samples": number}` is an error naming the key.
+    pub fn off_slot(&self) -> Result<Vec<usize>, String> {
+        let Some(v) = self.extra.get(OFF_SLOT_KEY) else {
+            return Ok(Vec::new());
+        };
+        let bad = || {
+            format!(
+                "sidecar extra.{OFF_SLOT_KEY}: must list {{\"chirp\": N, \"samples\": X}} with whole chirp numbers (got {})",
+                v.to_string().chars().take(60).collect::<String>()
+            )
+        };
+        let list = v.as_array().ok_or_else(bad)?;
+        list.iter()
+            .map(|g| {
+                let c = g.get("chirp").and_then(|x| x.as_u64());
+                let d = g.get("samples").and_then(|x| x.as_f64());
+                match (c, d) {
+                    (Some(c), Some(d)) if d.is_finite() => {
+                        Ok(usize::try_from(c).unwrap_or(usize::MAX))
+                    }
                     _ => Err(bad()),
                 }
             })
@@ -160,5 +195,28 @@ mod tests {
         let e = Sidecar::load_for(&trace).unwrap_err();
         assert!(e.0.contains("not a valid sidecar"), "{}", e.0);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// `extra.off_slot` gives back its chirp numbers; none listed is none; a malformed entry (a
+    /// negative or fractional chirp, no offset) is an error naming the key.
+    #[test]
+    fn off_slot_chirps_are_read_or_refused() {
+        let mut s = Sidecar::default();
+        assert_eq!(s.off_slot(), Ok(vec![]));
+        s.extra.insert(
+            OFF_SLOT_KEY.into(),
+            serde_json::json!([{"chirp": 21, "samples": 210.0}, {"chirp": 22, "samples": 209.6}]),
+        );
+        assert_eq!(s.off_slot(), Ok(vec![21, 22]));
+        for bad in [
+            serde_json::json!([{"chirp": -1, "samples": 3.0}]),
+            serde_json::json!([{"chirp": 2.5, "samples": 3.0}]),
+            serde_json::json!([{"chirp": 2}]),
+            serde_json::json!({"chirp": 2, "samples": 3.0}),
+        ] {
+            s.extra.insert(OFF_SLOT_KEY.into(), bad.clone());
+            let e = s.off_slot().unwrap_err();
+            assert!(e.contains("extra.off_slot"), "{bad}: {e}");
+        }
     }
 }

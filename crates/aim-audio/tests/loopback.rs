@@ -329,6 +329,15 @@ fn loopback_starved_capture_locates_every_lost_frame() {
             "chirps off their slots by {e} samples, not said: {warned:?}"
         );
     }
+    // Off by more than the capture's limit at the sub-sample peaks: the late chirps are listed in
+    // the sidecar, for imaging to drop them.
+    if let Some(e) = r["spacing_error_max_fine"].as_f64().filter(|&e| e > 2.0) {
+        let off = side.off_slot().expect("off_slot listed");
+        assert!(
+            !off.is_empty(),
+            "chirps off their slots by {e} samples, none listed"
+        );
+    }
 }
 
 #[test]

@@ -81,7 +81,24 @@ pub fn plan(a: &ProcessArgs, fs: f64, frames: usize, lossless: bool) -> Result<P
             .map_err(|e| format!("{}: {e}", a.trace.display()))?,
         None => Vec::new(),
     };
+    // The chirps a capture found played off their slots: dropped as well.
+    let off_slot = match &sidecar {
+        Some(s) => s
+            .off_slot()
+            .map_err(|e| format!("{}: {e}", a.trace.display()))?,
+        None => Vec::new(),
+    };
+    if let Some(e) = sidecar.as_ref().and_then(unmarked_off_slot) {
+        // A capture from before the late chirps were listed: its direct path saw them, its
+        // sidecar does not say which, and its start is given, so sync does not look.
+        warnings.push(format!(
+            "the capture found its chirps off their slots by up to {e:.0} samples (sidecar \
+             extra.direct_path) but does not list which (no extra.off_slot): the chirps played \
+             late are imaged at their nominal times, so the image may be wrong; capture again"
+        ));
+    }
     let mut p = plan_of(a, acq, frames, warnings)?;
+    p.cfg.off_slot = off_slot;
     p.cfg.lost = lost
         .into_iter()
         .map(|(at, k)| {
@@ -210,6 +227,21 @@ impl Plan {
         let m = self.measure(rec, offset, info);
         self.apply(m)
     }
+}
+
+/// The direct path's largest spacing error (samples) of a capture whose sidecar shows its chirps
+/// off their slots without listing them: None when
+/// they are listed (`extra.off_slot`), on their slots, or the sidecar is not a capture's.
+/// Over [`aim_audio::sidecar::OFF_SLOT_SAMPLES`], the capture's own limit.
+fn unmarked_off_slot(s: &Sidecar) -> Option<f64> {
+    if s.extra.contains_key(aim_audio::sidecar::OFF_SLOT_KEY) {
+        return None;
+    }
+    s.extra
+        .get("direct_path")?
+        .get("spacing_error_max_samples")?
+        .as_f64()
+        .filter(|&e| e > aim_audio::sidecar::OFF_SLOT_SAMPLES)
 }
 
 /// `lost` (the recording's lost samples) on the time axis of a part of it that starts at its

@@ -89,7 +89,7 @@ fn report_json(r: &CaptureReport, cpu: Option<f64>) -> serde_json::Value {
         "frames_requested": r.frames_requested, "frames_written": r.frames_written,
         "frames_dropped": r.frames_dropped, "xruns_input": r.xruns_input, "xruns_output": r.xruns_output,
         "frames_lost_input": r.frames_lost_input, "frames_lost_output": r.frames_lost_output,
-        "gaps": r.gaps, "input_jitter_frames": r.input_jitter_frames,
+        "gaps": r.gaps, "off_slot": r.off_slot, "input_jitter_frames": r.input_jitter_frames,
         "interrupted": r.interrupted, "chirps_planned": r.chirps_planned,
         "chirps_found": a.map(|a| a.chirps_found), "indices": a.map(|a| a.indices.clone()),
         "spacing_error_max": a.map(|a| a.spacing_error_max),

@@ -176,6 +176,44 @@ pub fn align(
     })
 }
 
+/// The chirps `a` finds off their slots, with how far (samples, late positive): a spacing off
+/// the nominal `period` (samples between found peaks) by more than `tol` is a step every later
+/// chirp keeps (a starved output plays everything after it late), so the offsets are the sum of
+/// those steps, and a drift of the clocks (well under `tol` a period) is not one. Chirp numbers
+/// are counted from the first found one (the sidecar's `start_s`), `k` per period (one per
+/// sweep of the schedule), under `n_chirps`; a chirp not found next to an offset one is taken
+/// as off too (its place is not known).
+pub fn off_slot(
+    a: &Alignment,
+    period: f64,
+    k: usize,
+    n_chirps: usize,
+    tol: f64,
+) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    let mut mark = |i: usize, d: f64| {
+        for c in (i * k..(i + 1) * k).filter(|&c| c < n_chirps) {
+            out.push((c, d));
+        }
+    };
+    let mut off = 0.0f64;
+    for w in 1..a.positions.len().min(a.indices.len()) {
+        let (i0, i1) = (a.indices[w - 1], a.indices[w]);
+        let step = a.positions[w] - a.positions[w - 1] - (i1 - i0) as f64 * period;
+        let next = if step.abs() > tol { off + step } else { off };
+        for i in i0 + 1..i1 {
+            if off.abs() > tol || next.abs() > tol {
+                mark(i, next);
+            }
+        }
+        if next.abs() > tol {
+            mark(i1, next);
+        }
+        off = next;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -270,6 +308,35 @@ mod tests {
             "integer lag {}",
             dot / (e * et).sqrt()
         );
+    }
+
+    /// A train whose output ran 210 samples (4.4 ms at 48 kHz, the delay measured on a starved
+    /// capture) late from chirp 12 on: chirps 12-19 are off their slots by 210 samples and no
+    /// other is; an on-time train has none, nor one whose clock drifts 50 ppm.
+    #[test]
+    fn chirps_played_late_are_found_off_their_slots() {
+        let fs = 48_000.0;
+        let ch = Chirp::default();
+        let p = 0.1 * fs;
+        let mut x = chirp_train(&ch, fs, 0.1, 20, 0.3, 2.5);
+        let on = align(&x, fs, &ch, 0.1, 20, 0.3, 0.3).unwrap();
+        assert!(off_slot(&on, p, 1, 20, 2.0).is_empty());
+        let at = ((0.3 + 11.5 * 0.1) * fs) as usize;
+        x.splice(at..at, std::iter::repeat_n(0.0, 210));
+        let late = align(&x, fs, &ch, 0.1, 20, 0.3, 0.3).unwrap();
+        let off = off_slot(&late, p, 1, 20, 2.0);
+        assert_eq!(
+            off.iter().map(|o| o.0).collect::<Vec<_>>(),
+            (12..20).collect::<Vec<_>>()
+        );
+        assert!(off.iter().all(|o| (o.1 - 210.0).abs() < 0.1), "{off:?}");
+        // Two sweeps a period (updown): both chirps of each late period.
+        let two = off_slot(&late, p, 2, 40, 2.0);
+        assert_eq!(two.first().map(|o| o.0), Some(24));
+        assert_eq!(two.len(), 16);
+        let drift = chirp_train(&ch, fs, 0.1 * (1.0 + 50e-6), 20, 0.3, 2.5);
+        let d = align(&drift, fs, &ch, 0.1, 20, 0.3, 0.3).unwrap();
+        assert!(off_slot(&d, p, 1, 20, 2.0).is_empty());
     }
 
     #[test]

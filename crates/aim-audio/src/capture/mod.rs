@@ -21,7 +21,7 @@ use crate::capture::stream::{
     input_stream, instant_diff_s, negotiate, output_stream, Chosen, StreamShared,
 };
 use crate::capture::writer::{spawn_writer, WriterState};
-use crate::sidecar::Sidecar;
+use crate::sidecar::{Sidecar, OFF_SLOT_SAMPLES};
 use crate::wav::read_wav;
 use aim_dsp::chirp::chirp_train_with;
 use aim_dsp::geometry::Acquisition;
@@ -38,10 +38,6 @@ pub const NOMINAL_SPEED_M_S: f64 = 0.05;
 
 /// The period [`NOMINAL_SPEED_M_S`] is for, s.
 const NOMINAL_PERIOD_S: f64 = 0.1;
-
-/// Largest spacing error of the direct path (samples) a capture takes as on its slots: one
-/// capture's own clock gives 0, a starved output plays the chirps after it late.
-const OFF_SLOT_SAMPLES: f64 = 2.0;
 
 /// Chirp periods a capture accepts, s: from 50 ms (a chirp and the echoes of a few metres) to 2 s.
 pub const PERIOD_RANGE_S: (f64, f64) = (0.05, 2.0);
@@ -222,6 +218,9 @@ pub struct CaptureReport {
     /// Every gap of the recording (first frame, frames), silence in the WAV: the writer's and
     /// the input device's, as the sidecar's `extra.gaps` lists them.
     pub gaps: Vec<(u64, u64)>,
+    /// The chirps the direct path found off their slots (chirp, samples late), as the
+    /// sidecar's `extra.off_slot` lists them: imaging drops them ([`align::off_slot`]).
+    pub off_slot: Vec<(usize, f64)>,
     /// The input timestamps' jitter about their line on this run, frames ([`timeline::Located`]).
     pub input_jitter_frames: f64,
     /// Xruns reported by the input and output streams.
@@ -673,16 +672,29 @@ impl Capture {
                 None
             }
         };
-        if let Some(a) = alignment
-            .as_ref()
-            .filter(|a| a.spacing_error_max > OFF_SLOT_SAMPLES)
-        {
-            // Measured under SCHED_IDLE: the output ran 4.4 ms late mid-swipe, under what its
-            // timestamps can tell (their jitter is about 2 ms), so the chirps after it came late.
+        // Measured under SCHED_IDLE: the output ran 4.4 ms late mid-swipe, under what its
+        // timestamps can tell (their jitter is about 2 ms), so the chirps after it came late.
+        // Each one's offset is measured here and the late ones are listed in the sidecar
+        // (extra.off_slot), which every imaging entry drops (`Config::off_slot`).
+        let off_slot = alignment.as_ref().map_or_else(Vec::new, |a| {
+            align::off_slot(
+                a,
+                acq0.period_s * k as f64 * fs,
+                k,
+                acq0.n_chirps,
+                OFF_SLOT_SAMPLES,
+            )
+        });
+        if !off_slot.is_empty() {
+            let worst = off_slot.iter().fold(0.0f64, |m, o| m.max(o.1.abs()));
             warnings.push(format!(
-                "chirps off their slots by up to {:.0} samples (a starved output plays the chirps \
-                 after it late): the image is wrong from there; capture again",
-                a.spacing_error_max
+                "chirps off their slots: {} of {} played up to {worst:.0} samples ({:.1} ms) late \
+                 (a starved output plays the chirps after it late), chirps {}; listed in the \
+                 sidecar (extra.off_slot) and dropped from imaging; capture again for the whole swipe",
+                off_slot.len(),
+                acq0.n_chirps,
+                worst / fs * 1e3,
+                chirp_runs(&off_slot)
             ));
         }
         let (gaps, device) = merge_gaps(&writer_gaps, &losses, written);
@@ -791,6 +803,13 @@ impl Capture {
                 .collect::<Vec<_>>()),
         );
         extra.insert(
+            crate::sidecar::OFF_SLOT_KEY.into(),
+            json!(off_slot
+                .iter()
+                .map(|(c, d)| json!({"chirp": c, "samples": d}))
+                .collect::<Vec<_>>()),
+        );
+        extra.insert(
             "playback_gaps".into(),
             json!(lout
                 .losses
@@ -838,6 +857,7 @@ impl Capture {
             frames_lost_input: lost_in,
             frames_lost_output: lost_out,
             gaps,
+            off_slot,
             input_jitter_frames: lin.jitter_frames,
             xruns_input: xi,
             xruns_output: xo,
@@ -851,6 +871,25 @@ impl Capture {
             warnings,
         })
     }
+}
+
+/// The chirp numbers of `off` as runs ("21-49", "3, 7-9"), for a warning.
+fn chirp_runs(off: &[(usize, f64)]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < off.len() {
+        let mut j = i;
+        while j + 1 < off.len() && off[j + 1].0 == off[j].0 + 1 {
+            j += 1;
+        }
+        out.push(if i == j {
+            off[i].0.to_string()
+        } else {
+            format!("{}-{}", off[i].0, off[j].0)
+        });
+        i = j + 1;
+    }
+    out.join(", ")
 }
 
 /// The recording's gaps: the writer's (already silence in the WAV, at their recording frames)

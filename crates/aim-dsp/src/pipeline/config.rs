@@ -151,6 +151,10 @@ pub struct Config {
     /// capture's `extra.gaps`): the chirps whose rows read any of them are dropped from imaging
     /// ([`crate::pipeline`]'s `gaps`). Empty by default.
     pub lost: Vec<(usize, usize)>,
+    /// Chirps played off their slots (a capture's `extra.off_slot`: the output ran late, so
+    /// every chirp after it came late): dropped from imaging as the lost samples' chirps are,
+    /// since a row imaged at its nominal time but recorded late is a wrong row. Empty by default.
+    pub off_slot: Vec<usize>,
 }
 
 impl Default for Config {
@@ -181,6 +185,7 @@ impl Config {
             denoise: DenoiseConfig::default(),
             complex: false,
             lost: Vec::new(),
+            off_slot: Vec::new(),
         }
     }
 

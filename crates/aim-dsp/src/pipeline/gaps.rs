@@ -7,6 +7,9 @@
 //! and back-projection's sum over chirps at their own positions is the same with a zero row as
 //! without the chirp. A row holding silence over part of its window is not a smaller echo but a
 //! wrong one (a truncated tone, the direct path half cancelled), so a touched row is dropped whole.
+//! The chirps a capture found played off their slots ([`Config::off_slot`]: a starved output
+//! plays every chirp after it late) are dropped the same way: their rows hold the scene at the
+//! wrong time, and a per-chirp delay is not what dechirp's one start and period can take.
 use super::{Config, Report, Train};
 use crate::dechirp::{IfMatrix, RowReads};
 use crate::spectra::RangeSpectra;
@@ -86,19 +89,26 @@ pub(super) fn zero_rows(s: &mut RangeSpectra, rows: &[usize]) {
     }
 }
 
-/// Drops the chirps the lost samples touch from `ifm` (see the module), with one warning saying
-/// how many and where; refuses the recording when fewer than [`MIN_KEPT_SHARE`] of them are left.
+/// Drops from `ifm` the chirps the lost samples touch (see the module) and the chirps played off
+/// their slots ([`Config::off_slot`]), with one warning saying how many, which and why; refuses
+/// the recording when fewer than [`MIN_KEPT_SHARE`] of them are left.
 pub(super) fn drop_lost(
     ifm: &mut IfMatrix,
     train: &Train,
     cfg: &Config,
     report: &mut Report,
 ) -> Result<(), DspError> {
-    let dropped = touched(cfg, train);
+    let n = cfg.acq.n_chirps;
+    let by_gaps = touched(cfg, train);
+    let mut late: Vec<usize> = cfg.off_slot.iter().copied().filter(|&c| c < n).collect();
+    late.sort_unstable();
+    late.dedup();
+    let mut dropped: Vec<usize> = by_gaps.iter().chain(&late).copied().collect();
+    dropped.sort_unstable();
+    dropped.dedup();
     if dropped.is_empty() {
         return Ok(());
     }
-    let n = cfg.acq.n_chirps;
     let fs = cfg.acq.sample_rate;
     let at: Vec<String> = cfg
         .lost
@@ -106,24 +116,37 @@ pub(super) fn drop_lost(
         .filter(|(_, k)| *k > 0)
         .map(|(a, k)| format!("{k} at {:.3} s", *a as f64 / fs))
         .collect();
+    // Why, in one clause per cause.
+    let mut why: Vec<String> = Vec::new();
+    if !by_gaps.is_empty() {
+        why.push(format!(
+            "the recording lost frames ({}), which chirps {} read",
+            at.join(", "),
+            runs(&by_gaps)
+        ));
+    }
+    if !late.is_empty() {
+        why.push(format!(
+            "chirps {} were played off their slots (the output ran late: sidecar extra.off_slot)",
+            runs(&late)
+        ));
+    }
     let kept = n - dropped.len();
     if (kept as f64) < MIN_KEPT_SHARE * n as f64 {
         return Err(DspError::TooShort(format!(
-            "the recording's gaps ({} frames lost: {}) touch {} of its {n} chirps, leaving {kept}: \
-             too few to image (at least {:.0} % must be kept); record the swipe again",
-            cfg.lost.iter().map(|(_, k)| *k as u64).sum::<u64>(),
-            at.join(", "),
+            "{} of the recording's {n} chirps cannot be imaged ({}), leaving {kept}: too few to \
+             image (at least {:.0} % must be kept); record the swipe again",
             dropped.len(),
+            why.join("; "),
             MIN_KEPT_SHARE * 100.0
         )));
     }
     zero_rows(&mut ifm.spectra, &dropped);
     report.warnings.push(format!(
-        "{} of {n} chirps dropped from imaging: the recording lost frames ({}), which chirps {} read \
-         (their rows zero-weighted, the other chirps at their positions)",
+        "{} of {n} chirps dropped from imaging: {} (their rows zero-weighted, the other chirps at \
+         their positions)",
         dropped.len(),
-        at.join(", "),
-        runs(&dropped)
+        why.join("; ")
     ));
     report.dropped_chirps = dropped;
     Ok(())

@@ -330,12 +330,16 @@ fn loopback_starved_capture_locates_every_lost_frame() {
         );
     }
     // Off by more than the capture's limit at the sub-sample peaks: the late chirps are listed in
-    // the sidecar, for imaging to drop them.
+    // the sidecar, for imaging to drop them (or, off at most spacings, no train: said so).
     if let Some(e) = r["spacing_error_max_fine"].as_f64().filter(|&e| e > 2.0) {
         let off = side.off_slot().expect("off_slot listed");
+        let warned = r["warnings"].as_array().unwrap();
         assert!(
-            !off.is_empty(),
-            "chirps off their slots by {e} samples, none listed"
+            !off.is_empty()
+                || warned
+                    .iter()
+                    .any(|w| w.as_str().unwrap().contains("none is listed as late")),
+            "chirps off their slots by {e} samples, none listed and not said: {warned:?}"
         );
     }
 }

@@ -176,13 +176,21 @@ pub fn align(
     })
 }
 
+/// The least normalised correlation with the chirp ([`Alignment::ncc_min`]) of the peaks a
+/// direct-path train is timed by: a loopback's is 0.99, hum's and noise's a few hundredths.
+pub const TRAIN_NCC_MIN: f64 = 0.5;
+
 /// The chirps `a` finds off their slots, with how far (samples, late positive): a spacing off
 /// the nominal `period` (samples between found peaks) by more than `tol` is a step every later
 /// chirp keeps (a starved output plays everything after it late), so the offsets are the sum of
 /// those steps, and a drift of the clocks (well under `tol` a period) is not one. Chirp numbers
 /// are counted from the first found one (the sidecar's `start_s`), `k` per period (one per
 /// sweep of the schedule), under `n_chirps`; a chirp not found next to an offset one is taken
-/// as off too (its place is not known).
+/// as off too (its place is not known). Steps at more than a quarter of the spacings are no
+/// train of direct paths (noise or hum, where each period's strongest peak is anywhere, gave a
+/// step at 19 of 19) and give none: a late output is an event, not every period. Nor do peaks
+/// that are no chirp (the weakest correlating under [`TRAIN_NCC_MIN`]: hum's peaks line up a
+/// whole number of its cycles apart and once jump by one).
 pub fn off_slot(
     a: &Alignment,
     period: f64,
@@ -196,8 +204,23 @@ pub fn off_slot(
             out.push((c, d));
         }
     };
+    let n = a.positions.len().min(a.indices.len());
+    let stepped = (1..n)
+        .filter(|&w| {
+            let di = (a.indices[w] - a.indices[w - 1]) as f64;
+            (a.positions[w] - a.positions[w - 1] - di * period).abs() > tol
+        })
+        .count();
+    // A NaN correlation is no chirp either.
+    let chirp_like = a
+        .ncc_min
+        .partial_cmp(&TRAIN_NCC_MIN)
+        .is_some_and(|o| o.is_ge());
+    if stepped * 4 > n.saturating_sub(1) || !chirp_like {
+        return out;
+    }
     let mut off = 0.0f64;
-    for w in 1..a.positions.len().min(a.indices.len()) {
+    for w in 1..n {
         let (i0, i1) = (a.indices[w - 1], a.indices[w]);
         let step = a.positions[w] - a.positions[w - 1] - (i1 - i0) as f64 * period;
         let next = if step.abs() > tol { off + step } else { off };
@@ -337,6 +360,17 @@ mod tests {
         let drift = chirp_train(&ch, fs, 0.1 * (1.0 + 50e-6), 20, 0.3, 2.5);
         let d = align(&drift, fs, &ch, 0.1, 20, 0.3, 0.3).unwrap();
         assert!(off_slot(&d, p, 1, 20, 2.0).is_empty());
+        // Peaks anywhere in their periods (the hostile suite's hum and white noise): no train.
+        let mut noise = late.clone();
+        for (i, q) in noise.positions.iter_mut().enumerate() {
+            *q += ((i * 7919) % 400) as f64;
+        }
+        assert!(off_slot(&noise, p, 1, 20, 2.0).is_empty());
+        // One step, but peaks that are no chirp (hum): none either.
+        let mut hum = late.clone();
+        hum.ncc_min = 0.05;
+        assert!(off_slot(&hum, p, 1, 20, 2.0).is_empty());
+        assert!(late.ncc_min >= TRAIN_NCC_MIN, "{}", late.ncc_min);
     }
 
     #[test]

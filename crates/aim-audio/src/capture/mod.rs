@@ -696,6 +696,17 @@ impl Capture {
                 worst / fs * 1e3,
                 chirp_runs(&off_slot)
             ));
+        } else if let Some(a) = alignment
+            .as_ref()
+            .filter(|a| a.spacing_error_max_fine > OFF_SLOT_SAMPLES)
+        {
+            // Off at most spacings, or peaks that are no chirp: no train to time late chirps by.
+            warnings.push(format!(
+                "chirps off their slots by up to {:.0} samples, but not as a train of direct \
+                 paths (off at most spacings, or the weakest peak correlating {:.2} with the \
+                 chirp: no chirps, or an echo?), so none is listed as late",
+                a.spacing_error_max_fine, a.ncc_min
+            ));
         }
         let (gaps, device) = merge_gaps(&writer_gaps, &losses, written);
         let lost_in: u64 = device.iter().map(|g| g.1).sum();

@@ -557,7 +557,6 @@ impl<'a> Estimator<'a> {
 
     pub(crate) fn run(&self) -> Vec<HeightPixel> {
         let (rows, cols) = (self.window.rows, self.window.cols);
-        let c = self.cfg.sound_speed;
         let mag: Vec<f64> = (0..rows * cols)
             .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
             .collect();
@@ -589,14 +588,7 @@ impl<'a> Estimator<'a> {
             // the full-band images' misregistration (b's image sits path / 2 further).
             let path = self.coarse(i);
             px.path_m = path;
-            let (mut acc, mut pa, mut pb) = (C64::new(0.0, 0.0), 0.0, 0.0);
-            for (k, &f) in self.centres.iter().enumerate() {
-                let ph = 2.0 * PI * f * path / c;
-                acc += self.sub_cross[k][i] * C64::new(m::cos(ph), m::sin(ph));
-                pa += self.sub_power[0][k][i];
-                pb += self.sub_power[1][k][i];
-            }
-            px.coherence = (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0);
+            px.coherence = self.coherence_at(i, path);
             if px.coherence < self.cfg.min_coherence {
                 return px;
             }

@@ -386,6 +386,10 @@ mod tests {
             let mut cfg = Config::new(sim.acq.clone());
             cfg.cancel.method = Some(CancelMethod::S1);
             cfg.cancel.direct = sim.calibration.clone();
+            // The images compared are the cancellation's: no denoise floor on top (issue 25's
+            // default zeroes each image's background at its own floor).
+            cfg.denoise =
+                aim_dsp::denoise::DenoiseConfig::with(aim_dsp::denoise::DenoiseMethod::None);
 
             let out = run(&sim.samples, &cfg).unwrap();
             let c = out.report.cancel.unwrap();

@@ -418,9 +418,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let here = dir.join("here.ogg");
         std::fs::write(&here, b"x").unwrap();
+        // TOML literal strings ('...'): a Windows temp path's backslashes are not escapes there.
         let cond = |file: &std::path::Path, by: bool| {
             format!(
-                "[[condition]]\ngroup = \"g\"\nname = \"{}{by}\"\nscene = \"point\"\n{}set = {{ budget = {{ preset = \"paper\", source = [{{ clip = \"m\", file = \"{}\", dba = 49.0 }}] }} }}\n",
+                "[[condition]]\ngroup = \"g\"\nname = '{}{by}'\nscene = \"point\"\n{}set = {{ budget = {{ preset = \"paper\", source = [{{ clip = \"m\", file = '{}', dba = 49.0 }}] }} }}\n",
                 file.display(),
                 if by { "installed_by = \"scripts/setup-system --music\"\n" } else { "" },
                 file.display()

@@ -8,6 +8,11 @@ use std::path::{Path, PathBuf};
 /// The built-in table (each number cites its source in the file).
 pub const BUILTIN: &str = include_str!("../devices.toml");
 
+/// Most input channels a capture opens, when a preset names that many mics (a laptop's array,
+/// a USB interface), and most mics a preset may name: 8, as many as a simulated scene's mics
+/// (`aim_sim::limits::MAX_MICS`).
+pub const MAX_INPUT_CHANNELS: u16 = 8;
+
 /// One device's geometry.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,7 +120,7 @@ fn parse(text: &str, what: &str) -> Result<BTreeMap<String, Preset>, AudioError>
                 "{what}: device '{name}': offsets must be finite metres within 2 m"
             )));
         }
-        let most = usize::from(crate::capture::stream::MAX_INPUT_CHANNELS);
+        let most = usize::from(MAX_INPUT_CHANNELS);
         if mics
             .iter()
             .copied()

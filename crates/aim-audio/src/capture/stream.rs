@@ -78,9 +78,9 @@ pub struct Chosen {
 /// offers up to 32 channels made by upmixing its source, which are not microphones.
 pub const DEFAULT_INPUT_CHANNELS: u16 = 2;
 
-/// Most input channels a capture opens, when a preset names that many mics (a laptop's array,
-/// a USB interface): 8, as many as a simulated scene's mics (`aim_sim::limits::MAX_MICS`).
-pub const MAX_INPUT_CHANNELS: u16 = 8;
+/// Most input channels a capture opens (defined beside the presets, whose mic lists it bounds,
+/// so that it exists without the `capture` feature).
+pub use crate::presets::MAX_INPUT_CHANNELS;
 
 /// Which of the input's channels a capture keeps (`aim capture --mono`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -6,7 +6,7 @@
 //! calibrate room` recommends for the same simulated room, and the shapes imaged at that period
 //! (simulated swipes: the loopback has no object that moves) with the direct path alone.
 use crate::stream::{loopback, server_or_skip};
-use crate::util::{aim, fixture, process_report, scratch, simulate_to};
+use crate::util::{aim, fixture, pactl_load, process_report, scratch, simulate_to, PulseModules};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Acquisition;
 use aim_dsp::C64;
@@ -55,16 +55,6 @@ impl Drop for Kill {
     fn drop(&mut self) {
         let _ = self.0.kill();
         let _ = self.0.wait();
-    }
-}
-
-/// The pipe source the room writes into, unloaded when dropped.
-struct Source(String);
-impl Drop for Source {
-    fn drop(&mut self) {
-        let _ = Command::new("pactl")
-            .args(["unload-module", &self.0])
-            .status();
     }
 }
 
@@ -169,20 +159,16 @@ fn capture_period_auto_fits_a_reverberant_room_played_through_the_loopback() {
     }
     for rt60 in [0.4, 0.8] {
         let fifo = d.join(format!("room-{rt60}.fifo"));
-        let o = Command::new("pactl")
-            .args([
-                "load-module",
-                "module-pipe-source",
-                "source_name=aim_room",
-                &format!("file={}", fifo.display()),
-                "format=float32le",
-                "rate=48000",
-                "channels=1",
-            ])
-            .output()
-            .expect("pactl runs");
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let _source = Source(String::from_utf8_lossy(&o.stdout).trim().to_string());
+        // The pipe source the room writes into, unloaded when dropped.
+        let _source = PulseModules(vec![pactl_load(&[
+            "module-pipe-source",
+            "source_name=aim_room",
+            &format!("file={}", fifo.display()),
+            "format=float32le",
+            "rate=48000",
+            "channels=1",
+        ])
+        .unwrap()]);
         let stop = Arc::new(AtomicBool::new(false));
         let (rec, t) = run_room(room_response(rt60), &fifo, stop.clone());
         // The room's first output reaches the sink before the capture opens.

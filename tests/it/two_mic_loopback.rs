@@ -5,7 +5,8 @@
 //! channel 1 exactly D samples after channel 0, write the preset's two mics to the sidecar, and
 //! `aim process --height-npy` must run on the recording with them. Skipped without a sound
 //! server (.ci/pulse-setup.sh starts one); a failure with AIM_REQUIRE_LOOPBACK=1.
-use crate::util::{aim, scratch};
+use crate::stream::server_or_skip;
+use crate::util::{aim, pactl_load, scratch, PulseModules};
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -21,42 +22,6 @@ const DELAY: usize = 23;
 
 /// Channel 1's gain against channel 0.
 const GAIN: f32 = -0.5;
-
-/// `pactl load-module ARGS`: the module's index.
-fn load(args: &[&str]) -> Result<String, String> {
-    let o = Command::new("pactl")
-        .arg("load-module")
-        .args(args)
-        .output()
-        .map_err(|e| format!("pactl: {e}"))?;
-    if !o.status.success() {
-        return Err(format!(
-            "pactl load-module {}: {}",
-            args[0],
-            String::from_utf8_lossy(&o.stderr).trim()
-        ));
-    }
-    Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
-}
-
-/// The pulse modules of the test, unloaded when dropped.
-struct Modules(Vec<String>);
-
-impl Drop for Modules {
-    fn drop(&mut self) {
-        for m in self.0.iter().rev() {
-            let _ = Command::new("pactl").args(["unload-module", m]).status();
-        }
-    }
-}
-
-/// Whether a capture can open the default devices (a sound server answers).
-fn server() -> Result<(), String> {
-    let d = scratch("two-mic-probe");
-    aim_audio::Capture::open(aim_audio::CaptureConfig::new(d.join("probe.wav")))
-        .map(|_| ())
-        .map_err(|e| e.0)
-}
 
 /// Index of the largest |a . b shifted by lag| over lags in `range` (b[n + lag] against a[n]).
 fn best_lag(a: &[f64], b: &[f64], range: std::ops::Range<isize>) -> (isize, f64) {
@@ -78,14 +43,10 @@ fn best_lag(a: &[f64], b: &[f64], range: std::ops::Range<isize>) -> (isize, f64)
 fn two_channels_are_recorded_apart_and_give_a_height_map() {
     // One capture at a time in this binary: a second one at once starves the first under load.
     let _one = crate::stream::loopback();
-    if let Err(e) = server() {
-        if std::env::var("AIM_REQUIRE_LOOPBACK").is_ok_and(|v| v == "1") {
-            panic!("AIM_REQUIRE_LOOPBACK=1 but no loopback capture can be opened: {e}");
-        }
-        eprintln!("skipped: no sound server ({e})");
+    let d = scratch("two-mic-loopback");
+    if !server_or_skip(&d) {
         return;
     }
-    let d = scratch("two-mic-loopback");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     // The played train: 10 chirps after 0.3 s of silence.
     let train = d.join("train.wav");
@@ -106,9 +67,9 @@ fn two_channels_are_recorded_apart_and_give_a_height_map() {
     let id = std::process::id();
     let (source, sink) = (format!("aim_two_mic_{id}"), format!("aim_two_mic_out_{id}"));
     let fifo = d.join("mic.fifo");
-    let mut mods = Modules(Vec::new());
+    let mut mods = PulseModules(Vec::new());
     mods.0.push(
-        load(&[
+        pactl_load(&[
             "module-pipe-source",
             &format!("source_name={source}"),
             &format!("file={}", fifo.display()),
@@ -120,7 +81,7 @@ fn two_channels_are_recorded_apart_and_give_a_height_map() {
         .unwrap(),
     );
     mods.0.push(
-        load(&[
+        pactl_load(&[
             "module-null-sink",
             &format!("sink_name={sink}"),
             &format!("rate={FS}"),

@@ -7,6 +7,7 @@
 //! Every process case of the other classes is listed: run here (by its counterpart's name) or
 //! not applicable, with the reason, and counted. Skipped without a sound server; a failure
 //! with AIM_REQUIRE_LOOPBACK=1.
+use crate::pulse::{pactl_load, PulseModules};
 use crate::{
     bin, check_cases, formats_cases, honest_cases, parser_cases, s, scratch, sizes_cases, snapshot,
     wavgen, Case, Expect,
@@ -159,26 +160,10 @@ pub fn recordings() -> &'static [Recording] {
 struct Mic {
     source: String,
     sink: String,
-    modules: Vec<String>,
+    modules: PulseModules,
     play: Sender<Vec<f32>>,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
-}
-
-fn pactl_load(args: &[&str]) -> Result<String, String> {
-    let o = Command::new("pactl")
-        .arg("load-module")
-        .args(args)
-        .output()
-        .map_err(|e| format!("pactl: {e}"))?;
-    if !o.status.success() {
-        return Err(format!(
-            "pactl load-module {}: {}",
-            args[0],
-            String::from_utf8_lossy(&o.stderr).trim()
-        ));
-    }
-    Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
 impl Mic {
@@ -187,14 +172,14 @@ impl Mic {
         let source = format!("aim_hostile_mic_{id}");
         let sink = format!("aim_hostile_out_{id}");
         let fifo = d.join("mic.fifo");
-        let mut modules = vec![pactl_load(&[
+        let modules = PulseModules(vec![pactl_load(&[
             "module-pipe-source",
             &format!("source_name={source}"),
             &format!("file={}", fifo.display()),
             "format=float32le",
             &format!("rate={FS}"),
             "channels=1",
-        ])?];
+        ])?]);
         let out = pactl_load(&[
             "module-null-sink",
             &format!("sink_name={sink}"),
@@ -208,12 +193,12 @@ impl Mic {
         let mut mic = Mic {
             source,
             sink,
-            modules: std::mem::take(&mut modules),
+            modules,
             play,
             stop: stop.clone(),
             thread: None,
         };
-        mic.modules.push(out?);
+        mic.modules.0.push(out?);
         let mut w = std::fs::OpenOptions::new()
             .write(true)
             .open(&fifo)
@@ -256,9 +241,7 @@ impl Drop for Mic {
         self.stop.store(true, Ordering::SeqCst);
         // The source first: an idle one stops reading its FIFO, and the writer's blocked write
         // then ends (a broken pipe) instead of waiting for it.
-        for m in self.modules.iter().rev() {
-            let _ = Command::new("pactl").args(["unload-module", m]).status();
-        }
+        self.modules.unload();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }

@@ -16,6 +16,8 @@
 
 mod capture;
 mod numerics;
+#[path = "../common/pulse.rs"]
+mod pulse;
 mod wavgen;
 
 use std::collections::BTreeMap;

@@ -86,13 +86,9 @@ fn the_chirps_a_gap_touches_are_dropped_from_imaging() {
     let (im_ignored, rep_ignored, _) = image(&ignored, &[]);
     assert_eq!(rep["dropped_chirps"], json!([20, 33]), "{err}");
     assert_eq!(rep_ignored["dropped_chirps"], json!([]));
-    let warn: Vec<&str> = err
-        .lines()
-        .filter(|l| l.contains("dropped from imaging"))
-        .collect();
-    assert_eq!(warn.len(), 1, "{err}");
+    let warn = one_drop_warning(&err);
     assert!(
-        warn[0].contains("2 of 50 chirps") && warn[0].contains("chirps 20, 33"),
+        warn.contains("2 of 50 chirps") && warn.contains("chirps 20, 33"),
         "{err}"
     );
     let same = corr(&im_honoured, &im_dropped);
@@ -200,13 +196,9 @@ fn chirps_played_off_their_slots_are_dropped_from_imaging() {
     assert_eq!(rep["dropped_chirps"], json!(late), "{err}");
     assert_eq!(rep_i["dropped_chirps"], json!(late));
     assert_eq!(rep_u["dropped_chirps"], json!([]));
-    let warn: Vec<&str> = err
-        .lines()
-        .filter(|l| l.contains("dropped from imaging"))
-        .collect();
-    assert_eq!(warn.len(), 1, "{err}");
+    let warn = one_drop_warning(&err);
     assert!(
-        warn[0].contains("20 of 50 chirps") && warn[0].contains("chirps 30-49 were played off"),
+        warn.contains("20 of 50 chirps") && warn.contains("chirps 30-49 were played off"),
         "{err}"
     );
     assert!(err_u.contains("does not list which"), "{err_u}");
@@ -247,4 +239,14 @@ fn chirps_played_off_their_slots_are_dropped_from_imaging() {
     ]);
     assert_clean_failure(&o, "too few to image");
     assert!(!png.exists());
+}
+
+/// The one "dropped from imaging" warning on stderr (gaps and late chirps share it).
+fn one_drop_warning(err: &str) -> &str {
+    let warn: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("dropped from imaging"))
+        .collect();
+    assert_eq!(warn.len(), 1, "{err}");
+    warn[0]
 }

@@ -13,6 +13,8 @@ mod imaging;
 mod interference;
 mod motion;
 mod phone;
+#[path = "../common/pulse.rs"]
+mod pulse;
 mod real_data;
 mod room_auto;
 mod stream;

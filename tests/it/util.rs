@@ -112,30 +112,4 @@ pub fn corr(a: &[f32], b: &[f32]) -> f64 {
     ab / (aa * bb).sqrt()
 }
 
-/// `pactl load-module ARGS`: the module's index, or pactl's own words.
-pub fn pactl_load(args: &[&str]) -> Result<String, String> {
-    let o = Command::new("pactl")
-        .arg("load-module")
-        .args(args)
-        .output()
-        .map_err(|e| format!("pactl: {e}"))?;
-    if !o.status.success() {
-        return Err(format!(
-            "pactl load-module {}: {}",
-            args[0],
-            String::from_utf8_lossy(&o.stderr).trim()
-        ));
-    }
-    Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
-}
-
-/// Pulse modules a test loaded, unloaded (last first) when dropped.
-pub struct PulseModules(pub Vec<String>);
-
-impl Drop for PulseModules {
-    fn drop(&mut self) {
-        for m in self.0.iter().rev() {
-            let _ = Command::new("pactl").args(["unload-module", m]).status();
-        }
-    }
-}
+pub use crate::pulse::{pactl_load, PulseModules};

@@ -20,7 +20,7 @@ pub struct EvalArgs {
     /// pareto.png).
     #[arg(long)]
     pub pareto: bool,
-    /// With --pareto: timed runs of each trace and configuration (the median is reported).
+    /// With --pareto: timed runs of each trace and configuration (the least is reported: load only adds time).
     #[arg(long, default_value_t = 3)]
     pub runs: usize,
     /// Keep the simulated traces (WAV, sidecar, calibration) in OUT/traces.

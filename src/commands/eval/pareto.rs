@@ -1,4 +1,4 @@
-//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the median
+//! `aim eval --pareto`: a suite (default quick) under every configuration that matters, the least
 //! time of `aim process` and of each stage (in process, `--runs` interleaved runs after a warm-up
 //! pass, one trace at a time so that runs do not compete for the cores), the accuracy, and the
 //! Pareto front (pareto.md, pareto.png).
@@ -58,13 +58,11 @@ struct Point {
     failed: usize,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() {
-        0.0
-    } else {
-        v[v.len() / 2]
-    }
+/// The least of a stage's runs: on a shared machine other work only ever adds time, so the
+/// minimum is the estimate of a stage's own cost that load disturbs least (issue 29: medians of
+/// the same rma stage read 52 to 206 ms across configurations at load 8-10).
+fn least(v: Vec<f64>) -> f64 {
+    v.into_iter().reduce(f64::min).unwrap_or(0.0)
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
@@ -152,12 +150,12 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
                 stage_samples.entry(st).or_default().push(v);
             }
         }
-        // Per stage: the median over runs of each trace, averaged over all traces (a stage that
+        // Per stage: the least over runs of each trace, averaged over all traces (a stage that
         // runs on some traces only, as focus on the response scenes, counts 0 on the others).
         let n = traces.len().max(1) as f64;
         let stages: BTreeMap<String, f64> = stage_samples
             .into_iter()
-            .map(|(st, v)| (st, v.into_iter().map(median).sum::<f64>() / n))
+            .map(|(st, v)| (st, v.into_iter().map(least).sum::<f64>() / n))
             .collect();
         let ok: Vec<&Row> = per_trace.iter().filter(|r| r.error.is_none()).collect();
         points.push(Point {
@@ -204,7 +202,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         o,
         "Command: `aim eval --pareto --runs {runs}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
-         median of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
+         least of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
          correlation of the autofocus motion estimate with the true received-signal motion. Front: no other \
          configuration is both as fast and as accurate. The focus knob acts on the response scenes only.\n"

@@ -1,5 +1,6 @@
 //! Denoise timings at the default grid (161 x 101): the floor, the capped cut, the guarded floor, Lee and TV on a
-//! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise).
+//! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise); the
+//! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (`--looks 1`).
 //!
 //! `cargo bench --bench denoise` (the bar: the default at most 10 ms, median).
 use aim_dsp::denoise::{denoise, DenoiseConfig, DenoiseMethod};
@@ -14,6 +15,10 @@ fn bench(c: &mut Criterion) {
     let mut cfg = Config::new(scene.acquisition());
     cfg.denoise = DenoiseConfig::with(DenoiseMethod::None);
     let image = run(&sim.samples, &cfg).expect("pipeline").image;
+    let looks = cfg.looks.sub_bands * cfg.looks.sub_apertures;
+    cfg.looks.sub_bands = 1;
+    cfg.looks.sub_apertures = 1;
+    let single = run(&sim.samples, &cfg).expect("pipeline").image;
     let cell = resolution_cell(&cfg.acq, &cfg.window);
     println!(
         "image {} x {} (cols x rows), cell {:.1} x {:.1} px",
@@ -25,12 +30,19 @@ fn bench(c: &mut Criterion) {
         DenoiseMethod::Guard,
         DenoiseMethod::Lee,
         DenoiseMethod::Tv,
+        DenoiseMethod::LogTv,
+        DenoiseMethod::Elee,
     ] {
         let d = DenoiseConfig::with(m);
+        let (im0, l) = if matches!(m, DenoiseMethod::LogTv | DenoiseMethod::Elee) {
+            (&single, 1)
+        } else {
+            (&image, looks)
+        };
         c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {
             b.iter(|| {
-                let mut im = image.clone();
-                black_box(denoise(&mut im, cell, &d))
+                let mut im = im0.clone();
+                black_box(denoise(&mut im, cell, l, &d))
             })
         });
     }

@@ -36,6 +36,14 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("denoise guard", vec!["--denoise", "guard"]),
         ("denoise tv", vec!["--denoise", "tv"]),
         ("denoise lasso", vec!["--denoise", "lasso"]),
+        (
+            "looks 1, denoise elee",
+            vec!["--looks", "1", "--denoise", "elee"],
+        ),
+        (
+            "looks 1, denoise logtv",
+            vec!["--looks", "1", "--denoise", "logtv"],
+        ),
         ("dechirp paper", vec!["--dechirp", "paper"]),
         ("grid 321x201", vec!["--grid", "321x201"]),
         (

@@ -11,15 +11,22 @@
 //! device when no response is given), and `guard` (the floor, guarded against faint objects: a
 //! hard cut at the floor capped under the 0.3 outline, and the garrote only as far as the floor
 //! lies clear of the outline, [`guarded`]; where it does not, the garrote ate the object's own
-//! edge: hand jitter, loud noise).
+//! edge: hand jitter, loud noise). Full-resolution despecklers for `--looks 1`, each followed by
+//! `cut`: `logtv` (TV of the log amplitude inside the discrepancy ball of the speckle's theoretical
+//! log variance, [`log_tv`]) and `elee` (Lopes' enhanced Lee, which keeps point targets,
+//! [`enhanced_lee`]).
+mod elee;
 mod floor;
 mod lee;
+mod logtv;
 #[cfg(test)]
 mod tests;
 mod tv;
 
+pub use elee::enhanced_lee;
 pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
 pub use lee::lee;
+pub use logtv::{log_amplitude_variance, log_tv};
 pub use tv::tv;
 
 use crate::image::Image;
@@ -52,6 +59,10 @@ pub enum DenoiseMethod {
     /// [`DenoiseConfig::guard`] of the peak, the garrote fading out as the floor rises from
     /// [`DenoiseConfig::guard_from`] to the cap (faint objects: hand jitter, loud noise).
     Guard,
+    /// TV of the log amplitude within the speckle's discrepancy ball ([`log_tv`]), then `cut`.
+    LogTv,
+    /// Lopes' enhanced Lee filter, keeping point targets ([`enhanced_lee`]), then `cut`.
+    Elee,
 }
 
 impl DenoiseMethod {
@@ -65,11 +76,13 @@ impl DenoiseMethod {
             DenoiseMethod::Lasso => "lasso",
             DenoiseMethod::Cut => "cut",
             DenoiseMethod::Guard => "guard",
+            DenoiseMethod::LogTv => "logtv",
+            DenoiseMethod::Elee => "elee",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 7] = [
+    pub const ALL: [DenoiseMethod; 9] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
@@ -77,6 +90,8 @@ impl DenoiseMethod {
         DenoiseMethod::Lasso,
         DenoiseMethod::Cut,
         DenoiseMethod::Guard,
+        DenoiseMethod::LogTv,
+        DenoiseMethod::Elee,
     ];
 }
 
@@ -90,7 +105,7 @@ impl core::str::FromStr for DenoiseMethod {
             .find(|m| m.name() == s)
             .ok_or_else(|| {
                 alloc::format!(
-                    "unknown denoise method '{s}' (none, floor, lee, tv, lasso, cut, guard)"
+                    "unknown denoise method '{s}' (none, floor, lee, tv, lasso, cut, guard, logtv, elee)"
                 )
             })
     }
@@ -119,6 +134,12 @@ pub struct DenoiseConfig {
     pub guard: f64,
     /// `guard`: the floor, relative to the peak, up to which the garrote runs in full.
     pub guard_from: f64,
+    /// `logtv`: primal-dual iterations.
+    pub logtv_iters: usize,
+    /// `elee`: the window's half-size, in resolution cells along each axis.
+    pub elee_cells: f64,
+    /// `elee`: Lopes' damping of the mix between the window's mean and the pixel.
+    pub elee_damping: f64,
 }
 
 impl Default for DenoiseConfig {
@@ -126,6 +147,9 @@ impl Default for DenoiseConfig {
     /// garrote under the floor, TV weight 2 sigma over 60 iterations, Lee over half a cell each
     /// side, `guard`'s garrote fading from a floor of 0.15 to 0.25 of the peak: chosen on seeds
     /// 1 to 3 of the paper suite (docs/focus.md).
+    /// `logtv` runs 40 iterations; `elee` a window of one cell each side and damping 1.25, the
+    /// least of 1, 1.25, 1.5, 2 whose point stays under 1.9 x 1.6 cm at `--looks 1` on seeds 1 to
+    /// 3 (Lopes' 1 gives 1.91 x 1.54 cm).
     fn default() -> Self {
         DenoiseConfig {
             method: DenoiseMethod::default(),
@@ -136,6 +160,9 @@ impl Default for DenoiseConfig {
             tv_iters: 60,
             guard: 0.25,
             guard_from: 0.15,
+            logtv_iters: 40,
+            elee_cells: 1.0,
+            elee_damping: 1.25,
         }
     }
 }
@@ -184,9 +211,10 @@ pub struct Cell {
 /// The level under which the background's spread and looks are measured.
 const STATS_PFA: f64 = 0.05;
 
-/// Denoises `image` in place with `cfg` (the resolution `cell` sets Lee's window). The image
+/// Denoises `image` in place with `cfg` (the resolution `cell` sets Lee's window; `looks`, the
+/// looks averaged into each pixel, sets the speckle statistics of `logtv` and `elee`). The image
 /// need not be normalised; it is not renormalised.
-pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseReport {
+pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig) -> DenoiseReport {
     let (rows, cols) = (image.window.rows, image.window.cols);
     let fl = floor_of(&image.data, cfg.pfa);
     // The background's spread and looks are measured under a fixed 5 % level, whatever `pfa`.
@@ -220,6 +248,27 @@ pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseRep
             cfg.tv_weight * bg.sigma,
             cfg.tv_iters,
         )),
+        DenoiseMethod::LogTv => Some(log_tv(
+            &image.data,
+            rows,
+            cols,
+            log_amplitude_variance(speckle_looks(looks, bg.enl)),
+            cfg.logtv_iters,
+        )),
+        DenoiseMethod::Elee => {
+            let h = (
+                half(cell.rows, cfg.elee_cells),
+                half(cell.cols, cfg.elee_cells),
+            );
+            Some(enhanced_lee(
+                &image.data,
+                rows,
+                cols,
+                h,
+                speckle_looks(looks, bg.enl),
+                cfg.elee_damping,
+            ))
+        }
     };
     // The floor of the smoothed image: smoothing narrows the background's spread, so its level
     // is measured again rather than carried over.
@@ -230,9 +279,12 @@ pub fn denoise(image: &mut Image, cell: Cell, cfg: &DenoiseConfig) -> DenoiseRep
         }
         None => fl,
     };
-    let level = if matches!(cfg.method, DenoiseMethod::Guard | DenoiseMethod::Cut) {
+    let level = if matches!(
+        cfg.method,
+        DenoiseMethod::Guard | DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee
+    ) {
         let (cut, mut garrote) = guarded(fl.level / fl.max, cfg.guard_from, cfg.guard);
-        if cfg.method == DenoiseMethod::Cut {
+        if cfg.method != DenoiseMethod::Guard {
             garrote = 0.0;
         }
         report.capped = fl.level > cfg.guard * fl.max;
@@ -272,6 +324,17 @@ pub fn guarded(floor: f64, from: f64, cap: f64) -> (f64, f64) {
         (cap - floor) / (cap - from)
     };
     (floor.min(cap), floor * w)
+}
+
+/// The speckle's looks for the despecklers' statistics: 1 (theory: fully developed single-look
+/// speckle) for a single-look image; for more, the background's measured ENL within 1..=looks,
+/// since the sub-band x sub-aperture looks overlap and are not independent.
+fn speckle_looks(looks: usize, enl: f64) -> f64 {
+    if looks <= 1 {
+        1.0
+    } else {
+        enl.clamp(1.0, looks as f64)
+    }
 }
 
 /// Half-size in pixels of `cells` resolution cells of `cell_px` pixels (at least 1).

@@ -162,7 +162,7 @@ fn denoise_quiets_the_background_and_keeps_the_object() {
             window: w,
             data: data.clone(),
         };
-        let rep = denoise(&mut im, cell, &DenoiseConfig::with(m));
+        let rep = denoise(&mut im, cell, 1, &DenoiseConfig::with(m));
         im.normalise();
         let share = |pred: &dyn Fn(usize, usize) -> bool, lvl: f64| {
             let idx: Vec<usize> = (0..rows * cols)
@@ -209,6 +209,7 @@ fn none_leaves_the_image_alone() {
             rows: 3.0,
             cols: 3.0,
         },
+        1,
         &DenoiseConfig::with(DenoiseMethod::None),
     );
     assert_eq!(im.data, data);
@@ -245,7 +246,7 @@ fn guard_is_the_floor_on_a_clean_image_and_a_hard_cut_under_the_outline_on_a_fai
             window: w,
             data: data.to_vec(),
         };
-        let rep = denoise(&mut im, cell, &DenoiseConfig::with(m));
+        let rep = denoise(&mut im, cell, 1, &DenoiseConfig::with(m));
         (im.data, rep)
     };
     // Clean: a Rayleigh(1) background and one strong point: the floor (~1.8) is far under
@@ -302,4 +303,106 @@ fn guard_is_the_floor_on_a_clean_image_and_a_hard_cut_under_the_outline_on_a_fai
         .filter(|(a, b)| **a >= 0.3 * peak && **b < 0.3 * fmax)
         .count();
     assert!(lost > 0);
+}
+
+#[test]
+fn log_amplitude_variance_is_the_trigamma_over_four() {
+    // Theory: Var ln A = psi1(L) / 4; psi1(1) = pi^2 / 6, psi1(2) = pi^2 / 6 - 1.
+    let p6 = core::f64::consts::PI.powi(2) / 6.0;
+    assert!((log_amplitude_variance(1.0) - p6 / 4.0).abs() < 1e-9);
+    assert!((log_amplitude_variance(2.0) - (p6 - 1.0) / 4.0).abs() < 1e-9);
+    // And the Rayleigh samples' own log variance agrees (independent: sampled).
+    let v = rayleigh(100_000, 1.0, 5);
+    let l: Vec<f64> = v.iter().map(|x| x.ln()).collect();
+    let mu = l.iter().sum::<f64>() / l.len() as f64;
+    let var = l.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / l.len() as f64;
+    assert!((var - p6 / 4.0).abs() < 0.01, "{var}");
+}
+
+/// A 40 x 40 scene: a 20 x 20 square of amplitude 1 on a background of 0.1, times single-look
+/// speckle, and one speckle-free point of 3, a resolution cell of 3 x 3 pixels, at (4..7, 4..7).
+fn speckled_square(seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let (rows, cols) = (40, 40);
+    let sp = rayleigh(rows * cols, 1.0 / 2f64.sqrt(), seed);
+    let truth: Vec<f64> = (0..rows * cols)
+        .map(|i| {
+            let (r, c) = (i / cols, i % cols);
+            if (10..30).contains(&r) && (10..30).contains(&c) {
+                1.0
+            } else {
+                0.1
+            }
+        })
+        .collect();
+    let mut f: Vec<f64> = truth.iter().zip(&sp).map(|(t, s)| t * s).collect();
+    for r in 4..7 {
+        for c in 4..7 {
+            f[r * cols + c] = 3.0;
+        }
+    }
+    (truth, f)
+}
+
+#[test]
+fn log_tv_despeckles_within_the_ball_and_keeps_the_edges_and_a_point() {
+    let (rows, cols) = (40, 40);
+    let (truth, f) = speckled_square(9);
+    let var = log_amplitude_variance(1.0);
+    let u = log_tv(&f, rows, cols, var, 200);
+    let lf: Vec<f64> = f.iter().map(|v| v.ln()).collect();
+    let lu: Vec<f64> = u.iter().map(|v| v.ln()).collect();
+    // The discrepancy constraint holds, and it is active (the ball's boundary).
+    let e2: f64 = lf.iter().zip(&lu).map(|(a, b)| (a - b).powi(2)).sum();
+    let r2 = (rows * cols) as f64 * var;
+    assert!(e2 <= r2 * 1.0001 && e2 > 0.95 * r2, "{e2} {r2}");
+    // Less total variation than the speckled log, and the log contrast of the square (about
+    // ln 10 = 2.3) kept to within a third: inside / outside geometric means.
+    assert!(
+        logtv::total_variation(&lu, rows, cols) < 0.5 * logtv::total_variation(&lf, rows, cols)
+    );
+    let gm = |pred: &dyn Fn(usize) -> bool| {
+        let v: Vec<f64> = (0..rows * cols)
+            .filter(|&i| pred(i))
+            .map(|i| lu[i])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let contrast = gm(&|i| truth[i] == 1.0)
+        - gm(&|i| {
+            truth[i] == 0.1 && !(4..7).contains(&(i / cols)) && !(4..7).contains(&(i % cols))
+        });
+    assert!((contrast - 10f64.ln()).abs() < 0.75, "contrast {contrast}");
+    // The speckle within the square is flatter: its log spread well under the speckle's.
+    let inner: Vec<f64> = (0..rows * cols)
+        .filter(|&i| (13..27).contains(&(i / cols)) && (13..27).contains(&(i % cols)))
+        .map(|i| lu[i])
+        .collect();
+    let m = inner.iter().sum::<f64>() / inner.len() as f64;
+    let sd = (inner.iter().map(|x| (x - m).powi(2)).sum::<f64>() / inner.len() as f64).sqrt();
+    assert!(sd < 0.5 * var.sqrt(), "sd {sd}");
+    // The point stays the brightest: its centre over every pixel of the square.
+    let sq_max = (0..rows * cols)
+        .filter(|&i| truth[i] == 1.0)
+        .map(|i| u[i])
+        .fold(0.0, f64::max);
+    assert!(u[5 * cols + 5] > sq_max, "{} {sq_max}", u[5 * cols + 5]);
+}
+
+#[test]
+fn enhanced_lee_keeps_a_point_and_flattens_speckle() {
+    let (rows, cols) = (40, 40);
+    let (_, f) = speckled_square(4);
+    let out = enhanced_lee(&f, rows, cols, (4, 4), 1.0, 1.0);
+    // Lopes: Ci >= Cmax keeps the pixel: the point (a cell in a window of 3 x 3 cells), untouched.
+    assert_eq!(out[5 * cols + 5], 3.0);
+    // Homogeneous speckle inside the square: the intensity's spread falls (ENL rises above 1).
+    let enl = |v: &[f64]| {
+        let i: Vec<f64> = (0..rows * cols)
+            .filter(|&k| (13..27).contains(&(k / cols)) && (13..27).contains(&(k % cols)))
+            .map(|k| v[k] * v[k])
+            .collect();
+        let m = i.iter().sum::<f64>() / i.len() as f64;
+        m * m / (i.iter().map(|x| (x - m).powi(2)).sum::<f64>() / i.len() as f64)
+    };
+    assert!(enl(&out) > 3.0 * enl(&f), "{} {}", enl(&out), enl(&f));
 }

@@ -195,6 +195,7 @@ fn after_if(
     report.denoise = Some(denoise::denoise(
         &mut image,
         resolution_cell(&cfg.acq, &cfg.window),
+        looks.count,
         &cfg.denoise,
     ));
     image.normalise();

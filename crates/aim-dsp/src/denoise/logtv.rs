@@ -8,7 +8,7 @@
 //! Correlation: the grid is finer than a resolution cell, so neighbouring speckle samples are
 //! correlated. The ball's radius is the noise's expected energy, N var, which correlation does not
 //! change (each pixel's marginal variance is still psi1(L) / 4); it only widens the energy's
-//! spread, by a relative sd of sqrt(2 cell / N) (about 3 % at 161 x 101 and 9 pixels a cell).
+//! spread, by a relative sd of sqrt(2 cell / N) (about 7 % at 161 x 101 and 6.9 x 5.7 pixels a cell).
 use crate::m;
 use alloc::vec;
 use alloc::vec::Vec;

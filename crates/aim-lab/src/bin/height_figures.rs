@@ -2,7 +2,9 @@
 //! object), the precision against SNR beside the Cramer-Rao bound, the second look (both mics'
 //! magnitudes averaged) and the tilted plate's height map (PNG) and point cloud (PLY).
 //! Usage: cargo run --release -p aim-lab --bin height_figures -- `[FIRST_SEED] [SEEDS] [TRIALS]`
-//! (default 2 5 20: seeds 2 to 6). `AIM_HEIGHT_STRIPS=1` also prints the plate's error by range strip.
+//! (default 2 5 20: seeds 2 to 6). `AIM_HEIGHT_STRIPS=1` also prints the plate's error by range strip,
+//! `AIM_HEIGHT_DUMP=DIR` writes the plate's map per seed (x y z truth coherence magnitude per pixel,
+//! DIR/plateSEED.txt) to look at where the wrong wraps lie.
 use aim_audio::ply::{write_ply, CloudPoint};
 use aim_dsp::fft::Fft;
 use aim_dsp::geometry::Window;
@@ -180,6 +182,26 @@ fn main() {
         let mp = map_of(&p, &p.samples, &p.more_channels[0], &full);
         let out = (seed == first).then_some(img.as_path());
         let (rms, n, share) = plate_figures(&mp, &p, out);
+        if let Some(dir) = std::env::var_os("AIM_HEIGHT_DUMP") {
+            let w = &mp.window;
+            let rows: Vec<String> = (0..mp.z_m.len())
+                .map(|i| {
+                    let (x, y) = (w.x(i % w.cols), w.y(i / w.cols));
+                    format!(
+                        "{x} {y} {} {} {} {}",
+                        mp.z_m[i],
+                        plate_truth(y),
+                        mp.coherence[i],
+                        mp.magnitude[i]
+                    )
+                })
+                .collect();
+            std::fs::write(
+                Path::new(&dir).join(format!("plate{seed}.txt")),
+                rows.join("\n"),
+            )
+            .unwrap();
+        }
         if std::env::var_os("AIM_HEIGHT_STRIPS").is_some() {
             eprintln!("seed {seed} plate by range: {}", plate_strips(&mp));
         }

@@ -27,7 +27,7 @@ mod with_viewer {
     use aim_view::settings::{Autofocus, Cancel, Dechirp, Focus, Former, Settings};
     use aim_view::{Backend, LiveEvent, LiveStatus, Options, Processed};
     use std::path::{Path, PathBuf};
-    use std::sync::atomic::AtomicBool;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     use std::sync::{Arc, OnceLock};
 
     /// The CLI's backend: the settings' `flags` (every `aim process` flag the stage panel has no
@@ -38,6 +38,24 @@ mod with_viewer {
         /// The pipeline context the viewer's runs share (FFT plans, tables); a run that finds it
         /// busy (a compare's second image) takes a fresh one rather than wait.
         pub ctx: std::sync::Mutex<aim_dsp::pipeline::Context>,
+        /// Runs computing their height layer now (the status line's "computing height").
+        heights: AtomicUsize,
+    }
+
+    /// Counts a run in [`CliBackend::heights`] while it lives (a panic included).
+    struct Counting<'a>(&'a AtomicUsize);
+
+    impl<'a> Counting<'a> {
+        fn new(n: &'a AtomicUsize) -> Self {
+            n.fetch_add(1, Ordering::SeqCst);
+            Counting(n)
+        }
+    }
+
+    impl Drop for Counting<'_> {
+        fn drop(&mut self) {
+            self.0.fetch_sub(1, Ordering::SeqCst);
+        }
     }
 
     impl CliBackend {
@@ -109,11 +127,13 @@ mod with_viewer {
     /// One imaging run of the viewer: `aim process`'s own computation in the backend's shared
     /// context (a fresh one when a compare's second image finds it busy). `cancel` rises when a
     /// newer change supersedes the run: it becomes the context's flag, so the pipeline stops at
-    /// its next step (the viewer throws the result away then).
+    /// its next step (the viewer throws the result away then). `want`: the height map as
+    /// [`process::height::Want`] says (the viewer's layer leaves it as a job).
     pub fn run_job(
         ctx: &std::sync::Mutex<aim_dsp::pipeline::Context>,
         cfg: &ProcessArgs,
         cancel: &Arc<AtomicBool>,
+        want: process::height::Want,
     ) -> Result<process::Processed, String> {
         let mut fresh;
         let mut guard = ctx.try_lock();
@@ -125,7 +145,42 @@ mod with_viewer {
             }
         };
         ctx.set_cancel_flag(Arc::clone(cancel));
-        process::compute_in(cfg, ctx)
+        process::compute_with(cfg, ctx, want)
+    }
+
+    impl CliBackend {
+        /// The height layer of an imaged run: its job run (in the worker, after the image), the
+        /// report's `height` entry, time and warnings added; or the line saying why there is none.
+        fn height_layer(
+            &self,
+            p: &mut process::Processed,
+            cancel: &AtomicBool,
+        ) -> Result<aim_view::Height, String> {
+            let job = match p.height_job.take() {
+                Some(Ok(job)) => job,
+                Some(Err(why)) => return Err(why),
+                None => return Err("no height map was asked for".into()),
+            };
+            if cancel.load(Ordering::SeqCst) {
+                return Err("superseded by a newer change".into());
+            }
+            let (map, r) = {
+                let _n = Counting::new(&self.heights);
+                job.run()?
+            };
+            let rep = &mut p.report;
+            if let Some(t) = rep["timings_ms"].as_object_mut() {
+                t.insert("height".into(), r["ms"].clone());
+            }
+            if let Some(w) = rep["warnings"].as_array_mut() {
+                w.extend(map.warnings.iter().map(|m| format!("height: {m}").into()));
+            }
+            rep["height"] = r;
+            Ok(aim_view::Height {
+                span_m: process::height::colour_span(&map),
+                map,
+            })
+        }
     }
 
     impl Backend for CliBackend {
@@ -133,13 +188,16 @@ mod with_viewer {
             if s.is_image() {
                 return self.read_image(&s.trace, s);
             }
-            let p = run_job(&self.ctx, &self.args(s)?, cancel)?;
+            let want = process::height::Want::Layer;
+            let mut p = run_job(&self.ctx, &self.args(s)?, cancel, want)?;
+            let height = self.height_layer(&mut p, cancel);
             Ok(Processed {
                 image: p.image,
                 report: p.report,
                 samples: p.samples,
                 sample_rate: p.sample_rate,
                 truth_mask: p.truth_mask,
+                height,
             })
         }
 
@@ -161,6 +219,10 @@ mod with_viewer {
 
         fn defaults(&self) -> Settings {
             settings_of(&ProcessArgs::defaults(PathBuf::new()))
+        }
+
+        fn phase(&self) -> Option<&'static str> {
+            (self.heights.load(Ordering::SeqCst) > 0).then_some("computing height")
         }
     }
 
@@ -200,6 +262,7 @@ mod with_viewer {
                 samples: Vec::new(),
                 sample_rate: 0.0,
                 truth_mask: None,
+                height: Err("an image file has no recording to take heights from".into()),
             })
         }
     }
@@ -390,16 +453,35 @@ mod with_viewer {
     /// The backend and the viewer's options of `aim view`'s flags.
     pub fn setup(a: &ViewArgs) -> Result<(Arc<CliBackend>, Options), String> {
         let input = a.input.clone().unwrap_or_default();
-        let set: Vec<&str> = a.set.as_deref().into_iter().collect();
+        // --mic-positions goes to `aim process`'s parser with the other flags, in a form with no
+        // spaces (the flags string splits at them).
+        let mics = a.mic_positions.as_ref().map(|m| {
+            let t: Vec<String> =
+                m.0.iter()
+                    .map(|p| format!("{},{},{}", p[0], p[1], p[2]))
+                    .collect();
+            format!("--mic-positions {}", t.join(";"))
+        });
+        let set: Vec<&str> = a
+            .set
+            .as_deref()
+            .into_iter()
+            .chain(mics.as_deref())
+            .collect();
         let mut opts = Options::new(settings_of_flags(&input, &set)?);
         if let Some(c) = &a.compare {
             // B = --set then --compare, every flag of both (not only the panel's).
-            let both = [a.set.as_deref().unwrap_or(""), c];
+            let both = [
+                a.set.as_deref().unwrap_or(""),
+                mics.as_deref().unwrap_or(""),
+                c,
+            ];
             opts.compare = Some(settings_of_flags(&input, &both)?);
         }
         opts.size = parse_size(&a.size)?;
         opts.display.db = a.db;
         opts.display.gray = a.gray;
+        opts.display.height = a.height;
         Ok((Arc::new(CliBackend::default()), opts))
     }
 

@@ -29,4 +29,11 @@ pub struct ViewArgs {
     /// The grayscale colour map.
     #[arg(long)]
     pub gray: bool,
+    /// Each channel's mic as "X,Y,Z;X,Y,Z", m relative to the speaker, for the height layer (as
+    /// `aim process --mic-positions`) [default: the --device preset's, else the sidecar's mics_m].
+    #[arg(long, value_parser = crate::cli::process::parse_mic_positions, allow_hyphen_values = true)]
+    pub mic_positions: Option<crate::cli::process::MicPositions>,
+    /// Start with the height layer shown (a two-mic recording with both mics' positions).
+    #[arg(long)]
+    pub height: bool,
 }

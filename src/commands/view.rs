@@ -60,7 +60,7 @@ mod tests {
     use super::ViewArgs;
     use crate::app::viewer::{parse_flags, settings_of, setup, CliBackend};
     use crate::cli::process::ProcessArgs;
-    use aim_view::egui_kittest::kittest::Queryable;
+    use aim_view::egui_kittest::kittest::{NodeT, Queryable};
     use aim_view::egui_kittest::{self, Harness, SnapshotOptions};
     use aim_view::headless::{harness, run_until_complete, Lazy};
     use aim_view::Options;
@@ -102,6 +102,23 @@ mod tests {
         .clone()
     }
 
+    /// A two-mic trace of fixtures/scenes/height_squares.toml (8 x 8 cm squares at z = -5 and
+    /// +5 cm, a 14 cm vertical baseline), made once per test run.
+    fn squares_trace() -> PathBuf {
+        static T: OnceLock<PathBuf> = OnceLock::new();
+        T.get_or_init(|| {
+            let dir = std::env::temp_dir().join("aim-view-tests");
+            std::fs::create_dir_all(&dir).unwrap();
+            let wav = dir.join("squares.wav");
+            let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("fixtures/scenes/height_squares.toml");
+            let scene = crate::app::trace::load_scene(&scene).unwrap();
+            crate::app::trace::write_trace(&scene, &wav, false).unwrap();
+            wav
+        })
+        .clone()
+    }
+
     fn args(input: PathBuf) -> ViewArgs {
         ViewArgs {
             input: Some(input),
@@ -112,6 +129,8 @@ mod tests {
             timings: false,
             db: false,
             gray: false,
+            mic_positions: None,
+            height: false,
         }
     }
 
@@ -381,5 +400,191 @@ mod tests {
         let mut h = open(&a);
         results.add(h.try_snapshot_options("view_compare", &tolerant()));
         results.unwrap();
+    }
+
+    /// Issue 27: the height layer of a two-mic recording, its mics from `aim view
+    /// --mic-positions`: `aim process --height-npy`'s very map (the same job), the squares at
+    /// their heights, and a snapshot of the layer (intensity grey, confident pixels by height,
+    /// the legend in cm).
+    #[test]
+    fn snapshot_height_layer_of_two_mics() {
+        let mut a = args(squares_trace());
+        a.mic_positions = Some(crate::cli::process::parse_mic_positions("0,0,0;0,0,0.14").unwrap());
+        a.height = true;
+        let mut h = open(&a);
+        let cli = {
+            let mut pa = ProcessArgs::defaults(squares_trace());
+            pa.quiet = true;
+            pa.height_npy = Some(PathBuf::from("unused.npy"));
+            pa.mic_positions = a.mic_positions.clone();
+            crate::app::process::compute_in(&pa, &mut aim_dsp::pipeline::Context::new())
+                .unwrap()
+                .height
+                .unwrap()
+        };
+        let app = h.state_mut().app();
+        assert!(app.a.error.is_none(), "{:?}", app.a.error);
+        let layer = app.a.height().expect("a height layer");
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&layer.map.z_m),
+            bits(&cli.z_m),
+            "not aim process's map"
+        );
+        assert_eq!(layer.map.window, app.a.image().unwrap().window);
+        // Each square's median height (x < 0: z = -5 cm, x > 0: +5 cm) within the issue's 1.5 cm.
+        let w = layer.map.window;
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for (i, &z) in layer
+            .map
+            .z_m
+            .iter()
+            .enumerate()
+            .filter(|(_, z)| z.is_finite())
+        {
+            if w.x(i % w.cols) < 0.0 {
+                &mut left
+            } else {
+                &mut right
+            }
+            .push(f64::from(z));
+        }
+        for (v, want) in [(&mut left, -0.05), (&mut right, 0.05)] {
+            assert!(v.len() > 20, "{} confident pixels", v.len());
+            v.sort_by(f64::total_cmp);
+            let m = v[v.len() / 2];
+            assert!((m - want).abs() <= 0.015, "median {m} m, want {want}");
+        }
+        let rep = app.a.report().unwrap().clone();
+        assert_eq!(rep["height"]["confident"], layer.map.confident);
+        assert!(rep["timings_ms"]["height"].as_f64().is_some());
+        assert!(!h.get_by_label("Height").accesskit_node().is_disabled());
+        h.get_by_label_contains("px with a height");
+        let mut results = egui_kittest::SnapshotResults::new();
+        results.add(h.try_snapshot_options("view_height", &tolerant()));
+        results.unwrap();
+    }
+
+    /// A one-channel recording has no height layer: the switch is disabled and one line says
+    /// why; a two-channel one without any mic positions says that instead (never a panic).
+    #[test]
+    fn height_layer_is_refused_with_one_line_without_two_mics() {
+        let mut a = args(trace());
+        a.height = true;
+        let mut h = open(&a);
+        let app = h.state_mut().app();
+        assert!(app.a.error.is_none(), "{:?}", app.a.error);
+        let why = app.a.height().expect_err("a one-channel layer");
+        assert!(!why.contains('\n'), "not one line: {why}");
+        assert!(
+            why.contains("two mics") && why.contains("1 channel"),
+            "{why}"
+        );
+        h.get_by_label_contains(&format!("no height layer: {why}"));
+        assert!(h.get_by_label("Height").accesskit_node().is_disabled());
+        // Two channels, no positions anywhere (no sidecar, no flag, no device).
+        let bare = trace().with_file_name("squares-bare.wav");
+        std::fs::copy(squares_trace(), &bare).unwrap();
+        let (b, o) = setup(&args(bare)).unwrap();
+        let never = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let p = aim_view::Backend::process(&*b, &o.settings, &never).unwrap();
+        let why = p.height.expect_err("a layer without mic positions");
+        assert!(
+            !why.contains('\n') && why.contains("each mic's position"),
+            "{why}"
+        );
+    }
+
+    /// `aim view --mic-positions` is `aim process --mic-positions` (the same parser; it reaches the
+    /// backend's arguments, over a `--set` one), and `--height` starts with the layer on.
+    #[test]
+    fn view_takes_mic_positions_as_process_does() {
+        use clap::Parser;
+        let parse = |extra: &[&str]| {
+            let mut argv = vec!["aim", "view", "t.wav"];
+            argv.extend_from_slice(extra);
+            crate::cli::Cli::try_parse_from(argv).map(|c| match c.cmd {
+                crate::cli::Cmd::View(a) => a,
+                _ => unreachable!("not the view command"),
+            })
+        };
+        let a = parse(&[
+            "--set",
+            "--mic-positions 1,1,1;2,2,2",
+            "--mic-positions",
+            "0, 0, 0; 0, -0.01, 0.14",
+            "--height",
+        ])
+        .unwrap();
+        let (b, o) = setup(&a).unwrap();
+        assert!(o.display.height);
+        let got = b.args(&o.settings).unwrap().mic_positions.unwrap();
+        assert_eq!(got.0, vec![[0.0, 0.0, 0.0], [0.0, -0.01, 0.14]]);
+        let e = parse(&["--mic-positions", "0,0;1"])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("--mic-positions must look like"), "{e}");
+    }
+
+    /// A 2 x 2 height layer: z NaN / +5 / -5 / NaN cm (row-major, row 0 = near range).
+    fn layer() -> aim_view::Height {
+        let mut w = aim_dsp::geometry::Window::default_for(0.4);
+        w.rows = 2;
+        w.cols = 2;
+        aim_view::Height {
+            map: aim_dsp::height::HeightMap {
+                window: w,
+                z_m: vec![f32::NAN, 0.05, -0.05, f32::NAN],
+                coherence: vec![0.3, 0.9, 0.8, 0.2],
+                magnitude: vec![0.0; 4],
+                channel_magnitude: [vec![0.0; 4], vec![0.0; 4]],
+                confident: 2,
+                beyond: 0,
+                unambiguous_m: 0.09,
+                warnings: Vec::new(),
+            },
+            span_m: 0.05,
+        }
+    }
+
+    /// The layer's pixels: confident ones in `--height-png`'s colours, the rest the grey
+    /// intensity image; and its read-out: z in cm and the coherence.
+    #[test]
+    fn height_layer_colours_and_readout() {
+        use aim_dsp::image::colormap::{colour, inferno};
+        use aim_view::colour::{to_colour_image, Display};
+        let b = CliBackend::default();
+        let h = layer();
+        let im = aim_dsp::image::Image {
+            window: h.map.window,
+            data: vec![0.2, 0.4, 0.6, 1.0],
+        };
+        let d = Display {
+            height: true,
+            ..Display::default()
+        };
+        let ci = to_colour_image(&im, &d, &b, Some(&h));
+        let rgb = |ci: &aim_view::eframe::egui::ColorImage, i: usize| {
+            let c = ci.pixels[i];
+            [c.r(), c.g(), c.b()]
+        };
+        // Far row (1) first: (1,0) is -5 cm = -span: the map's bottom; (1,1) has no height: the
+        // grey of 1.0.
+        assert_eq!(rgb(&ci, 0), inferno(0.0));
+        assert_eq!(rgb(&ci, 1), [255, 255, 255]);
+        // Near row: (0,0) no height: grey of 0.2; (0,1) +5 cm = +span: the map's top.
+        assert_eq!(rgb(&ci, 2), colour(0.2, true));
+        assert_eq!(rgb(&ci, 3), inferno(1.0));
+        assert_eq!(h.colour(-0.05), Some(inferno(0.0)));
+        assert_eq!(h.colour(f64::NAN), None);
+        // Without the layer the same image is the plain intensity map.
+        let plain = to_colour_image(&im, &Display::default(), &b, None);
+        assert_eq!(rgb(&plain, 3), colour(0.4, false));
+        use aim_view::widgets::height_readout;
+        assert_eq!(height_readout(&h, 1), "  z +5.0 cm  coherence 0.90");
+        assert_eq!(height_readout(&h, 2), "  z -5.0 cm  coherence 0.80");
+        assert_eq!(height_readout(&h, 0), "  z -  coherence 0.30");
+        assert_eq!(height_readout(&h, 9), "");
     }
 }

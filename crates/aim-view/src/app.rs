@@ -136,6 +136,14 @@ impl Side {
         self.shown.as_ref().map(|s| &s.out.processed.image)
     }
 
+    /// The height layer of the result on screen, or the line saying why there is none.
+    pub fn height(&self) -> Result<&crate::backend::Height, String> {
+        match &self.shown {
+            Some(sh) => sh.out.processed.height.as_ref().map_err(|e| e.clone()),
+            None => Err("no result yet".into()),
+        }
+    }
+
     /// Submits when the settings changed since the last submission.
     fn sync(&mut self) {
         if self.submitted.as_ref() != Some(&self.settings) {
@@ -370,6 +378,20 @@ impl ViewerApp {
                 }
                 ui.separator();
                 ui.checkbox(&mut self.display.db, "dB");
+                // The height layer: offered when a shown result has one, else the reason.
+                let why = self
+                    .sides()
+                    .iter()
+                    .map(|(s, _)| s.height().map(|_| ()))
+                    .find(|r| r.is_ok())
+                    .unwrap_or_else(|| self.a.height().map(|_| ()));
+                let r = ui.add_enabled(
+                    why.is_ok(),
+                    egui::Checkbox::new(&mut self.display.height, "Height"),
+                );
+                if let Err(e) = why {
+                    r.on_disabled_hover_text(e);
+                }
                 ui.add_enabled(
                     self.display.db,
                     egui::Slider::new(&mut self.display.floor_db, -80.0..=-6.0).text("floor dB"),
@@ -469,7 +491,10 @@ impl ViewerApp {
             if let Some(e) = &s.error {
                 parts.push(format!("{tag}error: {e}"));
             } else if s.busy() {
-                parts.push(format!("{tag}processing..."));
+                match self.backend.phase() {
+                    Some(p) => parts.push(format!("{tag}{p}...")),
+                    None => parts.push(format!("{tag}processing...")),
+                }
             } else if let Some(ms) = s.last_ms {
                 if self.stable {
                     parts.push(format!("{tag}imaged"));
@@ -537,7 +562,8 @@ impl ViewerApp {
         for side in std::iter::once(&mut self.a).chain(self.b.as_mut()) {
             if let Some(sh) = &mut side.shown {
                 if sh.image.is_none() || sh.image_display != Some(d) {
-                    let ci = to_colour_image(&sh.out.processed.image, &d, backend.as_ref());
+                    let h = sh.out.processed.height.as_ref().ok().filter(|_| d.height);
+                    let ci = to_colour_image(&sh.out.processed.image, &d, backend.as_ref(), h);
                     match &mut sh.image {
                         Some(t) => t.set(ci, TextureOptions::NEAREST),
                         None => {
@@ -587,6 +613,12 @@ impl ViewerApp {
                             &mut self.view,
                             truth,
                             backend.as_ref(),
+                            sh.out
+                                .processed
+                                .height
+                                .as_ref()
+                                .ok()
+                                .filter(|_| self.display.height),
                         );
                         readout = readout.take().or(o.readout);
                     }
@@ -911,6 +943,32 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, defaults: &Settings, stable: bool)
                 num(&f["energy_kept"], 3)
             ));
         }
+    }
+
+    ui.separator();
+    stage_head(ui, "7 Height (two mics)", &time("height"));
+    match side.shown.as_ref().map(|s| &s.out.processed.height) {
+        Some(Ok(h)) => {
+            let hr = &report
+                .as_ref()
+                .map_or(serde_json::Value::Null, |r| r["height"].clone());
+            let cm = |k: &str| {
+                hr[k]
+                    .as_f64()
+                    .map_or("-".into(), |z| format!("{:+.1}", z * 100.0))
+            };
+            ui.label(format!(
+                "{} px with a height, z {} to {} cm, unambiguous +-{:.1} cm",
+                h.map.confident,
+                cm("z_min_m"),
+                cm("z_max_m"),
+                h.map.unambiguous_m * 100.0
+            ));
+        }
+        Some(Err(e)) => {
+            ui.weak(format!("no height layer: {e}"));
+        }
+        None => {}
     }
 
     ui.separator();

@@ -20,6 +20,28 @@ pub struct Processed {
     pub sample_rate: f64,
     /// A simulated trace's truth mask on its window.
     pub truth_mask: Option<(Window, Vec<f32>)>,
+    /// The two-mic height layer, or the one line saying why there is none (one channel, no mic
+    /// positions, an image file).
+    pub height: Result<Height, String>,
+}
+
+/// The height layer (issue 27, docs/height.md): `aim process --height-npy`'s map on the image's
+/// grid and `--height-png`'s colour range.
+#[derive(Debug, Clone)]
+pub struct Height {
+    /// z per pixel (NaN where not confident) and the two-mic coherence.
+    pub map: aim_dsp::height::HeightMap,
+    /// Colours run from -span_m (dark) to +span_m (bright), as in `--height-png`.
+    pub span_m: f64,
+}
+
+impl Height {
+    /// The colour of height `z_m` under `--height-png`'s map (`aim_dsp::image::colormap::
+    /// render_height`'s), or None where there is no confident height.
+    pub fn colour(&self, z_m: f64) -> Option<[u8; 3]> {
+        z_m.is_finite()
+            .then(|| aim_dsp::image::colormap::inferno((z_m + self.span_m) / (2.0 * self.span_m)))
+    }
 }
 
 /// The command line's side of the viewer (implemented in the `aim` binary).
@@ -35,4 +57,9 @@ pub trait Backend: Send + Sync + 'static {
     fn write_png(&self, path: &Path, image: &Image, gray: bool) -> Result<(), String>;
     /// The colour of a value in 0..1 under `aim process`'s map (`gray` or the perceptual one).
     fn colour(&self, v: f64, gray: bool) -> [u8; 3];
+    /// What a run is doing beyond imaging, for the status line ("computing height"); the
+    /// backend's, so a compare's two sides share it.
+    fn phase(&self) -> Option<&'static str> {
+        None
+    }
 }

@@ -1,5 +1,6 @@
-//! From image values to screen colours: linear or dB with a floor, through the backend's map.
-use crate::backend::Backend;
+//! From image values to screen colours: linear or dB with a floor, through the backend's map; the
+//! height layer over the intensity image.
+use crate::backend::{Backend, Height};
 use aim_dsp::image::Image;
 use eframe::egui::{Color32, ColorImage};
 
@@ -12,6 +13,9 @@ pub struct Display {
     pub floor_db: f64,
     /// Grayscale map, as the paper shows images (`aim process --gray`).
     pub gray: bool,
+    /// The two-mic height layer where a run has one: confident pixels coloured by height over the
+    /// grey intensity image.
+    pub height: bool,
 }
 
 impl Default for Display {
@@ -20,6 +24,7 @@ impl Default for Display {
             db: false,
             floor_db: -30.0,
             gray: false,
+            height: false,
         }
     }
 }
@@ -49,15 +54,26 @@ pub fn db(v: f64) -> f64 {
     20.0 * v.max(1e-10).log10()
 }
 
-/// The image as colours, far range (last row) at the top, as `aim process --png` draws it.
-pub fn to_colour_image(im: &Image, d: &Display, backend: &dyn Backend) -> ColorImage {
+/// The image as colours, far range (last row) at the top, as `aim process --png` draws it. With
+/// `height` (the layer shown, on the image's grid), pixels with a confident height take its
+/// colour and the rest the grey intensity image.
+pub fn to_colour_image(
+    im: &Image,
+    d: &Display,
+    backend: &dyn Backend,
+    height: Option<&Height>,
+) -> ColorImage {
     let w = &im.window;
+    let height = height.filter(|h| h.map.z_m.len() == w.rows * w.cols);
     let mut pixels = Vec::with_capacity(w.rows * w.cols);
     for r in (0..w.rows).rev() {
         for c in 0..w.cols {
             let v = im.at(r, c);
-            let [cr, cg, cb] = if v.is_finite() {
-                backend.colour(d.level(v), d.gray)
+            let z = height.and_then(|h| h.colour(f64::from(h.map.z_m[r * w.cols + c])));
+            let [cr, cg, cb] = if let Some(z) = z {
+                z
+            } else if v.is_finite() {
+                backend.colour(d.level(v), d.gray || height.is_some())
             } else {
                 [255, 0, 255]
             };
@@ -77,6 +93,7 @@ mod tests {
             db: true,
             floor_db: -30.0,
             gray: false,
+            height: false,
         };
         assert!((d.level(1.0) - 1.0).abs() < 1e-12);
         assert!(d.level(10f64.powf(-30.0 / 20.0)).abs() < 1e-9);

@@ -15,7 +15,7 @@ pub mod widgets;
 pub mod worker;
 
 pub use app::{Options, ViewerApp};
-pub use backend::{Backend, Processed};
+pub use backend::{Backend, Height, Processed};
 pub use headless::{screenshot, ScreenshotTimings};
 pub use live::{LiveEvent, LiveStatus};
 pub use settings::Settings;

@@ -1,6 +1,7 @@
-//! The image panel: the picture on centimetre axes with a colour bar, zoom (scroll) and pan
-//! (drag), a cursor read-out, and a simulated trace's truth outline.
-use crate::backend::Backend;
+//! The image panel: the picture on centimetre axes with a colour bar (the height legend in cm
+//! under the height layer), zoom (scroll) and pan (drag), a cursor read-out, and a simulated
+//! trace's truth outline.
+use crate::backend::{Backend, Height};
 use crate::colour::{db, Display};
 use aim_dsp::geometry::Window;
 use aim_dsp::image::Image;
@@ -65,7 +66,8 @@ pub struct PanelOut {
     pub moved: bool,
 }
 
-/// Draws one image panel of `size` with a title; zoom and pan update `view`.
+/// Draws one image panel of `size` with a title; zoom and pan update `view`. `height`: the height
+/// layer is shown (its legend and read-out).
 #[allow(clippy::too_many_arguments)]
 pub fn image_panel(
     ui: &mut egui::Ui,
@@ -77,6 +79,7 @@ pub fn image_panel(
     view: &mut ViewState,
     truth: Option<&(Window, Vec<f32>)>,
     backend: &dyn Backend,
+    height: Option<&Height>,
 ) -> PanelOut {
     let (outer, resp) = ui.allocate_exact_size(size, Sense::click_and_drag());
     let mut out = PanelOut::default();
@@ -235,7 +238,10 @@ pub fn image_panel(
             }
         }
     }
-    colour_bar(&painter, pic, d, backend, text_col);
+    match height {
+        Some(h) => height_legend(&painter, pic, h, text_col),
+        None => colour_bar(&painter, pic, d, backend, text_col),
+    }
     // The cursor read-out.
     if let Some(p) = resp.hover_pos().filter(|p| pic.contains(*p)) {
         let x = vx[0] + ((p.x - pic.left()) / pic.width()) as f64 * (vx[1] - vx[0]);
@@ -244,13 +250,17 @@ pub fn image_panel(
         let r = ((y - w.y_m[0]) / w.dy()).round();
         if c >= 0.0 && r >= 0.0 && (c as usize) < w.cols && (r as usize) < w.rows {
             let v = im.at(r as usize, c as usize);
-            out.readout = Some(format!(
+            let mut line = format!(
                 "x {:.1} cm  y {:.1} cm  {:.1} dB ({:.3})",
                 x * 100.0,
                 y * 100.0,
                 db(v),
                 v
-            ));
+            );
+            if let Some(h) = height {
+                line += &height_readout(h, r as usize * w.cols + c as usize);
+            }
+            out.readout = Some(line);
         }
     }
     out
@@ -307,6 +317,62 @@ fn colour_bar(
             text_col,
         );
     }
+}
+
+/// The height layer's part of the read-out at pixel `i`: z (cm, "-" where not confident) and
+/// the two-mic coherence.
+pub fn height_readout(h: &Height, i: usize) -> String {
+    let (Some(&z), Some(&coh)) = (h.map.z_m.get(i), h.map.coherence.get(i)) else {
+        return String::new();
+    };
+    let z = if z.is_finite() {
+        format!("{:+.1} cm", z * 100.0)
+    } else {
+        "-".into()
+    };
+    format!("  z {z}  coherence {coh:.2}")
+}
+
+/// The height layer's legend right of the picture: `--height-png`'s colours from -span (bottom)
+/// to +span (top), labelled in cm.
+fn height_legend(painter: &egui::Painter, pic: Rect, h: &Height, text_col: Color32) {
+    let bar = Rect::from_min_max(
+        Pos2::new(pic.right() + 10.0, pic.top()),
+        Pos2::new(pic.right() + 22.0, pic.bottom()),
+    );
+    const STRIPS: usize = 64;
+    for i in 0..STRIPS {
+        let t0 = i as f32 / STRIPS as f32;
+        let t1 = (i + 1) as f32 / STRIPS as f32;
+        let z = h.span_m * (f64::from(t0 + t1) - 1.0);
+        let [r, g, b] = h.colour(z).unwrap_or([200, 200, 200]);
+        painter.rect_filled(
+            Rect::from_min_max(
+                Pos2::new(bar.left(), bar.bottom() - t1 * bar.height()),
+                Pos2::new(bar.right(), bar.bottom() - t0 * bar.height() + 0.5),
+            ),
+            0.0,
+            Color32::from_rgb(r, g, b),
+        );
+    }
+    painter.rect_stroke(bar, 0.0, Stroke::new(1.0, text_col), StrokeKind::Outside);
+    for t in [0.0f32, 0.5, 1.0] {
+        let cm = h.span_m * 100.0 * (2.0 * f64::from(t) - 1.0);
+        painter.text(
+            Pos2::new(bar.right() + 4.0, bar.bottom() - t * bar.height()),
+            Align2::LEFT_CENTER,
+            format!("{cm:+.0} cm"),
+            FontId::proportional(11.0),
+            text_col,
+        );
+    }
+    painter.text(
+        Pos2::new(bar.left(), pic.top() - 14.0),
+        Align2::LEFT_TOP,
+        "z",
+        FontId::proportional(12.0),
+        text_col,
+    );
 }
 
 #[cfg(test)]

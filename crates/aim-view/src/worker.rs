@@ -266,6 +266,7 @@ pub(crate) mod tests {
                 samples: Vec::new(),
                 sample_rate: 0.0,
                 truth_mask: None,
+                height: Err("a test image has no height layer".into()),
             })
         }
         fn defaults(&self) -> Settings {

@@ -10,6 +10,7 @@ use aim_dsp::height::{from_recordings, HeightConfig, HeightMap};
 use aim_dsp::image::colormap::{inferno, render_height};
 use aim_dsp::image::Image;
 use serde_json::{json, Value};
+use std::time::Instant;
 
 /// Largest |coordinate| of a mic relative to the speaker, m: a phone or a laptop is under a metre
 /// across (the scene's `mics_m` bound is the same).
@@ -20,24 +21,110 @@ pub fn wanted(a: &ProcessArgs) -> bool {
     a.height_npy.is_some() || a.height_png.is_some() || a.ply.is_some()
 }
 
-/// The flags that ask for it, for messages.
-const FLAGS: &str = "--height-npy, --height-png and --ply";
+/// What needs the mics, for messages: the flags that ask for the map, or the viewer's layer.
+const FLAGS: &str = "--height-npy, --height-png and --ply need";
+const LAYER: &str = "the height layer needs";
+
+/// Who makes the height map: `aim process` when an output asks for it (refused without two mics
+/// and their positions), or the viewer's layer whenever the recording allows it (else the reason).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(not(feature = "viewer"), allow(dead_code))]
+pub enum Want {
+    /// No height map.
+    No,
+    /// `--height-npy`, `--height-png` or `--ply`: computed, or the run is refused.
+    Outputs,
+    /// `aim view`'s height layer: a [`Job`] to run after the image, or the one line saying why not.
+    Layer,
+}
+
+/// What `aim process`'s flags ask for.
+pub fn want(a: &ProcessArgs) -> Want {
+    if wanted(a) {
+        Want::Outputs
+    } else {
+        Want::No
+    }
+}
+
+/// Both mics' channels and positions, resolved before any imaging: None when not wanted;
+/// `Err` refuses the run (`Want::Outputs`); `Ok(Some(Err(why)))` is the layer's reason to be absent.
+#[allow(clippy::type_complexity)]
+pub fn prepare(
+    a: &ProcessArgs,
+    channels: &[Vec<f64>],
+    want: Want,
+) -> Result<Option<Result<([Vec<f64>; 2], [[f64; 3]; 2]), String>>, String> {
+    let who = match want {
+        Want::No => return Ok(None),
+        Want::Outputs => FLAGS,
+        Want::Layer => LAYER,
+    };
+    let resolved = (|| {
+        if channels.len() < 2 {
+            return Err(format!(
+                "{}: {} a recording of two mics; this one has {} channel",
+                a.trace.display(),
+                if want == Want::Layer {
+                    LAYER
+                } else {
+                    "a height map needs"
+                },
+                channels.len()
+            ));
+        }
+        let side = aim_audio::Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
+        let mics = mics(a, side.as_ref().and_then(|s| s.mics_m.as_deref()), who)?;
+        Ok(([channels[0].clone(), channels[1].clone()], mics))
+    })();
+    match (want, resolved) {
+        (Want::Outputs, Err(e)) => Err(e),
+        (_, r) => Ok(Some(r)),
+    }
+}
+
+/// The height map's inputs once the image is formed: both channels, both mics, the chain's
+/// acquisition and start, the image's grid. `aim process` runs it at once; the viewer after
+/// showing the image's stages (its "computing height").
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub pair: [Vec<f64>; 2],
+    pub mics: [[f64; 3]; 2],
+    pub acq: Acquisition,
+    pub start_s: f64,
+    pub window: Window,
+}
+
+impl Job {
+    /// The map and the report's `height` entry (with its time).
+    pub fn run(&self) -> Result<(HeightMap, Value), String> {
+        let t0 = Instant::now();
+        let [c0, c1] = &self.pair;
+        let map = compute(c0, c1, self.mics, &self.acq, self.start_s, &self.window)?;
+        let r = report(&map, self.mics, t0.elapsed().as_secs_f64() * 1e3);
+        Ok((map, r))
+    }
+}
 
 /// The two mics (channels 0 and 1), from `--mic-positions`, else the `--device` preset's (held
 /// `--orientation`), else the sidecar's `mics_m`: as the 2-D offset, a flag over a preset over
-/// the sidecar.
-pub fn mics(a: &ProcessArgs, sidecar: Option<&[[f64; 3]]>) -> Result<[[f64; 3]; 2], String> {
+/// the sidecar. `who` names what needs them ("... need"), for the messages.
+pub fn mics(
+    a: &ProcessArgs,
+    sidecar: Option<&[[f64; 3]]>,
+    who: &str,
+) -> Result<[[f64; 3]; 2], String> {
     let preset = match &a.mic_positions {
         Some(_) => None,
         None => a.geometry.mics()?.map(|m| m.0),
     };
     let given = a.mic_positions.as_ref().map(|m| m.0.as_slice());
     let list = given.or(preset.as_deref()).or(sidecar).ok_or_else(|| {
-        format!("{FLAGS} need each mic's position: give --mic-positions \"X,Y,Z;X,Y,Z\" (m, relative to the speaker), a --device with mics_m, or a sidecar with mics_m")
+        format!("{who} each mic's position: give --mic-positions \"X,Y,Z;X,Y,Z\" (m, relative to the speaker), a --device with mics_m, or a sidecar with mics_m")
     })?;
     if list.len() < 2 {
         return Err(format!(
-            "{FLAGS} need two mic positions (channels 0 and 1); {} given",
+            "{who} two mic positions (channels 0 and 1); {} given",
             list.len()
         ));
     }
@@ -95,8 +182,8 @@ pub fn report(map: &HeightMap, mics: [[f64; 3]; 2], ms: f64) -> Value {
 }
 
 /// The colour range of the picture: the confident heights' extent in whole centimetres, at least
-/// +-1 cm, symmetric about zero (z = 0 is the device's plane).
-fn colour_span(map: &HeightMap) -> f64 {
+/// +-1 cm, symmetric about zero (z = 0 is the device's plane). The viewer's layer uses it too.
+pub fn colour_span(map: &HeightMap) -> f64 {
     let top = map
         .z_m
         .iter()

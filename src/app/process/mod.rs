@@ -28,6 +28,8 @@ pub struct Processed {
     pub truth_mask: Option<(aim_dsp::geometry::Window, Vec<f32>)>,
     /// The two-mic height map on the image's grid, when a height output was asked for.
     pub height: Option<aim_dsp::height::HeightMap>,
+    /// The viewer's height layer ([`height::Want::Layer`]): its job, or why there is none.
+    pub height_job: Option<Result<height::Job, String>>,
 }
 
 /// The channel imaged: `--channel`, else the sidecar's `channel` (what a capture's `--channel`
@@ -65,32 +67,23 @@ pub fn acquisition(
 /// in the caller's pipeline context (plans and tables kept between traces; the viewer and batch
 /// keep one). "total" in the report's timings is this call's time.
 pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, String> {
+    compute_with(a, ctx, height::want(a))
+}
+
+/// [`compute_in`] with the height map as `want` says: the viewer's layer leaves it as a job.
+pub fn compute_with(
+    a: &ProcessArgs,
+    ctx: &mut Context,
+    want: height::Want,
+) -> Result<Processed, String> {
     let t_all = Instant::now();
     let decoded = read_audio(&a.trace).map_err(|e| e.to_string())?;
     let mut wav = decoded.wav;
     let channel = imaging_channel(a)?;
     wav.channel(channel)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
-    // The height map needs both mics' channels before anything is imaged.
-    if height::wanted(a) && wav.channels.len() < 2 {
-        return Err(format!(
-            "{}: a height map needs a recording of two mics; this one has {} channel",
-            a.trace.display(),
-            wav.channels.len()
-        ));
-    }
-    // And both mics' positions: a missing one is refused before any work.
-    let height_mics = match height::wanted(a) {
-        true => {
-            let side = aim_audio::Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
-            Some(height::mics(
-                a,
-                side.as_ref().and_then(|s| s.mics_m.as_deref()),
-            )?)
-        }
-        false => None,
-    };
-    let pair = height::wanted(a).then(|| [wav.channels[0].clone(), wav.channels[1].clone()]);
+    // The height map needs both mics' channels and positions before anything is imaged.
+    let height_in = height::prepare(a, &wav.channels, want)?;
     // The channel moves out of the decoded file (the other channels are dropped): no copy.
     let samples = std::mem::take(&mut wav.channels[channel]);
     wav.channels.clear();
@@ -182,15 +175,22 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
     let t_truth = t_truth0.elapsed().as_secs_f64() * 1e3;
     // The height map on the image's grid, from the chain's acquisition (clock-corrected when the
     // checks corrected it) and the start sync found.
-    let (height, height_report) = match (&pair, height_mics) {
-        (Some([c0, c1]), Some(mics)) => {
-            let t0 = Instant::now();
-            let map = height::compute(c0, c1, mics, &chain_acq, out.report.sync.start_s, w)?;
+    let height_job = height_in.map(|r| {
+        r.map(|(pair, mics)| height::Job {
+            pair,
+            mics,
+            acq: chain_acq.clone(),
+            start_s: out.report.sync.start_s,
+            window: *w,
+        })
+    });
+    let (height, height_report, height_job) = match (want, height_job) {
+        (height::Want::Outputs, Some(Ok(job))) => {
+            let (map, r) = job.run()?;
             warnings.extend(map.warnings.iter().map(|m| format!("height: {m}")));
-            let r = height::report(&map, mics, t0.elapsed().as_secs_f64() * 1e3);
-            (Some(map), r)
+            (Some(map), r, None)
         }
-        _ => (None, Value::Null),
+        (_, job) => (None, Value::Null, job),
     };
     // The stages' part is the library's report as it serialises; the CLI adds its own fields.
     // Timings: read, check (sidecar, recording check, side files), the chain's stages, truth
@@ -244,6 +244,7 @@ pub fn compute_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
         sample_rate: acq.sample_rate,
         truth_mask,
         height,
+        height_job,
     })
 }
 

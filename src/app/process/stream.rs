@@ -236,5 +236,6 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         sample_rate: fs,
         truth_mask,
         height: None,
+        height_job: None,
     })
 }

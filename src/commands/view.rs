@@ -89,29 +89,24 @@ mod tests {
     /// built-in scene it now leaves the image alone: docs/motion.md).
     fn jitter_trace() -> PathBuf {
         static T: OnceLock<PathBuf> = OnceLock::new();
-        T.get_or_init(|| {
-            let dir = std::env::temp_dir().join("aim-view-tests");
-            std::fs::create_dir_all(&dir).unwrap();
-            let wav = dir.join("jitter.wav");
-            let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("fixtures/scenes/rectangle_jitter.toml");
-            let scene = crate::app::trace::load_scene(&scene).unwrap();
-            crate::app::trace::write_trace(&scene, &wav, false).unwrap();
-            wav
-        })
-        .clone()
+        scene_trace(&T, "rectangle_jitter", "jitter.wav")
     }
 
     /// A two-mic trace of fixtures/scenes/height_squares.toml (8 x 8 cm squares at z = -5 and
     /// +5 cm, a 14 cm vertical baseline), made once per test run.
     fn squares_trace() -> PathBuf {
         static T: OnceLock<PathBuf> = OnceLock::new();
-        T.get_or_init(|| {
+        scene_trace(&T, "height_squares", "squares.wav")
+    }
+
+    /// fixtures/scenes/SCENE.toml simulated once per test run into the tests' temp dir as `wav`.
+    fn scene_trace(cell: &'static OnceLock<PathBuf>, scene: &str, wav: &str) -> PathBuf {
+        cell.get_or_init(|| {
             let dir = std::env::temp_dir().join("aim-view-tests");
             std::fs::create_dir_all(&dir).unwrap();
-            let wav = dir.join("squares.wav");
+            let wav = dir.join(wav);
             let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("fixtures/scenes/height_squares.toml");
+                .join(format!("fixtures/scenes/{scene}.toml"));
             let scene = crate::app::trace::load_scene(&scene).unwrap();
             crate::app::trace::write_trace(&scene, &wav, false).unwrap();
             wav

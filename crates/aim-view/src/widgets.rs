@@ -275,14 +275,14 @@ fn fmt_cm(m: f64) -> String {
     }
 }
 
-/// The colour bar right of the picture with its scale (dB or linear).
-fn colour_bar(
+/// A vertical bar right of the picture painted in 64 strips, strip t in [0, 1] (bottom to top)
+/// coloured `colour(t)` at its middle, outlined: the image's and the height layer's legends.
+fn paint_bar(
     painter: &egui::Painter,
     pic: Rect,
-    d: &Display,
-    backend: &dyn Backend,
     text_col: Color32,
-) {
+    colour: impl Fn(f64) -> [u8; 3],
+) -> Rect {
     let bar = Rect::from_min_max(
         Pos2::new(pic.right() + 10.0, pic.top()),
         Pos2::new(pic.right() + 22.0, pic.bottom()),
@@ -291,7 +291,7 @@ fn colour_bar(
     for i in 0..STRIPS {
         let t0 = i as f32 / STRIPS as f32;
         let t1 = (i + 1) as f32 / STRIPS as f32;
-        let [r, g, b] = backend.colour(((t0 + t1) / 2.0) as f64, d.gray);
+        let [r, g, b] = colour(f64::from(t0 + t1) / 2.0);
         painter.rect_filled(
             Rect::from_min_max(
                 Pos2::new(bar.left(), bar.bottom() - t1 * bar.height()),
@@ -302,6 +302,18 @@ fn colour_bar(
         );
     }
     painter.rect_stroke(bar, 0.0, Stroke::new(1.0, text_col), StrokeKind::Outside);
+    bar
+}
+
+/// The colour bar right of the picture with its scale (dB or linear).
+fn colour_bar(
+    painter: &egui::Painter,
+    pic: Rect,
+    d: &Display,
+    backend: &dyn Backend,
+    text_col: Color32,
+) {
+    let bar = paint_bar(painter, pic, text_col, |t| backend.colour(t, d.gray));
     for t in [0.0, 0.5, 1.0] {
         let v = d.value_at(t);
         let label = if d.db {
@@ -336,26 +348,10 @@ pub fn height_readout(h: &Height, i: usize) -> String {
 /// The height layer's legend right of the picture: `--height-png`'s colours from -span (bottom)
 /// to +span (top), labelled in cm.
 fn height_legend(painter: &egui::Painter, pic: Rect, h: &Height, text_col: Color32) {
-    let bar = Rect::from_min_max(
-        Pos2::new(pic.right() + 10.0, pic.top()),
-        Pos2::new(pic.right() + 22.0, pic.bottom()),
-    );
-    const STRIPS: usize = 64;
-    for i in 0..STRIPS {
-        let t0 = i as f32 / STRIPS as f32;
-        let t1 = (i + 1) as f32 / STRIPS as f32;
-        let z = h.span_m * (f64::from(t0 + t1) - 1.0);
-        let [r, g, b] = h.colour(z).unwrap_or([200, 200, 200]);
-        painter.rect_filled(
-            Rect::from_min_max(
-                Pos2::new(bar.left(), bar.bottom() - t1 * bar.height()),
-                Pos2::new(bar.right(), bar.bottom() - t0 * bar.height() + 0.5),
-            ),
-            0.0,
-            Color32::from_rgb(r, g, b),
-        );
-    }
-    painter.rect_stroke(bar, 0.0, Stroke::new(1.0, text_col), StrokeKind::Outside);
+    let bar = paint_bar(painter, pic, text_col, |t| {
+        h.colour(h.span_m * (2.0 * t - 1.0))
+            .unwrap_or([200, 200, 200])
+    });
     for t in [0.0f32, 0.5, 1.0] {
         let cm = h.span_m * 100.0 * (2.0 * f64::from(t) - 1.0);
         painter.text(

@@ -7,9 +7,8 @@
 //! Correlation: the grid is finer than a resolution cell, so a window of n pixels holds only
 //! about n / cell independent speckle samples; the window is set in resolution cells (the caller's
 //! `h`), so that its Ci is estimated from several cells rather than from one cell's pixels.
-use super::lee::{boxsum, summed};
+use super::lee::local_filter;
 use crate::m;
-use alloc::vec;
 use alloc::vec::Vec;
 
 /// Enhanced-Lee-filtered magnitudes of `mag` (rows x cols), window (2 h.0 + 1) x (2 h.1 + 1)
@@ -22,36 +21,18 @@ pub fn enhanced_lee(
     looks: f64,
     damping: f64,
 ) -> Vec<f64> {
-    let int: Vec<f64> = mag.iter().map(|v| v * v).collect();
-    let sq: Vec<f64> = int.iter().map(|v| v * v).collect();
-    let (s1, s2) = (summed(&int, rows, cols), summed(&sq, rows, cols));
     let l = looks.max(1.0);
     let cu = 1.0 / m::sqrt(l);
     let cmax = m::sqrt(1.0 + 2.0 / l);
-    let mut out = vec![0.0; rows * cols];
-    for r in 0..rows {
-        let (r0, r1) = (r.saturating_sub(h.0), (r + h.0 + 1).min(rows));
-        for c in 0..cols {
-            let (c0, c1) = (c.saturating_sub(h.1), (c + h.1 + 1).min(cols));
-            let n = ((r1 - r0) * (c1 - c0)) as f64;
-            let mu = boxsum(&s1, cols, r0, r1, c0, c1) / n;
-            let var = (boxsum(&s2, cols, r0, r1, c0, c1) / n - mu * mu).max(0.0);
-            let i = int[r * cols + c];
-            let v = if mu > 0.0 {
-                let ci = m::sqrt(var) / mu;
-                if ci <= cu {
-                    mu
-                } else if ci >= cmax {
-                    i
-                } else {
-                    let w = m::exp(-damping * (ci - cu) / (cmax - ci));
-                    mu * w + i * (1.0 - w)
-                }
-            } else {
-                i
-            };
-            out[r * cols + c] = m::sqrt(v.max(0.0));
+    local_filter(mag, rows, cols, h, |i, mu, var| {
+        let ci = m::sqrt(var) / mu;
+        if ci <= cu {
+            mu
+        } else if ci >= cmax {
+            i
+        } else {
+            let w = m::exp(-damping * (ci - cu) / (cmax - ci));
+            mu * w + i * (1.0 - w)
         }
-    }
-    out
+    })
 }

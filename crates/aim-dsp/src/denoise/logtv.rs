@@ -9,6 +9,7 @@
 //! correlated. The ball's radius is the noise's expected energy, N var, which correlation does not
 //! change (each pixel's marginal variance is still psi1(L) / 4); it only widens the energy's
 //! spread, by a relative sd of sqrt(2 cell / N) (about 7 % at 161 x 101 and 6.9 x 5.7 pixels a cell).
+use super::tv::{div, grad};
 use crate::m;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -66,16 +67,7 @@ pub fn log_tv(mag: &[f64], rows: usize, cols: usize, var: f64, iters: usize) -> 
             let row = r * cols;
             for c in 0..cols {
                 let i = row + c;
-                let gx = if c + 1 < cols {
-                    bar[i + 1] - bar[i]
-                } else {
-                    0.0
-                };
-                let gy = if r + 1 < rows {
-                    bar[i + cols] - bar[i]
-                } else {
-                    0.0
-                };
+                let (gx, gy) = grad(&bar, rows, cols, r, c);
                 let (qx, qy) = (px[i] + sigma * gx, py[i] + sigma * gy);
                 let norm2 = qx * qx + qy * qy;
                 let s = if norm2 > 1.0 {
@@ -111,32 +103,13 @@ pub fn log_tv(mag: &[f64], rows: usize, cols: usize, var: f64, iters: usize) -> 
         .collect()
 }
 
-/// The divergence of (px, py), the negative adjoint of the forward-difference gradient.
-fn div(px: &[f64], py: &[f64], rows: usize, cols: usize, out: &mut [f64]) {
-    for r in 0..rows {
-        for c in 0..cols {
-            let i = r * cols + c;
-            let dx = if c + 1 < cols { px[i] } else { 0.0 } - if c > 0 { px[i - 1] } else { 0.0 };
-            let dy =
-                if r + 1 < rows { py[i] } else { 0.0 } - if r > 0 { py[i - cols] } else { 0.0 };
-            out[i] = dx + dy;
-        }
-    }
-}
-
 /// The total variation of `u` (isotropic, forward differences), for the tests.
 #[cfg(test)]
 pub(crate) fn total_variation(u: &[f64], rows: usize, cols: usize) -> f64 {
     let mut t = 0.0;
     for r in 0..rows {
         for c in 0..cols {
-            let i = r * cols + c;
-            let gx = if c + 1 < cols { u[i + 1] - u[i] } else { 0.0 };
-            let gy = if r + 1 < rows {
-                u[i + cols] - u[i]
-            } else {
-                0.0
-            };
+            let (gx, gy) = grad(u, rows, cols, r, c);
             t += m::sqrt(gx * gx + gy * gy);
         }
     }

@@ -23,12 +23,7 @@ pub fn tv(f: &[f64], rows: usize, cols: usize, weight: f64, iters: usize) -> Vec
         for r in 0..rows {
             for c in 0..cols {
                 let i = r * cols + c;
-                let gx = if c + 1 < cols { d[i + 1] - d[i] } else { 0.0 };
-                let gy = if r + 1 < rows {
-                    d[i + cols] - d[i]
-                } else {
-                    0.0
-                };
+                let (gx, gy) = grad(&d, rows, cols, r, c);
                 let norm = 1.0 + tau * m::sqrt(gx * gx + gy * gy);
                 px[i] = (px[i] + tau * gx) / norm;
                 py[i] = (py[i] + tau * gy) / norm;
@@ -39,8 +34,21 @@ pub fn tv(f: &[f64], rows: usize, cols: usize, weight: f64, iters: usize) -> Vec
     f.iter().zip(&d).map(|(v, dv)| v - weight * dv).collect()
 }
 
+/// The forward-difference gradient of `x` at (r, c), zero across the last column / row (the
+/// boundary condition `div` is the negative adjoint of).
+pub(super) fn grad(x: &[f64], rows: usize, cols: usize, r: usize, c: usize) -> (f64, f64) {
+    let i = r * cols + c;
+    let gx = if c + 1 < cols { x[i + 1] - x[i] } else { 0.0 };
+    let gy = if r + 1 < rows {
+        x[i + cols] - x[i]
+    } else {
+        0.0
+    };
+    (gx, gy)
+}
+
 /// The divergence of (px, py), the negative adjoint of the forward-difference gradient.
-fn div(px: &[f64], py: &[f64], rows: usize, cols: usize, out: &mut [f64]) {
+pub(super) fn div(px: &[f64], py: &[f64], rows: usize, cols: usize, out: &mut [f64]) {
     for r in 0..rows {
         for c in 0..cols {
             let i = r * cols + c;

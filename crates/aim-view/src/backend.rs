@@ -36,11 +36,10 @@ pub struct Height {
 }
 
 impl Height {
-    /// The colour of height `z_m` under `--height-png`'s map (`aim_dsp::image::colormap::
-    /// render_height`'s), or None where there is no confident height.
+    /// The colour of height `z_m` under `--height-png`'s map over -span_m..+span_m, or None where
+    /// there is no confident height (NaN).
     pub fn colour(&self, z_m: f64) -> Option<[u8; 3]> {
-        z_m.is_finite()
-            .then(|| aim_dsp::image::colormap::inferno((z_m + self.span_m) / (2.0 * self.span_m)))
+        aim_dsp::image::colormap::height_colour(z_m, -self.span_m, self.span_m)
     }
 }
 

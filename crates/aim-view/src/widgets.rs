@@ -350,7 +350,7 @@ pub fn height_readout(h: &Height, i: usize) -> String {
 fn height_legend(painter: &egui::Painter, pic: Rect, h: &Height, text_col: Color32) {
     let bar = paint_bar(painter, pic, text_col, |t| {
         h.colour(h.span_m * (2.0 * t - 1.0))
-            .unwrap_or([200, 200, 200])
+            .unwrap_or(aim_dsp::image::colormap::NO_HEIGHT)
     });
     for t in [0.0f32, 0.5, 1.0] {
         let cm = h.span_m * 100.0 * (2.0 * f64::from(t) - 1.0);

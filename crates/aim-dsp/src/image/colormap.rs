@@ -149,17 +149,20 @@ pub fn render(im: &Image, gray: bool) -> Picture {
     render_with(im, |v| colour(v, gray), |v| colour(v, gray), ["1", "0"])
 }
 
+/// The colour of a height `z_m` on the `lo_m..hi_m` scale (inferno, dark at `lo_m`), None where
+/// there is no height (NaN): `render_height`'s map, which the viewer's height layer shares.
+pub fn height_colour(z_m: f64, lo_m: f64, hi_m: f64) -> Option<[u8; 3]> {
+    let span = (hi_m - lo_m).max(1e-9);
+    (!z_m.is_nan()).then(|| inferno((z_m - lo_m) / span))
+}
+
+/// The grey of a pixel with no height in a height picture.
+pub const NO_HEIGHT: [u8; 3] = [200, 200, 200];
+
 /// A height map's picture: z in metres coloured from `lo_m` (dark) to `hi_m` (bright), NaN (no
 /// confident height) light grey, the colour bar labelled in centimetres.
 pub fn render_height(z: &Image, lo_m: f64, hi_m: f64) -> Picture {
-    let span = (hi_m - lo_m).max(1e-9);
-    let cmap = |v: f64| {
-        if v.is_nan() {
-            [200, 200, 200]
-        } else {
-            inferno((v - lo_m) / span)
-        }
-    };
+    let cmap = |v: f64| height_colour(v, lo_m, hi_m).unwrap_or(NO_HEIGHT);
     let (top, bottom) = (
         format!("{:.0}cm", hi_m * 100.0),
         format!("{:.0}cm", lo_m * 100.0),

@@ -182,6 +182,19 @@ fn quad(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// `m` plus `a` times the quadratic [`quad`] of `n` chirps; with `AIM_DEBUG`, `a` and the
+/// truth's own quadratic coefficient printed after `what` (mm).
+fn add_quadratic(mut m: Vec<f64>, a: f64, n: usize, truth: &[f64], what: &str) -> Vec<f64> {
+    let q = quad(n);
+    if std::env::var("AIM_DEBUG").is_ok() {
+        let qq: f64 = q.iter().map(|v| v * v).sum();
+        let at: f64 = truth.iter().zip(&q).map(|(t, v)| t * v).sum::<f64>() / qq;
+        eprintln!("{what}found {:.3} mm, truth {:.3} mm", a * 1e3, at * 1e3);
+    }
+    m.iter_mut().zip(&q).for_each(|(v, q)| *v += a * q);
+    m
+}
+
 /// The focused RMA image's entropy (or minus its sharpness) after removing a quadratic a.
 fn image_cost(
     ifm: &IfMatrix,
@@ -434,47 +447,25 @@ fn main() {
                         }
                         Run::MpgaFocusQuadratic(entropy) => {
                             let o = base(AutofocusMethod::Mpga);
-                            let mut m = autofocus_with(&mut ifm, acq, &cfg.window, &o, &mut fft)
+                            let m = autofocus_with(&mut ifm, acq, &cfg.window, &o, &mut fft)
                                 .expect("mpga")
                                 .motion_m;
                             let a = focus_quadratic(&ifm, acq, &cfg.window, entropy, &mut fft);
-                            if std::env::var("AIM_DEBUG").is_ok() {
-                                let q = quad(acq.n_chirps);
-                                let qq: f64 = q.iter().map(|v| v * v).sum();
-                                let at: f64 =
-                                    truth.iter().zip(&q).map(|(t, v)| t * v).sum::<f64>() / qq;
-                                eprintln!(
-                                    "{name} {seed}: found {:.3} mm, truth {:.3} mm",
-                                    a * 1e3,
-                                    at * 1e3
-                                );
-                            }
-                            m.iter_mut()
-                                .zip(quad(acq.n_chirps))
-                                .for_each(|(v, q)| *v += a * q);
-                            m
+                            add_quadratic(m, a, acq.n_chirps, &truth, &format!("{name} {seed}: "))
                         }
                         Run::MpgaSceneCurvature => {
                             let o = base(AutofocusMethod::Mpga);
-                            let mut m = autofocus_with(&mut ifm, acq, &cfg.window, &o, &mut fft)
+                            let m = autofocus_with(&mut ifm, acq, &cfg.window, &o, &mut fft)
                                 .expect("mpga")
                                 .motion_m;
                             let a = scene_curvature_quadratic(&ifm, acq, &cfg.window, &mut fft);
-                            if std::env::var("AIM_DEBUG").is_ok() {
-                                let q = quad(acq.n_chirps);
-                                let qq: f64 = q.iter().map(|v| v * v).sum();
-                                let at: f64 =
-                                    truth.iter().zip(&q).map(|(t, v)| t * v).sum::<f64>() / qq;
-                                eprintln!(
-                                    "{name} {seed}: curvature found {:.3} mm, truth {:.3} mm",
-                                    a * 1e3,
-                                    at * 1e3
-                                );
-                            }
-                            m.iter_mut()
-                                .zip(quad(acq.n_chirps))
-                                .for_each(|(v, q)| *v += a * q);
-                            m
+                            add_quadratic(
+                                m,
+                                a,
+                                acq.n_chirps,
+                                &truth,
+                                &format!("{name} {seed}: curvature "),
+                            )
                         }
                         Run::TruthNoQuadratic => {
                             let mut t = truth.clone();

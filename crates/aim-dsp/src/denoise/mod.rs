@@ -104,9 +104,8 @@ impl core::str::FromStr for DenoiseMethod {
             .into_iter()
             .find(|m| m.name() == s)
             .ok_or_else(|| {
-                alloc::format!(
-                    "unknown denoise method '{s}' (none, floor, lee, tv, lasso, cut, guard, logtv, elee)"
-                )
+                let names: Vec<&str> = DenoiseMethod::ALL.iter().map(|m| m.name()).collect();
+                alloc::format!("unknown denoise method '{s}' ({})", names.join(", "))
             })
     }
 }

@@ -262,8 +262,15 @@ fn loopback_starved_capture_locates_every_lost_frame() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("chrt starts");
-    let status = wait_deadline(&mut child, Duration::from_secs(120));
+    // The load lasts the capture's 5 s and a margin, then stops: a SCHED_IDLE process gets next
+    // to no CPU while normal-priority busy loops run, so a load left on until the child exits
+    // starves its alignment step too and turns a slow machine into a "hang".
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
     drop(load);
+    let status = wait_deadline(&mut child, Duration::from_secs(120));
     let _ = std::fs::remove_file(out.with_file_name("load.bin"));
     let (so, se) = output_of(child);
     if !status.success() {

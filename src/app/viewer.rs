@@ -149,18 +149,24 @@ mod with_viewer {
     }
 
     impl CliBackend {
-        /// The height layer of an imaged run: its job run (in the worker, after the image), the
-        /// report's `height` entry, time and warnings added; or the line saying why there is none.
+        /// The height layer of an imaged run: its job run (in the worker, after the image) when
+        /// `run` (the Height switch is on), the report's `height` entry, time and warnings
+        /// added; `None` when the recording has one but it was not asked for; or the line saying
+        /// why there is none.
         fn height_layer(
             &self,
             p: &mut process::Processed,
+            run: bool,
             cancel: &AtomicBool,
-        ) -> Result<aim_view::Height, String> {
+        ) -> Result<Option<aim_view::Height>, String> {
             let job = match p.height_job.take() {
                 Some(Ok(job)) => job,
                 Some(Err(why)) => return Err(why),
                 None => return Err("no height map was asked for".into()),
             };
+            if !run {
+                return Ok(None);
+            }
             if cancel.load(Ordering::SeqCst) {
                 return Err("superseded by a newer change".into());
             }
@@ -176,10 +182,10 @@ mod with_viewer {
                 w.extend(map.warnings.iter().map(|m| format!("height: {m}").into()));
             }
             rep["height"] = r;
-            Ok(aim_view::Height {
+            Ok(Some(aim_view::Height {
                 span_m: process::height::colour_span(&map),
                 map,
-            })
+            }))
         }
     }
 
@@ -190,7 +196,7 @@ mod with_viewer {
             }
             let want = process::height::Want::Layer;
             let mut p = run_job(&self.ctx, &self.args(s)?, cancel, want)?;
-            let height = self.height_layer(&mut p, cancel);
+            let height = self.height_layer(&mut p, s.height, cancel);
             Ok(Processed {
                 image: p.image,
                 report: p.report,
@@ -307,6 +313,7 @@ mod with_viewer {
             window: String::new(),
             grid: String::new(),
             flags: String::new(),
+            height: false,
         };
         // Every field below comes from the parsed flags (the placeholders above never survive).
         s.cancel = if a.no_cancel {

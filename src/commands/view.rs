@@ -460,6 +460,58 @@ mod tests {
         results.unwrap();
     }
 
+    /// The height map is computed only while the layer is on (it costs about as much as the
+    /// image): off, a two-mic run has none but offers the switch; turning it on runs once with
+    /// the map, turning it off keeps the image (no run), turning it back on shows the map already
+    /// computed (no run).
+    #[test]
+    fn height_is_computed_only_while_the_layer_is_on() {
+        let mut a = args(squares_trace());
+        a.mic_positions = Some(crate::cli::process::parse_mic_positions("0,0,0;0,0,0.14").unwrap());
+        let mut h = open(&a);
+        let (n0, img0) = {
+            let app = h.state_mut().app();
+            assert!(app.a.error.is_none(), "{:?}", app.a.error);
+            assert!(
+                matches!(app.a.height_offered(), Ok(None)),
+                "computed with the layer off"
+            );
+            assert!(app.a.report().unwrap()["height"].is_null());
+            (app.a.results, app.a.image().unwrap().data.clone())
+        };
+        h.get_by_label_contains("switch Height on");
+        assert!(!h.get_by_label("Height").accesskit_node().is_disabled());
+        h.get_by_label("Height").click();
+        h.step();
+        assert!(
+            h.state_mut().app().busy(),
+            "turning the layer on did not start a run"
+        );
+        run_until_complete(&mut h, WAIT).unwrap();
+        let confident = {
+            let app = h.state_mut().app();
+            assert_eq!(app.a.results, n0 + 1);
+            assert_eq!(app.a.image().unwrap().data, img0, "the image changed");
+            let layer = app.a.height().expect("a height layer once on");
+            assert!(layer.map.confident > 40, "{}", layer.map.confident);
+            assert_eq!(
+                app.a.report().unwrap()["height"]["confident"],
+                layer.map.confident
+            );
+            layer.map.confident
+        };
+        h.get_by_label_contains("px with a height");
+        for _ in 0..2 {
+            h.get_by_label("Height").click();
+            h.step();
+            run_until_complete(&mut h, WAIT).unwrap();
+            let app = h.state_mut().app();
+            assert_eq!(app.a.results, n0 + 1, "the switch alone re-ran the image");
+            assert_eq!(app.a.height().unwrap().map.confident, confident);
+        }
+        assert!(h.state_mut().app().display.height);
+    }
+
     /// A one-channel recording has no height layer: the switch is disabled and one line says
     /// why; a two-channel one without any mic positions says that instead (never a panic).
     #[test]

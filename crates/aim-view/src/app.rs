@@ -138,19 +138,54 @@ impl Side {
 
     /// The height layer of the result on screen, or the line saying why there is none.
     pub fn height(&self) -> Result<&crate::backend::Height, String> {
+        match self.height_offered()? {
+            Some(h) => Ok(h),
+            None => Err("computed when the Height switch is on".into()),
+        }
+    }
+
+    /// The result on screen's layer: computed (`Some`), offered but not computed (`None`: the
+    /// switch was off), or the line saying why the recording has none.
+    pub fn height_offered(&self) -> Result<Option<&crate::backend::Height>, String> {
         match &self.shown {
-            Some(sh) => sh.out.processed.height.as_ref().map_err(|e| e.clone()),
+            Some(sh) => sh
+                .out
+                .processed
+                .height
+                .as_ref()
+                .map(Option::as_ref)
+                .map_err(|e| e.clone()),
             None => Err("no result yet".into()),
         }
     }
 
-    /// Submits when the settings changed since the last submission.
+    /// Submits when the settings changed since the last submission. The Height switch alone
+    /// re-runs only when it turns on and the result on screen has no map: turning it off keeps
+    /// the image (its map is hidden), turning it back on shows the map already computed.
     fn sync(&mut self) {
-        if self.submitted.as_ref() != Some(&self.settings) {
-            self.worker.submit(self.settings.clone());
-            self.submitted = Some(self.settings.clone());
-            self.started = Some(Instant::now());
+        let Some(sub) = &self.submitted else {
+            return self.submit();
+        };
+        if *sub == self.settings {
+            return;
         }
+        let layer_only = sub.same_image(&self.settings);
+        let shown_has_it = !self.busy()
+            && self
+                .shown
+                .as_ref()
+                .is_some_and(|sh| sh.settings == self.settings);
+        if layer_only && (!self.settings.height || shown_has_it) {
+            self.submitted = Some(self.settings.clone());
+        } else {
+            self.submit();
+        }
+    }
+
+    fn submit(&mut self) {
+        self.worker.submit(self.settings.clone());
+        self.submitted = Some(self.settings.clone());
+        self.started = Some(Instant::now());
     }
 
     /// Takes a finished run.
@@ -242,10 +277,12 @@ impl ViewerApp {
         app
     }
 
+    /// Submits each side whose settings changed; the Height switch is a setting of both sides'
+    /// runs (their map is computed only while it is on).
     fn submit_all(&mut self) {
-        self.a.sync();
-        if let Some(b) = &mut self.b {
-            b.sync();
+        for side in std::iter::once(&mut self.a).chain(self.b.as_mut()) {
+            side.settings.height = self.display.height;
+            side.sync();
         }
     }
 
@@ -382,9 +419,9 @@ impl ViewerApp {
                 let why = self
                     .sides()
                     .iter()
-                    .map(|(s, _)| s.height().map(|_| ()))
+                    .map(|(s, _)| s.height_offered().map(|_| ()))
                     .find(|r| r.is_ok())
-                    .unwrap_or_else(|| self.a.height().map(|_| ()));
+                    .unwrap_or_else(|| self.a.height_offered().map(|_| ()));
                 let r = ui.add_enabled(
                     why.is_ok(),
                     egui::Checkbox::new(&mut self.display.height, "Height"),
@@ -562,7 +599,14 @@ impl ViewerApp {
         for side in std::iter::once(&mut self.a).chain(self.b.as_mut()) {
             if let Some(sh) = &mut side.shown {
                 if sh.image.is_none() || sh.image_display != Some(d) {
-                    let h = sh.out.processed.height.as_ref().ok().filter(|_| d.height);
+                    let h = sh
+                        .out
+                        .processed
+                        .height
+                        .as_ref()
+                        .ok()
+                        .flatten()
+                        .filter(|_| d.height);
                     let ci = to_colour_image(&sh.out.processed.image, &d, backend.as_ref(), h);
                     match &mut sh.image {
                         Some(t) => t.set(ci, TextureOptions::NEAREST),
@@ -618,6 +662,7 @@ impl ViewerApp {
                                 .height
                                 .as_ref()
                                 .ok()
+                                .flatten()
                                 .filter(|_| self.display.height),
                         );
                         readout = readout.take().or(o.readout);
@@ -948,7 +993,7 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, defaults: &Settings, stable: bool)
     ui.separator();
     stage_head(ui, "7 Height (two mics)", &time("height"));
     match side.shown.as_ref().map(|s| &s.out.processed.height) {
-        Some(Ok(h)) => {
+        Some(Ok(Some(h))) => {
             let hr = &report
                 .as_ref()
                 .map_or(serde_json::Value::Null, |r| r["height"].clone());
@@ -964,6 +1009,9 @@ fn stages(ui: &mut egui::Ui, side: &mut Side, defaults: &Settings, stable: bool)
                 cm("z_max_m"),
                 h.map.unambiguous_m * 100.0
             ));
+        }
+        Some(Ok(None)) => {
+            ui.weak("two mics: switch Height on to compute the layer");
         }
         Some(Err(e)) => {
             ui.weak(format!("no height layer: {e}"));

@@ -20,9 +20,11 @@ pub struct Processed {
     pub sample_rate: f64,
     /// A simulated trace's truth mask on its window.
     pub truth_mask: Option<(Window, Vec<f32>)>,
-    /// The two-mic height layer, or the one line saying why there is none (one channel, no mic
-    /// positions, an image file).
-    pub height: Result<Height, String>,
+    /// The two-mic height layer: `Ok(Some)` computed (the run's [`Settings::height`] was on),
+    /// `Ok(None)` offered but not computed (the switch was off: the map costs about as much as
+    /// the image), or the one line saying why there is none (one channel, no mic positions, an
+    /// image file).
+    pub height: Result<Option<Height>, String>,
 }
 
 /// The height layer (issue 27, docs/height.md): `aim process --height-npy`'s map on the image's

@@ -76,6 +76,9 @@ pub struct Settings {
     /// parses them under the switches above: a view (or `--compare`'s second one) keeps every
     /// flag it was given, not only the panel's. Empty = none.
     pub flags: String,
+    /// Compute the two-mic height layer too (the Height switch; not an `aim process` flag: the
+    /// viewer's layer, computed only while it is on).
+    pub height: bool,
 }
 
 impl Settings {
@@ -85,6 +88,15 @@ impl Settings {
             trace: trace.into(),
             ..self.clone()
         }
+    }
+
+    /// True when `self` and `other` differ at most in [`Settings::height`]: the same image.
+    pub fn same_image(&self, other: &Settings) -> bool {
+        *self
+            == Settings {
+                height: self.height,
+                ..other.clone()
+            }
     }
 
     /// True for an image file (.npy), which is shown as it is, without processing.
@@ -188,6 +200,7 @@ pub(crate) mod tests {
             window: String::new(),
             grid: String::new(),
             flags: String::new(),
+            height: false,
         }
     }
 

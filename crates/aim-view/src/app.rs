@@ -599,14 +599,7 @@ impl ViewerApp {
         for side in std::iter::once(&mut self.a).chain(self.b.as_mut()) {
             if let Some(sh) = &mut side.shown {
                 if sh.image.is_none() || sh.image_display != Some(d) {
-                    let h = sh
-                        .out
-                        .processed
-                        .height
-                        .as_ref()
-                        .ok()
-                        .flatten()
-                        .filter(|_| d.height);
+                    let h = sh.out.processed.computed_height().filter(|_| d.height);
                     let ci = to_colour_image(&sh.out.processed.image, &d, backend.as_ref(), h);
                     match &mut sh.image {
                         Some(t) => t.set(ci, TextureOptions::NEAREST),
@@ -659,10 +652,7 @@ impl ViewerApp {
                             backend.as_ref(),
                             sh.out
                                 .processed
-                                .height
-                                .as_ref()
-                                .ok()
-                                .flatten()
+                                .computed_height()
                                 .filter(|_| self.display.height),
                         );
                         readout = readout.take().or(o.readout);

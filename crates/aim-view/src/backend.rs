@@ -27,6 +27,13 @@ pub struct Processed {
     pub height: Result<Option<Height>, String>,
 }
 
+impl Processed {
+    /// The height layer, when this run computed it.
+    pub fn computed_height(&self) -> Option<&Height> {
+        self.height.as_ref().ok()?.as_ref()
+    }
+}
+
 /// The height layer (issue 27, docs/height.md): `aim process --height-npy`'s map on the image's
 /// grid and `--height-png`'s colour range.
 #[derive(Debug, Clone)]

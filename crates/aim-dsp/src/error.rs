@@ -41,3 +41,12 @@ pub(crate) fn check_finite(x: &[f64]) -> Result<(), DspError> {
         Err(DspError::NonFinite)
     }
 }
+
+/// Checks that every complex value (an IF matrix's, an image's) is finite.
+pub(crate) fn check_finite_c(x: &[crate::C64]) -> Result<(), DspError> {
+    if x.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+        Ok(())
+    } else {
+        Err(DspError::NonFinite)
+    }
+}

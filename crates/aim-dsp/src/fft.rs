@@ -277,9 +277,10 @@ pub mod fallback {
 /// fallback is radix-2, and any other length would go through its Bluestein, three times larger.
 pub fn fast_len(n: usize) -> usize {
     let n = n.max(2);
-    let mut best = n.next_power_of_two();
+    let best = n.next_power_of_two();
     #[cfg(feature = "std")]
-    {
+    let best = {
+        let mut best = best;
         let mut p3 = 1usize;
         while p3 < best {
             let mut v = 2 * p3;
@@ -289,7 +290,8 @@ pub fn fast_len(n: usize) -> usize {
             best = best.min(v);
             p3 *= 3;
         }
-    }
+        best
+    };
     best
 }
 

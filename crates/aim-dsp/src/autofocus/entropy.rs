@@ -186,12 +186,7 @@ pub fn min_entropy(
     fft: &mut Fft,
 ) -> Result<EntropyResult, DspError> {
     let s = &ifm.spectra;
-    if s.data
-        .iter()
-        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-    {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(&s.data)?;
     let nc = s.n_chirps;
     let mut out = EntropyResult {
         motion_m: vec![0.0; nc],

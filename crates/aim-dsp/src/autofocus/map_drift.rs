@@ -45,12 +45,7 @@ pub fn map_drift(
     fft: &mut Fft,
 ) -> Result<MapDriftResult, DspError> {
     let s = &ifm.spectra;
-    if s.data
-        .iter()
-        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-    {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(&s.data)?;
     let (nc, nf) = (s.n_chirps, s.n_freq);
     let mut out = MapDriftResult {
         motion_m: vec![0.0; nc],

@@ -292,14 +292,7 @@ pub fn mpga_cached(
         motion_m: vec![0.0; nc],
         ..Default::default()
     };
-    if ifm
-        .spectra
-        .data
-        .iter()
-        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-    {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(&ifm.spectra.data)?;
     if ifm.mode == DechirpMode::Paper {
         if opts.quantisation && ifm.sample_shift_s.len() == nc && ifm.nominal_delay_s.len() == nc {
             let t = cache.table(ifm);

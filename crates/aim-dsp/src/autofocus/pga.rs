@@ -33,12 +33,7 @@ pub fn pga(
         phase_rad: vec![0.0; nc],
         ..Default::default()
     };
-    if s.data
-        .iter()
-        .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-    {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(&s.data)?;
     if nc < 4 || nf == 0 {
         out.warnings
             .push("fewer than 4 chirps: phase error not estimated".into());

@@ -171,9 +171,7 @@ pub fn kernel_at(
             "kernel taps must be odd and the point inside the image (got {taps} at {r0}, {c0})"
         )));
     }
-    if !img.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(img)?;
     let half = taps / 2;
     let k: Vec<C64> = (0..taps)
         .map(|t| {
@@ -215,9 +213,7 @@ pub fn kernel_2d_of(
             "kernel taps must be odd (got {taps} x {taps_x})"
         )));
     }
-    if !img.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(img)?;
     let peak = (0..img.len()).fold(0, |b, i| if img[i].norm() > img[b].norm() { i } else { b });
     let (r0, c0) = ((peak / w.cols) as isize, (peak % w.cols) as isize);
     let c_val = img[peak];

@@ -117,9 +117,7 @@ fn check_image(image: &[C64], (rows, cols): (usize, usize)) -> Result<(), DspErr
             image.len()
         )));
     }
-    if !image.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(image)?;
     Ok(())
 }
 

@@ -71,9 +71,7 @@ pub fn kernel_from_point_image(
             "point image size does not match rows x cols".into(),
         ));
     }
-    if !image.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-        return Err(DspError::NonFinite);
-    }
+    crate::error::check_finite_c(image)?;
     if taps % 2 != 1 {
         return Err(DspError::InvalidParameter(format!(
             "kernel taps must be odd (got {taps})"

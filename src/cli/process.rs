@@ -242,9 +242,10 @@ pub struct ProcessArgs {
     /// Denoise the final image under the floor it measures from itself: none, floor (soft
     /// threshold), lee (adaptive despeckle, then the floor), tv (total variation, then the
     /// floor), lasso (the paper's Lasso; a flat device without --response), cut (zero under the
-    /// floor capped under the 0.3 outline), guard (cut, and the garrote while the floor is low);
-    /// for --looks 1: logtv (TV of the log amplitude, weight from the speckle's theory, then cut),
-    /// elee (enhanced Lee, keeps point targets, then cut). Default: Config's.
+    /// floor at one false alarm per image, capped under the 0.3 outline), guard (cut at the 20 %
+    /// floor, and the garrote while the floor is low); for --looks 1: logtv (TV of the log
+    /// amplitude, weight from the speckle's theory, then cut), elee (enhanced Lee, isolated points
+    /// kept as formed, then cut). Default: Config's.
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

@@ -51,7 +51,7 @@ pub(super) fn local_filter(
 }
 
 /// Summed-area table with a zero row and column in front: (rows + 1) x (cols + 1).
-fn summed(v: &[f64], rows: usize, cols: usize) -> Vec<f64> {
+pub(super) fn summed(v: &[f64], rows: usize, cols: usize) -> Vec<f64> {
     let w = cols + 1;
     let mut s = vec![0.0; (rows + 1) * w];
     for r in 0..rows {
@@ -65,7 +65,7 @@ fn summed(v: &[f64], rows: usize, cols: usize) -> Vec<f64> {
 }
 
 /// Sum over rows r0..r1 and cols c0..c1 from a [`summed`] table.
-fn boxsum(s: &[f64], cols: usize, r0: usize, r1: usize, c0: usize, c1: usize) -> f64 {
+pub(super) fn boxsum(s: &[f64], cols: usize, r0: usize, r1: usize, c0: usize, c1: usize) -> f64 {
     let w = cols + 1;
     s[r1 * w + c1] - s[r0 * w + c1] - s[r1 * w + c0] + s[r0 * w + c0]
 }

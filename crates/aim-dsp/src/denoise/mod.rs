@@ -14,11 +14,12 @@
 //! edge: hand jitter, loud noise). Full-resolution despecklers for `--looks 1`, each followed by
 //! `cut`: `logtv` (TV of the log amplitude inside the discrepancy ball of the speckle's theoretical
 //! log variance, [`log_tv`]) and `elee` (Lopes' enhanced Lee, which keeps point targets,
-//! [`enhanced_lee`]).
+//! [`enhanced_lee`], with isolated points kept as formed, [`point_guard`]).
 mod elee;
 mod floor;
 mod lee;
 mod logtv;
+mod points;
 #[cfg(test)]
 mod tests;
 mod tv;
@@ -27,6 +28,7 @@ pub use elee::enhanced_lee;
 pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
 pub use lee::lee;
 pub use logtv::{log_amplitude_variance, log_tv};
+pub use points::point_guard;
 pub use tv::tv;
 
 use crate::image::Image;
@@ -48,8 +50,9 @@ pub enum DenoiseMethod {
     /// The paper's Lasso (the focus stage's, with a flat device when no response is given);
     /// nothing more here.
     Lasso,
-    /// `guard`'s hard cut alone: zero under the floor capped at [`DenoiseConfig::guard`] of the
-    /// peak, everything else as it was, so the 0.3 outline (similarity, extents) cannot move.
+    /// `guard`'s hard cut alone: zero under the floor (at [`DenoiseConfig::cut_false_alarms`])
+    /// capped at [`DenoiseConfig::guard`] of the peak, everything else as it was, so the 0.3
+    /// outline (similarity, extents) cannot move.
     /// The default: the one method that cost no scene any similarity, on the tuning and the
     /// held-out seeds alike (the others cost hand jitter and loud noise up to 0.2; docs/focus.md
     /// section 6).
@@ -61,7 +64,8 @@ pub enum DenoiseMethod {
     Guard,
     /// TV of the log amplitude within the speckle's discrepancy ball ([`log_tv`]), then `cut`.
     LogTv,
-    /// Lopes' enhanced Lee filter, keeping point targets ([`enhanced_lee`]), then `cut`.
+    /// Lopes' enhanced Lee filter, isolated points kept as formed ([`enhanced_lee`],
+    /// [`point_guard`]), then `cut`.
     Elee,
 }
 
@@ -117,8 +121,13 @@ impl core::str::FromStr for DenoiseMethod {
 pub struct DenoiseConfig {
     /// The method.
     pub method: DenoiseMethod,
-    /// False-alarm probability of the floor: the share of a Rayleigh background above it.
+    /// False-alarm probability of the floor of `floor`, `lee`, `tv` and `guard`: the share of a
+    /// Rayleigh background above it.
     pub pfa: f64,
+    /// The floor of `cut` (and of the cut after `logtv` and `elee`), as the number of background
+    /// pixels expected over it in the whole image: its false-alarm probability is this over the
+    /// pixel count (one: the classic one false alarm per image).
+    pub cut_false_alarms: f64,
     /// How pixels under the floor are suppressed.
     pub shrink: Shrink,
     /// Lee's window half-size, in resolution cells along each axis.
@@ -139,20 +148,25 @@ pub struct DenoiseConfig {
     pub elee_cells: f64,
     /// `elee`: Lopes' damping of the mix between the window's mean and the pixel.
     pub elee_damping: f64,
+    /// `elee`: the point-target guard's contrast ([`point_guard`]), dB: how far a pixel must
+    /// exceed its ring's mean intensity to be kept as a point; 0 or less turns the guard off.
+    pub elee_point_db: f64,
 }
 
 impl Default for DenoiseConfig {
-    /// `cut` (the floor at 20 % false alarm, capped at 0.25 of the peak); for the others: the
-    /// garrote under the floor, TV weight 2 sigma over 60 iterations, Lee over half a cell each
-    /// side, `guard`'s garrote fading from a floor of 0.15 to 0.25 of the peak: chosen on seeds
-    /// 1 to 3 of the paper suite (docs/focus.md).
-    /// `logtv` runs 40 iterations; `elee` a window of one cell each side and damping 1.25, the
-    /// least of 1, 1.25, 1.5, 2 whose point stays under 1.9 x 1.6 cm at `--looks 1` on seeds 1 to
-    /// 3 (Lopes' 1 gives 1.91 x 1.54 cm).
+    /// `cut` (the floor at one expected false alarm in the image, capped at 0.25 of the peak);
+    /// for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
+    /// over 60 iterations, Lee over half a cell each side, `guard`'s garrote fading from a floor
+    /// of 0.15 to 0.25 of the peak: chosen on seeds 1 to 3 of the paper suite (docs/focus.md).
+    /// `logtv` runs 40 iterations; `elee` a window of one cell each side, damping 0.5 (the best
+    /// similarity of 1.25, 1, 0.75, 0.5, 0.25 on seeds 1 to 3 at `--looks 1`, the point guard
+    /// keeping the point's widths) and the point guard at 25 dB (between the brightest corner of
+    /// a shape, 17 dB over its ring on seeds 1 to 3, and a bare point, 28 dB).
     fn default() -> Self {
         DenoiseConfig {
             method: DenoiseMethod::default(),
             pfa: 0.2,
+            cut_false_alarms: 1.0,
             shrink: Shrink::Garrote,
             lee_cells: 0.5,
             tv_weight: 2.0,
@@ -161,7 +175,8 @@ impl Default for DenoiseConfig {
             guard_from: 0.15,
             logtv_iters: 40,
             elee_cells: 1.0,
-            elee_damping: 1.25,
+            elee_damping: 0.5,
+            elee_point_db: 25.0,
         }
     }
 }
@@ -196,6 +211,8 @@ pub struct DenoiseReport {
     pub capped: bool,
     /// `guard`: the garrote's level, relative to the maximum (the floor's, faded).
     pub garrote_rel: f64,
+    /// `elee`: pixels the point-target guard kept as formed.
+    pub points: usize,
 }
 
 /// The resolution cell in pixels (rows, cols): c / 2B along y, lambda_c R / 2L along x.
@@ -215,7 +232,16 @@ const STATS_PFA: f64 = 0.05;
 /// need not be normalised; it is not renormalised.
 pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig) -> DenoiseReport {
     let (rows, cols) = (image.window.rows, image.window.cols);
-    let fl = floor_of(&image.data, cfg.pfa);
+    let cuts = matches!(
+        cfg.method,
+        DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee
+    );
+    let pfa = if cuts {
+        cfg.cut_false_alarms / (rows * cols).max(1) as f64
+    } else {
+        cfg.pfa
+    };
+    let fl = floor_of(&image.data, pfa);
     // The background's spread and looks are measured under a fixed 5 % level, whatever `pfa`.
     let bg = floor_of(&image.data, STATS_PFA);
     let mut report = DenoiseReport {
@@ -226,6 +252,7 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
         kept_share: 1.0,
         capped: false,
         garrote_rel: 0.0,
+        points: 0,
     };
     if image.data.len() != rows * cols || !(fl.max > 0.0) {
         return report;
@@ -259,14 +286,25 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
                 half(cell.rows, cfg.elee_cells),
                 half(cell.cols, cfg.elee_cells),
             );
-            Some(enhanced_lee(
+            let mut out = enhanced_lee(
                 &image.data,
                 rows,
                 cols,
                 h,
                 speckle_looks(looks, bg.enl),
                 cfg.elee_damping,
-            ))
+            );
+            if cfg.elee_point_db > 0.0 {
+                let ratio = crate::m::exp(cfg.elee_point_db / 10.0 * core::f64::consts::LN_10);
+                let keep = point_guard(&image.data, rows, cols, (cell.rows, cell.cols), ratio);
+                for ((o, &v), &k) in out.iter_mut().zip(&image.data).zip(&keep) {
+                    if k {
+                        *o = v;
+                    }
+                }
+                report.points = keep.iter().filter(|&&k| k).count();
+            }
+            Some(out)
         }
     };
     // The floor of the smoothed image: smoothing narrows the background's spread, so its level
@@ -274,14 +312,11 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
     let fl = match smoothed {
         Some(s) => {
             image.data = s;
-            floor_of(&image.data, cfg.pfa)
+            floor_of(&image.data, pfa)
         }
         None => fl,
     };
-    let level = if matches!(
-        cfg.method,
-        DenoiseMethod::Guard | DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee
-    ) {
+    let level = if cuts || cfg.method == DenoiseMethod::Guard {
         let (cut, mut garrote) = guarded(fl.level / fl.max, cfg.guard_from, cfg.guard);
         if cfg.method != DenoiseMethod::Guard {
             garrote = 0.0;

@@ -280,11 +280,20 @@ fn guard_is_the_floor_on_a_clean_image_and_a_hard_cut_under_the_outline_on_a_fai
     let (c, rc) = run(&faint, DenoiseMethod::Cut);
     assert_eq!(c, g);
     assert!(rc.capped && rc.garrote_rel == 0.0, "{rc:?}");
-    let (c, _) = run(&clean, DenoiseMethod::Cut);
-    let t = rf.floor_rel * 100.0;
+    // On the clean image `cut` zeroes under its own floor, one false alarm in the 1200 pixels:
+    // higher than `floor`'s (20 % of the background over it), under the cap.
+    let (c, rc) = run(&clean, DenoiseMethod::Cut);
+    let t = floor_of(&clean, 1.0 / 1200.0).level;
+    assert!(!rc.capped && t > rf.floor_rel * 100.0, "{rc:?} {t}");
+    assert!((rc.floor_rel - t / 100.0).abs() < 1e-12, "{rc:?} {t}");
     for (a, b) in clean.iter().zip(&c) {
         assert_eq!(*b, if *a < t { 0.0 } else { *a });
     }
+    let over = c.iter().filter(|&&v| v > 0.0 && v < 100.0).count();
+    assert!(
+        over <= 6,
+        "{over} background pixels over the floor, one expected"
+    );
     // A quarter or more of exact zeros (a zero floor): still finite, the zeros stay zero.
     let mut sparse = vec![0.0; 1200];
     sparse[615] = 1.0;
@@ -405,4 +414,78 @@ fn enhanced_lee_keeps_a_point_and_flattens_speckle() {
         m * m / (i.iter().map(|x| (x - m).powi(2)).sum::<f64>() / i.len() as f64)
     };
     assert!(enl(&out) > 3.0 * enl(&f), "{} {}", enl(&out), enl(&f));
+}
+
+#[test]
+fn point_guard_finds_the_isolated_point_and_not_the_speckle() {
+    let (rows, cols) = (40, 40);
+    for seed in [4, 5, 6] {
+        let (_, f) = speckled_square(seed);
+        // ln(1 / 1e-9) = 20.7: the speckle's exponential tail at one look.
+        let keep = point_guard(&f, rows, cols, (1.0, 1.0), 20.7);
+        // The point's response, everything within 2 cells of it, is kept...
+        for r in 3..8 {
+            for c in 3..8 {
+                assert!(keep[r * cols + c], "seed {seed}: ({r}, {c}) not kept");
+            }
+        }
+        // ...and no pixel of the speckled square (mean intensity 1, single look) nor of the
+        // background is taken for a point: the guard is the point's neighbourhood alone.
+        let far = (0..rows * cols)
+            .filter(|&k| keep[k] && (k / cols > 8 || k % cols > 8))
+            .count();
+        assert_eq!(far, 0, "seed {seed}");
+        // A ratio over the point's own contrast finds nothing.
+        assert!(!point_guard(&f, rows, cols, (1.0, 1.0), 2e3).contains(&true));
+    }
+}
+
+#[test]
+fn elee_with_the_guard_keeps_the_point_and_its_ring_as_formed() {
+    let (rows, cols) = (40, 40);
+    let (_, f) = speckled_square(4);
+    let w = Window {
+        x_m: [-0.2, 0.2],
+        y_m: [0.3, 0.5],
+        cols,
+        rows,
+    };
+    let cell = Cell {
+        rows: 1.0,
+        cols: 1.0,
+    };
+    let mut guarded = Image {
+        window: w,
+        data: f.clone(),
+    };
+    let rep = denoise(
+        &mut guarded,
+        cell,
+        1,
+        &DenoiseConfig::with(DenoiseMethod::Elee),
+    );
+    // The point is 3 x 3 equal pixels, each the brightest within a cell: the union of their
+    // 5 x 5 neighbourhoods (2 cells each side), 7 x 7.
+    assert_eq!(rep.points, 49);
+    let mut off = DenoiseConfig::with(DenoiseMethod::Elee);
+    off.elee_point_db = 0.0;
+    let mut plain = Image {
+        window: w,
+        data: f.clone(),
+    };
+    assert_eq!(denoise(&mut plain, cell, 1, &off).points, 0);
+    // Around the point, where the unguarded filter mixes the window's mean into the point's
+    // neighbours, the guarded image is the image as formed, then `cut` (denoise does not
+    // normalise): every pixel of the 7 x 7 block as it was, or zero under the cut.
+    let max = f.iter().cloned().fold(0.0, f64::max);
+    let as_formed = |out: &[f64], r: usize, c: usize| {
+        let v = f[r * cols + c];
+        out[r * cols + c] == if v < rep.floor_rel * max { 0.0 } else { v }
+    };
+    let block: Vec<(usize, usize)> = (2..9).flat_map(|r| (2..9).map(move |c| (r, c))).collect();
+    assert!(block.iter().all(|&(r, c)| as_formed(&guarded.data, r, c)));
+    assert!(block.iter().any(
+        |&(r, c)| plain.data[r * cols + c] > 0.0 && plain.data[r * cols + c] != f[r * cols + c]
+    ));
+    assert_eq!(guarded.data[5 * cols + 5], 3.0);
 }

@@ -142,7 +142,8 @@ pub struct Config {
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
     /// Denoise the final image: its floor measured from the image, what lies under it suppressed
-    /// (default `cut`: zero under the floor, capped under the 0.3 outline; docs/focus.md).
+    /// (default `cut`: zero under the floor at one false alarm per image, capped under the 0.3
+    /// outline; docs/focus.md).
     pub denoise: DenoiseConfig,
     /// Keep the full-band single-look complex image in `Output::complex` (off by default: with
     /// several looks it is an extra image formation that only analysis uses).

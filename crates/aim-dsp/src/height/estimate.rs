@@ -62,6 +62,28 @@ pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
     dist3(a, b)
 }
 
+/// The ratio of mic a's to mic b's two-way path gradient along range (y) at the window's centre
+/// on the z = 0 plane, averaged over the speakers: a rough surface there shows wavenumber k_a g_a
+/// to a and k_b g_b to b, so b's frequencies this many times a's see the same surface spectrum
+/// (InSAR's common-band filtering for the reference plane; 1 when the mics are placed alike).
+pub(crate) fn wavenumber_ratio(speakers: &[[f64; 3]], mics: [[f64; 3]; 2], w: &Window) -> f64 {
+    let p = [
+        0.5 * (w.x_m[0] + w.x_m[1]),
+        0.5 * (w.y_m[0] + w.y_m[1]),
+        0.0,
+    ];
+    let grad = |mic: [f64; 3]| {
+        speakers
+            .iter()
+            .map(|s| {
+                let q = [s[0] + mic[0], s[1] + mic[1], s[2] + mic[2]];
+                (p[1] - s[1]) / dist3(p, *s).max(1e-12) + (p[1] - q[1]) / dist3(p, q).max(1e-12)
+            })
+            .sum::<f64>()
+    };
+    grad(mics[0]) / grad(mics[1])
+}
+
 /// Sums of a quantity over the averaging window around every pixel (edges: what lies inside).
 fn box_sum<T: Copy + core::ops::AddAssign + Default>(
     v: &[T],
@@ -101,6 +123,8 @@ pub(crate) struct Estimator<'a> {
     /// Every few chirps' speakers (the forward model's mean over the aperture).
     speakers: Vec<[f64; 3]>,
     mics: [[f64; 3]; 2],
+    /// b's frequencies over a's ([`wavenumber_ratio`]): a's path enters the phase at a's.
+    ratio: f64,
     full: [Vec<C64>; 2],
     /// Per sub-band: window sums of b conj(a), and of each channel's power.
     sub_cross: Vec<Vec<C64>>,
@@ -109,6 +133,7 @@ pub(crate) struct Estimator<'a> {
 }
 
 impl<'a> Estimator<'a> {
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         ia: &[ComplexImage],
         ib: &[ComplexImage],
@@ -117,6 +142,7 @@ impl<'a> Estimator<'a> {
         cfg: &'a HeightConfig,
         speakers: &[[f64; 3]],
         mics: [[f64; 3]; 2],
+        ratio: f64,
     ) -> Self {
         let (rows, cols) = (window.rows, window.cols);
         let n = rows * cols;
@@ -162,6 +188,7 @@ impl<'a> Estimator<'a> {
             centres,
             speakers: speakers.iter().step_by(step).copied().collect(),
             mics,
+            ratio,
             full,
             sub_cross,
             sub_power,
@@ -177,7 +204,8 @@ impl<'a> Estimator<'a> {
     }
 
     /// The forward model: path difference (mic b minus mic a) of a scatterer at height z seen at
-    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture.
+    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture; a's part is scaled by
+    /// a's frequencies over b's, since the cross-products' phase is taken at b's.
     pub(crate) fn path_of_z(&self, x: f64, y: f64, z: f64) -> f64 {
         let p0 = [x, y, 0.0];
         let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
@@ -188,7 +216,7 @@ impl<'a> Estimator<'a> {
                 [s[0] + o[0], s[1] + o[1], s[2] + o[2]]
             };
             let d = |i: usize| dist3(mic(i), pz) - dist3(mic(i), p0);
-            acc += d(1) - d(0);
+            acc += d(1) - d(0) / self.ratio;
         }
         acc / self.speakers.len() as f64
     }

@@ -39,6 +39,11 @@ pub struct HeightConfig {
     /// Resolve the carrier's wrap over connected surfaces (quality-guided region growing, each
     /// region's wrap by its pooled likelihood) rather than pixel by pixel: docs/height.md section 3.
     pub regions: bool,
+    /// Form the two channels over common bands (docs/height.md section 3): mic b's band is mic
+    /// a's scaled by the ratio of their path gradients along range on the z = 0 plane, so both
+    /// see the same range wavenumbers of a surface there (InSAR's wavenumber shift, whose
+    /// mismatch decorrelates rough surfaces); false forms both over the whole band.
+    pub common_band: bool,
     /// Pixels dimmer than this fraction of the image's peak magnitude are NaN (no echo there).
     pub min_level: f64,
     /// Pixels less than this far above the median pixel power (the background when the object
@@ -61,6 +66,7 @@ impl Default for HeightConfig {
             min_coherence: 0.5,
             max_wrap_share: 0.35,
             regions: true,
+            common_band: true,
             min_level: 0.1,
             min_contrast_db: 10.0,
             decimate: 4,
@@ -145,22 +151,42 @@ fn height_map_in(
     if !(base > 1e-4) {
         return bad("the two mics must be at least 0.1 mm apart for a height");
     }
-    let mut form = |ch: &Channel| {
+    let ratio = if cfg.common_band {
+        estimate::wavenumber_ratio(speakers, [a.mic, b.mic], window)
+    } else {
+        1.0
+    };
+    let [lo, hi] = cfg.band_hz;
+    let band_a = [lo.max(lo / ratio), hi.min(hi / ratio)];
+    if !(ratio.is_finite() && band_a[1] > band_a[0]) {
+        return bad("the two mics see no common band: their geometry differs too much");
+    }
+    let mut form = |ch: &Channel, band: [f64; 2]| {
         former3d::subband_images_fast(
             ch.spectra,
             speakers,
             ch.mic,
             cfg.sound_speed,
             window,
-            cfg.band_hz,
+            band,
             cfg.sub_bands,
             cfg.decimate,
             fft,
         )
     };
-    let (ia, centres) = form(a)?;
-    let (ib, _) = form(b)?;
-    let est = estimate::Estimator::new(&ia, &ib, &centres, window, cfg, speakers, [a.mic, b.mic]);
+    let (ia, _) = form(a, band_a)?;
+    // The cross-products carry the path at b's frequencies: the estimator works with b's centres.
+    let (ib, centres) = form(b, band_a.map(|f| f * ratio))?;
+    let est = estimate::Estimator::new(
+        &ia,
+        &ib,
+        &centres,
+        window,
+        cfg,
+        speakers,
+        [a.mic, b.mic],
+        ratio,
+    );
     let mut px = est.run();
     if cfg.regions {
         est.unwrap_regions(&mut px);

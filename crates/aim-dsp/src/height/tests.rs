@@ -306,16 +306,48 @@ proptest! {
     fn heights_beyond_the_interval_are_flagged(
         b in 0.02f64..0.30, r in 0.2f64..1.5, frac in 1.15f64..1.6, sign in prop::bool::ANY
     ) {
-        let half_path = C / (2.0 * 6_000.0);
-        let z = frac * half_path * r / b * if sign { 1.0 } else { -1.0 };
-        prop_assume!(z.abs() < 0.6 * r);
-        let d = exact_path(b, r, z).abs();
-        prop_assume!(d > 1.15 * half_path && d < 1.9 * half_path);
-        let spk = speakers(0.25);
-        let (map, i) = peak_height([0.0, 0.0, b], [0.0, r, z], &spk, 0.04);
-        prop_assert!(map.z_m[i].is_nan(), "z {z:.4} shown as {} (B {b:.3}, R {r:.2})", map.z_m[i]);
-        prop_assert!(map.warnings.iter().any(|w| w.contains("beyond")), "{:?}", map.warnings);
+        let got = beyond_case(b, r, frac, sign);
+        prop_assume!(got.is_some());
+        let (ok, why) = got.unwrap();
+        prop_assert!(ok, "{}", why);
     }
+}
+
+/// [`heights_beyond_the_interval_are_flagged`]'s case: a point 1.15-1.6 unambiguous intervals up
+/// (or down) for baseline `b` at range `r`; None when the case lies outside the property's
+/// domain, else whether its peak is NaN with a "beyond" warning, and what was seen.
+fn beyond_case(b: f64, r: f64, frac: f64, sign: bool) -> Option<(bool, std::string::String)> {
+    let half_path = C / (2.0 * 6_000.0);
+    let z = frac * half_path * r / b * if sign { 1.0 } else { -1.0 };
+    let d = exact_path(b, r, z).abs();
+    if z.abs() >= 0.6 * r || d <= 1.15 * half_path || d >= 1.9 * half_path {
+        return None;
+    }
+    let spk = speakers(0.25);
+    // The window grows with range like the point's response (6 cm across at 1.5 m over this
+    // swipe), so that the point covers under half of it as the contrast test assumes.
+    let half = 0.04 * (r / 0.5).max(1.0);
+    let (map, i) = peak_height([0.0, 0.0, b], [0.0, r, z], &spk, half);
+    let ok = map.z_m[i].is_nan() && map.warnings.iter().any(|w| w.contains("beyond"));
+    Some((
+        ok,
+        std::format!(
+            "z {z:.4} shown as {} (B {b:.3}, R {r:.2}, coherence {:.3}, level {:.3}): {:?}",
+            map.z_m[i],
+            map.coherence[i],
+            map.magnitude[i],
+            map.warnings
+        ),
+    ))
+}
+
+/// The case outside CI's fixed proptest seed (NaN, but warned as "no coherent scatterers" instead
+/// of "beyond"): not a decorrelation but the contrast test, which the point's response at 1.5 m,
+/// wider than half the old fixed 8 cm window, failed at its own peak.
+#[test]
+fn a_far_point_beyond_the_interval_is_warned_as_beyond() {
+    let (ok, why) = beyond_case(0.1477, 1.4924, 1.5773, true).expect("inside the domain");
+    assert!(ok, "{why}");
 }
 
 /// The fast former (the back-projection engine's oversampled profiles) against the exact one, on
@@ -353,11 +385,9 @@ fn the_fast_former_matches_the_exact_one() {
 }
 
 /// A rough plate tilted 30 degrees (400 random scatterers, heights -4.6 to +4.6 cm over 16 cm of
-/// range at 0.4 m) in white noise: pixel by pixel (35 of 1689 heights off by over 3 cm, RMS 1.3 cm) the sub-band envelope picks neighbouring wraps
-/// on part of it (errors of a whole ambiguity height); resolving the wrap over connected regions
-/// removes them (0 of 1796, RMS 0.39 cm; the height_figures run of docs/height.md on the simulator's plate, in small).
-#[test]
-fn regions_resolve_the_wraps_of_a_tilted_surface() {
+/// range at 0.4 m) in white noise, formed as `cfg` says: (RMS error, heights off by over 3 cm,
+/// heights, mean coherence over the pixels with a height).
+fn tilted_plate(cfg: &HeightConfig) -> (f64, usize, usize, f64) {
     let spk = speakers(0.25);
     let mic_b = [0.0, 0.0, 0.14];
     let t = 30f64.to_radians().tan();
@@ -381,17 +411,34 @@ fn regions_resolve_the_wraps_of_a_tilted_surface() {
         let (qa, qb, qc) = (1.0 + t * t, -0.8 * t * t, 0.16 * t * t - yp * yp);
         ((-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa) - 0.4) * t
     };
+    let chan = |s, mic| Channel { spectra: s, mic };
+    let map = height_map(&chan(&a, [0.0; 3]), &chan(&b, mic_b), &spk, &w, cfg).unwrap();
+    let shown: Vec<usize> = (0..map.z_m.len())
+        .filter(|&i| map.z_m[i].is_finite())
+        .collect();
+    let e: Vec<f64> = shown
+        .iter()
+        .map(|&i| map.z_m[i] as f64 - truth(w.y(i / w.cols)))
+        .collect();
+    let n = e.len().max(1) as f64;
+    let rms = (e.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+    let wrapped = e.iter().filter(|v| v.abs() > 0.03).count();
+    let coh = shown.iter().map(|&i| map.coherence[i] as f64).sum::<f64>() / n;
+    (rms, wrapped, e.len(), coh)
+}
+
+/// The tilted plate over the whole band (no common band, so that its pixels decorrelate):
+/// pixel by pixel (35 of 1689 heights off by over 3 cm, RMS 1.3 cm) the sub-band envelope picks
+/// neighbouring wraps on part of it (errors of a whole ambiguity height); resolving the wrap over
+/// connected regions removes them (0 of 1792, RMS 0.39 cm).
+#[test]
+fn regions_resolve_the_wraps_of_a_tilted_surface() {
     let run = |regions: bool| {
-        let c = HeightConfig { regions, ..cfg() };
-        let chan = |s, mic| Channel { spectra: s, mic };
-        let map = height_map(&chan(&a, [0.0; 3]), &chan(&b, mic_b), &spk, &w, &c).unwrap();
-        let e: Vec<f64> = (0..map.z_m.len())
-            .filter(|&i| map.z_m[i].is_finite())
-            .map(|i| map.z_m[i] as f64 - truth(w.y(i / w.cols)))
-            .collect();
-        let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
-        let wrapped = e.iter().filter(|v| v.abs() > 0.03).count();
-        (rms, wrapped, e.len())
+        tilted_plate(&HeightConfig {
+            regions,
+            common_band: false,
+            ..cfg()
+        })
     };
     let (per_pixel, with) = (run(false), run(true));
     std::println!("per pixel {per_pixel:?}, regions {with:?}");
@@ -406,5 +453,30 @@ fn regions_resolve_the_wraps_of_a_tilted_surface() {
     assert!(
         with.2 * 10 >= per_pixel.2 * 8,
         "regions keep most heights: {with:?} vs {per_pixel:?}"
+    );
+}
+
+/// Common bands (b's frequencies scaled by the ratio of the mics' range gradients) keep a rough
+/// surface's two images coherent: on the tilted plate pixel by pixel the coherence rises and the
+/// wraps that the whole band leaves go (0 of 1755, RMS 0.32 cm, against 35 of 1689; mean
+/// coherence 0.85 against 0.82).
+#[test]
+fn common_bands_keep_a_rough_surface_coherent() {
+    let run = |common_band: bool| {
+        tilted_plate(&HeightConfig {
+            regions: false,
+            common_band,
+            ..cfg()
+        })
+    };
+    let (whole, common) = (run(false), run(true));
+    std::println!("whole band {whole:?}, common bands {common:?}");
+    assert!(
+        common.3 > whole.3 + 0.01,
+        "coherence: {common:?} vs {whole:?}"
+    );
+    assert!(
+        common.1 * 4 < whole.1 && common.0 < 0.01 && common.2 >= whole.2,
+        "{common:?} vs {whole:?}"
     );
 }

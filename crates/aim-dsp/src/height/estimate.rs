@@ -62,17 +62,18 @@ pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
     dist3(a, b)
 }
 
-/// The ratio of mic a's to mic b's two-way path gradient along range (y) at the window's centre
-/// on the z = 0 plane, averaged over the speakers: a rough surface there shows wavenumber k_a g_a
-/// to a and k_b g_b to b, so b's frequencies this many times a's see the same surface spectrum
-/// (InSAR's common-band filtering for the reference plane; 1 when the mics are placed alike).
-pub(crate) fn wavenumber_ratio(speakers: &[[f64; 3]], mics: [[f64; 3]; 2], w: &Window) -> f64 {
+/// Mic a's and mic b's two-way path gradients along range (y) at the window's centre on the
+/// z = 0 plane, averaged over the speakers. A rough surface there shows wavenumber k g to each,
+/// so b's frequencies g_a / g_b times a's see the same surface spectrum (InSAR's common-band
+/// filtering; the ratio is 1 when the mics are placed alike).
+pub(crate) fn range_gradients(speakers: &[[f64; 3]], mics: [[f64; 3]; 2], w: &Window) -> [f64; 2] {
     let p = [
         0.5 * (w.x_m[0] + w.x_m[1]),
         0.5 * (w.y_m[0] + w.y_m[1]),
         0.0,
     ];
-    let grad = |mic: [f64; 3]| {
+    let n = speakers.len().max(1) as f64;
+    mics.map(|mic| {
         speakers
             .iter()
             .map(|s| {
@@ -80,8 +81,8 @@ pub(crate) fn wavenumber_ratio(speakers: &[[f64; 3]], mics: [[f64; 3]; 2], w: &W
                 (p[1] - s[1]) / dist3(p, *s).max(1e-12) + (p[1] - q[1]) / dist3(p, q).max(1e-12)
             })
             .sum::<f64>()
-    };
-    grad(mics[0]) / grad(mics[1])
+            / n
+    })
 }
 
 /// Sums of a quantity over the averaging window around every pixel (edges: what lies inside).
@@ -362,6 +363,33 @@ impl<'a> Estimator<'a> {
             best += 0.5 * h * (a - b) / den;
         }
         best
+    }
+
+    /// The surface's path gradient along range (d path / d y): the median over the pixels with a
+    /// height whose neighbour two sub-band range cells further has one too (closer pairs share
+    /// a cell's speckle and read flat; wrong wraps are outliers); None with fewer pairs than two
+    /// averaging windows hold pixels.
+    pub(crate) fn path_slope(&self, px: &[HeightPixel]) -> Option<f64> {
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let dy = self.window.dy();
+        // Two sub-band range cells: c / (2 sub-band width) each, the width being the centres'
+        // spacing.
+        let cells = 2.0 * self.path_interval();
+        let k = ((cells / dy.max(1e-12)).round() as usize).max(1);
+        if rows <= k {
+            return None;
+        }
+        let mut d: Vec<f64> = (0..(rows - k) * cols)
+            .filter(|&i| px[i].z_m.is_some() && px[i + k * cols].z_m.is_some())
+            .map(|i| (px[i + k * cols].path_m - px[i].path_m) / (k as f64 * dy))
+            .collect();
+        let min_px =
+            2.0 * self.cfg.window_m * self.cfg.window_m / (self.window.dx() * dy).max(1e-300);
+        if (d.len() as f64) < min_px.max(1.0) {
+            return None;
+        }
+        let mid = d.len() / 2;
+        Some(*d.select_nth_unstable_by(mid, f64::total_cmp).1)
     }
 
     /// Each channel's full-band magnitude over the peak of the two channels' mean.

@@ -12,8 +12,9 @@ mod tests;
 pub use estimate::{crb_height_m, crb_path_m, HeightPixel};
 
 use crate::geometry::Window;
+use crate::image::ComplexImage;
 use crate::spectra::RangeSpectra;
-use crate::DspError;
+use crate::{m, DspError};
 use alloc::format;
 use alloc::string::String;
 use alloc::vec::Vec;
@@ -44,6 +45,12 @@ pub struct HeightConfig {
     /// see the same range wavenumbers of a surface there (InSAR's wavenumber shift, whose
     /// mismatch decorrelates rough surfaces); false forms both over the whole band.
     pub common_band: bool,
+    /// With common bands, the first pass's surface slope (its median path gradient along range)
+    /// gives that surface's own band ratio; when the reference plane's ratio misses it by more
+    /// than this share of a sub-band's width (a coherence loss of about that share), both
+    /// channels are formed again over the surface's bands and estimated again (a tilted surface;
+    /// level ones keep the one pass and its time). 1 or more never re-forms.
+    pub refit_loss: f64,
     /// Pixels dimmer than this fraction of the image's peak magnitude are NaN (no echo there).
     pub min_level: f64,
     /// Pixels less than this far above the median pixel power (the background when the object
@@ -67,6 +74,7 @@ impl Default for HeightConfig {
             max_wrap_share: 0.35,
             regions: true,
             common_band: true,
+            refit_loss: 0.05,
             min_level: 0.1,
             min_contrast_db: 10.0,
             decimate: 4,
@@ -141,46 +149,32 @@ fn height_map_in(
         && (0.0..=1.0).contains(&cfg.min_coherence)
         && (0.0..=1.0).contains(&cfg.min_level)
         && cfg.min_contrast_db.is_finite()
-        && (0.0..=0.5).contains(&cfg.max_wrap_share);
+        && (0.0..=0.5).contains(&cfg.max_wrap_share)
+        && cfg.refit_loss >= 0.0;
     if !settings_ok {
         return bad(
-            "height settings out of range (windows >= 0, coherence and level in [0, 1], wrap share in [0, 0.5])",
+            "height settings out of range (windows >= 0, coherence and level in [0, 1], wrap share in [0, 0.5], refit loss >= 0)",
         );
     }
     let base = estimate::baseline(a.mic, b.mic);
     if !(base > 1e-4) {
         return bad("the two mics must be at least 0.1 mm apart for a height");
     }
+    let gradients = estimate::range_gradients(speakers, [a.mic, b.mic], window);
     let ratio = if cfg.common_band {
-        estimate::wavenumber_ratio(speakers, [a.mic, b.mic], window)
+        gradients[0] / gradients[1]
     } else {
         1.0
     };
-    let [lo, hi] = cfg.band_hz;
-    let band_a = [lo.max(lo / ratio), hi.min(hi / ratio)];
-    if !(ratio.is_finite() && band_a[1] > band_a[0]) {
-        return bad("the two mics see no common band: their geometry differs too much");
-    }
-    let mut form = |ch: &Channel, band: [f64; 2]| {
-        former3d::subband_images_fast(
-            ch.spectra,
-            speakers,
-            ch.mic,
-            cfg.sound_speed,
-            window,
-            band,
-            cfg.sub_bands,
-            cfg.decimate,
-            fft,
+    let first = form_pair(a, b, speakers, window, cfg, fft, ratio)?.ok_or_else(|| {
+        DspError::InvalidParameter(
+            "the two mics see no common band: their geometry differs too much".into(),
         )
-    };
-    let (ia, _) = form(a, band_a)?;
-    // The cross-products carry the path at b's frequencies: the estimator works with b's centres.
-    let (ib, centres) = form(b, band_a.map(|f| f * ratio))?;
+    })?;
     let est = estimate::Estimator::new(
-        &ia,
-        &ib,
-        &centres,
+        &first.0,
+        &first.1,
+        &first.2,
         window,
         cfg,
         speakers,
@@ -188,6 +182,33 @@ fn height_map_in(
         ratio,
     );
     let mut px = est.run();
+    // A tilted surface's own common band (docs/height.md section 3): b's path gradient there is
+    // the plane's plus the surface's path slope (mic a's share of that slope is taken as b's,
+    // exact when a sits at the speaker, as on phones).
+    let refit = match est.path_slope(&px) {
+        Some(slope) if cfg.common_band && cfg.refit_loss < 1.0 => {
+            let r = gradients[0] / (gradients[1] + slope);
+            let fc = first.2.iter().sum::<f64>() / first.2.len() as f64;
+            let width = (first.2[first.2.len() - 1] - first.2[0]) / (first.2.len() - 1) as f64;
+            let miss = m::fabs(r / ratio - 1.0) * fc;
+            if r.is_finite() && r > 0.0 && miss > cfg.refit_loss * width {
+                form_pair(a, b, speakers, window, cfg, fft, r)?.map(|f| (r, f))
+            } else {
+                None
+            }
+        }
+        _ => None,
+    };
+    let second = refit.as_ref().map(|(r, f)| {
+        estimate::Estimator::new(&f.0, &f.1, &f.2, window, cfg, speakers, [a.mic, b.mic], *r)
+    });
+    let est = match &second {
+        Some(e) => {
+            px = e.run();
+            e
+        }
+        None => &est,
+    };
     if cfg.regions {
         est.unwrap_regions(&mut px);
     }
@@ -236,6 +257,42 @@ fn height_map_in(
         unambiguous_m,
         warnings,
     })
+}
+
+/// Both channels' sub-band images over common bands for band ratio `ratio` (b's frequencies over
+/// a's, both inside the configured band) and b's sub-band centres; None when no band is common.
+#[allow(clippy::type_complexity)]
+fn form_pair(
+    a: &Channel,
+    b: &Channel,
+    speakers: &[[f64; 3]],
+    window: &Window,
+    cfg: &HeightConfig,
+    fft: &mut crate::fft::Fft,
+    ratio: f64,
+) -> Result<Option<(Vec<ComplexImage>, Vec<ComplexImage>, Vec<f64>)>, DspError> {
+    let [lo, hi] = cfg.band_hz;
+    let band_a = [lo.max(lo / ratio), hi.min(hi / ratio)];
+    if !(ratio.is_finite() && band_a[1] > band_a[0]) {
+        return Ok(None);
+    }
+    let mut form = |ch: &Channel, band: [f64; 2]| {
+        former3d::subband_images_fast(
+            ch.spectra,
+            speakers,
+            ch.mic,
+            cfg.sound_speed,
+            window,
+            band,
+            cfg.sub_bands,
+            cfg.decimate,
+            fft,
+        )
+    };
+    let (ia, _) = form(a, band_a)?;
+    // The cross-products carry the path at b's frequencies: the estimator works with b's centres.
+    let (ib, centres) = form(b, band_a.map(|f| f * ratio))?;
+    Ok(Some((ia, ib, centres)))
 }
 
 /// The height map straight from two channels of a recording whose first chirp was emitted at

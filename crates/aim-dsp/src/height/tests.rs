@@ -277,6 +277,20 @@ fn bad_settings_are_errors() {
     };
     assert!(height_map(&ch, &b, &spk, &w, &one).is_err());
     assert!(height_map(&ch, &b, &spk[..10], &w, &cfg()).is_err());
+    let refit = HeightConfig {
+        refit_loss: -0.1,
+        ..cfg()
+    };
+    assert!(height_map(&ch, &b, &spk, &w, &refit).is_err());
+    // A mic 10 m beyond the object sees its range wavenumbers near zero: no band in common.
+    let far = Channel {
+        spectra: &a,
+        mic: [0.0, 10.0, 0.0],
+    };
+    match height_map(&ch, &far, &spk, &w, &cfg()) {
+        Err(e) => assert!(std::format!("{e}").contains("no common band"), "{e}"),
+        Ok(m) => panic!("a map: {:?}", m.warnings),
+    }
 }
 
 proptest! {
@@ -458,25 +472,28 @@ fn regions_resolve_the_wraps_of_a_tilted_surface() {
 
 /// Common bands (b's frequencies scaled by the ratio of the mics' range gradients) keep a rough
 /// surface's two images coherent: on the tilted plate pixel by pixel the coherence rises and the
-/// wraps that the whole band leaves go (0 of 1755, RMS 0.32 cm, against 35 of 1689; mean
-/// coherence 0.85 against 0.82).
+/// wraps that the whole band leaves go, first with the z = 0 plane's ratio, then with the
+/// surface's own (its slope from the first pass): mean coherence 0.82 / 0.85 / 0.91, heights off
+/// by over 3 cm 35 / 0 / 0, RMS 1.3 / 0.32 / 0.16 cm.
 #[test]
 fn common_bands_keep_a_rough_surface_coherent() {
-    let run = |common_band: bool| {
+    let run = |common_band: bool, refit_loss: f64| {
         tilted_plate(&HeightConfig {
             regions: false,
             common_band,
+            refit_loss,
             ..cfg()
         })
     };
-    let (whole, common) = (run(false), run(true));
-    std::println!("whole band {whole:?}, common bands {common:?}");
+    let (whole, plane, surface) = (run(false, 1.0), run(true, 1.0), run(true, 0.05));
+    std::println!("whole band {whole:?}, plane's bands {plane:?}, surface's {surface:?}");
     assert!(
-        common.3 > whole.3 + 0.01,
-        "coherence: {common:?} vs {whole:?}"
+        plane.3 > whole.3 + 0.01 && surface.3 > plane.3 + 0.01,
+        "coherence: {surface:?} {plane:?} {whole:?}"
     );
     assert!(
-        common.1 * 4 < whole.1 && common.0 < 0.01 && common.2 >= whole.2,
-        "{common:?} vs {whole:?}"
+        plane.1 * 4 < whole.1 && surface.1 <= plane.1 && surface.0 < 0.01,
+        "{surface:?} {plane:?} {whole:?}"
     );
+    assert!(surface.2 >= whole.2, "{surface:?} vs {whole:?}");
 }

@@ -62,6 +62,29 @@ pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
     dist3(a, b)
 }
 
+/// Mic a's and mic b's two-way path gradients along range (y) at the window's centre on the
+/// z = 0 plane, averaged over the speakers. A rough surface there shows wavenumber k g to each,
+/// so b's frequencies g_a / g_b times a's see the same surface spectrum (InSAR's common-band
+/// filtering; the ratio is 1 when the mics are placed alike).
+pub(crate) fn range_gradients(speakers: &[[f64; 3]], mics: [[f64; 3]; 2], w: &Window) -> [f64; 2] {
+    let p = [
+        0.5 * (w.x_m[0] + w.x_m[1]),
+        0.5 * (w.y_m[0] + w.y_m[1]),
+        0.0,
+    ];
+    let n = speakers.len().max(1) as f64;
+    mics.map(|mic| {
+        speakers
+            .iter()
+            .map(|s| {
+                let q = [s[0] + mic[0], s[1] + mic[1], s[2] + mic[2]];
+                (p[1] - s[1]) / dist3(p, *s).max(1e-12) + (p[1] - q[1]) / dist3(p, q).max(1e-12)
+            })
+            .sum::<f64>()
+            / n
+    })
+}
+
 /// Sums of a quantity over the averaging window around every pixel (edges: what lies inside).
 fn box_sum<T: Copy + core::ops::AddAssign + Default>(
     v: &[T],
@@ -101,6 +124,8 @@ pub(crate) struct Estimator<'a> {
     /// Every few chirps' speakers (the forward model's mean over the aperture).
     speakers: Vec<[f64; 3]>,
     mics: [[f64; 3]; 2],
+    /// b's frequencies over a's ([`wavenumber_ratio`]): a's path enters the phase at a's.
+    ratio: f64,
     full: [Vec<C64>; 2],
     /// Per sub-band: window sums of b conj(a), and of each channel's power.
     sub_cross: Vec<Vec<C64>>,
@@ -109,6 +134,7 @@ pub(crate) struct Estimator<'a> {
 }
 
 impl<'a> Estimator<'a> {
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         ia: &[ComplexImage],
         ib: &[ComplexImage],
@@ -117,6 +143,7 @@ impl<'a> Estimator<'a> {
         cfg: &'a HeightConfig,
         speakers: &[[f64; 3]],
         mics: [[f64; 3]; 2],
+        ratio: f64,
     ) -> Self {
         let (rows, cols) = (window.rows, window.cols);
         let n = rows * cols;
@@ -162,6 +189,7 @@ impl<'a> Estimator<'a> {
             centres,
             speakers: speakers.iter().step_by(step).copied().collect(),
             mics,
+            ratio,
             full,
             sub_cross,
             sub_power,
@@ -177,7 +205,8 @@ impl<'a> Estimator<'a> {
     }
 
     /// The forward model: path difference (mic b minus mic a) of a scatterer at height z seen at
-    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture.
+    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture; a's part is scaled by
+    /// a's frequencies over b's, since the cross-products' phase is taken at b's.
     pub(crate) fn path_of_z(&self, x: f64, y: f64, z: f64) -> f64 {
         let p0 = [x, y, 0.0];
         let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
@@ -188,7 +217,7 @@ impl<'a> Estimator<'a> {
                 [s[0] + o[0], s[1] + o[1], s[2] + o[2]]
             };
             let d = |i: usize| dist3(mic(i), pz) - dist3(mic(i), p0);
-            acc += d(1) - d(0);
+            acc += d(1) - d(0) / self.ratio;
         }
         acc / self.speakers.len() as f64
     }
@@ -334,6 +363,33 @@ impl<'a> Estimator<'a> {
             best += 0.5 * h * (a - b) / den;
         }
         best
+    }
+
+    /// The surface's path gradient along range (d path / d y): the median over the pixels with a
+    /// height whose neighbour two sub-band range cells further has one too (closer pairs share
+    /// a cell's speckle and read flat; wrong wraps are outliers); None with fewer pairs than two
+    /// averaging windows hold pixels.
+    pub(crate) fn path_slope(&self, px: &[HeightPixel]) -> Option<f64> {
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let dy = self.window.dy();
+        // Two sub-band range cells: c / (2 sub-band width) each, the width being the centres'
+        // spacing.
+        let cells = 2.0 * self.path_interval();
+        let k = ((cells / dy.max(1e-12)).round() as usize).max(1);
+        if rows <= k {
+            return None;
+        }
+        let mut d: Vec<f64> = (0..(rows - k) * cols)
+            .filter(|&i| px[i].z_m.is_some() && px[i + k * cols].z_m.is_some())
+            .map(|i| (px[i + k * cols].path_m - px[i].path_m) / (k as f64 * dy))
+            .collect();
+        let min_px =
+            2.0 * self.cfg.window_m * self.cfg.window_m / (self.window.dx() * dy).max(1e-300);
+        if (d.len() as f64) < min_px.max(1.0) {
+            return None;
+        }
+        let mid = d.len() / 2;
+        Some(*d.select_nth_unstable_by(mid, f64::total_cmp).1)
     }
 
     /// Each channel's full-band magnitude over the peak of the two channels' mean.

@@ -121,9 +121,9 @@ pub(crate) struct Estimator<'a> {
     window: &'a Window,
     cfg: &'a HeightConfig,
     centres: &'a [f64],
-    /// Every few chirps' speakers (the forward model's mean over the aperture).
-    speakers: Vec<[f64; 3]>,
-    mics: [[f64; 3]; 2],
+    /// Both mics' positions at every few chirps' speakers (the forward model's mean over the
+    /// aperture).
+    mic_at: Vec<[[f64; 3]; 2]>,
     /// b's frequencies over a's ([`wavenumber_ratio`]): a's path enters the phase at a's.
     ratio: f64,
     full: [Vec<C64>; 2],
@@ -155,21 +155,23 @@ impl<'a> Estimator<'a> {
         let full = [sum_bands(ia), sum_bands(ib)];
         let hx = (0.5 * cfg.window_m / window.dx().max(1e-12)).round() as usize;
         let hy = (0.5 * cfg.window_m / window.dy().max(1e-12)).round() as usize;
-        let sub_cross = ia
-            .iter()
-            .zip(ib)
-            .map(|(a, b)| {
-                let p: Vec<C64> = (0..n).map(|i| b.data[i] * a.data[i].conj()).collect();
-                box_sum(&p, rows, cols, hy, hx)
-            })
-            .collect();
+        let cross = || -> Vec<Vec<C64>> {
+            ia.iter()
+                .zip(ib)
+                .map(|(a, b)| {
+                    let p: Vec<C64> = (0..n).map(|i| b.data[i] * a.data[i].conj()).collect();
+                    box_sum(&p, rows, cols, hy, hx)
+                })
+                .collect()
+        };
         let pw = |f: &[C64]| f.iter().map(|v| v.norm_sqr()).collect::<Vec<f64>>();
-        let sub_power = [ia, ib].map(|im| {
-            im.iter()
-                .map(|b| box_sum(&pw(&b.data), rows, cols, hy, hx))
-                .collect::<Vec<_>>()
-        });
-        let (pa, pb) = (pw(&full[0]), pw(&full[1]));
+        let power = || {
+            [ia, ib].map(|im| {
+                im.iter()
+                    .map(|b| box_sum(&pw(&b.data), rows, cols, hy, hx))
+                    .collect::<Vec<_>>()
+            })
+        };
         let he = (0.5 * cfg.envelope_m / window.dy().max(1e-12)).round() as usize;
         let ycen = |p: &[f64]| {
             let wy: Vec<f64> = (0..n).map(|i| p[i] * window.y(i / cols)).collect();
@@ -181,14 +183,23 @@ impl<'a> Estimator<'a> {
                 .map(|i| sy[i] / s[i].max(1e-300))
                 .collect::<Vec<f64>>()
         };
-        let ycen = [ycen(&pa), ycen(&pb)];
+        let centroids = || [ycen(&pw(&full[0])), ycen(&pw(&full[1]))];
+        // The window sums are independent: with `std`, on two cores.
+        #[cfg(feature = "std")]
+        let ((sub_cross, sub_power), ycen) = rayon::join(|| rayon::join(cross, power), centroids);
+        #[cfg(not(feature = "std"))]
+        let ((sub_cross, sub_power), ycen) = ((cross(), power()), centroids());
         let step = speakers.len().div_ceil(9).max(1);
+        let speakers: Vec<[f64; 3]> = speakers.iter().step_by(step).copied().collect();
+        let mic_at = speakers
+            .iter()
+            .map(|s| mics.map(|o| [s[0] + o[0], s[1] + o[1], s[2] + o[2]]))
+            .collect();
         Estimator {
             window,
             cfg,
             centres,
-            speakers: speakers.iter().step_by(step).copied().collect(),
-            mics,
+            mic_at,
             ratio,
             full,
             sub_cross,
@@ -204,42 +215,66 @@ impl<'a> Estimator<'a> {
         self.cfg.sound_speed / (2.0 * spacing)
     }
 
-    /// The forward model: path difference (mic b minus mic a) of a scatterer at height z seen at
-    /// pixel (x, y) of the z = 0 image, m, averaged over the aperture; a's part is scaled by
-    /// a's frequencies over b's, since the cross-products' phase is taken at b's.
-    pub(crate) fn path_of_z(&self, x: f64, y: f64, z: f64) -> f64 {
-        let p0 = [x, y, 0.0];
-        let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
-        let mut acc = 0.0;
-        for &s in &self.speakers {
-            let mic = |i: usize| {
-                let o = self.mics[i];
-                [s[0] + o[0], s[1] + o[1], s[2] + o[2]]
-            };
-            let d = |i: usize| dist3(mic(i), pz) - dist3(mic(i), p0);
-            acc += d(1) - d(0) / self.ratio;
-        }
-        acc / self.speakers.len() as f64
-    }
-
-    /// z whose path difference is `path` at pixel (x, y), by bisection within +-0.9 y to
-    /// [`Z_TOLERANCE_M`]; None when the geometry holds no such height.
+    /// z whose path difference is `path` at pixel (x, y) within +-0.9 y, to [`Z_TOLERANCE_M`].
+    /// The forward model: the path difference (mic b minus mic a) of a scatterer at height z seen
+    /// at pixel (x, y) of the z = 0 image, averaged over the aperture's speakers; a's part scaled
+    /// by a's frequencies over b's, since the cross-products' phase is taken at b's. Solved by
+    /// false position with the Illinois step inside the bracket (the path is smooth and nearly
+    /// linear in z, so a handful of evaluations instead of bisection's twenty), each evaluation
+    /// with the z = 0 distances computed once; None when the geometry holds no such height.
     fn invert(&self, x: f64, y: f64, path: f64) -> Option<f64> {
+        let p0 = [x, y, 0.0];
+        let mics = &self.mic_at;
+        let n = mics.len() as f64;
+        let at_zero: f64 = mics
+            .iter()
+            .map(|q| dist3(q[1], p0) - dist3(q[0], p0) / self.ratio)
+            .sum();
+        let f = |z: f64| {
+            let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
+            let acc: f64 = mics
+                .iter()
+                .map(|q| dist3(q[1], pz) - dist3(q[0], pz) / self.ratio)
+                .sum();
+            (acc - at_zero) / n - path
+        };
         let zmax = 0.9 * y;
         let (mut lo, mut hi) = (-zmax, zmax);
-        let f = |z: f64| self.path_of_z(x, y, z) - path;
-        let (mut flo, fhi) = (f(lo), f(hi));
+        let (mut flo, mut fhi) = (f(lo), f(hi));
         if flo * fhi > 0.0 {
             return None;
         }
-        while hi - lo > Z_TOLERANCE_M {
-            let mid = 0.5 * (lo + hi);
-            let fm = f(mid);
-            if (fm < 0.0) == (flo < 0.0) {
-                lo = mid;
-                flo = fm;
+        let mut side = 0i8;
+        let mut last = f64::NAN;
+        for _ in 0..64 {
+            if hi - lo <= Z_TOLERANCE_M {
+                break;
+            }
+            let mut z = (lo * fhi - hi * flo) / (fhi - flo);
+            if !(z > lo && z < hi) {
+                z = 0.5 * (lo + hi);
+            }
+            // Converged: the step is far below the tolerance.
+            if m::fabs(z - last) < 0.01 * Z_TOLERANCE_M {
+                return Some(z);
+            }
+            last = z;
+            let fz = f(z);
+            if fz == 0.0 {
+                return Some(z);
+            }
+            if (fz < 0.0) == (flo < 0.0) {
+                (lo, flo) = (z, fz);
+                if side == -1 {
+                    fhi *= 0.5;
+                }
+                side = -1;
             } else {
-                hi = mid;
+                (hi, fhi) = (z, fz);
+                if side == 1 {
+                    flo *= 0.5;
+                }
+                side = 1;
             }
         }
         Some(0.5 * (lo + hi))
@@ -346,14 +381,27 @@ impl<'a> Estimator<'a> {
                 )
             })
             .collect();
-        for s in 0..=steps {
-            let v: f64 = terms.iter().map(|t| t.0.re).sum();
-            if v > bv {
-                bv = v;
-                best = -d + h * s as f64;
+        if let [(mut u, du), (mut v, dv)] = terms[..] {
+            // Two sub-bands (the default): the same sums with the phasors in registers.
+            for s in 0..=steps {
+                let l = u.re + v.re;
+                if l > bv {
+                    bv = l;
+                    best = -d + h * s as f64;
+                }
+                u *= du;
+                v *= dv;
             }
-            for t in terms.iter_mut() {
-                t.0 *= t.1;
+        } else {
+            for s in 0..=steps {
+                let v: f64 = terms.iter().map(|t| t.0.re).sum();
+                if v > bv {
+                    bv = v;
+                    best = -d + h * s as f64;
+                }
+                for t in terms.iter_mut() {
+                    t.0 *= t.1;
+                }
             }
         }
         // Parabolic refinement on the grid's neighbours.
@@ -581,29 +629,41 @@ impl<'a> Estimator<'a> {
         let limit = self.cfg.max_wrap_share * self.cfg.sound_speed / fc;
         let hx = (self.cfg.window_m / self.window.dx().max(1e-12)).round() as usize;
         let hy = (self.cfg.window_m / self.window.dy().max(1e-12)).round() as usize;
-        let keep: Vec<bool> = (0..rows * cols)
-            .map(|i| {
-                if px[i].z_m.is_none() {
-                    return false;
-                }
-                let (r, c) = (i / cols, i % cols);
-                let mut near: Vec<f64> = Vec::new();
-                for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
-                    for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
-                        let j = rr * cols + cc;
-                        if j != i && px[j].z_m.is_some() {
-                            near.push(px[j].path_m);
-                        }
+        let keep = |i: usize, near: &mut Vec<f64>| {
+            if px[i].z_m.is_none() {
+                return false;
+            }
+            let (r, c) = (i / cols, i % cols);
+            near.clear();
+            for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
+                for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
+                    let j = rr * cols + cc;
+                    if j != i && px[j].z_m.is_some() {
+                        near.push(px[j].path_m);
                     }
                 }
-                if near.is_empty() {
-                    return true;
-                }
-                let mid = near.len() / 2;
-                let med = *near.select_nth_unstable_by(mid, f64::total_cmp).1;
-                m::fabs(px[i].path_m - med) <= limit
-            })
-            .collect();
+            }
+            if near.is_empty() {
+                return true;
+            }
+            let mid = near.len() / 2;
+            let med = *near.select_nth_unstable_by(mid, f64::total_cmp).1;
+            m::fabs(px[i].path_m - med) <= limit
+        };
+        // Pixels are independent: with `std`, across the cores (one neighbour buffer each).
+        #[cfg(feature = "std")]
+        let keep: Vec<bool> = {
+            use rayon::prelude::*;
+            (0..rows * cols)
+                .into_par_iter()
+                .map_init(Vec::new, |near, i| keep(i, near))
+                .collect()
+        };
+        #[cfg(not(feature = "std"))]
+        let keep: Vec<bool> = {
+            let mut near = Vec::new();
+            (0..rows * cols).map(|i| keep(i, &mut near)).collect()
+        };
         for (p, k) in px.iter_mut().zip(keep) {
             if !k {
                 p.z_m = None;

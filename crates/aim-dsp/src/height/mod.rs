@@ -318,8 +318,16 @@ pub fn from_recordings(
         };
         crate::dechirp::dechirp(rec, &acq_k, start_s, &pos2, window, fft).map(|m| m.to_spectra())
     };
-    let sa = spectra(rec_a, mics[0], fft)?;
-    let sb = spectra(rec_b, mics[1], fft)?;
+    // The two channels are independent: with `std`, dechirped on two cores (b with plans of
+    // its own).
+    #[cfg(feature = "std")]
+    let (sa, sb) = rayon::join(
+        || spectra(rec_a, mics[0], fft),
+        || spectra(rec_b, mics[1], &mut crate::fft::Fft::new()),
+    );
+    #[cfg(not(feature = "std"))]
+    let (sa, sb) = (spectra(rec_a, mics[0], fft), spectra(rec_b, mics[1], fft));
+    let (sa, sb) = (sa?, sb?);
     let speakers: Vec<[f64; 3]> = pos2.iter().map(|p| [p[0], p[1], 0.0]).collect();
     let cfg = HeightConfig {
         band_hz: [

@@ -93,25 +93,32 @@ fn box_sum<T: Copy + core::ops::AddAssign + Default>(
     hy: usize,
     hx: usize,
 ) -> Vec<T> {
-    // Separable: along x, then along y.
+    if rows == 0 || cols == 0 {
+        return v.to_vec();
+    }
+    // Separable: along x, then along y; each sum adds its terms in ascending index as a plain
+    // loop would, but a whole row at a time (contiguous, so it vectorises).
     let mut tmp = vec![T::default(); v.len()];
-    for r in 0..rows {
-        for c in 0..cols {
-            let mut acc = T::default();
-            for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
-                acc += v[r * cols + cc];
+    for (src, dst) in v.chunks_exact(cols).zip(tmp.chunks_exact_mut(cols)) {
+        for o in -(hx.min(cols) as isize)..=hx.min(cols) as isize {
+            // Output c takes src[c + o] where 0 <= c + o < cols.
+            let (c0, c1) = (
+                (-o).max(0) as usize,
+                (cols as isize - o).min(cols as isize) as usize,
+            );
+            let s0 = (c0 as isize + o) as usize;
+            for (d, &x) in dst[c0..c1].iter_mut().zip(&src[s0..s0 + (c1 - c0)]) {
+                *d += x;
             }
-            tmp[r * cols + c] = acc;
         }
     }
     let mut out = vec![T::default(); v.len()];
     for r in 0..rows {
-        for c in 0..cols {
-            let mut acc = T::default();
-            for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
-                acc += tmp[rr * cols + c];
+        let dst = &mut out[r * cols..(r + 1) * cols];
+        for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
+            for (d, &x) in dst.iter_mut().zip(&tmp[rr * cols..(rr + 1) * cols]) {
+                *d += x;
             }
-            out[r * cols + c] = acc;
         }
     }
     out

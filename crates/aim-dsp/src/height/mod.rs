@@ -166,11 +166,14 @@ fn height_map_in(
     } else {
         1.0
     };
-    let first = form_pair(a, b, speakers, window, cfg, fft, ratio)?.ok_or_else(|| {
-        DspError::InvalidParameter(
-            "the two mics see no common band: their geometry differs too much".into(),
-        )
-    })?;
+    // Channel b's plans, kept for the refit.
+    let mut fft_b = crate::fft::Fft::new();
+    let first =
+        form_pair(a, b, speakers, window, cfg, [fft, &mut fft_b], ratio)?.ok_or_else(|| {
+            DspError::InvalidParameter(
+                "the two mics see no common band: their geometry differs too much".into(),
+            )
+        })?;
     let est = estimate::Estimator::new(
         &first.0,
         &first.1,
@@ -192,7 +195,7 @@ fn height_map_in(
             let width = (first.2[first.2.len() - 1] - first.2[0]) / (first.2.len() - 1) as f64;
             let miss = m::fabs(r / ratio - 1.0) * fc;
             if r.is_finite() && r > 0.0 && miss > cfg.refit_loss * width {
-                form_pair(a, b, speakers, window, cfg, fft, r)?.map(|f| (r, f))
+                form_pair(a, b, speakers, window, cfg, [fft, &mut fft_b], r)?.map(|f| (r, f))
             } else {
                 None
             }
@@ -268,7 +271,7 @@ fn form_pair(
     speakers: &[[f64; 3]],
     window: &Window,
     cfg: &HeightConfig,
-    fft: &mut crate::fft::Fft,
+    ffts: [&mut crate::fft::Fft; 2],
     ratio: f64,
 ) -> Result<Option<(Vec<ComplexImage>, Vec<ComplexImage>, Vec<f64>)>, DspError> {
     let [lo, hi] = cfg.band_hz;
@@ -276,7 +279,7 @@ fn form_pair(
     if !(ratio.is_finite() && band_a[1] > band_a[0]) {
         return Ok(None);
     }
-    let mut form = |ch: &Channel, band: [f64; 2]| {
+    let form = |ch: &Channel, band: [f64; 2], fft: &mut crate::fft::Fft| {
         former3d::subband_images_fast(
             ch.spectra,
             speakers,
@@ -289,9 +292,17 @@ fn form_pair(
             fft,
         )
     };
-    let (ia, _) = form(a, band_a)?;
+    let band_b = band_a.map(|f| f * ratio);
+    // The channels are independent: with `std`, formed at once (the engine's serial parts, its
+    // profiles' FFTs and the decimation, overlap), each with its own plans.
+    let [fft_a, fft_b] = ffts;
+    #[cfg(feature = "std")]
+    let (ra, rb) = rayon::join(|| form(a, band_a, fft_a), || form(b, band_b, fft_b));
+    #[cfg(not(feature = "std"))]
+    let (ra, rb) = (form(a, band_a, fft_a), form(b, band_b, fft_b));
+    let (ia, _) = ra?;
     // The cross-products carry the path at b's frequencies: the estimator works with b's centres.
-    let (ib, centres) = form(b, band_a.map(|f| f * ratio))?;
+    let (ib, centres) = rb?;
     Ok(Some((ia, ib, centres)))
 }
 

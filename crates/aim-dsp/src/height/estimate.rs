@@ -228,23 +228,10 @@ impl<'a> Estimator<'a> {
     /// by a's frequencies over b's, since the cross-products' phase is taken at b's. Solved by
     /// false position with the Illinois step inside the bracket (the path is smooth and nearly
     /// linear in z, so a handful of evaluations instead of bisection's twenty), each evaluation
-    /// with the z = 0 distances computed once; None when the geometry holds no such height.
+    /// with [`Self::forward`]; None when the geometry holds no such height.
     fn invert(&self, x: f64, y: f64, path: f64) -> Option<f64> {
-        let p0 = [x, y, 0.0];
-        let mics = &self.mic_at;
-        let n = mics.len() as f64;
-        let at_zero: f64 = mics
-            .iter()
-            .map(|q| dist3(q[1], p0) - dist3(q[0], p0) / self.ratio)
-            .sum();
-        let f = |z: f64| {
-            let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
-            let acc: f64 = mics
-                .iter()
-                .map(|q| dist3(q[1], pz) - dist3(q[0], pz) / self.ratio)
-                .sum();
-            (acc - at_zero) / n - path
-        };
+        let g = self.forward(x, y);
+        let f = |z: f64| g(z) - path;
         let zmax = 0.9 * y;
         let (mut lo, mut hi) = (-zmax, zmax);
         let (mut flo, mut fhi) = (f(lo), f(hi));
@@ -285,6 +272,50 @@ impl<'a> Estimator<'a> {
             }
         }
         Some(0.5 * (lo + hi))
+    }
+
+    /// The forward model at pixel (x, y) as a function of z (the z = 0 distances computed once).
+    fn forward(&self, x: f64, y: f64) -> impl Fn(f64) -> f64 + '_ {
+        let p0 = [x, y, 0.0];
+        let mics = &self.mic_at;
+        let n = mics.len() as f64;
+        let at_zero: f64 = mics
+            .iter()
+            .map(|q| dist3(q[1], p0) - dist3(q[0], p0) / self.ratio)
+            .sum();
+        move |z: f64| {
+            let pz = [x, m::sqrt((y * y - z * z).max(1e-12)), z];
+            let acc: f64 = mics
+                .iter()
+                .map(|q| dist3(q[1], pz) - dist3(q[0], pz) / self.ratio)
+                .sum();
+            (acc - at_zero) / n
+        }
+    }
+
+    /// Whether [`Self::invert`] finds a height for `path` at pixel (x, y) (its bracket holds it).
+    fn bracketed(&self, x: f64, y: f64, path: f64) -> bool {
+        let g = self.forward(x, y);
+        let zmax = 0.9 * y;
+        !((g(-zmax) - path) * (g(zmax) - path) > 0.0)
+    }
+
+    /// The heights [`Self::run`] left NaN without `solve`: the same inversions, done now.
+    pub(crate) fn solve(&self, px: &mut [HeightPixel]) {
+        let cols = self.window.cols;
+        let one = |(i, p): (usize, &mut HeightPixel)| {
+            if p.z_m.is_some_and(f64::is_nan) {
+                let (x, y) = (self.window.x(i % cols), self.window.y(i / cols));
+                p.z_m = self.invert(x, y, p.path_m);
+            }
+        };
+        #[cfg(feature = "std")]
+        {
+            use rayon::prelude::*;
+            px.par_iter_mut().enumerate().for_each(one);
+        }
+        #[cfg(not(feature = "std"))]
+        px.iter_mut().enumerate().for_each(one);
     }
 
     /// The unambiguous height interval at pixel (x, y), +- m (the smaller side).
@@ -678,7 +709,10 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    pub(crate) fn run(&self) -> Vec<HeightPixel> {
+    /// Every pixel's estimate; with `solve` false the heights are left NaN (`Some(NaN)` where
+    /// [`Self::invert`] would find one) for [`Self::solve`], so that a pass whose map is replaced
+    /// by a refit's does not pay for the inversions.
+    pub(crate) fn run(&self, solve: bool) -> Vec<HeightPixel> {
         let (rows, cols) = (self.window.rows, self.window.cols);
         let mag: Vec<f64> = (0..rows * cols)
             .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
@@ -722,7 +756,11 @@ impl<'a> Estimator<'a> {
                 return px;
             }
             let (x, y) = (self.window.x(i % cols), self.window.y(i / cols));
-            match self.invert(x, y, path) {
+            match if solve {
+                self.invert(x, y, path)
+            } else {
+                self.bracketed(x, y, path).then_some(f64::NAN)
+            } {
                 Some(z) => px.z_m = Some(z),
                 None => px.beyond = true,
             }

@@ -184,7 +184,8 @@ fn height_map_in(
         [a.mic, b.mic],
         ratio,
     );
-    let mut px = est.run();
+    // The heights wait for the refit's decision (a refit replaces this map).
+    let mut px = est.run(false);
     // A tilted surface's own common band (docs/height.md section 3): b's path gradient there is
     // the plane's plus the surface's path slope (mic a's share of that slope is taken as b's,
     // exact when a sits at the speaker, as on phones).
@@ -207,10 +208,13 @@ fn height_map_in(
     });
     let est = match &second {
         Some(e) => {
-            px = e.run();
+            px = e.run(true);
             e
         }
-        None => &est,
+        None => {
+            est.solve(&mut px);
+            &est
+        }
     };
     if cfg.regions {
         est.unwrap_regions(&mut px);

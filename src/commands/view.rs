@@ -114,6 +114,14 @@ mod tests {
         .clone()
     }
 
+    /// `aim view` of the two-mic squares trace, its mics given by `--mic-positions` (the
+    /// bottom one at the speaker, the top one 14 cm above).
+    fn squares_args() -> ViewArgs {
+        let mut a = args(squares_trace());
+        a.mic_positions = Some(crate::cli::process::parse_mic_positions("0,0,0;0,0,0.14").unwrap());
+        a
+    }
+
     fn args(input: PathBuf) -> ViewArgs {
         ViewArgs {
             input: Some(input),
@@ -403,8 +411,7 @@ mod tests {
     /// the legend in cm).
     #[test]
     fn snapshot_height_layer_of_two_mics() {
-        let mut a = args(squares_trace());
-        a.mic_positions = Some(crate::cli::process::parse_mic_positions("0,0,0;0,0,0.14").unwrap());
+        let mut a = squares_args();
         a.height = true;
         let mut h = open(&a);
         let cli = {
@@ -466,8 +473,7 @@ mod tests {
     /// computed (no run).
     #[test]
     fn height_is_computed_only_while_the_layer_is_on() {
-        let mut a = args(squares_trace());
-        a.mic_positions = Some(crate::cli::process::parse_mic_positions("0,0,0;0,0,0.14").unwrap());
+        let a = squares_args();
         let mut h = open(&a);
         let (n0, img0) = {
             let app = h.state_mut().app();

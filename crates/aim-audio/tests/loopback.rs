@@ -265,10 +265,7 @@ fn loopback_starved_capture_locates_every_lost_frame() {
     // The load lasts the capture's 5 s and a margin, then stops: a SCHED_IDLE process gets next
     // to no CPU while normal-priority busy loops run, so a load left on until the child exits
     // starves its alignment step too and turns a slow machine into a "hang".
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() && t0.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let _ = wait_for_exit(&mut child, Duration::from_secs(10));
     drop(load);
     let status = wait_deadline(&mut child, Duration::from_secs(120));
     let _ = std::fs::remove_file(out.with_file_name("load.bin"));
@@ -394,14 +391,24 @@ fn stop_flag_mid_capture_leaves_a_valid_wav_and_sidecar() {
 
 /// Waits for a child with a deadline; kills it and fails if it hangs.
 fn wait_deadline(child: &mut std::process::Child, limit: Duration) -> std::process::ExitStatus {
+    wait_for_exit(child, limit).unwrap_or_else(|| {
+        let _ = child.kill();
+        panic!("child still running after {limit:?}: a hang");
+    })
+}
+
+/// The child's exit status once it exits within `limit`, else None (it keeps running).
+fn wait_for_exit(
+    child: &mut std::process::Child,
+    limit: Duration,
+) -> Option<std::process::ExitStatus> {
     let t0 = Instant::now();
     loop {
         if let Some(s) = child.try_wait().unwrap() {
-            return s;
+            return Some(s);
         }
         if t0.elapsed() > limit {
-            let _ = child.kill();
-            panic!("child still running after {limit:?}: a hang");
+            return None;
         }
         std::thread::sleep(Duration::from_millis(20));
     }

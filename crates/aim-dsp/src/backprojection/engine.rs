@@ -8,7 +8,9 @@
 //! e^{j theta t}, t in [0, 1), from a short even/odd polynomial (the table is made long enough that
 //! theta <= 2). Each image row is three loops over the columns (delays, gathers, interpolation and
 //! carrier) that vectorise, and with `std` the rows run in parallel (rayon). Positions are taken in
-//! batches so that the tables of a long aperture never all live at once.
+//! batches so that the tables of a long aperture never all live at once. Sub-bands over the same
+//! geometry ([`form_bands`], the height stage's) share the delay loop: one per pixel and position,
+//! then a gather and a carrier loop per band.
 use crate::czt::Czt;
 use crate::fft::Fft;
 use crate::geometry::Window;
@@ -250,22 +252,11 @@ struct Scale<T> {
     umax: T,
 }
 
-/// One image row (height `z`, range `y`) for one position, added into (`re`, `im`): delays, then
-/// gathers, then interpolation times carrier, three loops over the columns. `N` is the carrier
-/// series' length.
-#[allow(clippy::too_many_arguments)]
+/// One image row's delays (height `z`, range `y`) for one position: every column's table index
+/// and fraction into `sc`. The bands of a [`form_bands`] call share them (same geometry, same
+/// table spacing and span), so the square roots are taken once per pixel, not once per band.
 #[inline(always)]
-fn row_pass<T: Lane, const N: usize>(
-    re: &mut [T],
-    im: &mut [T],
-    look: &Look<T>,
-    yz: (f64, f64),
-    k: Scale<T>,
-    tab: &[[T; 4]],
-    theta: T,
-    cf: &Coef<T>,
-    sc: &mut Scratch<T>,
-) {
+fn row_delays<T: Lane>(look: &Look<T>, yz: (f64, f64), k: Scale<T>, sc: &mut Scratch<T>) {
     let n = look.dxp.len();
     sc.t.resize(n, T::default());
     sc.idx.resize(n, 0);
@@ -304,6 +295,21 @@ fn row_pass<T: Lane, const N: usize>(
             }
         }
     }
+}
+
+/// One band's row for one position at the delays of [`row_delays`], added into (`re`, `im`):
+/// gathers, then interpolation times carrier, two loops over the columns. `N` is the carrier
+/// series' length.
+#[inline(always)]
+fn band_pass<T: Lane, const N: usize>(
+    re: &mut [T],
+    im: &mut [T],
+    tab: &[[T; 4]],
+    theta: T,
+    cf: &Coef<T>,
+    sc: &mut Scratch<T>,
+) {
+    let half = T::of(0.5);
     let last = tab.len() - 1;
     for (e, &i) in sc.e.iter_mut().zip(&sc.idx) {
         *e = tab[i.min(last)];
@@ -404,20 +410,60 @@ const BATCH_ENTRIES: usize = 1 << 22;
 
 /// Back-projects `job` in lanes of `T`; the image is z-major, then rows (y), then columns (x).
 pub(crate) fn form<T: Lane>(job: &Job, fft: &mut Fft) -> Result<Vec<C64>, DspError> {
-    let w = job.window;
-    let (rows, cols) = (w.rows, w.cols);
-    let kc = job.n_freq / 2;
-    let fc = job.f_start + job.df * kc as f64;
-    let n_fft = table_len(job.n_freq, job.up, fc, job.df, T::TABLE_MAX).ok_or_else(|| {
-        DspError::InvalidParameter(
-            "the centre frequency is too many frequency steps high for the profile table".into(),
-        )
-    })?;
-    let dtau = 1.0 / (n_fft as f64 * job.df);
-    let theta = 2.0 * PI * fc * dtau;
-    let inv = 1.0 / (job.speed * dtau);
-    let (vlo, top) = valid(n_fft, job.centred);
-    let zr = job
+    Ok(form_bands::<T>(core::slice::from_ref(job), fft)?
+        .pop()
+        .unwrap_or_default())
+}
+
+/// One band's carrier constants: the turn per table sample and the series' length.
+#[derive(Clone, Copy)]
+struct Carrier<T> {
+    theta: T,
+    terms: usize,
+}
+
+/// Back-projects several jobs, one image each as [`form`] would (bit for bit). Jobs over the same
+/// geometry (stations, window, heights, speed, frequency step, table length: the sub-bands of one
+/// channel) share each pixel's delay and table index per position, so a band costs its gather
+/// and carrier only; jobs that differ are formed one by one.
+pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec<C64>>, DspError> {
+    let Some(j0) = jobs.first() else {
+        return Ok(Vec::new());
+    };
+    let n_ffts = jobs
+        .iter()
+        .map(|j| {
+            let fc = j.f_start + j.df * (j.n_freq / 2) as f64;
+            table_len(j.n_freq, j.up, fc, j.df, T::TABLE_MAX).ok_or_else(|| {
+                DspError::InvalidParameter(
+                    "the centre frequency is too many frequency steps high for the profile table"
+                        .into(),
+                )
+            })
+        })
+        .collect::<Result<Vec<usize>, DspError>>()?;
+    let n_fft = n_ffts[0];
+    let shared = jobs.iter().zip(&n_ffts).all(|(j, &n)| {
+        n == n_fft
+            && j.df == j0.df
+            && j.speed == j0.speed
+            && j.centred == j0.centred
+            && j.window == j0.window
+            && j.z_m == j0.z_m
+            && j.stations == j0.stations
+    });
+    if !shared {
+        return jobs
+            .iter()
+            .map(|j| form_bands::<T>(core::slice::from_ref(j), fft).map(|mut v| v.remove(0)))
+            .collect();
+    }
+    let w = j0.window;
+    let (rows, cols, nb) = (w.rows, w.cols, jobs.len());
+    let dtau = 1.0 / (n_fft as f64 * j0.df);
+    let inv = 1.0 / (j0.speed * dtau);
+    let (vlo, top) = valid(n_fft, j0.centred);
+    let zr = j0
         .z_m
         .iter()
         .fold([f64::INFINITY, f64::NEG_INFINITY], |a, &z| {
@@ -425,12 +471,28 @@ pub(crate) fn form<T: Lane>(job: &Job, fft: &mut Fft) -> Result<Vec<C64>, DspErr
         });
     let xs: Vec<f64> = (0..cols).map(|c| w.x(c)).collect();
     let sq = |a: f64| xs.iter().map(|&x| T::of((a - x) * (a - x))).collect();
-    let n_px = job.z_m.len() * rows * cols;
-    let (mut re, mut im) = (vec![T::default(); n_px], vec![T::default(); n_px]);
-    let short = 0.5 * m::fabs(theta) <= CIS_SHORT_MAX;
-    let (theta_t, cf) = (T::of(theta), coef::<T>());
-    let per_batch = (BATCH_ENTRIES / n_fft).max(1);
-    for (bi, batch) in job.stations.chunks(per_batch).enumerate() {
+    let n_px = j0.z_m.len() * rows * cols;
+    // Every image row holds the bands' rows side by side (band-major within the row), so that a
+    // parallel block of rows carries all bands.
+    let (mut re, mut im) = (vec![T::default(); nb * n_px], vec![T::default(); nb * n_px]);
+    let thetas: Vec<f64> = jobs
+        .iter()
+        .map(|j| 2.0 * PI * (j.f_start + j.df * (j.n_freq / 2) as f64) * dtau)
+        .collect();
+    let carriers: Vec<Carrier<T>> = thetas
+        .iter()
+        .map(|&theta| Carrier {
+            theta: T::of(theta),
+            terms: if 0.5 * m::fabs(theta) <= CIS_SHORT_MAX {
+                T::TERMS.0
+            } else {
+                T::TERMS.1
+            },
+        })
+        .collect();
+    let cf = coef::<T>();
+    let per_batch = (BATCH_ENTRIES / (n_fft * nb)).max(1);
+    for (bi, batch) in j0.stations.chunks(per_batch).enumerate() {
         let first = bi * per_batch;
         let looks: Vec<Look<T>> = batch
             .iter()
@@ -454,9 +516,16 @@ pub(crate) fn form<T: Lane>(job: &Job, fft: &mut Fft) -> Result<Vec<C64>, DspErr
                 (lo, hi)
             })
             .collect();
-        let data = &job.data[first * job.n_freq..(first + batch.len()) * job.n_freq];
-        let tabs = tables::<T>(data, job.n_freq, n_fft, &spans, theta, (vlo, top), fft);
-        let scales: Vec<Scale<T>> = tabs
+        // Each band's tables over the same spans: the same base and length for every band.
+        let tabs: Vec<Vec<Table<T>>> = jobs
+            .iter()
+            .zip(&thetas)
+            .map(|(j, &theta)| {
+                let data = &j.data[first * j.n_freq..(first + batch.len()) * j.n_freq];
+                tables::<T>(data, j.n_freq, n_fft, &spans, theta, (vlo, top), fft)
+            })
+            .collect();
+        let scales: Vec<Scale<T>> = tabs[0]
             .iter()
             .zip(batch)
             .map(|(t, s)| Scale {
@@ -466,46 +535,54 @@ pub(crate) fn form<T: Lane>(job: &Job, fft: &mut Fft) -> Result<Vec<C64>, DspErr
             })
             .collect();
         let block = |bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>| {
-            for ((l, tab), &k) in looks.iter().zip(&tabs).zip(&scales) {
-                let rows_of = re.chunks_mut(cols).zip(im.chunks_mut(cols));
-                for (r, (re, im)) in rows_of.enumerate() {
+            let rows_in = re.len() / (nb * cols);
+            for (s, (l, &k)) in looks.iter().zip(&scales).enumerate() {
+                for r in 0..rows_in {
                     let g = bi * ROW_BLOCK + r;
-                    let yz = (w.y(g % rows), job.z_m[g / rows]);
-                    match (short, T::TERMS) {
-                        (true, (4, _)) => {
-                            row_pass::<T, 4>(re, im, l, yz, k, &tab.e, theta_t, &cf, sc)
+                    row_delays(l, (w.y(g % rows), j0.z_m[g / rows]), k, sc);
+                    for (b, (tab, c)) in tabs.iter().zip(&carriers).enumerate() {
+                        let seg = (r * nb + b) * cols..(r * nb + b + 1) * cols;
+                        let (re, im, tab) = (&mut re[seg.clone()], &mut im[seg], &tab[s].e);
+                        match c.terms {
+                            4 => band_pass::<T, 4>(re, im, tab, c.theta, &cf, sc),
+                            6 => band_pass::<T, 6>(re, im, tab, c.theta, &cf, sc),
+                            _ => band_pass::<T, 8>(re, im, tab, c.theta, &cf, sc),
                         }
-                        (true, _) | (false, (_, 6)) => {
-                            row_pass::<T, 6>(re, im, l, yz, k, &tab.e, theta_t, &cf, sc)
-                        }
-                        (false, _) => row_pass::<T, 8>(re, im, l, yz, k, &tab.e, theta_t, &cf, sc),
                     }
                 }
             }
         };
+        let chunk = nb * cols * ROW_BLOCK;
         #[cfg(feature = "std")]
         {
             use rayon::prelude::*;
-            re.par_chunks_mut(cols * ROW_BLOCK)
-                .zip(im.par_chunks_mut(cols * ROW_BLOCK))
+            re.par_chunks_mut(chunk)
+                .zip(im.par_chunks_mut(chunk))
                 .enumerate()
                 .for_each_init(Scratch::default, |sc, (bi, (re, im))| block(bi, re, im, sc));
         }
         #[cfg(not(feature = "std"))]
         {
             let mut sc = Scratch::default();
-            let blocks = re
-                .chunks_mut(cols * ROW_BLOCK)
-                .zip(im.chunks_mut(cols * ROW_BLOCK));
+            let blocks = re.chunks_mut(chunk).zip(im.chunks_mut(chunk));
             for (bi, (re, im)) in blocks.enumerate() {
                 block(bi, re, im, &mut sc);
             }
         }
     }
-    Ok(re
-        .iter()
-        .zip(&im)
-        .map(|(&r, &i)| C64::new(r.to64(), i.to64()))
+    Ok((0..nb)
+        .map(|b| {
+            re.chunks(nb * cols)
+                .zip(im.chunks(nb * cols))
+                .flat_map(|(re, im)| {
+                    let seg = b * cols..(b + 1) * cols;
+                    re[seg.clone()]
+                        .iter()
+                        .zip(&im[seg])
+                        .map(|(&r, &i)| C64::new(r.to64(), i.to64()))
+                })
+                .collect()
+        })
         .collect())
 }
 
@@ -545,5 +622,83 @@ mod tests {
         assert!(n >= 20_500 && n.is_power_of_two() && n >= 424 * 16);
         assert_eq!(table_len(480, 16, 16e3, 100.0, f32::TABLE_MAX), Some(8192));
         assert_eq!(table_len(10, 2, 1e12, 1.0, f64::TABLE_MAX), None);
+    }
+
+    /// Sub-bands formed together (shared delays) are the images formed one by one, bit for bit,
+    /// in both lanes; a band over other stations is formed on its own.
+    #[test]
+    fn bands_formed_together_equal_bands_formed_alone() {
+        let w = Window {
+            x_m: [-0.05, 0.05],
+            y_m: [0.30, 0.42],
+            cols: 13,
+            rows: 9,
+        };
+        let stations: Vec<Station> = (0..24)
+            .map(|n| {
+                let x = -0.1 + 0.2 * n as f64 / 23.0;
+                Station {
+                    p: [x, 0.0, 0.0],
+                    q: [x, 0.0, 0.14],
+                    path_ref: 0.7,
+                }
+            })
+            .collect();
+        let moved: Vec<Station> = stations
+            .iter()
+            .map(|s| Station {
+                path_ref: 0.71,
+                ..*s
+            })
+            .collect();
+        // Two sub-bands of unequal length (60 and 61 samples, 100 Hz apart) of pseudo-random data.
+        let data = |n_freq: usize, seed: u64| -> Vec<C64> {
+            let mut v = seed;
+            (0..stations.len() * n_freq)
+                .map(|_| {
+                    v = v
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let (a, b) = ((v >> 40) as f64 / 16777216.0, (v >> 16 & 0xffffff) as f64);
+                    C64::new(a - 0.5, b / 16777216.0 - 0.5)
+                })
+                .collect()
+        };
+        let (d0, d1) = (data(60, 1), data(61, 2));
+        fn job<'a>(d: &'a [C64], f_start: f64, st: &'a [Station], w: &'a Window) -> Job<'a> {
+            Job {
+                data: d,
+                n_freq: d.len() / st.len(),
+                f_start,
+                df: 100.0,
+                stations: st,
+                speed: 343.0,
+                window: w,
+                z_m: &[0.0, 0.02],
+                up: 16,
+                centred: true,
+            }
+        }
+        let jobs = [
+            job(&d0, 10_000.0, &stations, &w),
+            job(&d1, 16_000.0, &stations, &w),
+            job(&d1, 16_000.0, &moved, &w),
+        ];
+        let mut fft = Fft::new();
+        let together32 = form_bands::<f32>(&jobs[..2], &mut fft).unwrap();
+        let together64 = form_bands::<f64>(&jobs, &mut fft).unwrap();
+        for (k, j) in jobs.iter().enumerate() {
+            let alone64 = form::<f64>(j, &mut fft).unwrap();
+            assert!(alone64.iter().any(|v| v.norm() > 0.0));
+            assert_eq!(together64[k], alone64, "band {k}, f64");
+            if k < 2 {
+                assert_eq!(
+                    together32[k],
+                    form::<f32>(j, &mut fft).unwrap(),
+                    "band {k}, f32"
+                );
+            }
+        }
+        assert_ne!(together64[1], together64[2]);
     }
 }

@@ -105,7 +105,7 @@ pub fn subband_images_fast(
     decimate_by: usize,
     fft: &mut crate::fft::Fft,
 ) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
-    use crate::backprojection::engine::{form, Job, Station};
+    use crate::backprojection::engine::{form_bands, Job, Station};
     let (sd, refs, cols_of, centres) =
         prepare(s, speakers, mic, c, window, band_hz, bands, decimate_by)?;
     // The decimated spectra are referenced to each chirp's delay to the window's centre: the
@@ -119,13 +119,21 @@ pub fn subband_images_fast(
             path_ref: tau * c,
         })
         .collect();
-    let mut images = Vec::with_capacity(bands);
-    for &(k0, k1) in &cols_of {
-        let data: Vec<C64> = (0..sd.n_chirps)
-            .flat_map(|n| sd.row(n)[k0..k1].iter().copied())
-            .collect();
-        let job = Job {
-            data: &data,
+    // One engine call for every sub-band: they share the stations and the window, so each
+    // pixel's delay is computed once per chirp for all of them.
+    let datas: Vec<Vec<C64>> = cols_of
+        .iter()
+        .map(|&(k0, k1)| {
+            (0..sd.n_chirps)
+                .flat_map(|n| sd.row(n)[k0..k1].iter().copied())
+                .collect()
+        })
+        .collect();
+    let jobs: Vec<Job> = cols_of
+        .iter()
+        .zip(&datas)
+        .map(|(&(k0, k1), data)| Job {
+            data,
             n_freq: k1 - k0,
             f_start: sd.freq(k0),
             df: sd.df,
@@ -135,12 +143,15 @@ pub fn subband_images_fast(
             z_m: &[0.0],
             up: FAST_UP,
             centred: true,
-        };
-        images.push(ComplexImage {
+        })
+        .collect();
+    let images = form_bands::<f32>(&jobs, fft)?
+        .into_iter()
+        .map(|data| ComplexImage {
             window: *window,
-            data: form::<f32>(&job, fft)?,
-        });
-    }
+            data,
+        })
+        .collect();
     Ok((images, centres))
 }
 

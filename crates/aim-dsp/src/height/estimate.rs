@@ -667,41 +667,40 @@ impl<'a> Estimator<'a> {
         let limit = self.cfg.max_wrap_share * self.cfg.sound_speed / fc;
         let hx = (self.cfg.window_m / self.window.dx().max(1e-12)).round() as usize;
         let hy = (self.cfg.window_m / self.window.dy().max(1e-12)).round() as usize;
-        let keep = |i: usize, near: &mut Vec<f64>| {
+        // Whether the median lies within `limit` of the pixel's path, without sorting: |p - x|
+        // grows monotonically as x moves away from p (also in rounding), so the neighbours far
+        // below, within and far above p are three runs of the sorted list, and the median (rank
+        // n / 2) is within iff fewer than n / 2 + 1 lie below and fewer than n - n / 2 above.
+        let keep = |i: usize| {
             if px[i].z_m.is_none() {
                 return false;
             }
             let (r, c) = (i / cols, i % cols);
-            near.clear();
+            let p = px[i].path_m;
+            let (mut n, mut below, mut above) = (0usize, 0usize, 0usize);
             for rr in r.saturating_sub(hy)..(r + hy + 1).min(rows) {
                 for cc in c.saturating_sub(hx)..(c + hx + 1).min(cols) {
                     let j = rr * cols + cc;
                     if j != i && px[j].z_m.is_some() {
-                        near.push(px[j].path_m);
+                        let x = px[j].path_m;
+                        let far = m::fabs(p - x) > limit;
+                        n += 1;
+                        below += (far && x < p) as usize;
+                        above += (far && x > p) as usize;
                     }
                 }
             }
-            if near.is_empty() {
-                return true;
-            }
-            let mid = near.len() / 2;
-            let med = *near.select_nth_unstable_by(mid, f64::total_cmp).1;
-            m::fabs(px[i].path_m - med) <= limit
+            let mid = n / 2;
+            n == 0 || (below <= mid && above < n - mid)
         };
-        // Pixels are independent: with `std`, across the cores (one neighbour buffer each).
+        // Pixels are independent: with `std`, across the cores.
         #[cfg(feature = "std")]
         let keep: Vec<bool> = {
             use rayon::prelude::*;
-            (0..rows * cols)
-                .into_par_iter()
-                .map_init(Vec::new, |near, i| keep(i, near))
-                .collect()
+            (0..rows * cols).into_par_iter().map(keep).collect()
         };
         #[cfg(not(feature = "std"))]
-        let keep: Vec<bool> = {
-            let mut near = Vec::new();
-            (0..rows * cols).map(|i| keep(i, &mut near)).collect()
-        };
+        let keep: Vec<bool> = (0..rows * cols).map(keep).collect();
         for (p, k) in px.iter_mut().zip(keep) {
             if !k {
                 p.z_m = None;

@@ -105,69 +105,114 @@ pub fn subband_images_fast(
     decimate_by: usize,
     fft: &mut crate::fft::Fft,
 ) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
-    use crate::backprojection::engine::{form_bands, Job, Station};
-    let (sd, refs, cols_of, centres) =
-        prepare(s, speakers, mic, c, window, band_hz, bands, decimate_by)?;
-    // The decimated spectra are referenced to each chirp's delay to the window's centre: the
-    // engine subtracts that path from every pixel's and reads the centred profile.
-    let stations: Vec<Station> = speakers
-        .iter()
-        .zip(&refs)
-        .map(|(&p, &tau)| Station {
-            p,
-            q: [p[0] + mic[0], p[1] + mic[1], p[2] + mic[2]],
-            path_ref: tau * c,
-        })
-        .collect();
-    // One engine call for every sub-band: they share the stations and the window, so each
-    // pixel's delay is computed once per chirp for all of them.
-    let datas: Vec<Vec<C64>> = cols_of
-        .iter()
-        .map(|&(k0, k1)| {
-            (0..sd.n_chirps)
-                .flat_map(|n| sd.row(n)[k0..k1].iter().copied())
-                .collect()
-        })
-        .collect();
-    let jobs: Vec<Job> = cols_of
-        .iter()
-        .zip(&datas)
-        .map(|(&(k0, k1), data)| Job {
-            data,
-            n_freq: k1 - k0,
-            f_start: sd.freq(k0),
-            df: sd.df,
-            stations: &stations,
-            speed: c,
-            window,
-            z_m: &[0.0],
-            up: FAST_UP,
-            centred: true,
-        })
-        .collect();
-    let images = form_bands::<f32>(&jobs, fft)?
-        .into_iter()
-        .map(|data| ComplexImage {
-            window: *window,
-            data,
-        })
-        .collect();
-    Ok((images, centres))
+    let d = Decimated::new(s, speakers, mic, c, window, decimate_by)?;
+    d.subband_images(band_hz, bands, fft)
 }
 
-/// The checks and the common preparation of both formers: the decimated, re-referenced spectra,
-/// each chirp's reference delay, the sub-bands' columns and their centre frequencies.
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn prepare(
+/// One channel's spectra ready for the fast former: checked, decimated and re-referenced
+/// ([`decimate`]) once, then formed over any band (the height stage's refit forms the same
+/// channel over other bands).
+pub(crate) struct Decimated<'a> {
+    sd: RangeSpectra,
+    refs: Vec<f64>,
+    speakers: &'a [[f64; 3]],
+    mic: [f64; 3],
+    c: f64,
+    window: &'a Window,
+}
+
+impl<'a> Decimated<'a> {
+    /// The checks of both formers and the decimation by `decimate_by`.
+    pub(crate) fn new(
+        s: &RangeSpectra,
+        speakers: &'a [[f64; 3]],
+        mic: [f64; 3],
+        c: f64,
+        window: &'a Window,
+        decimate_by: usize,
+    ) -> Result<Self, DspError> {
+        check(s, speakers, mic, c, window, 1)?;
+        let (sd, refs) = decimate(s, speakers, mic, c, window, decimate_by);
+        Ok(Decimated {
+            sd,
+            refs,
+            speakers,
+            mic,
+            c,
+            window,
+        })
+    }
+
+    /// The sub-band images over `band_hz` split into `bands` ([`subband_images_fast`]).
+    pub(crate) fn subband_images(
+        &self,
+        band_hz: [f64; 2],
+        bands: usize,
+        fft: &mut crate::fft::Fft,
+    ) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
+        use crate::backprojection::engine::{form_bands, Job, Station};
+        let (sd, window, mic, c) = (&self.sd, self.window, self.mic, self.c);
+        check(sd, self.speakers, mic, c, window, bands)?;
+        let (cols_of, centres) = columns(sd, band_hz, bands)?;
+        // The decimated spectra are referenced to each chirp's delay to the window's centre: the
+        // engine subtracts that path from every pixel's and reads the centred profile.
+        let stations: Vec<Station> = self
+            .speakers
+            .iter()
+            .zip(&self.refs)
+            .map(|(&p, &tau)| Station {
+                p,
+                q: [p[0] + mic[0], p[1] + mic[1], p[2] + mic[2]],
+                path_ref: tau * c,
+            })
+            .collect();
+        // One engine call for every sub-band: they share the stations and the window, so each
+        // pixel's delay is computed once per chirp for all of them.
+        let datas: Vec<Vec<C64>> = cols_of
+            .iter()
+            .map(|&(k0, k1)| {
+                (0..sd.n_chirps)
+                    .flat_map(|n| sd.row(n)[k0..k1].iter().copied())
+                    .collect()
+            })
+            .collect();
+        let jobs: Vec<Job> = cols_of
+            .iter()
+            .zip(&datas)
+            .map(|(&(k0, k1), data)| Job {
+                data,
+                n_freq: k1 - k0,
+                f_start: sd.freq(k0),
+                df: sd.df,
+                stations: &stations,
+                speed: c,
+                window,
+                z_m: &[0.0],
+                up: FAST_UP,
+                centred: true,
+            })
+            .collect();
+        let images = form_bands::<f32>(&jobs, fft)?
+            .into_iter()
+            .map(|data| ComplexImage {
+                window: *window,
+                data,
+            })
+            .collect();
+        Ok((images, centres))
+    }
+}
+
+/// The checks of both formers: a valid window, one speaker per chirp, at least one frequency
+/// and sub-band, a finite sound speed and mic.
+fn check(
     s: &RangeSpectra,
     speakers: &[[f64; 3]],
     mic: [f64; 3],
     c: f64,
     window: &Window,
-    band_hz: [f64; 2],
     bands: usize,
-    decimate_by: usize,
-) -> Result<(RangeSpectra, Vec<f64>, Vec<(usize, usize)>, Vec<f64>), DspError> {
+) -> Result<(), DspError> {
     window.validate()?;
     if speakers.len() != s.n_chirps || s.n_freq == 0 || bands == 0 {
         return Err(DspError::InvalidParameter(
@@ -179,8 +224,17 @@ fn prepare(
             "the sound speed and the mic position must be finite".into(),
         ));
     }
-    let (sd, refs) = decimate(s, speakers, mic, c, window, decimate_by);
-    let cols_of = band_columns(&sd, band_hz[0], band_hz[1], bands);
+    Ok(())
+}
+
+/// The sub-bands' columns of the decimated spectra and their centre frequencies.
+#[allow(clippy::type_complexity)]
+fn columns(
+    sd: &RangeSpectra,
+    band_hz: [f64; 2],
+    bands: usize,
+) -> Result<(Vec<(usize, usize)>, Vec<f64>), DspError> {
+    let cols_of = band_columns(sd, band_hz[0], band_hz[1], bands);
     if cols_of.iter().any(|&(a, b)| b <= a) {
         return Err(DspError::InvalidParameter(
             "a sub-band holds no frequency: fewer sub-bands or a wider band are needed".into(),
@@ -190,6 +244,25 @@ fn prepare(
         .iter()
         .map(|&(a, b)| 0.5 * (sd.freq(a) + sd.freq(b - 1)))
         .collect();
+    Ok((cols_of, centres))
+}
+
+/// The checks and the common preparation of the exact former: the decimated, re-referenced
+/// spectra, each chirp's reference delay, the sub-bands' columns and their centre frequencies.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn prepare(
+    s: &RangeSpectra,
+    speakers: &[[f64; 3]],
+    mic: [f64; 3],
+    c: f64,
+    window: &Window,
+    band_hz: [f64; 2],
+    bands: usize,
+    decimate_by: usize,
+) -> Result<(RangeSpectra, Vec<f64>, Vec<(usize, usize)>, Vec<f64>), DspError> {
+    check(s, speakers, mic, c, window, bands)?;
+    let (sd, refs) = decimate(s, speakers, mic, c, window, decimate_by);
+    let (cols_of, centres) = columns(&sd, band_hz, bands)?;
     Ok((sd, refs, cols_of, centres))
 }
 

@@ -166,14 +166,29 @@ fn height_map_in(
     } else {
         1.0
     };
+    // Each channel decimated once, for the first pass and the refit; with `std`, at once.
+    let dec = |ch: &Channel| {
+        former3d::Decimated::new(
+            ch.spectra,
+            speakers,
+            ch.mic,
+            cfg.sound_speed,
+            window,
+            cfg.decimate,
+        )
+    };
+    #[cfg(feature = "std")]
+    let (da, db) = rayon::join(|| dec(a), || dec(b));
+    #[cfg(not(feature = "std"))]
+    let (da, db) = (dec(a), dec(b));
+    let pair = [&da?, &db?];
     // Channel b's plans, kept for the refit.
     let mut fft_b = crate::fft::Fft::new();
-    let first =
-        form_pair(a, b, speakers, window, cfg, [fft, &mut fft_b], ratio)?.ok_or_else(|| {
-            DspError::InvalidParameter(
-                "the two mics see no common band: their geometry differs too much".into(),
-            )
-        })?;
+    let first = form_pair(pair, cfg, [fft, &mut fft_b], ratio)?.ok_or_else(|| {
+        DspError::InvalidParameter(
+            "the two mics see no common band: their geometry differs too much".into(),
+        )
+    })?;
     let est = estimate::Estimator::new(
         &first.0,
         &first.1,
@@ -196,7 +211,7 @@ fn height_map_in(
             let width = (first.2[first.2.len() - 1] - first.2[0]) / (first.2.len() - 1) as f64;
             let miss = m::fabs(r / ratio - 1.0) * fc;
             if r.is_finite() && r > 0.0 && miss > cfg.refit_loss * width {
-                form_pair(a, b, speakers, window, cfg, [fft, &mut fft_b], r)?.map(|f| (r, f))
+                form_pair(pair, cfg, [fft, &mut fft_b], r)?.map(|f| (r, f))
             } else {
                 None
             }
@@ -270,10 +285,7 @@ fn height_map_in(
 /// a's, both inside the configured band) and b's sub-band centres; None when no band is common.
 #[allow(clippy::type_complexity)]
 fn form_pair(
-    a: &Channel,
-    b: &Channel,
-    speakers: &[[f64; 3]],
-    window: &Window,
+    [a, b]: [&former3d::Decimated; 2],
     cfg: &HeightConfig,
     ffts: [&mut crate::fft::Fft; 2],
     ratio: f64,
@@ -283,22 +295,12 @@ fn form_pair(
     if !(ratio.is_finite() && band_a[1] > band_a[0]) {
         return Ok(None);
     }
-    let form = |ch: &Channel, band: [f64; 2], fft: &mut crate::fft::Fft| {
-        former3d::subband_images_fast(
-            ch.spectra,
-            speakers,
-            ch.mic,
-            cfg.sound_speed,
-            window,
-            band,
-            cfg.sub_bands,
-            cfg.decimate,
-            fft,
-        )
+    let form = |ch: &former3d::Decimated, band: [f64; 2], fft: &mut crate::fft::Fft| {
+        ch.subband_images(band, cfg.sub_bands, fft)
     };
     let band_b = band_a.map(|f| f * ratio);
     // The channels are independent: with `std`, formed at once (the engine's serial parts, its
-    // profiles' FFTs and the decimation, overlap), each with its own plans.
+    // profiles' FFTs, overlap), each with its own plans.
     let [fft_a, fft_b] = ffts;
     #[cfg(feature = "std")]
     let (ra, rb) = rayon::join(|| form(a, band_a, fft_a), || form(b, band_b, fft_b));

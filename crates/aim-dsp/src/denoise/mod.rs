@@ -14,12 +14,16 @@
 //! edge: hand jitter, loud noise). Full-resolution despecklers for `--looks 1`, each followed by
 //! `cut`: `logtv` (TV of the log amplitude inside the discrepancy ball of the speckle's theoretical
 //! log variance, [`log_tv`]) and `elee` (Lopes' enhanced Lee, which keeps point targets,
-//! [`enhanced_lee`], with isolated points kept as formed, [`point_guard`]).
+//! [`enhanced_lee`], with isolated points kept as formed, [`point_guard`]), and `sva` (the complex
+//! single look's side lobes nulled by spatially variant apodization, [`sva`], before its magnitudes
+//! are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
+//! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
 mod elee;
 mod floor;
 mod lee;
 mod logtv;
 mod points;
+mod sva;
 #[cfg(test)]
 mod tests;
 mod tv;
@@ -29,6 +33,7 @@ pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
 pub use lee::lee;
 pub use logtv::{log_amplitude_variance, log_tv};
 pub use points::point_guard;
+pub use sva::{apodize, sva, sva_component};
 pub use tv::tv;
 
 use crate::image::Image;
@@ -67,6 +72,9 @@ pub enum DenoiseMethod {
     /// Lopes' enhanced Lee filter, isolated points kept as formed ([`enhanced_lee`],
     /// [`point_guard`]), then `cut`.
     Elee,
+    /// Spatially variant apodization of the complex single look ([`sva`], applied by the
+    /// pipeline before the magnitudes), then `elee`.
+    Sva,
 }
 
 impl DenoiseMethod {
@@ -82,11 +90,12 @@ impl DenoiseMethod {
             DenoiseMethod::Guard => "guard",
             DenoiseMethod::LogTv => "logtv",
             DenoiseMethod::Elee => "elee",
+            DenoiseMethod::Sva => "sva",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 9] = [
+    pub const ALL: [DenoiseMethod; 10] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
@@ -96,7 +105,13 @@ impl DenoiseMethod {
         DenoiseMethod::Guard,
         DenoiseMethod::LogTv,
         DenoiseMethod::Elee,
+        DenoiseMethod::Sva,
     ];
+
+    /// Whether the method apodizes the complex single look before its magnitudes ([`sva`]).
+    pub fn apodizes(self) -> bool {
+        self == DenoiseMethod::Sva
+    }
 }
 
 impl core::str::FromStr for DenoiseMethod {
@@ -213,6 +228,12 @@ pub struct DenoiseReport {
     pub garrote_rel: f64,
     /// `elee`: pixels the point-target guard kept as formed.
     pub points: usize,
+    /// `sva`: the complex single look was apodized (false with more looks, or after a refined
+    /// focus: neither image is that look's).
+    pub apodized: bool,
+    /// `elee`, `sva`: a refined focus (CLEAN, the Lasso) made the image, so the despeckler was
+    /// skipped and the cut ran alone.
+    pub focused: bool,
 }
 
 /// The resolution cell in pixels (rows, cols): c / 2B along y, lambda_c R / 2L along x.
@@ -231,11 +252,25 @@ const STATS_PFA: f64 = 0.05;
 /// looks averaged into each pixel, sets the speckle statistics of `logtv` and `elee`). The image
 /// need not be normalised; it is not renormalised.
 pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig) -> DenoiseReport {
+    denoise_focused(image, cell, looks, false, cfg)
+}
+
+/// [`denoise`] of an image a refined focus made (`focused`: CLEAN's components, the Lasso's
+/// sparse solution), which is not speckle: `elee` and `sva` run their cut alone.
+pub fn denoise_focused(
+    image: &mut Image,
+    cell: Cell,
+    looks: usize,
+    focused: bool,
+    cfg: &DenoiseConfig,
+) -> DenoiseReport {
     let (rows, cols) = (image.window.rows, image.window.cols);
     let cuts = matches!(
         cfg.method,
-        DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee
+        DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee | DenoiseMethod::Sva
     );
+    let despeckles = matches!(cfg.method, DenoiseMethod::Elee | DenoiseMethod::Sva);
+    let skip = focused && despeckles;
     let pfa = if cuts {
         cfg.cut_false_alarms / (rows * cols).max(1) as f64
     } else {
@@ -253,6 +288,8 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
         capped: false,
         garrote_rel: 0.0,
         points: 0,
+        apodized: false,
+        focused: skip,
     };
     if image.data.len() != rows * cols || !(fl.max > 0.0) {
         return report;
@@ -260,6 +297,7 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
     let smoothed: Option<Vec<f64>> = match cfg.method {
         DenoiseMethod::None | DenoiseMethod::Lasso => return report,
         DenoiseMethod::Floor | DenoiseMethod::Cut | DenoiseMethod::Guard => None,
+        _ if skip => None,
         DenoiseMethod::Lee => {
             let h = (
                 half(cell.rows, cfg.lee_cells),
@@ -281,7 +319,7 @@ pub fn denoise(image: &mut Image, cell: Cell, looks: usize, cfg: &DenoiseConfig)
             log_amplitude_variance(speckle_looks(looks, bg.enl)),
             cfg.logtv_iters,
         )),
-        DenoiseMethod::Elee => {
+        DenoiseMethod::Elee | DenoiseMethod::Sva => {
             let h = (
                 half(cell.rows, cfg.elee_cells),
                 half(cell.cols, cfg.elee_cells),

@@ -489,3 +489,38 @@ fn elee_with_the_guard_keeps_the_point_and_its_ring_as_formed() {
     ));
     assert_eq!(guarded.data[5 * cols + 5], 3.0);
 }
+
+/// After a refined focus (CLEAN, the Lasso: a deconvolution, not speckle) `elee` and `sva` run
+/// their cut alone: the image `cut` leaves, and the report says so; unfocused, `elee` smooths.
+#[test]
+fn a_focused_image_gets_the_cut_alone() {
+    let (rows, cols) = (40, 40);
+    let (_, f) = speckled_square(4);
+    let window = Window {
+        x_m: [-0.2, 0.2],
+        y_m: [0.3, 0.5],
+        cols,
+        rows,
+    };
+    let cell = Cell {
+        rows: 1.0,
+        cols: 1.0,
+    };
+    let image = || Image {
+        window,
+        data: f.clone(),
+    };
+    let mut cut = image();
+    let rc = denoise(&mut cut, cell, 1, &DenoiseConfig::with(DenoiseMethod::Cut));
+    assert!(!rc.focused);
+    for m in [DenoiseMethod::Elee, DenoiseMethod::Sva] {
+        let mut im = image();
+        let r = denoise_focused(&mut im, cell, 1, true, &DenoiseConfig::with(m));
+        assert!(r.focused && r.method == m.name());
+        assert_eq!(im.data, cut.data, "{m:?}");
+        let mut im = image();
+        let r = denoise_focused(&mut im, cell, 1, false, &DenoiseConfig::with(m));
+        assert!(!r.focused);
+        assert_ne!(im.data, cut.data, "{m:?}");
+    }
+}

@@ -187,17 +187,32 @@ fn after_if(
         )?;
     }
     report.looks = looks.count;
+    // A refined focus (CLEAN, the Lasso) replaced the formed look with its deconvolution.
+    let focused = report.focus.as_ref().is_some_and(|f| f.mode != "equalise");
     let mut image = looks.image;
+    // `--denoise sva`: the complex single look's side lobes nulled before its magnitudes.
+    let apodized = cfg.denoise.method.apodizes() && looks.count == 1 && !focused;
+    if let (true, Some(c)) = (apodized, looks.complex.as_ref()) {
+        let cell = resolution_cell(&cfg.acq, &cfg.window);
+        let (rows, cols) = (c.window.rows, c.window.cols);
+        image.data = denoise::sva(&c.data, rows, cols, (cell.rows, cell.cols))
+            .iter()
+            .map(|v| v.norm())
+            .collect();
+    }
     if cfg.range_gain {
         apply_spreading_gain(&mut image, &cfg.acq);
     }
     laps.lap(former_stage);
-    report.denoise = Some(denoise::denoise(
+    let mut dr = denoise::denoise_focused(
         &mut image,
         resolution_cell(&cfg.acq, &cfg.window),
         looks.count,
+        focused,
         &cfg.denoise,
-    ));
+    );
+    dr.apodized = apodized && looks.complex.is_some();
+    report.denoise = Some(dr);
     image.normalise();
     laps.lap(Stage::Denoise);
     report.timings_ms = laps.into_timings();

@@ -245,8 +245,8 @@ pub struct ProcessArgs {
     /// floor at one false alarm per image, capped under the 0.3 outline), guard (cut at the 20 %
     /// floor, and the garrote while the floor is low); for --looks 1: logtv (TV of the log
     /// amplitude, weight from the speckle's theory, then cut), elee (enhanced Lee, isolated points
-    /// kept as formed, then cut), sva (spatially variant apodization of the complex look's side
-    /// lobes, then elee). Default: Config's.
+    /// kept as formed, then cut), sva (spatially variant apodization of the complex look's range
+    /// side lobes, then elee). Default: Config's.
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

@@ -15,8 +15,8 @@
 //! `cut`: `logtv` (TV of the log amplitude inside the discrepancy ball of the speckle's theoretical
 //! log variance, [`log_tv`]) and `elee` (Lopes' enhanced Lee, which keeps point targets,
 //! [`enhanced_lee`], with isolated points kept as formed, [`point_guard`]), and `sva` (the complex
-//! single look's side lobes nulled by spatially variant apodization, [`sva`], before its magnitudes
-//! are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
+//! single look's range side lobes nulled by spatially variant apodization, [`sva`], before its
+//! magnitudes are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
 mod elee;
 mod floor;
@@ -72,8 +72,9 @@ pub enum DenoiseMethod {
     /// Lopes' enhanced Lee filter, isolated points kept as formed ([`enhanced_lee`],
     /// [`point_guard`]), then `cut`.
     Elee,
-    /// Spatially variant apodization of the complex single look ([`sva`], applied by the
-    /// pipeline before the magnitudes), then `elee`.
+    /// Spatially variant apodization of the complex single look along range ([`sva`], applied
+    /// by the pipeline before the magnitudes; along x too with [`DenoiseConfig::sva_cols`]), then
+    /// `elee`.
     Sva,
 }
 
@@ -166,6 +167,11 @@ pub struct DenoiseConfig {
     /// `elee`: the point-target guard's contrast ([`point_guard`]), dB: how far a pixel must
     /// exceed its ring's mean intensity to be kept as a point; 0 or less turns the guard off.
     pub elee_point_db: f64,
+    /// `sva`: apodize along x (cols) as well as along range (y). Off: along x the aperture's
+    /// spectrum is no uniform band (its width varies with frequency and with the target's angle),
+    /// so SVA's Nyquist model fails there, and on seeds 1 to 3 and 11 to 13 it took the shapes'
+    /// similarity down by 0.05 to 0.07 (docs/focus.md).
+    pub sva_cols: bool,
 }
 
 impl Default for DenoiseConfig {
@@ -176,7 +182,8 @@ impl Default for DenoiseConfig {
     /// `logtv` runs 40 iterations; `elee` a window of one cell each side, damping 0.5 (the best
     /// similarity of 1.25, 1, 0.75, 0.5, 0.25 on seeds 1 to 3 at `--looks 1`, the point guard
     /// keeping the point's widths) and the point guard at 25 dB (between the brightest corner of
-    /// a shape, 17 dB over its ring on seeds 1 to 3, and a bare point, 28 dB).
+    /// a shape, 17 dB over its ring on seeds 1 to 3, and a bare point, 28 dB); `sva` along range
+    /// only.
     fn default() -> Self {
         DenoiseConfig {
             method: DenoiseMethod::default(),
@@ -192,6 +199,7 @@ impl Default for DenoiseConfig {
             elee_cells: 1.0,
             elee_damping: 0.5,
             elee_point_db: 25.0,
+            sva_cols: false,
         }
     }
 }

@@ -195,7 +195,8 @@ fn after_if(
     if let (true, Some(c)) = (apodized, looks.complex.as_ref()) {
         let cell = resolution_cell(&cfg.acq, &cfg.window);
         let (rows, cols) = (c.window.rows, c.window.cols);
-        image.data = denoise::sva(&c.data, rows, cols, (cell.rows, cell.cols))
+        let across = if cfg.denoise.sva_cols { cell.cols } else { 0.0 };
+        image.data = denoise::sva(&c.data, rows, cols, (cell.rows, across))
             .iter()
             .map(|v| v.norm())
             .collect();

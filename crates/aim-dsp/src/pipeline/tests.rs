@@ -170,31 +170,37 @@ fn parallel_looks_with_back_projection_on_many_threads() {
 }
 
 /// `--denoise sva` at one look: the complex look apodized before its magnitudes, so the point
-/// keeps `elee`'s -3 dB widths (the same formed main lobe) with lower side lobes along range.
+/// keeps `elee`'s -3 dB widths (the same formed main lobe) with lower side lobes: along range by
+/// default, lower still along both axes (`sva_cols`).
 #[test]
 fn sva_lowers_a_points_side_lobes_at_the_same_widths() {
     let (rec, acq) = point_trace();
     let mut cfg = Config::new(acq.clone());
     cfg.cancel.method = None;
     (cfg.looks.sub_bands, cfg.looks.sub_apertures) = (1, 1);
-    let score = |m: DenoiseMethod| {
+    let score = |m: DenoiseMethod, cols: bool| {
         let mut c = cfg.clone();
         c.denoise = crate::denoise::DenoiseConfig::with(m);
+        c.denoise.sva_cols = cols;
         let out = run(&rec, &c).unwrap();
         let d = out.report.denoise.clone().unwrap();
         (crate::metrics::point_score(&out.image), d.apodized)
     };
-    let (elee, a0) = score(DenoiseMethod::Elee);
-    let (sva, a1) = score(DenoiseMethod::Sva);
-    assert!(!a0 && a1);
-    assert!(
-        (sva.width_x_m / elee.width_x_m - 1.0).abs() < 0.05
-            && (sva.width_y_m / elee.width_y_m - 1.0).abs() < 0.05,
-        "{sva:?} {elee:?}"
-    );
-    // Measured: ISLR -11.6 -> -24.9 dB, PSLR -12.9 -> -24.6 dB, widths 1.51 x 1.35 -> 1.51 x 1.29 cm.
-    assert!(
-        sva.islr_y_db < elee.islr_y_db - 8.0 && sva.pslr_db < elee.pslr_db - 6.0,
-        "{sva:?} {elee:?}"
-    );
+    let (elee, a0) = score(DenoiseMethod::Elee, false);
+    assert!(!a0);
+    // Measured: ISLR y -11.6 -> -16.0 dB (range) and -24.9 (both), PSLR -12.9 -> -16.6 and
+    // -24.6 dB, widths 1.51 x 1.35 cm -> the same (range) and 1.51 x 1.29 (both).
+    for (cols, islr, pslr) in [(false, 3.0, 2.0), (true, 8.0, 6.0)] {
+        let (sva, a1) = score(DenoiseMethod::Sva, cols);
+        assert!(a1);
+        assert!(
+            (sva.width_x_m / elee.width_x_m - 1.0).abs() < 0.05
+                && (sva.width_y_m / elee.width_y_m - 1.0).abs() < 0.05,
+            "{sva:?} {elee:?}"
+        );
+        assert!(
+            sva.islr_y_db < elee.islr_y_db - islr && sva.pslr_db < elee.pslr_db - pslr,
+            "{cols}: {sva:?} {elee:?}"
+        );
+    }
 }

@@ -190,7 +190,12 @@ fn after_if(
     // A refined focus (CLEAN, the Lasso) replaced the formed look with its deconvolution.
     let focused = report.focus.as_ref().is_some_and(|f| f.mode != "equalise");
     let mut image = looks.image;
-    // `--denoise sva`: the complex single look's side lobes nulled before its magnitudes.
+    if cfg.range_gain {
+        apply_spreading_gain(&mut image, &cfg.acq);
+    }
+    laps.lap(former_stage);
+    // `--denoise sva`: the complex single look's side lobes nulled before its magnitudes (charged
+    // to the denoise stage).
     let apodized = cfg.denoise.method.apodizes() && looks.count == 1 && !focused;
     if let (true, Some(c)) = (apodized, looks.complex.as_ref()) {
         let cell = resolution_cell(&cfg.acq, &cfg.window);
@@ -200,11 +205,10 @@ fn after_if(
             .iter()
             .map(|v| v.norm())
             .collect();
+        if cfg.range_gain {
+            apply_spreading_gain(&mut image, &cfg.acq);
+        }
     }
-    if cfg.range_gain {
-        apply_spreading_gain(&mut image, &cfg.acq);
-    }
-    laps.lap(former_stage);
     let mut dr = denoise::denoise_focused(
         &mut image,
         resolution_cell(&cfg.acq, &cfg.window),

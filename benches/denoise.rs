@@ -1,9 +1,10 @@
 //! Denoise timings at the default grid (161 x 101): the floor, the capped cut, the guarded floor, Lee and TV on a
 //! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise); the
-//! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (`--looks 1`).
+//! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (`--looks 1`), and
+//! `sva` whole: the apodization of the complex single look along range, its magnitudes, then elee.
 //!
 //! `cargo bench --bench denoise` (the bar: the default at most 10 ms, median).
-use aim_dsp::denoise::{denoise, DenoiseConfig, DenoiseMethod};
+use aim_dsp::denoise::{denoise, sva, DenoiseConfig, DenoiseMethod};
 use aim_dsp::pipeline::{resolution_cell, run, Config};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -18,7 +19,9 @@ fn bench(c: &mut Criterion) {
     let looks = cfg.looks.sub_bands * cfg.looks.sub_apertures;
     cfg.looks.sub_bands = 1;
     cfg.looks.sub_apertures = 1;
-    let single = run(&sim.samples, &cfg).expect("pipeline").image;
+    cfg.complex = true;
+    let out = run(&sim.samples, &cfg).expect("pipeline");
+    let (single, complex) = (out.image, out.complex.expect("complex image"));
     let cell = resolution_cell(&cfg.acq, &cfg.window);
     println!(
         "image {} x {} (cols x rows), cell {:.1} x {:.1} px",
@@ -46,6 +49,21 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    let d = DenoiseConfig::with(DenoiseMethod::Sva);
+    let (rows, cols) = (complex.window.rows, complex.window.cols);
+    c.bench_function("denoise sva 161x101", |b| {
+        b.iter(|| {
+            let data = sva(&complex.data, rows, cols, (cell.rows, 0.0))
+                .iter()
+                .map(|v| v.norm())
+                .collect();
+            let mut im = aim_dsp::Image {
+                window: complex.window,
+                data,
+            };
+            black_box(denoise(&mut im, cell, 1, &d))
+        })
+    });
 }
 
 criterion_group!(benches, bench);

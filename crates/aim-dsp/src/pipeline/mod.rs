@@ -187,17 +187,37 @@ fn after_if(
         )?;
     }
     report.looks = looks.count;
+    // A refined focus (CLEAN, the Lasso) replaced the formed look with its deconvolution.
+    let focused = report.focus.as_ref().is_some_and(|f| f.mode != "equalise");
     let mut image = looks.image;
     if cfg.range_gain {
         apply_spreading_gain(&mut image, &cfg.acq);
     }
     laps.lap(former_stage);
-    report.denoise = Some(denoise::denoise(
+    // `--denoise sva`: the complex single look's side lobes nulled before its magnitudes (charged
+    // to the denoise stage).
+    let apodized = cfg.denoise.method.apodizes() && looks.count == 1 && !focused;
+    if let (true, Some(c)) = (apodized, looks.complex.as_ref()) {
+        let cell = resolution_cell(&cfg.acq, &cfg.window);
+        let (rows, cols) = (c.window.rows, c.window.cols);
+        let across = if cfg.denoise.sva_cols { cell.cols } else { 0.0 };
+        image.data = denoise::sva(&c.data, rows, cols, (cell.rows, across))
+            .iter()
+            .map(|v| v.norm())
+            .collect();
+        if cfg.range_gain {
+            apply_spreading_gain(&mut image, &cfg.acq);
+        }
+    }
+    let mut dr = denoise::denoise_focused(
         &mut image,
         resolution_cell(&cfg.acq, &cfg.window),
         looks.count,
+        focused,
         &cfg.denoise,
-    ));
+    );
+    dr.apodized = apodized && looks.complex.is_some();
+    report.denoise = Some(dr);
     image.normalise();
     laps.lap(Stage::Denoise);
     report.timings_ms = laps.into_timings();

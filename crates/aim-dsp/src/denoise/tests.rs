@@ -440,20 +440,28 @@ fn point_guard_finds_the_isolated_point_and_not_the_speckle() {
     }
 }
 
-#[test]
-fn elee_with_the_guard_keeps_the_point_and_its_ring_as_formed() {
-    let (rows, cols) = (40, 40);
-    let (_, f) = speckled_square(4);
+/// The speckled square's window (x -0.2 to 0.2 m, y 0.3 to 0.5 m) on rows x cols; a one-pixel cell.
+fn square_grid(rows: usize, cols: usize) -> (Window, Cell) {
     let w = Window {
         x_m: [-0.2, 0.2],
         y_m: [0.3, 0.5],
         cols,
         rows,
     };
-    let cell = Cell {
-        rows: 1.0,
-        cols: 1.0,
-    };
+    (
+        w,
+        Cell {
+            rows: 1.0,
+            cols: 1.0,
+        },
+    )
+}
+
+#[test]
+fn elee_with_the_guard_keeps_the_point_and_its_ring_as_formed() {
+    let (rows, cols) = (40, 40);
+    let (_, f) = speckled_square(4);
+    let (w, cell) = square_grid(rows, cols);
     let mut guarded = Image {
         window: w,
         data: f.clone(),
@@ -496,16 +504,7 @@ fn elee_with_the_guard_keeps_the_point_and_its_ring_as_formed() {
 fn a_focused_image_gets_the_cut_alone() {
     let (rows, cols) = (40, 40);
     let (_, f) = speckled_square(4);
-    let window = Window {
-        x_m: [-0.2, 0.2],
-        y_m: [0.3, 0.5],
-        cols,
-        rows,
-    };
-    let cell = Cell {
-        rows: 1.0,
-        cols: 1.0,
-    };
+    let (window, cell) = square_grid(rows, cols);
     let image = || Image {
         window,
         data: f.clone(),

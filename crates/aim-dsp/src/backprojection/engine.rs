@@ -430,10 +430,15 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
     let Some(j0) = jobs.first() else {
         return Ok(Vec::new());
     };
+    // Each band's centre frequency: its table's length and its carrier's turn.
+    let fcs: Vec<f64> = jobs
+        .iter()
+        .map(|j| j.f_start + j.df * (j.n_freq / 2) as f64)
+        .collect();
     let n_ffts = jobs
         .iter()
-        .map(|j| {
-            let fc = j.f_start + j.df * (j.n_freq / 2) as f64;
+        .zip(&fcs)
+        .map(|(j, &fc)| {
             table_len(j.n_freq, j.up, fc, j.df, T::TABLE_MAX).ok_or_else(|| {
                 DspError::InvalidParameter(
                     "the centre frequency is too many frequency steps high for the profile table"
@@ -475,10 +480,7 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
     // Every image row holds the bands' rows side by side (band-major within the row), so that a
     // parallel block of rows carries all bands.
     let (mut re, mut im) = (vec![T::default(); nb * n_px], vec![T::default(); nb * n_px]);
-    let thetas: Vec<f64> = jobs
-        .iter()
-        .map(|j| 2.0 * PI * (j.f_start + j.df * (j.n_freq / 2) as f64) * dtau)
-        .collect();
+    let thetas: Vec<f64> = fcs.iter().map(|&fc| 2.0 * PI * fc * dtau).collect();
     let carriers: Vec<Carrier<T>> = thetas
         .iter()
         .map(|&theta| Carrier {
@@ -685,13 +687,17 @@ mod tests {
             job(&d1, 16_000.0, &moved, &w),
         ];
         let mut fft = Fft::new();
+        // The first two share their geometry (the shared delays); all three do not (each
+        // formed on its own).
         let together32 = form_bands::<f32>(&jobs[..2], &mut fft).unwrap();
+        let shared64 = form_bands::<f64>(&jobs[..2], &mut fft).unwrap();
         let together64 = form_bands::<f64>(&jobs, &mut fft).unwrap();
         for (k, j) in jobs.iter().enumerate() {
             let alone64 = form::<f64>(j, &mut fft).unwrap();
             assert!(alone64.iter().any(|v| v.norm() > 0.0));
             assert_eq!(together64[k], alone64, "band {k}, f64");
             if k < 2 {
+                assert_eq!(shared64[k], alone64, "band {k}, f64 shared");
                 assert_eq!(
                     together32[k],
                     form::<f32>(j, &mut fft).unwrap(),

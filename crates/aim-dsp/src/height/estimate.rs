@@ -192,10 +192,7 @@ impl<'a> Estimator<'a> {
         };
         let centroids = || [ycen(&pw(&full[0])), ycen(&pw(&full[1]))];
         // The window sums are independent: with `std`, on two cores.
-        #[cfg(feature = "std")]
-        let ((sub_cross, sub_power), ycen) = rayon::join(|| rayon::join(cross, power), centroids);
-        #[cfg(not(feature = "std"))]
-        let ((sub_cross, sub_power), ycen) = ((cross(), power()), centroids());
+        let ((sub_cross, sub_power), ycen) = super::join(|| super::join(cross, power), centroids);
         let step = speakers.len().div_ceil(9).max(1);
         let speakers: Vec<[f64; 3]> = speakers.iter().step_by(step).copied().collect();
         let mic_at = speakers

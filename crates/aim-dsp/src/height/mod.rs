@@ -177,10 +177,7 @@ fn height_map_in(
             cfg.decimate,
         )
     };
-    #[cfg(feature = "std")]
-    let (da, db) = rayon::join(|| dec(a), || dec(b));
-    #[cfg(not(feature = "std"))]
-    let (da, db) = (dec(a), dec(b));
+    let (da, db) = join(|| dec(a), || dec(b));
     let pair = [&da?, &db?];
     // Channel b's plans, kept for the refit.
     let mut fft_b = crate::fft::Fft::new();
@@ -281,6 +278,19 @@ fn height_map_in(
     })
 }
 
+/// `a` and `b`, independent halves of the stage (the two channels, the estimator's window sums):
+/// with `std` on two cores (rayon), without it one after the other.
+fn join<RA: Send, RB: Send>(
+    a: impl FnOnce() -> RA + Send,
+    b: impl FnOnce() -> RB + Send,
+) -> (RA, RB) {
+    #[cfg(feature = "std")]
+    let both = rayon::join(a, b);
+    #[cfg(not(feature = "std"))]
+    let both = (a(), b());
+    both
+}
+
 /// Both channels' sub-band images over common bands for band ratio `ratio` (b's frequencies over
 /// a's, both inside the configured band) and b's sub-band centres; None when no band is common.
 #[allow(clippy::type_complexity)]
@@ -302,10 +312,7 @@ fn form_pair(
     // The channels are independent: with `std`, formed at once (the engine's serial parts, its
     // profiles' FFTs, overlap), each with its own plans.
     let [fft_a, fft_b] = ffts;
-    #[cfg(feature = "std")]
-    let (ra, rb) = rayon::join(|| form(a, band_a, fft_a), || form(b, band_b, fft_b));
-    #[cfg(not(feature = "std"))]
-    let (ra, rb) = (form(a, band_a, fft_a), form(b, band_b, fft_b));
+    let (ra, rb) = join(|| form(a, band_a, fft_a), || form(b, band_b, fft_b));
     let (ia, _) = ra?;
     // The cross-products carry the path at b's frequencies: the estimator works with b's centres.
     let (ib, centres) = rb?;
@@ -337,13 +344,10 @@ pub fn from_recordings(
     };
     // The two channels are independent: with `std`, dechirped on two cores (b with plans of
     // its own).
-    #[cfg(feature = "std")]
-    let (sa, sb) = rayon::join(
+    let (sa, sb) = join(
         || spectra(rec_a, mics[0], fft),
         || spectra(rec_b, mics[1], &mut crate::fft::Fft::new()),
     );
-    #[cfg(not(feature = "std"))]
-    let (sa, sb) = (spectra(rec_a, mics[0], fft), spectra(rec_b, mics[1], fft));
     let (sa, sb) = (sa?, sb?);
     let speakers: Vec<[f64; 3]> = pos2.iter().map(|p| [p[0], p[1], 0.0]).collect();
     let cfg = HeightConfig {

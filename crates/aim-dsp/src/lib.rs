@@ -1,6 +1,6 @@
 #![doc = include_str!("../README.md")]
 #![cfg_attr(not(feature = "std"), no_std)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 #![deny(unreachable_pub)]
 // `!(x > 0.0)` is meant: it also rejects NaN, which `x <= 0.0` would let through.

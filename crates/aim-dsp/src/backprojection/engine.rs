@@ -422,6 +422,65 @@ struct Carrier<T> {
     terms: usize,
 }
 
+/// One batch of positions ready to be summed into blocks of image rows: their geometry, delay
+/// scales, every band's tables and carriers.
+struct Pass<'a, T> {
+    looks: &'a [Look<T>],
+    scales: &'a [Scale<T>],
+    tabs: &'a [Vec<Table<T>>],
+    carriers: &'a [Carrier<T>],
+    cf: &'a Coef<T>,
+    window: &'a Window,
+    z_m: &'a [f64],
+}
+
+impl<T: Lane> Pass<'_, T> {
+    /// Adds the batch into block `bi` of [`ROW_BLOCK`] rows (`re`, `im`: every band's rows side
+    /// by side). With `std` on x86-64 the same loops run in AVX2's 256-bit lanes when the CPU
+    /// has them (detected at run time, as rustfft does): the same operations in the same order,
+    /// so the image is bit for bit the baseline's, twice the lanes per instruction.
+    #[allow(unsafe_code)]
+    fn block(&self, bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>) {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.block_avx2(bi, re, im, sc) };
+            return;
+        }
+        self.block_lanes(bi, re, im, sc);
+    }
+
+    /// [`Self::block`] compiled for AVX2.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn block_avx2(&self, bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>) {
+        self.block_lanes(bi, re, im, sc);
+    }
+
+    /// [`Self::block`]'s loops: per position, per row, the delays once, then each band's pass.
+    #[inline(always)]
+    fn block_lanes(&self, bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>) {
+        let (w, nb) = (self.window, self.tabs.len());
+        let (rows, cols) = (w.rows, w.cols);
+        let rows_in = re.len() / (nb * cols);
+        for (s, (l, &k)) in self.looks.iter().zip(self.scales).enumerate() {
+            for r in 0..rows_in {
+                let g = bi * ROW_BLOCK + r;
+                row_delays(l, (w.y(g % rows), self.z_m[g / rows]), k, sc);
+                for (b, (tab, c)) in self.tabs.iter().zip(self.carriers).enumerate() {
+                    let seg = (r * nb + b) * cols..(r * nb + b + 1) * cols;
+                    let (re, im, tab) = (&mut re[seg.clone()], &mut im[seg], &tab[s].e);
+                    match c.terms {
+                        4 => band_pass::<T, 4>(re, im, tab, c.theta, self.cf, sc),
+                        6 => band_pass::<T, 6>(re, im, tab, c.theta, self.cf, sc),
+                        _ => band_pass::<T, 8>(re, im, tab, c.theta, self.cf, sc),
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Back-projects several jobs, one image each as [`form`] would (bit for bit). Jobs over the same
 /// geometry (stations, window, heights, speed, frequency step, table length: the sub-bands of one
 /// channel) share each pixel's delay and table index per position, so a band costs its gather
@@ -536,23 +595,14 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
                 umax: T::of((t.e.len() - 1) as f64),
             })
             .collect();
-        let block = |bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>| {
-            let rows_in = re.len() / (nb * cols);
-            for (s, (l, &k)) in looks.iter().zip(&scales).enumerate() {
-                for r in 0..rows_in {
-                    let g = bi * ROW_BLOCK + r;
-                    row_delays(l, (w.y(g % rows), j0.z_m[g / rows]), k, sc);
-                    for (b, (tab, c)) in tabs.iter().zip(&carriers).enumerate() {
-                        let seg = (r * nb + b) * cols..(r * nb + b + 1) * cols;
-                        let (re, im, tab) = (&mut re[seg.clone()], &mut im[seg], &tab[s].e);
-                        match c.terms {
-                            4 => band_pass::<T, 4>(re, im, tab, c.theta, &cf, sc),
-                            6 => band_pass::<T, 6>(re, im, tab, c.theta, &cf, sc),
-                            _ => band_pass::<T, 8>(re, im, tab, c.theta, &cf, sc),
-                        }
-                    }
-                }
-            }
+        let pass = Pass {
+            looks: &looks,
+            scales: &scales,
+            tabs: &tabs,
+            carriers: &carriers,
+            cf: &cf,
+            window: w,
+            z_m: j0.z_m,
         };
         let chunk = nb * cols * ROW_BLOCK;
         #[cfg(feature = "std")]
@@ -561,14 +611,16 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
             re.par_chunks_mut(chunk)
                 .zip(im.par_chunks_mut(chunk))
                 .enumerate()
-                .for_each_init(Scratch::default, |sc, (bi, (re, im))| block(bi, re, im, sc));
+                .for_each_init(Scratch::default, |sc, (bi, (re, im))| {
+                    pass.block(bi, re, im, sc)
+                });
         }
         #[cfg(not(feature = "std"))]
         {
             let mut sc = Scratch::default();
             let blocks = re.chunks_mut(chunk).zip(im.chunks_mut(chunk));
             for (bi, (re, im)) in blocks.enumerate() {
-                block(bi, re, im, &mut sc);
+                pass.block(bi, re, im, &mut sc);
             }
         }
     }

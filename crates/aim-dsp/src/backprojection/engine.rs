@@ -7,7 +7,8 @@
 //! folded into the oversampled profile (`h[i] = g[i] e^{j theta i}`) and the fractional remainder
 //! e^{j theta t}, t in [0, 1), from a short even/odd polynomial (the table is made long enough that
 //! theta <= 2). Each image row is three loops over the columns (delays, gathers, interpolation and
-//! carrier) that vectorise, and with `std` the rows run in parallel (rayon). Positions are taken in
+//! carrier) that vectorise (in AVX2's 256-bit lanes where the CPU has them, chosen at run time), and
+//! with `std` the rows run in parallel (rayon). Positions are taken in
 //! batches so that the tables of a long aperture never all live at once. Sub-bands over the same
 //! geometry ([`form_bands`], the height stage's) share the delay loop: one per pixel and position,
 //! then a gather and a carrier loop per band.
@@ -432,18 +433,30 @@ struct Pass<'a, T> {
     cf: &'a Coef<T>,
     window: &'a Window,
     z_m: &'a [f64],
+    /// Whether the loops run in 256-bit lanes ([`wide_lanes`]).
+    #[cfg_attr(not(all(feature = "std", target_arch = "x86_64")), allow(dead_code))]
+    wide: bool,
+}
+
+/// Whether this CPU runs the engine's loops in AVX2's 256-bit lanes (with `std` on x86-64,
+/// detected at run time as rustfft does); otherwise the target's own lanes.
+fn wide_lanes() -> bool {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    let wide = std::is_x86_feature_detected!("avx2");
+    #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+    let wide = false;
+    wide
 }
 
 impl<T: Lane> Pass<'_, T> {
     /// Adds the batch into block `bi` of [`ROW_BLOCK`] rows (`re`, `im`: every band's rows side
-    /// by side). With `std` on x86-64 the same loops run in AVX2's 256-bit lanes when the CPU
-    /// has them (detected at run time, as rustfft does): the same operations in the same order,
-    /// so the image is bit for bit the baseline's, twice the lanes per instruction.
+    /// by side). In wide lanes the same loops run compiled for AVX2: the same operations in the
+    /// same order (no fused multiply-add), so the image is bit for bit the plain one's.
     #[allow(unsafe_code)]
     fn block(&self, bi: usize, re: &mut [T], im: &mut [T], sc: &mut Scratch<T>) {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if self.wide {
+            // SAFETY: `wide` is set only when the CPU has AVX2 (`wide_lanes`).
             unsafe { self.block_avx2(bi, re, im, sc) };
             return;
         }
@@ -486,6 +499,15 @@ impl<T: Lane> Pass<'_, T> {
 /// channel) share each pixel's delay and table index per position, so a band costs its gather
 /// and carrier only; jobs that differ are formed one by one.
 pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec<C64>>, DspError> {
+    form_bands_in::<T>(jobs, fft, wide_lanes())
+}
+
+/// [`form_bands`] in wide lanes or not (`wide` only where [`wide_lanes`] holds).
+fn form_bands_in<T: Lane>(
+    jobs: &[Job],
+    fft: &mut Fft,
+    wide: bool,
+) -> Result<Vec<Vec<C64>>, DspError> {
     let Some(j0) = jobs.first() else {
         return Ok(Vec::new());
     };
@@ -519,7 +541,9 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
     if !shared {
         return jobs
             .iter()
-            .map(|j| form_bands::<T>(core::slice::from_ref(j), fft).map(|mut v| v.remove(0)))
+            .map(|j| {
+                form_bands_in::<T>(core::slice::from_ref(j), fft, wide).map(|mut v| v.remove(0))
+            })
             .collect();
     }
     let w = j0.window;
@@ -603,6 +627,7 @@ pub(crate) fn form_bands<T: Lane>(jobs: &[Job], fft: &mut Fft) -> Result<Vec<Vec
             cf: &cf,
             window: w,
             z_m: j0.z_m,
+            wide,
         };
         let chunk = nb * cols * ROW_BLOCK;
         #[cfg(feature = "std")]
@@ -679,7 +704,8 @@ mod tests {
     }
 
     /// Sub-bands formed together (shared delays) are the images formed one by one, bit for bit,
-    /// in both lanes; a band over other stations is formed on its own.
+    /// in both lanes; a band over other stations is formed on its own; AVX2's wide lanes give
+    /// the plain ones' images bit for bit.
     #[test]
     fn bands_formed_together_equal_bands_formed_alone() {
         let w = Window {
@@ -758,5 +784,17 @@ mod tests {
             }
         }
         assert_ne!(together64[1], together64[2]);
+        // Wide lanes (AVX2, where this CPU has it) give the plain lanes' images bit for bit.
+        let wide = wide_lanes();
+        for shared in [&jobs[..2], &jobs[..]] {
+            assert_eq!(
+                form_bands_in::<f32>(shared, &mut fft, false).unwrap(),
+                form_bands_in::<f32>(shared, &mut fft, wide).unwrap()
+            );
+            assert_eq!(
+                form_bands_in::<f64>(shared, &mut fft, false).unwrap(),
+                form_bands_in::<f64>(shared, &mut fft, wide).unwrap()
+            );
+        }
     }
 }

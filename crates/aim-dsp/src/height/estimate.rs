@@ -57,6 +57,9 @@ const Z_TOLERANCE_M: f64 = 1e-6;
 /// wrap has with two sub-bands (docs/height.md section 3), so only near-ties are re-wrapped.
 const REWRAP_TIE: f64 = 0.7;
 
+/// The whole-period shifts a region's pooled likelihood chooses among.
+const SHIFTS: [f64; 5] = [-2.0, -1.0, 0.0, 1.0, 2.0];
+
 /// Distance between the two mics, m.
 pub(crate) fn baseline(a: [f64; 3], b: [f64; 3]) -> f64 {
     dist3(a, b)
@@ -133,11 +136,64 @@ pub(crate) struct Estimator<'a> {
     mic_at: Vec<[[f64; 3]; 2]>,
     /// b's frequencies over a's ([`wavenumber_ratio`]): a's path enters the phase at a's.
     ratio: f64,
-    full: [Vec<C64>; 2],
+    /// Each channel's full-band magnitude (the sum of its sub-band images).
+    mag: [Vec<f64>; 2],
     /// Per sub-band: window sums of b conj(a), and of each channel's power.
     sub_cross: Vec<Vec<C64>>,
     sub_power: [Vec<Vec<f64>>; 2],
     ycen: [Vec<f64>; 2],
+    grid: Grid,
+}
+
+/// The coarse search's grid of path differences over the unambiguous interval, the same at every
+/// pixel: each sub-band's phasor e^{j 2 pi f_k p / c} at every step, computed once.
+struct Grid {
+    /// Half the interval, m: the grid runs from -half to +half.
+    half: f64,
+    /// Step, m.
+    h: f64,
+    /// Steps across the interval (the grid has steps + 1 points).
+    steps: usize,
+    /// Per sub-band, the phasors at the steps -1 to steps + 1 (entry s + 1 is step s).
+    phasors: Vec<Vec<C64>>,
+}
+
+/// Half-width of the coarse estimate's unambiguous path interval for sub-bands centred at
+/// `centres` (at least two), m: c / (2 spacing).
+fn path_interval(centres: &[f64], c: f64) -> f64 {
+    let k = centres.len();
+    let spacing = (centres[k - 1] - centres[0]) / (k - 1) as f64;
+    c / (2.0 * spacing)
+}
+
+/// The coarse search's step, m: a 48th of the highest sub-band's wavelength.
+fn search_step(centres: &[f64], c: f64) -> f64 {
+    let fmax = centres.iter().cloned().fold(0.0, f64::max);
+    c / (fmax * 48.0)
+}
+
+impl Grid {
+    /// The interval +-c / (2 spacing of the sub-band centres) in steps of a 48th of the highest
+    /// sub-band's wavelength ([`Estimator::path_interval`], [`Estimator::search_step`]).
+    fn new(centres: &[f64], c: f64) -> Self {
+        let half = path_interval(centres, c);
+        let steps = ((2.0 * half) / search_step(centres, c)).ceil() as usize;
+        let h = 2.0 * half / steps as f64;
+        let phasors = centres
+            .iter()
+            .map(|&f| {
+                (0..steps + 3)
+                    .map(|e| crate::cis(2.0 * PI * f * (-half + h * (e as f64 - 1.0)) / c))
+                    .collect()
+            })
+            .collect();
+        Grid {
+            half,
+            h,
+            steps,
+            phasors,
+        }
+    }
 }
 
 impl<'a> Estimator<'a> {
@@ -190,33 +246,36 @@ impl<'a> Estimator<'a> {
                 .map(|i| sy[i] / s[i].max(1e-300))
                 .collect::<Vec<f64>>()
         };
-        let centroids = || [ycen(&pw(&full[0])), ycen(&pw(&full[1]))];
+        // Each channel's full-band power: its range centroids and its magnitude.
+        let full_power = [pw(&full[0]), pw(&full[1])];
+        let centroids = || [ycen(&full_power[0]), ycen(&full_power[1])];
         // The window sums are independent: with `std`, on two cores.
         let ((sub_cross, sub_power), ycen) = super::join(|| super::join(cross, power), centroids);
+        let mag = full_power.map(|p| p.into_iter().map(m::sqrt).collect());
         let step = speakers.len().div_ceil(9).max(1);
         let speakers: Vec<[f64; 3]> = speakers.iter().step_by(step).copied().collect();
         let mic_at = speakers
             .iter()
             .map(|s| mics.map(|o| [s[0] + o[0], s[1] + o[1], s[2] + o[2]]))
             .collect();
+        let grid = Grid::new(centres, cfg.sound_speed);
         Estimator {
             window,
             cfg,
             centres,
             mic_at,
             ratio,
-            full,
+            mag,
             sub_cross,
             sub_power,
             ycen,
+            grid,
         }
     }
 
     /// Half-width of the coarse estimate's unambiguous path interval, m: c / (2 spacing).
     fn path_interval(&self) -> f64 {
-        let k = self.centres.len();
-        let spacing = (self.centres[k - 1] - self.centres[0]) / (k - 1) as f64;
-        self.cfg.sound_speed / (2.0 * spacing)
+        path_interval(self.centres, self.cfg.sound_speed)
     }
 
     /// z whose path difference is `path` at pixel (x, y) within +-0.9 y, to [`Z_TOLERANCE_M`].
@@ -338,8 +397,7 @@ impl<'a> Estimator<'a> {
 
     /// The coarse search's step, m: a 48th of the highest sub-band's wavelength.
     fn search_step(&self) -> f64 {
-        let fmax = self.centres.iter().cloned().fold(0.0, f64::max);
-        self.cfg.sound_speed / (fmax * 48.0)
+        search_step(self.centres, self.cfg.sound_speed)
     }
 
     /// The carrier's period in path, m: the likelihood's neighbouring maxima lie this far apart.
@@ -394,58 +452,33 @@ impl<'a> Estimator<'a> {
         (best, bv)
     }
 
-    /// Coarse path difference: the maximum over the interval of Re sum_k C_k e^{j 2 pi f_k d / c}.
+    /// Coarse path difference: the maximum over the interval of Re sum_k C_k e^{j 2 pi f_k d / c},
+    /// on the search grid ([`Grid`]), refined by a parabola through the grid's neighbours.
     fn coarse(&self, i: usize) -> f64 {
-        let c = self.cfg.sound_speed;
-        let d = self.path_interval();
-        let steps = ((2.0 * d) / self.search_step()).ceil() as usize;
-        let j = |p: f64| self.likelihood(i, p);
-        let h = 2.0 * d / steps as f64;
-        let (mut best, mut bv) = (0.0, f64::NEG_INFINITY);
-        // The grid's phasors by recurrence (one complex product per sub-band and step instead of
-        // a sine and a cosine; the drift over a few hundred steps stays near f64 rounding).
-        let mut terms: Vec<(C64, C64)> = self
-            .sub_cross
-            .iter()
-            .zip(self.centres)
-            .map(|(cc, &f)| {
-                let (p0, st) = (2.0 * PI * f * -d / c, 2.0 * PI * f * h / c);
-                (
-                    cc[i] * C64::new(m::cos(p0), m::sin(p0)),
-                    C64::new(m::cos(st), m::sin(st)),
-                )
-            })
-            .collect();
-        if let [(mut u, du), (mut v, dv)] = terms[..] {
-            // Two sub-bands (the default): the same sums with the phasors in registers.
-            for s in 0..=steps {
-                let l = u.re + v.re;
-                if l > bv {
-                    bv = l;
-                    best = -d + h * s as f64;
-                }
-                u *= du;
-                v *= dv;
-            }
-        } else {
-            for s in 0..=steps {
-                let v: f64 = terms.iter().map(|t| t.0.re).sum();
-                if v > bv {
-                    bv = v;
-                    best = -d + h * s as f64;
-                }
-                for t in terms.iter_mut() {
-                    t.0 *= t.1;
-                }
+        let g = &self.grid;
+        // Re(C e^{j phi}) = C.re cos phi - C.im sin phi.
+        let at = |s: usize| -> f64 {
+            self.sub_cross
+                .iter()
+                .zip(&g.phasors)
+                .map(|(cc, t)| cc[i].re * t[s].re - cc[i].im * t[s].im)
+                .sum()
+        };
+        // Entry s + 1 is grid step s (one entry beyond each end for the parabola).
+        let (mut best, mut bv) = (1, f64::NEG_INFINITY);
+        for s in 1..=g.steps + 1 {
+            let l = at(s);
+            if l > bv {
+                (best, bv) = (s, l);
             }
         }
-        // Parabolic refinement on the grid's neighbours.
-        let (a, b) = (j(best - h), j(best + h));
+        let (a, b) = (at(best - 1), at(best + 1));
+        let mut p = -g.half + g.h * (best - 1) as f64;
         let den = a - 2.0 * bv + b;
         if den < 0.0 {
-            best += 0.5 * h * (a - b) / den;
+            p += 0.5 * g.h * (a - b) / den;
         }
-        best
+        p
     }
 
     /// The surface's path gradient along range (d path / d y): the median over the pixels with a
@@ -477,17 +510,12 @@ impl<'a> Estimator<'a> {
 
     /// Each channel's full-band magnitude over the peak of the two channels' mean.
     pub(crate) fn channel_magnitudes(&self) -> [Vec<f32>; 2] {
-        let n = self.full[0].len();
+        let n = self.mag[0].len();
         let peak = (0..n)
-            .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
+            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
             .fold(0.0, f64::max)
             .max(1e-300);
-        let m = |k: usize| {
-            self.full[k]
-                .iter()
-                .map(|v| (v.norm() / peak) as f32)
-                .collect()
-        };
+        let m = |k: usize| self.mag[k].iter().map(|v| (v / peak) as f32).collect();
         [m(0), m(1)]
     }
 
@@ -511,6 +539,7 @@ impl<'a> Estimator<'a> {
         let key = |i: usize| (px[i].coherence * 1e9) as u64;
         let mut region = vec![usize::MAX; n];
         let mut path = vec![f64::NAN; n];
+        let mut waiting = vec![false; n];
         let mut seeds: Vec<usize> = (0..n).filter(|&i| px[i].z_m.is_some()).collect();
         seeds.sort_by_key(|&i| core::cmp::Reverse(key(i)));
         let mut regions: Vec<Vec<usize>> = Vec::new();
@@ -536,16 +565,23 @@ impl<'a> Estimator<'a> {
             region[s] = id;
             path[s] = px[s].path_m;
             let mut heap = BinaryHeap::new();
-            let queued = |i: usize, heap: &mut BinaryHeap<(u64, usize)>, region: &[usize]| {
+            // A pixel waiting in the heap is not queued again: its copies would come out one
+            // after the other with nothing placed between them, so only the first could count.
+            let queued = |i: usize,
+                          heap: &mut BinaryHeap<(u64, usize)>,
+                          region: &[usize],
+                          waiting: &mut [bool]| {
                 for j in neighbours(i) {
-                    if region[j] == usize::MAX && px[j].z_m.is_some() {
+                    if region[j] == usize::MAX && px[j].z_m.is_some() && !waiting[j] {
+                        waiting[j] = true;
                         heap.push((key(j), j));
                     }
                 }
             };
-            queued(s, &mut heap, &region);
+            queued(s, &mut heap, &region, &mut waiting);
             let mut placed: Vec<f64> = Vec::new();
             while let Some((_, j)) = heap.pop() {
+                waiting[j] = false;
                 if region[j] != usize::MAX {
                     continue;
                 }
@@ -580,7 +616,7 @@ impl<'a> Estimator<'a> {
                 region[j] = id;
                 path[j] = p;
                 members.push(j);
-                queued(j, &mut heap, &region);
+                queued(j, &mut heap, &region, &mut waiting);
             }
             regions.push(members);
         }
@@ -598,15 +634,29 @@ impl<'a> Estimator<'a> {
             }
             // The shift the region's pooled likelihood prefers (its pixels then beyond the
             // interval are left without a height by `place`).
+            // Each member's sub-band terms at its own path once; a shift d then turns band k's
+            // term by the same e^{j w_k d} for every member.
+            let c = self.cfg.sound_speed;
+            let turns: Vec<[C64; 5]> = self
+                .centres
+                .iter()
+                .map(|&f| {
+                    core::array::from_fn(|s| crate::cis(2.0 * PI * f * SHIFTS[s] * period / c))
+                })
+                .collect();
+            let mut totals = [0.0; 5];
+            for &i in members {
+                for (k, (cc, &f)) in self.sub_cross.iter().zip(self.centres).enumerate() {
+                    let v = cc[i] * crate::cis(2.0 * PI * f * path[i] / c);
+                    for (t, w) in totals.iter_mut().zip(&turns[k]) {
+                        *t += (v * w).re;
+                    }
+                }
+            }
             let mut best = (0i32, f64::NEG_INFINITY);
-            for shift in -2i32..=2 {
-                let d = shift as f64 * period;
-                let total: f64 = members
-                    .iter()
-                    .map(|&i| self.likelihood(i, path[i] + d))
-                    .sum();
+            for (&shift, &total) in SHIFTS.iter().zip(&totals) {
                 if total > best.1 {
-                    best = (shift, total);
+                    best = (shift as i32, total);
                 }
             }
             for &i in members {
@@ -630,7 +680,7 @@ impl<'a> Estimator<'a> {
             pa += self.sub_power[0][k][i];
             pb += self.sub_power[1][k][i];
         }
-        (acc.norm() / m::sqrt(pa * pb).max(1e-300)).min(1.0)
+        (m::sqrt(acc.norm_sqr()) / m::sqrt(pa * pb).max(1e-300)).min(1.0)
     }
 
     /// Sets a pixel's path to `p`: its coherence at that path, the envelope check and its height.
@@ -711,7 +761,7 @@ impl<'a> Estimator<'a> {
     pub(crate) fn run(&self, solve: bool) -> Vec<HeightPixel> {
         let (rows, cols) = (self.window.rows, self.window.cols);
         let mag: Vec<f64> = (0..rows * cols)
-            .map(|i| 0.5 * (self.full[0][i].norm() + self.full[1][i].norm()))
+            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
             .collect();
         let peak = mag.iter().cloned().fold(0.0, f64::max).max(1e-300);
         // The background: the median pixel power (noise, sidelobes) when the object fills less

@@ -50,11 +50,15 @@ fn decimate(
         let tau = two_way3(spk, mic, centre) / c;
         refs.push(tau);
         let row = s.row(n);
-        for g in 0..nf {
+        // The group's first phasor exactly, the rest by the step between frequencies (d - 1
+        // products instead of d sines and cosines; the drift is a few f64 roundings).
+        let step = crate::cis(2.0 * PI * s.df * tau);
+        for (g, group) in row.chunks_exact(d).take(nf).enumerate() {
+            let mut w = crate::cis(2.0 * PI * s.freq(g * d) * tau);
             let mut acc = C64::new(0.0, 0.0);
-            for (k, v) in row.iter().enumerate().skip(g * d).take(d) {
-                let ph = 2.0 * PI * s.freq(k) * tau;
-                acc += v * C64::new(m::cos(ph), m::sin(ph));
+            for v in group {
+                acc += v * w;
+                w *= step;
             }
             data.push(acc / d as f64);
         }

@@ -315,7 +315,9 @@ proptest! {
         prop_assert!((got as f64 - z).abs() < tol, "z {z:.4} got {got:.4} (B {b:.3}, R {r:.2})");
     }
 
-    /// A point beyond the interval is never shown with a height at its peak: NaN and a warning.
+    /// A point beyond the interval is never shown with a wrong height at its peak: NaN and a
+    /// warning (or, just past the nominal edge but inside the narrower common band's wider
+    /// interval, its true height).
     #[test]
     fn heights_beyond_the_interval_are_flagged(
         b in 0.02f64..0.30, r in 0.2f64..1.5, frac in 1.15f64..1.6, sign in prop::bool::ANY
@@ -327,9 +329,25 @@ proptest! {
     }
 }
 
+/// A case outside CI's fixed proptest seed: just past the nominal interval (1.15 of it in path)
+/// with a 28 cm baseline at 0.37 m, inside the common band's wider interval on its side, and
+/// shown at its true height (-5.78 cm for -5.70): right, not a wrong wrap.
+#[test]
+fn a_point_inside_the_common_bands_wider_interval_is_shown_right() {
+    let (ok, why) = beyond_case(
+        0.278068158307574,
+        0.3692549527727161,
+        1.5024646973190343,
+        false,
+    )
+    .expect("inside the domain");
+    assert!(ok, "{why}");
+}
+
 /// [`heights_beyond_the_interval_are_flagged`]'s case: a point 1.15-1.6 unambiguous intervals up
 /// (or down) for baseline `b` at range `r`; None when the case lies outside the property's
-/// domain, else whether its peak is NaN with a "beyond" warning, and what was seen.
+/// domain, else whether its peak is NaN with a "beyond" warning (or its true height, within
+/// 5 mm), and what was seen.
 fn beyond_case(b: f64, r: f64, frac: f64, sign: bool) -> Option<(bool, std::string::String)> {
     let half_path = C / (2.0 * 6_000.0);
     let z = frac * half_path * r / b * if sign { 1.0 } else { -1.0 };
@@ -342,7 +360,14 @@ fn beyond_case(b: f64, r: f64, frac: f64, sign: bool) -> Option<(bool, std::stri
     // swipe), so that the point covers under half of it as the contrast test assumes.
     let half = 0.04 * (r / 0.5).max(1.0);
     let (map, i) = peak_height([0.0, 0.0, b], [0.0, r, z], &spk, half);
-    let ok = map.z_m[i].is_nan() && map.warnings.iter().any(|w| w.contains("beyond"));
+    // The nominal interval above is the full band's; the common band is narrower when the mics'
+    // geometries differ (a long baseline, a short range), which widens the estimator's own
+    // interval: a point just past the nominal edge may lie inside it and be shown right. What
+    // must never happen is a wrong height shown (issue 27's "beyond: a clear warning, not a
+    // wrong height shown as right").
+    let warned = map.z_m[i].is_nan() && map.warnings.iter().any(|w| w.contains("beyond"));
+    let right = (f64::from(map.z_m[i]) - z).abs() < 0.005;
+    let ok = warned || right;
     Some((
         ok,
         std::format!(

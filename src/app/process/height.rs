@@ -49,10 +49,12 @@ pub fn want(a: &ProcessArgs) -> Want {
 
 /// Both mics' channels and positions, resolved before any imaging: None when not wanted;
 /// `Err` refuses the run (`Want::Outputs`); `Ok(Some(Err(why)))` is the layer's reason to be absent.
+/// Channels 0 and 1 move out of `channels`, except `imaged` (the chain's), which is copied.
 #[allow(clippy::type_complexity)]
 pub fn prepare(
     a: &ProcessArgs,
-    channels: &[Vec<f64>],
+    channels: &mut [Vec<f64>],
+    imaged: usize,
     want: Want,
 ) -> Result<Option<Result<([Vec<f64>; 2], [[f64; 3]; 2]), String>>, String> {
     let who = match want {
@@ -75,7 +77,14 @@ pub fn prepare(
         }
         let side = aim_audio::Sidecar::load_for(&a.trace).map_err(|e| e.to_string())?;
         let mics = mics(a, side.as_ref().and_then(|s| s.mics_m.as_deref()), who)?;
-        Ok(([channels[0].clone(), channels[1].clone()], mics))
+        let mut pick = |k: usize| {
+            if k == imaged {
+                channels[k].clone()
+            } else {
+                std::mem::take(&mut channels[k])
+            }
+        };
+        Ok(([pick(0), pick(1)], mics))
     })();
     match (want, resolved) {
         (Want::Outputs, Err(e)) => Err(e),

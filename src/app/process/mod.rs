@@ -83,7 +83,7 @@ pub fn compute_with(
     wav.channel(channel)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     // The height map needs both mics' channels and positions before anything is imaged.
-    let height_in = height::prepare(a, &wav.channels, want)?;
+    let height_in = height::prepare(a, &mut wav.channels, channel, want)?;
     // The channel moves out of the decoded file (the other channels are dropped): no copy.
     let samples = std::mem::take(&mut wav.channels[channel]);
     wav.channels.clear();

@@ -145,6 +145,15 @@ pub(crate) struct Estimator<'a> {
     grid: Grid,
 }
 
+/// What a pixel's magnitude is measured against ([`Estimator::levels`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Levels {
+    /// The peak magnitude: a pixel's level is its magnitude over it.
+    pub(crate) peak: f64,
+    /// The power a pixel must exceed (the contrast floor).
+    pub(crate) floor: f64,
+}
+
 /// The coarse search's grid of path differences over the unambiguous interval, the same at every
 /// pixel: each sub-band's phasor e^{j 2 pi f_k p / c} at every step, computed once.
 struct Grid {
@@ -755,18 +764,14 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    /// Every pixel's estimate; with `solve` false the heights are left NaN (`Some(NaN)` where
-    /// [`Self::invert`] would find one) for [`Self::solve`], so that a pass whose map is replaced
-    /// by a refit's does not pay for the inversions.
-    pub(crate) fn run(&self, solve: bool) -> Vec<HeightPixel> {
-        let (rows, cols) = (self.window.rows, self.window.cols);
-        let mag: Vec<f64> = (0..rows * cols)
-            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
-            .collect();
-        let peak = mag.iter().cloned().fold(0.0, f64::max).max(1e-300);
-        // The background: the median pixel power (noise, sidelobes) when the object fills less
-        // than half the window; a pixel must stand `min_contrast_db` above it.
-        let mut pw: Vec<f64> = mag.iter().map(|v| v * v).collect();
+    /// The image's peak (the mean of both channels' full-band magnitudes) and its contrast
+    /// floor: the median pixel power (noise, sidelobes) when the object fills less than half
+    /// the window, raised by `min_contrast_db`.
+    pub(crate) fn levels(&self) -> Levels {
+        let n = self.mag[0].len();
+        let mag = (0..n).map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]));
+        let peak = mag.clone().fold(0.0, f64::max).max(1e-300);
+        let mut pw: Vec<f64> = mag.map(|v| v * v).collect();
         let mid = pw.len() / 2;
         let median = if pw.is_empty() {
             0.0
@@ -774,6 +779,19 @@ impl<'a> Estimator<'a> {
             *pw.select_nth_unstable_by(mid, f64::total_cmp).1
         };
         let floor = median * m::exp(self.cfg.min_contrast_db / 10.0 * core::f64::consts::LN_10);
+        Levels { peak, floor }
+    }
+
+    /// Every pixel's estimate against `levels` (this image's, or the first pass's when a refit
+    /// forms only part of its grid); with `solve` false the heights are left NaN (`Some(NaN)` where
+    /// [`Self::invert`] would find one) for [`Self::solve`], so that a pass whose map is replaced
+    /// by a refit's does not pay for the inversions.
+    pub(crate) fn run(&self, solve: bool, levels: Levels) -> Vec<HeightPixel> {
+        let (rows, cols) = (self.window.rows, self.window.cols);
+        let mag: Vec<f64> = (0..rows * cols)
+            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
+            .collect();
+        let Levels { peak, floor } = levels;
         let interval = self.path_interval();
         let pixel = |i: usize| {
             let level = mag[i] / peak;

@@ -110,7 +110,7 @@ pub fn subband_images_fast(
     fft: &mut crate::fft::Fft,
 ) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
     let d = Decimated::new(s, speakers, mic, c, window, decimate_by)?;
-    d.subband_images(band_hz, bands, fft)
+    d.subband_images(window, band_hz, bands, fft)
 }
 
 /// One channel's spectra ready for the fast former: checked, decimated and re-referenced
@@ -122,7 +122,6 @@ pub(crate) struct Decimated<'a> {
     speakers: &'a [[f64; 3]],
     mic: [f64; 3],
     c: f64,
-    window: &'a Window,
 }
 
 impl<'a> Decimated<'a> {
@@ -132,7 +131,7 @@ impl<'a> Decimated<'a> {
         speakers: &'a [[f64; 3]],
         mic: [f64; 3],
         c: f64,
-        window: &'a Window,
+        window: &Window,
         decimate_by: usize,
     ) -> Result<Self, DspError> {
         check(s, speakers, mic, c, window, 1)?;
@@ -143,19 +142,21 @@ impl<'a> Decimated<'a> {
             speakers,
             mic,
             c,
-            window,
         })
     }
 
-    /// The sub-band images over `band_hz` split into `bands` ([`subband_images_fast`]).
+    /// The sub-band images over `band_hz` split into `bands` ([`subband_images_fast`]) on
+    /// `window`: the decimation's or any other grid (the refit forms only a part of it), the
+    /// spectra staying referenced to the decimation window's centre.
     pub(crate) fn subband_images(
         &self,
+        window: &Window,
         band_hz: [f64; 2],
         bands: usize,
         fft: &mut crate::fft::Fft,
     ) -> Result<(Vec<ComplexImage>, Vec<f64>), DspError> {
         use crate::backprojection::engine::{form_bands, Job, Station};
-        let (sd, window, mic, c) = (&self.sd, self.window, self.mic, self.c);
+        let (sd, mic, c) = (&self.sd, self.mic, self.c);
         check(sd, self.speakers, mic, c, window, bands)?;
         let (cols_of, centres) = columns(sd, band_hz, bands)?;
         // The decimated spectra are referenced to each chirp's delay to the window's centre: the

@@ -181,7 +181,7 @@ fn height_map_in(
     let pair = [&da?, &db?];
     // Channel b's plans, kept for the refit.
     let mut fft_b = crate::fft::Fft::new();
-    let first = form_pair(pair, cfg, [fft, &mut fft_b], ratio)?.ok_or_else(|| {
+    let first = form_pair(pair, window, cfg, [fft, &mut fft_b], ratio)?.ok_or_else(|| {
         DspError::InvalidParameter(
             "the two mics see no common band: their geometry differs too much".into(),
         )
@@ -197,7 +197,8 @@ fn height_map_in(
         ratio,
     );
     // The heights wait for the refit's decision (a refit replaces this map).
-    let mut px = est.run(false);
+    let levels = est.levels();
+    let mut px = est.run(false, levels);
     // A tilted surface's own common band (docs/height.md section 3): b's path gradient there is
     // the plane's plus the surface's path slope (mic a's share of that slope is taken as b's,
     // exact when a sits at the speaker, as on phones).
@@ -208,31 +209,63 @@ fn height_map_in(
             let width = (first.2[first.2.len() - 1] - first.2[0]) / (first.2.len() - 1) as f64;
             let miss = m::fabs(r / ratio - 1.0) * fc;
             if r.is_finite() && r > 0.0 && miss > cfg.refit_loss * width {
-                form_pair(pair, cfg, [fft, &mut fft_b], r)?.map(|f| (r, f))
+                // Only the surface is formed again: the box around the pixels bright enough
+                // for a height, widened so that their window sums lie inside it.
+                let part = bright_part(&px, window, cfg);
+                form_pair(pair, &part.window, cfg, [fft, &mut fft_b], r)?.map(|f| (r, part, f))
             } else {
                 None
             }
         }
         _ => None,
     };
-    let second = refit.as_ref().map(|(r, f)| {
-        estimate::Estimator::new(&f.0, &f.1, &f.2, window, cfg, speakers, [a.mic, b.mic], *r)
-    });
-    let est = match &second {
-        Some(e) => {
-            px = e.run(true);
+    // The output's magnitudes are the first pass's (the whole grid, the plane's common band).
+    let channel_magnitude = est.channel_magnitudes();
+    let est = match &refit {
+        Some((r, part, f)) => {
+            let e = estimate::Estimator::new(
+                &f.0,
+                &f.1,
+                &f.2,
+                &part.window,
+                cfg,
+                speakers,
+                [a.mic, b.mic],
+                *r,
+            );
+            // The part holds the whole image's peak (the brightest pixel is bright) but not its
+            // background: the contrast floor is the first pass's, measured on the whole grid
+            // (one floor for the stage; the refit's own would sit about 0.6 dB lower on the
+            // plate).
+            let inner_levels = estimate::Levels {
+                floor: levels.floor,
+                ..e.levels()
+            };
+            let mut inner = e.run(true, inner_levels);
+            if cfg.regions {
+                e.unwrap_regions(&mut inner);
+            }
+            e.reject_wraps(&mut inner);
+            // Outside the part every pixel was too dim for a height in the first pass.
+            for p in px.iter_mut() {
+                (p.z_m, p.beyond) = (None, false);
+            }
+            for (k, q) in inner.into_iter().enumerate() {
+                let i = (part.row0 + k / part.window.cols) * window.cols + part.col0;
+                let p = &mut px[i + k % part.window.cols];
+                (p.z_m, p.coherence, p.beyond, p.path_m) = (q.z_m, q.coherence, q.beyond, q.path_m);
+            }
             e
         }
         None => {
             est.solve(&mut px);
-            &est
+            if cfg.regions {
+                est.unwrap_regions(&mut px);
+            }
+            est.reject_wraps(&mut px);
+            est
         }
     };
-    if cfg.regions {
-        est.unwrap_regions(&mut px);
-    }
-    est.reject_wraps(&mut px);
-    let channel_magnitude = est.channel_magnitudes();
     let n = window.rows * window.cols;
     let mut z_m = Vec::with_capacity(n);
     let (mut coherence, mut magnitude) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -278,6 +311,61 @@ fn height_map_in(
     })
 }
 
+/// A part of the grid: `window` covers rows `row0..` and columns `col0..` of the whole.
+struct Part {
+    window: Window,
+    row0: usize,
+    col0: usize,
+}
+
+/// The box around every pixel the first pass found bright enough for a height (above the level
+/// and contrast floors: a path estimated), widened by the estimator's reach (the range
+/// centroids' and the averaging window's half-widths, plus a window for pixels that the refit's
+/// bands make bright), within the grid; the whole grid when none is bright.
+fn bright_part(px: &[estimate::HeightPixel], w: &Window, cfg: &HeightConfig) -> Part {
+    let cells = |len: f64, step: f64| (len / step.max(1e-12)).round() as usize;
+    let reach_r = cells(
+        0.5 * cfg.envelope_m.max(cfg.window_m) + cfg.window_m,
+        w.dy(),
+    );
+    let reach_c = cells(1.5 * cfg.window_m, w.dx());
+    let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
+    for (i, p) in px.iter().enumerate() {
+        if !p.path_m.is_nan() {
+            let (r, c) = (i / w.cols, i % w.cols);
+            (r0, r1, c0, c1) = (r0.min(r), r1.max(r), c0.min(c), c1.max(c));
+        }
+    }
+    if r0 > r1 {
+        return Part {
+            window: *w,
+            row0: 0,
+            col0: 0,
+        };
+    }
+    let (r0, c0) = (r0.saturating_sub(reach_r), c0.saturating_sub(reach_c));
+    let (r1, c1) = (
+        (r1 + reach_r).min(w.rows - 1),
+        (c1 + reach_c).min(w.cols - 1),
+    );
+    // At least 2 x 2 pixels (a window's smallest).
+    let (r1, c1) = (
+        r1.max(r0 + 1).min(w.rows - 1),
+        c1.max(c0 + 1).min(w.cols - 1),
+    );
+    let (r0, c0) = (r0.min(r1 - 1), c0.min(c1 - 1));
+    Part {
+        window: Window {
+            x_m: [w.x(c0), w.x(c1)],
+            y_m: [w.y(r0), w.y(r1)],
+            cols: c1 - c0 + 1,
+            rows: r1 - r0 + 1,
+        },
+        row0: r0,
+        col0: c0,
+    }
+}
+
 /// `a` and `b`, independent halves of the stage (the two channels, the estimator's window sums):
 /// with `std` on two cores (rayon), without it one after the other.
 fn join<RA: Send, RB: Send>(
@@ -291,11 +379,13 @@ fn join<RA: Send, RB: Send>(
     both
 }
 
-/// Both channels' sub-band images over common bands for band ratio `ratio` (b's frequencies over
-/// a's, both inside the configured band) and b's sub-band centres; None when no band is common.
+/// Both channels' sub-band images on `window` over common bands for band ratio `ratio` (b's
+/// frequencies over a's, both inside the configured band) and b's sub-band centres; None when no
+/// band is common.
 #[allow(clippy::type_complexity)]
 fn form_pair(
     [a, b]: [&former3d::Decimated; 2],
+    window: &Window,
     cfg: &HeightConfig,
     ffts: [&mut crate::fft::Fft; 2],
     ratio: f64,
@@ -306,7 +396,7 @@ fn form_pair(
         return Ok(None);
     }
     let form = |ch: &former3d::Decimated, band: [f64; 2], fft: &mut crate::fft::Fft| {
-        ch.subband_images(band, cfg.sub_bands, fft)
+        ch.subband_images(window, band, cfg.sub_bands, fft)
     };
     let band_b = band_a.map(|f| f * ratio);
     // The channels are independent: with `std`, formed at once (the engine's serial parts, its

@@ -522,3 +522,67 @@ fn common_bands_keep_a_rough_surface_coherent() {
     );
     assert!(surface.2 >= whole.2, "{surface:?} vs {whole:?}");
 }
+
+/// The refit forms only a part of the grid (the box around the bright pixels): there each
+/// sub-band image is the whole grid's (the same pixels, delays and reference), to rounding.
+#[test]
+fn a_part_of_the_grid_is_formed_as_the_whole_grid_there() {
+    let (spk, mic, s) = two_points();
+    let w = window_around(0.0, 0.415, 0.06, 0.003);
+    let d = former3d::Decimated::new(&s, &spk, mic, C, &w, 4).unwrap();
+    let mut fft = crate::fft::Fft::new();
+    let band = [10_000.0, 22_000.0];
+    let (whole, _) = d.subband_images(&w, band, 2, &mut fft).unwrap();
+    let (r0, c0, rows, cols) = (3, 5, 28, 16);
+    let part = Window {
+        x_m: [w.x(c0), w.x(c0 + cols - 1)],
+        y_m: [w.y(r0), w.y(r0 + rows - 1)],
+        cols,
+        rows,
+    };
+    let (inner, _) = d.subband_images(&part, band, 2, &mut fft).unwrap();
+    for (a, b) in whole.iter().zip(&inner) {
+        let peak = a.data.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        assert!(peak > 0.0);
+        for r in 0..rows {
+            for c in 0..cols {
+                let (u, v) = (a.data[(r0 + r) * w.cols + c0 + c], b.data[r * cols + c]);
+                assert!((u - v).norm() <= 1e-6 * peak, "pixel {r},{c}: {u} vs {v}");
+            }
+        }
+    }
+}
+
+/// The refit's part: the bright pixels' box widened by the estimator's reach (the range
+/// centroids' half-extent plus a window along range, one and a half windows across), clipped to
+/// the grid; the whole grid when nothing is bright.
+#[test]
+fn the_refits_part_covers_the_bright_pixels_and_their_reach() {
+    let w = window_around(0.0, 0.40, 0.10, 0.0025);
+    let cfg = HeightConfig::default();
+    let pixel = |bright: bool| estimate::HeightPixel {
+        z_m: None,
+        coherence: 0.0,
+        level: 0.0,
+        beyond: false,
+        path_m: if bright { 0.0 } else { f64::NAN },
+    };
+    let mut px: Vec<_> = (0..w.rows * w.cols).map(|_| pixel(false)).collect();
+    let whole = bright_part(&px, &w, &cfg);
+    assert_eq!((whole.window, whole.row0, whole.col0), (w, 0, 0));
+    // Two bright pixels: (row 40, col 30) and (row 50, col 45).
+    px[40 * w.cols + 30] = pixel(true);
+    px[50 * w.cols + 45] = pixel(true);
+    let p = bright_part(&px, &w, &cfg);
+    // Along range 0.025 + 0.015 m = 16 rows, across 0.0225 m = 9 columns at 2.5 mm.
+    assert_eq!((p.row0, p.col0), (40 - 16, 30 - 9));
+    assert_eq!(
+        (p.window.rows, p.window.cols),
+        (50 + 16 - 24 + 1, 45 + 9 - 21 + 1)
+    );
+    assert!((p.window.x_m[0] - w.x(21)).abs() < 1e-12 && (p.window.y_m[1] - w.y(66)).abs() < 1e-12);
+    // Near the grid's edge the box is clipped to it.
+    px[w.cols - 1] = pixel(true);
+    let e = bright_part(&px, &w, &cfg);
+    assert_eq!((e.row0, e.window.cols + e.col0), (0, w.cols));
+}

@@ -46,15 +46,17 @@ const UNTIMED: &str = "untimed (total - stages)";
 
 /// Appends a child report's `timings_ms`, and [`UNTIMED`]: what `aim process` does outside its
 /// timed stages (sidecar, the recording checks' sync on the whole recording, report building).
+/// A height map made beside the chain (`height.beside_chain`) overlaps the stages: not summed.
 fn push_timings(series: &mut Vec<(String, Vec<f64>)>, rep: &Value) {
     let Some(t) = rep["timings_ms"].as_object() else {
         return;
     };
+    let beside = rep["height"]["beside_chain"].as_bool() == Some(true);
     let mut sum = 0.0;
     for (k, v) in t {
         let v = v.as_f64().unwrap_or(f64::NAN);
         push(series, k, v);
-        if k != "total" {
+        if k != "total" && !(beside && k == "height") {
             sum += v;
         }
     }

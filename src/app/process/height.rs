@@ -92,6 +92,34 @@ pub fn prepare(
     }
 }
 
+/// The job of a map an output asks for, taken out of `inputs` to run beside the chain with the
+/// chain's configuration `cfg` and start `start_s`; None for the viewer's layer (made after the
+/// image) and when there are no inputs.
+#[allow(clippy::type_complexity)]
+pub fn early_job(
+    inputs: &mut Option<Result<([Vec<f64>; 2], [[f64; 3]; 2]), String>>,
+    want: Want,
+    cfg: &aim_dsp::pipeline::Config,
+    start_s: f64,
+) -> Option<Job> {
+    if want != Want::Outputs {
+        return None;
+    }
+    match inputs.take() {
+        Some(Ok((pair, mics))) => Some(Job {
+            pair,
+            mics,
+            acq: cfg.acq.clone(),
+            start_s,
+            window: cfg.window,
+        }),
+        other => {
+            *inputs = other;
+            None
+        }
+    }
+}
+
 /// The height map's inputs once the image is formed: both channels, both mics, the chain's
 /// acquisition and start, the image's grid. `aim process` runs it at once; the viewer after
 /// showing the image's stages (its "computing height").

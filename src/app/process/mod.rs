@@ -83,7 +83,7 @@ pub fn compute_with(
     wav.channel(channel)
         .map_err(|e| format!("{}: {e}", a.trace.display()))?;
     // The height map needs both mics' channels and positions before anything is imaged.
-    let height_in = height::prepare(a, &mut wav.channels, channel, want)?;
+    let mut height_in = height::prepare(a, &mut wav.channels, channel, want)?;
     // The channel moves out of the decoded file (the other channels are dropped): no copy.
     let samples = std::mem::take(&mut wav.channels[channel]);
     wav.channels.clear();
@@ -133,14 +133,30 @@ pub fn compute_with(
         Ok(())
     })();
     let mut warnings: Vec<String> = std::mem::take(&mut plan.warnings);
+    // The height map asked for by an output runs beside the chain whenever its start is known
+    // before the chain runs (given, or found by the checks' sync): the chain is mostly serial,
+    // so the map takes the other core instead of waiting for the image (docs/height.md).
+    let mut early: Option<(
+        height::Job,
+        Result<(aim_dsp::height::HeightMap, Value), String>,
+    )> = None;
     let (checks, t_check, out) = if plan.start_given() && side.is_ok() {
         // With the start given the checks cannot change the chain (they only warn, report, or
         // refuse the recording): both run at once, on two cores.
         let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
-        let (measured, out) = rayon::join(
-            || plan.measure(&samples, 0, &decoded.info),
-            || ctx.run(&samples, plan.config_ahead()),
+        let start = plan.config_ahead().acq.start_s;
+        let job =
+            start.and_then(|s| height::early_job(&mut height_in, want, plan.config_ahead(), s));
+        let ((measured, out), map) = rayon::join(
+            || {
+                rayon::join(
+                    || plan.measure(&samples, 0, &decoded.info),
+                    || ctx.run(&samples, plan.config_ahead()),
+                )
+            },
+            || job.as_ref().map(height::Job::run),
         );
+        early = job.zip(map);
         let checks = plan.apply(measured)?;
         debug_assert!(!checks.reimage);
         (checks, t_check, out)
@@ -153,7 +169,15 @@ pub fn compute_with(
         // The check already ran sync on these samples; when the chain would run it again under the
         // same acquisition (no start given, no clock correction), its result stands for the chain's.
         let out = match &checks.sync {
-            Some(s) if cfg.acq == acq => ctx.run_synced(&samples, cfg, s),
+            Some(s) if cfg.acq == acq => {
+                let job = height::early_job(&mut height_in, want, cfg, s.start_s);
+                let (out, map) = rayon::join(
+                    || ctx.run_synced(&samples, cfg, s),
+                    || job.as_ref().map(height::Job::run),
+                );
+                early = job.zip(map);
+                out
+            }
             _ => ctx.run(&samples, cfg),
         };
         (checks, t_check, out)
@@ -184,13 +208,32 @@ pub fn compute_with(
             window: *w,
         })
     });
+    // The map made beside the chain stands when the chain imaged the grid and start it was made
+    // for (always: both come from the configuration); otherwise it is made again, now.
+    let height_job = match early {
+        Some((job, map)) if job.window == *w && job.start_s == out.report.sync.start_s => {
+            Some(Ok((job, Some(map))))
+        }
+        Some((job, _)) => Some(Ok((
+            height::Job {
+                window: *w,
+                start_s: out.report.sync.start_s,
+                ..job
+            },
+            None,
+        ))),
+        None => height_job.map(|r| r.map(|job| (job, None))),
+    };
     let (height, height_report, height_job) = match (want, height_job) {
-        (height::Want::Outputs, Some(Ok(job))) => {
-            let (map, r) = job.run()?;
+        (height::Want::Outputs, Some(Ok((job, done)))) => {
+            // The report says whether the map's time overlapped the chain's stages.
+            let beside = done.is_some();
+            let (map, mut r) = done.unwrap_or_else(|| job.run())?;
+            r["beside_chain"] = json!(beside);
             warnings.extend(map.warnings.iter().map(|m| format!("height: {m}")));
             (Some(map), r, None)
         }
-        (_, job) => (None, Value::Null, job),
+        (_, job) => (None, Value::Null, job.map(|j| j.map(|(job, _)| job))),
     };
     // The stages' part is the library's report as it serialises; the CLI adds its own fields.
     // Timings: read, check (sidecar, recording check, side files), the chain's stages, truth

@@ -246,7 +246,10 @@ pub struct ProcessArgs {
     /// floor, and the garrote while the floor is low); for --looks 1: logtv (TV of the log
     /// amplitude, weight from the speckle's theory, then cut), elee (enhanced Lee, isolated points
     /// kept as formed, then cut), sva (spatially variant apodization of the complex look's range
-    /// side lobes, then elee). Default: Config's.
+    /// side lobes, then elee), deblur (sva, then the intensity deconvolved by the look's point
+    /// response with a TV prior, then cut), morph (sva, then a grey opening and closing by half
+    /// a resolution cell, then cut), deblur-morph (both, in that order; issue 25's true size,
+    /// docs/focus.md). Default: Config's.
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

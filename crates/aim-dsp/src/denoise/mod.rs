@@ -18,20 +18,24 @@
 //! single look's range side lobes nulled by spatially variant apodization, [`sva`], before its
 //! magnitudes are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
+mod deblur;
 mod elee;
 mod floor;
 mod lee;
 mod logtv;
+mod morph;
 mod points;
 mod sva;
 #[cfg(test)]
 mod tests;
 mod tv;
 
+pub use deblur::{convolve_separable, deblur, intensity_kernel, tv_deconvolve};
 pub use elee::enhanced_lee;
 pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
 pub use lee::lee;
 pub use logtv::{log_amplitude_variance, log_tv};
+pub use morph::{closing, ellipse, open_close, opening};
 pub use points::point_guard;
 pub use sva::{apodize, sva, sva_component};
 pub use tv::tv;
@@ -76,6 +80,18 @@ pub enum DenoiseMethod {
     /// by the pipeline before the magnitudes; along x too with [`DenoiseConfig::sva_cols`]), then
     /// `elee`.
     Sva,
+    /// `sva`'s chain, then the outline's blur undone: the despeckled intensity deconvolved by
+    /// the look's own intensity point response with a TV prior ([`deblur`]), then `cut`
+    /// (issue 25, bar 3: true size).
+    Deblur,
+    /// `sva`'s chain, then a grey-scale opening and closing by an ellipse of
+    /// [`DenoiseConfig::morph_cells`] resolution cells ([`open_close`]: the outline's bumps and
+    /// dents narrower than it removed, straight edges kept where they are), then `cut` (issue
+    /// 25, bar 3: true size).
+    Morph,
+    /// `deblur`, then `morph`'s opening and closing, then `cut`: the blur undone, then the
+    /// outline's raggedness (chosen on seeds 1 to 3 of paper_looks1.toml).
+    DeblurMorph,
 }
 
 impl DenoiseMethod {
@@ -92,11 +108,14 @@ impl DenoiseMethod {
             DenoiseMethod::LogTv => "logtv",
             DenoiseMethod::Elee => "elee",
             DenoiseMethod::Sva => "sva",
+            DenoiseMethod::Deblur => "deblur",
+            DenoiseMethod::Morph => "morph",
+            DenoiseMethod::DeblurMorph => "deblur-morph",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 10] = [
+    pub const ALL: [DenoiseMethod; 13] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
@@ -107,11 +126,20 @@ impl DenoiseMethod {
         DenoiseMethod::LogTv,
         DenoiseMethod::Elee,
         DenoiseMethod::Sva,
+        DenoiseMethod::Deblur,
+        DenoiseMethod::Morph,
+        DenoiseMethod::DeblurMorph,
     ];
 
     /// Whether the method apodizes the complex single look before its magnitudes ([`sva`]).
     pub fn apodizes(self) -> bool {
-        self == DenoiseMethod::Sva
+        matches!(
+            self,
+            DenoiseMethod::Sva
+                | DenoiseMethod::Deblur
+                | DenoiseMethod::Morph
+                | DenoiseMethod::DeblurMorph
+        )
     }
 }
 
@@ -172,6 +200,19 @@ pub struct DenoiseConfig {
     /// so SVA's Nyquist model fails there, and on seeds 1 to 3 and 11 to 13 it took the shapes'
     /// similarity down by 0.05 to 0.07 (docs/focus.md).
     pub sva_cols: bool,
+    /// `deblur`: the TV weight, in units of the object's mean intensity (the pixels over the
+    /// cut's floor) times a pixel.
+    pub deblur_weight: f64,
+    /// `deblur`: Condat-Vu iterations.
+    pub deblur_iters: usize,
+    /// `deblur`: the point response's width, in resolution cells (1: theory's c / 2B and
+    /// lambda R / 2L; the despeckler's window widens the blur it undoes).
+    pub deblur_cells: f64,
+    /// `deblur`: deconvolve the apodized look's raw intensity (TV then despeckles too) instead
+    /// of the despeckled one.
+    pub deblur_raw: bool,
+    /// `morph`: the structuring ellipse's semi-axes, in resolution cells along each axis.
+    pub morph_cells: f64,
 }
 
 impl Default for DenoiseConfig {
@@ -200,6 +241,11 @@ impl Default for DenoiseConfig {
             elee_damping: 0.5,
             elee_point_db: 25.0,
             sva_cols: false,
+            deblur_weight: 0.3,
+            deblur_iters: 200,
+            deblur_cells: 1.0,
+            deblur_raw: false,
+            morph_cells: 0.5,
         }
     }
 }
@@ -275,9 +321,22 @@ pub fn denoise_focused(
     let (rows, cols) = (image.window.rows, image.window.cols);
     let cuts = matches!(
         cfg.method,
-        DenoiseMethod::Cut | DenoiseMethod::LogTv | DenoiseMethod::Elee | DenoiseMethod::Sva
+        DenoiseMethod::Cut
+            | DenoiseMethod::LogTv
+            | DenoiseMethod::Elee
+            | DenoiseMethod::Sva
+            | DenoiseMethod::Deblur
+            | DenoiseMethod::Morph
+            | DenoiseMethod::DeblurMorph
     );
-    let despeckles = matches!(cfg.method, DenoiseMethod::Elee | DenoiseMethod::Sva);
+    let despeckles = matches!(
+        cfg.method,
+        DenoiseMethod::Elee
+            | DenoiseMethod::Sva
+            | DenoiseMethod::Deblur
+            | DenoiseMethod::Morph
+            | DenoiseMethod::DeblurMorph
+    );
     let skip = focused && despeckles;
     let pfa = if cuts {
         cfg.cut_false_alarms / (rows * cols).max(1) as f64
@@ -327,7 +386,14 @@ pub fn denoise_focused(
             log_amplitude_variance(speckle_looks(looks, bg.enl)),
             cfg.logtv_iters,
         )),
-        DenoiseMethod::Elee | DenoiseMethod::Sva => {
+        DenoiseMethod::Deblur | DenoiseMethod::DeblurMorph if cfg.deblur_raw => {
+            Some(deblur_of(&image.data, (rows, cols), cell, looks, &fl, cfg))
+        }
+        DenoiseMethod::Elee
+        | DenoiseMethod::Sva
+        | DenoiseMethod::Deblur
+        | DenoiseMethod::Morph
+        | DenoiseMethod::DeblurMorph => {
             let h = (
                 half(cell.rows, cfg.elee_cells),
                 half(cell.cols, cfg.elee_cells),
@@ -349,6 +415,17 @@ pub fn denoise_focused(
                     }
                 }
                 report.points = keep.iter().filter(|&&k| k).count();
+            }
+            if matches!(
+                cfg.method,
+                DenoiseMethod::Deblur | DenoiseMethod::DeblurMorph
+            ) {
+                let fl = floor_of(&out, pfa);
+                out = deblur_of(&out, (rows, cols), cell, looks, &fl, cfg);
+            }
+            if cfg.method == DenoiseMethod::Morph || cfg.method == DenoiseMethod::DeblurMorph {
+                let r = (cell.rows * cfg.morph_cells, cell.cols * cfg.morph_cells);
+                out = open_close(&out, rows, cols, r);
             }
             Some(out)
         }
@@ -387,6 +464,32 @@ pub fn denoise_focused(
     report.kept_share =
         image.data.iter().filter(|&&v| v > 0.0).count() as f64 / image.data.len().max(1) as f64;
     report
+}
+
+/// [`deblur`] of `mag` for the `deblur` method: the point response of one look (its range side
+/// lobes apodized away: the main lobe alone) or, with more looks, of a sub-band x sub-aperture
+/// look (half the band and half the aperture: twice the cell, side lobes kept); `fl` the floor
+/// over which the object's mean intensity is taken.
+fn deblur_of(
+    mag: &[f64],
+    (rows, cols): (usize, usize),
+    cell: Cell,
+    looks: usize,
+    fl: &Floor,
+    cfg: &DenoiseConfig,
+) -> Vec<f64> {
+    let (widen, reach_rows) = if looks <= 1 { (1.0, 1.0) } else { (2.0, 3.0) };
+    let w = cfg.deblur_cells * widen;
+    deblur(
+        mag,
+        rows,
+        cols,
+        (cell.rows * w, cell.cols * w),
+        (reach_rows, 3.0),
+        fl.level,
+        cfg.deblur_weight,
+        cfg.deblur_iters,
+    )
 }
 
 /// `guard`'s two levels for a floor at `floor` of the peak, both relative to the peak: the hard

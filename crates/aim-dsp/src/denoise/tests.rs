@@ -523,3 +523,221 @@ fn a_focused_image_gets_the_cut_alone() {
         assert_ne!(im.data, cut.data, "{m:?}");
     }
 }
+
+/// Naive 2-D "same" convolution with the outer product of `ky` and `kx`, zero outside.
+fn naive_conv2(x: &[f64], rows: usize, cols: usize, ky: &[f64], kx: &[f64]) -> Vec<f64> {
+    let (hy, hx) = ((ky.len() / 2) as isize, (kx.len() / 2) as isize);
+    let mut out = vec![0.0; rows * cols];
+    for r in 0..rows as isize {
+        for c in 0..cols as isize {
+            let mut acc = 0.0;
+            for (a, &wy) in ky.iter().enumerate() {
+                for (b, &wx) in kx.iter().enumerate() {
+                    let (rr, cc) = (r + a as isize - hy, c + b as isize - hx);
+                    if rr >= 0 && cc >= 0 && rr < rows as isize && cc < cols as isize {
+                        acc += wy * wx * x[(rr * cols as isize + cc) as usize];
+                    }
+                }
+            }
+            out[(r * cols as isize + c) as usize] = acc;
+        }
+    }
+    out
+}
+
+#[test]
+fn intensity_kernel_is_sinc_squared_of_unit_sum() {
+    let k = intensity_kernel(4.0, 3.0);
+    assert_eq!(k.len(), 25);
+    assert!((k.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    let c = k.len() / 2;
+    // Theory: sinc^2(1/2) = (2/pi)^2 of the centre at half a cell, nulls at whole cells.
+    let half = (2.0 / std::f64::consts::PI).powi(2);
+    assert!((k[c + 2] / k[c] - half).abs() < 1e-12);
+    assert!(k[c + 4] < 1e-30 && k[c - 8] < 1e-30);
+    assert_eq!(k[c + 3], k[c - 3]);
+    // The main lobe alone: up to (not past) the first null.
+    assert_eq!(intensity_kernel(4.0, 1.0).len(), 9);
+}
+
+#[test]
+fn separable_convolution_equals_the_naive_one_and_is_self_adjoint() {
+    let (rows, cols) = (17, 23);
+    let mut g = SmallRng::seed_from_u64(5);
+    let x: Vec<f64> = (0..rows * cols).map(|_| g.gen_range(0.0..1.0)).collect();
+    let y: Vec<f64> = (0..rows * cols).map(|_| g.gen_range(0.0..1.0)).collect();
+    let (ky, kx) = (intensity_kernel(3.3, 1.0), intensity_kernel(2.7, 3.0));
+    let mut kxx = vec![0.0; rows * cols];
+    convolve_separable(&x, rows, cols, &ky, &kx, &mut kxx);
+    let naive = naive_conv2(&x, rows, cols, &ky, &kx);
+    for (a, b) in kxx.iter().zip(&naive) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    let mut kyy = vec![0.0; rows * cols];
+    convolve_separable(&y, rows, cols, &ky, &kx, &mut kyy);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+    assert!((dot(&kxx, &y) - dot(&x, &kyy)).abs() < 1e-10);
+}
+
+/// ||K s - f||^2 / 2 + weight TV(s), the objective `tv_deconvolve` minimises.
+fn deconv_objective(
+    s: &[f64],
+    f: &[f64],
+    rows: usize,
+    cols: usize,
+    k: (&[f64], &[f64]),
+    w: f64,
+) -> f64 {
+    let mut ks = vec![0.0; rows * cols];
+    convolve_separable(s, rows, cols, k.0, k.1, &mut ks);
+    let data: f64 = ks.iter().zip(f).map(|(a, b)| 0.5 * (a - b) * (a - b)).sum();
+    let mut tvs = 0.0;
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = r * cols + c;
+            let gx = if c + 1 < cols { s[i + 1] - s[i] } else { 0.0 };
+            let gy = if r + 1 < rows {
+                s[i + cols] - s[i]
+            } else {
+                0.0
+            };
+            tvs += (gx * gx + gy * gy).sqrt();
+        }
+    }
+    data + w * tvs
+}
+
+#[test]
+fn tv_deconvolution_restores_a_blurred_rectangles_outline() {
+    // A rectangle of unit reflectivity blurred by sinc^2 cells of 6 x 7 px: its 0.3 amplitude
+    // outline (0.09 intensity) lies 2 or more pixels outside; deconvolved, within one pixel.
+    let (rows, cols) = (60, 70);
+    let (r0, r1, c0, c1) = (20usize, 39usize, 15usize, 54usize);
+    let truth: Vec<f64> = (0..rows * cols)
+        .map(|i| {
+            let (r, c) = (i / cols, i % cols);
+            if (r0..=r1).contains(&r) && (c0..=c1).contains(&c) {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let (ky, kx) = (intensity_kernel(6.0, 1.0), intensity_kernel(7.0, 3.0));
+    let mut f = vec![0.0; rows * cols];
+    convolve_separable(&truth, rows, cols, &ky, &kx, &mut f);
+    let bbox = |v: &[f64]| {
+        let mx = v.iter().cloned().fold(0.0, f64::max);
+        let set: Vec<usize> = (0..v.len()).filter(|&i| v[i] >= 0.09 * mx).collect();
+        let rs = set.iter().map(|i| i / cols);
+        let cs = set.iter().map(|i| i % cols);
+        (
+            rs.clone().min().unwrap(),
+            rs.max().unwrap(),
+            cs.clone().min().unwrap(),
+            cs.max().unwrap(),
+        )
+    };
+    let b = bbox(&f);
+    assert!(
+        r0 - b.0 >= 2 && b.1 - r1 >= 2 && c0 - b.2 >= 2 && b.3 - c1 >= 2,
+        "{b:?}"
+    );
+    let w = 1e-3;
+    let s = tv_deconvolve(&f, rows, cols, &ky, &kx, w, 600);
+    let d = bbox(&s);
+    for (got, want) in [(d.0, r0), (d.1, r1), (d.2, c0), (d.3, c1)] {
+        assert!(got.abs_diff(want) <= 1, "{d:?}");
+    }
+    // A minimiser: no worse than the truth (data term 0) nor the blurred image.
+    let k = (&ky[..], &kx[..]);
+    let o = deconv_objective(&s, &f, rows, cols, k, w);
+    let ot = deconv_objective(&truth, &f, rows, cols, k, w);
+    eprintln!(
+        "objective {o} truth {ot} blurred {}",
+        deconv_objective(&f, &f, rows, cols, k, w)
+    );
+    assert!(o <= ot * 1.05);
+    assert!(o < deconv_objective(&f, &f, rows, cols, k, w));
+    assert!(s.iter().all(|&v| v >= 0.0));
+}
+
+/// The binary opening by definition: the union of the translates of `se` that fit in `set`.
+fn naive_binary_opening(
+    set: &[bool],
+    rows: usize,
+    cols: usize,
+    se: &[(isize, isize)],
+) -> Vec<bool> {
+    let mut out = vec![false; rows * cols];
+    let at = |r: isize, c: isize| {
+        // Off the grid counts as inside (the erosion leaves those neighbours out).
+        r < 0
+            || c < 0
+            || r >= rows as isize
+            || c >= cols as isize
+            || set[(r * cols as isize + c) as usize]
+    };
+    for r in 0..rows as isize {
+        for c in 0..cols as isize {
+            if se.iter().all(|&(a, b)| at(r + a, c + b)) {
+                for &(a, b) in se {
+                    let (rr, cc) = (r + a, c + b);
+                    if rr >= 0 && cc >= 0 && rr < rows as isize && cc < cols as isize {
+                        out[(rr * cols as isize + cc) as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn opening_matches_its_definition_and_is_an_idempotent_anti_extensive_filter() {
+    let (rows, cols) = (24, 31);
+    let mut g = SmallRng::seed_from_u64(9);
+    let f: Vec<f64> = (0..rows * cols).map(|_| g.gen_range(0.0..1.0)).collect();
+    let se = ellipse((2.0, 2.6));
+    assert!(se.contains(&(0, 0)) && se.contains(&(2, 0)) && !se.contains(&(2, 2)));
+    let o = opening(&f, rows, cols, &se);
+    assert!(o.iter().zip(&f).all(|(a, b)| a <= b));
+    assert_eq!(opening(&o, rows, cols, &se), o);
+    let cl = closing(&f, rows, cols, &se);
+    assert!(cl.iter().zip(&f).all(|(a, b)| a >= b));
+    assert_eq!(closing(&cl, rows, cols, &se), cl);
+    // Grey opening commutes with thresholding: each level set is the binary opening.
+    for t in [0.3, 0.5, 0.8] {
+        let set: Vec<bool> = f.iter().map(|&v| v >= t).collect();
+        let want = naive_binary_opening(&set, rows, cols, &se);
+        let got: Vec<bool> = o.iter().map(|&v| v >= t).collect();
+        assert_eq!(got, want, "level {t}");
+    }
+}
+
+#[test]
+fn open_close_keeps_a_straight_edge_and_removes_a_narrow_bump() {
+    let (rows, cols) = (40, 40);
+    // A half-plane (rows >= 20) with a bump 2 px wide and 4 high on its edge, and a dent.
+    let mut f: Vec<f64> = (0..rows * cols)
+        .map(|i| if i / cols >= 20 { 1.0 } else { 0.0 })
+        .collect();
+    for r in 16..20 {
+        f[r * cols + 10] = 1.0;
+        f[r * cols + 11] = 1.0;
+    }
+    f[20 * cols + 30] = 0.0;
+    // A disc of radius 2.5 px: its tips are 3 px wide, so it fits neither the bump nor the dent.
+    let out = open_close(&f, rows, cols, (2.5, 2.5));
+    let want: Vec<f64> = (0..rows * cols)
+        .map(|i| if i / cols >= 20 { 1.0 } else { 0.0 })
+        .collect();
+    let diff: Vec<(usize, usize, f64)> = (0..rows * cols)
+        .filter(|&i| out[i] != want[i])
+        .map(|i| (i / cols, i % cols, out[i]))
+        .collect();
+    assert!(
+        diff.is_empty(),
+        "bump or dent left, or the edge moved: {diff:?}"
+    );
+}

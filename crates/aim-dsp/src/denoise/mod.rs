@@ -406,9 +406,10 @@ pub fn denoise_focused(
                 speckle_looks(looks, bg.enl),
                 cfg.elee_damping,
             );
+            let mut keep = Vec::new();
             if cfg.elee_point_db > 0.0 {
                 let ratio = crate::m::exp(cfg.elee_point_db / 10.0 * core::f64::consts::LN_10);
-                let keep = point_guard(&image.data, rows, cols, (cell.rows, cell.cols), ratio);
+                keep = point_guard(&image.data, rows, cols, (cell.rows, cell.cols), ratio);
                 for ((o, &v), &k) in out.iter_mut().zip(&image.data).zip(&keep) {
                     if k {
                         *o = v;
@@ -425,7 +426,15 @@ pub fn denoise_focused(
             }
             if cfg.method == DenoiseMethod::Morph || cfg.method == DenoiseMethod::DeblurMorph {
                 let r = (cell.rows * cfg.morph_cells, cell.cols * cfg.morph_cells);
+                let before = out.clone();
                 out = open_close(&out, rows, cols, r);
+                // Isolated points (the guard's) are no outline: kept as they were before it,
+                // as the despeckler keeps them (an opening flattens a lobe narrower than B).
+                for ((o, &b), &k) in out.iter_mut().zip(&before).zip(&keep) {
+                    if k {
+                        *o = o.max(b);
+                    }
+                }
             }
             Some(out)
         }

@@ -25,7 +25,7 @@ use alloc::vec::Vec;
 /// `reach` cells (1: the main lobe alone, for an axis SVA apodized), normalised to unit sum.
 pub fn intensity_kernel(cell_px: f64, reach: f64) -> Vec<f64> {
     let cell = cell_px.max(1e-3);
-    let half = (cell * reach).floor().max(0.0) as isize;
+    let half = m::floor(cell * reach).max(0.0) as isize;
     let mut k: Vec<f64> = (-half..=half)
         .map(|n| {
             let u = core::f64::consts::PI * n as f64 / cell;

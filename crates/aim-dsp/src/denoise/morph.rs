@@ -9,6 +9,7 @@
 //! is the half-plane); the closing after it fills the dark dents narrower than B. The pair is
 //! the classic morphological speckle filter (Safa and Flouzat 1989). Its cost: a convex corner
 //! of angle theta is cut by r (1 / sin(theta / 2) - 1) for a disc of radius r.
+use crate::m;
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -16,7 +17,7 @@ use alloc::vec::Vec;
 /// cols) in pixels (at least the centre).
 pub fn ellipse(radii: (f64, f64)) -> Vec<(isize, isize)> {
     let (ar, ac) = (radii.0.max(0.0), radii.1.max(0.0));
-    let (hr, hc) = (ar.floor() as isize, ac.floor() as isize);
+    let (hr, hc) = (m::floor(ar) as isize, m::floor(ac) as isize);
     let mut out = Vec::new();
     for dr in -hr..=hr {
         for dc in -hc..=hc {

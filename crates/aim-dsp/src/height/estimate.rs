@@ -163,8 +163,10 @@ struct Grid {
     h: f64,
     /// Steps across the interval (the grid has steps + 1 points).
     steps: usize,
-    /// Per sub-band, the phasors at the steps -1 to steps + 1 (entry s + 1 is step s).
-    phasors: Vec<Vec<C64>>,
+    /// Per sub-band, the phasors' cosines and sines at the steps -1 to steps + 1 (entry s + 1
+    /// is step s), apart so that a pixel's scan over them vectorises.
+    cos: Vec<Vec<f64>>,
+    sin: Vec<Vec<f64>>,
 }
 
 /// Half-width of the coarse estimate's unambiguous path interval for sub-bands centred at
@@ -188,7 +190,7 @@ impl Grid {
         let half = path_interval(centres, c);
         let steps = ((2.0 * half) / search_step(centres, c)).ceil() as usize;
         let h = 2.0 * half / steps as f64;
-        let phasors = centres
+        let phasors: Vec<Vec<C64>> = centres
             .iter()
             .map(|&f| {
                 (0..steps + 3)
@@ -196,11 +198,13 @@ impl Grid {
                     .collect()
             })
             .collect();
+        let part = |f: fn(&C64) -> f64| phasors.iter().map(|t| t.iter().map(f).collect()).collect();
         Grid {
             half,
             h,
             steps,
-            phasors,
+            cos: part(|v| v.re),
+            sin: part(|v| v.im),
         }
     }
 }
@@ -465,21 +469,38 @@ impl<'a> Estimator<'a> {
     /// on the search grid ([`Grid`]), refined by a parabola through the grid's neighbours.
     fn coarse(&self, i: usize) -> f64 {
         let g = &self.grid;
-        // Re(C e^{j phi}) = C.re cos phi - C.im sin phi.
+        // Re(C e^{j phi}) = C.re cos phi - C.im sin phi, summed over the sub-bands.
         let at = |s: usize| -> f64 {
             self.sub_cross
                 .iter()
-                .zip(&g.phasors)
-                .map(|(cc, t)| cc[i].re * t[s].re - cc[i].im * t[s].im)
+                .enumerate()
+                .map(|(k, cc)| cc[i].re * g.cos[k][s] - cc[i].im * g.sin[k][s])
                 .sum()
         };
-        // Entry s + 1 is grid step s (one entry beyond each end for the parabola).
+        // Entry s + 1 is grid step s (one entry beyond each end for the parabola). The scan a
+        // block of steps at a time: each block's sums band by band (the same terms added in the
+        // same order as `at`), then the first maximum in step order.
+        const BLOCK: usize = 64;
+        let mut sums = [0.0f64; BLOCK];
         let (mut best, mut bv) = (1, f64::NEG_INFINITY);
-        for s in 1..=g.steps + 1 {
-            let l = at(s);
-            if l > bv {
-                (best, bv) = (s, l);
+        let mut e0 = 1;
+        while e0 <= g.steps + 1 {
+            let e1 = (e0 + BLOCK).min(g.steps + 2);
+            let sums = &mut sums[..e1 - e0];
+            sums.fill(0.0);
+            for (k, cc) in self.sub_cross.iter().enumerate() {
+                let (cr, ci) = (cc[i].re, cc[i].im);
+                let terms = g.cos[k][e0..e1].iter().zip(&g.sin[k][e0..e1]);
+                for (l, (&c, &s)) in sums.iter_mut().zip(terms) {
+                    *l += cr * c - ci * s;
+                }
             }
+            for (j, &l) in sums.iter().enumerate() {
+                if l > bv {
+                    (best, bv) = (e0 + j, l);
+                }
+            }
+            e0 = e1;
         }
         let (a, b) = (at(best - 1), at(best + 1));
         let mut p = -g.half + g.h * (best - 1) as f64;

@@ -35,6 +35,11 @@ pub struct BenchArgs {
     /// alternation with this one's, for a before/after table of the whole process and each stage.
     #[arg(long)]
     pub baseline: Option<PathBuf>,
+    /// Also time the two-mic run (`aim process ... --height-npy`: the height map from channels 0
+    /// and 1) in alternation with the one-channel run, and print their ratio (issue 27's bar:
+    /// at most 2x).
+    #[arg(long)]
+    pub height: bool,
     /// Peak resident memory of `aim process` (whole) and `aim process --stream` on recordings
     /// of the 5 s swipe after a lead-in of noise, lasting these minutes (e.g. `--memory 1,10`).
     #[arg(long, value_delimiter = ',', value_name = "MINUTES")]

@@ -191,7 +191,17 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     let mut stages: Vec<(String, Vec<f64>)> = Vec::new();
     let mut rss = Vec::new();
     let (mut base_whole, mut base_stages) = (Vec::new(), Vec::new());
+    // The two-mic run: the same flags and the height map.
+    let mut two_args = a.process_args.clone();
+    two_args.extend([
+        "--height-npy".into(),
+        a.dir.join("height.npy").display().to_string(),
+    ]);
+    let mut two = Vec::new();
     for _ in 0..runs {
+        if a.height {
+            two.push(process_child(&exe, &trace, &a.dir, &a.looks, &two_args)?.0);
+        }
         if let Some(b) = &a.baseline {
             let (ms, rep) = process_child(b, &trace, &a.dir, &a.looks, &a.process_args)?;
             base_whole.push(ms);
@@ -365,6 +375,17 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
                 mb / ma.max(1e-9)
             );
         }
+    }
+    if a.height {
+        let (mt, lo, hi) = stats(two.clone());
+        let mo = median(&whole);
+        // Each run's ratio to the one-channel run just after it, and their median.
+        let pairs: Vec<f64> = two.iter().zip(&whole).map(|(t, o)| t / o).collect();
+        println!(
+            "  two mics (the height map, --height-npy), in alternation with the one-channel run: {mt:.1} ({lo:.1}..{hi:.1}); {:.2}x the one-channel {mo:.1} (median of each pair's ratio {:.2}x)",
+            mt / mo.max(1e-9),
+            median(&pairs)
+        );
     }
     let (mr, lo, hi) = stats(t_rma.clone());
     println!("  in process, single-look RMA: {mr:.2} ({lo:.2}..{hi:.2})");

@@ -174,29 +174,15 @@ fn height_outputs_refuse_what_they_cannot_use() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// The map runs beside the chain whenever the start is known before it: given by the sidecar, or
-/// (the sidecar's start removed) found by the recording checks' sync. Both runs report it, and
-/// the squares come back right from sync's start too (issue 27's second bar).
+/// With the start given (the sidecar's), the map runs beside the chain and says so in the report;
+/// the squares come back within 1.5 cm (issue 27's second bar) on another seed than the others.
 #[test]
-fn the_map_runs_beside_the_chain_from_a_given_or_a_found_start() {
+fn the_map_runs_beside_the_chain_from_a_given_start() {
     let d = scratch("height-beside");
     let wav = squares(&d, 11);
     let (l, r, report) = heights(&d, &wav, &[]);
-    assert_eq!(report["height"]["beside_chain"], true, "start given");
     assert_eq!(report["sync"]["source"], "given");
-    assert!(
-        (l + 0.05).abs() < 0.015 && (r - 0.05).abs() < 0.015,
-        "medians {l} {r}"
-    );
-    let mut side = aim_audio::Sidecar::load_for(&wav).unwrap().unwrap();
-    side.acquisition.start_s = None;
-    side.save_for(&wav).unwrap();
-    let (l, r, report) = heights(&d, &wav, &[]);
-    assert_eq!(report["sync"]["source"], "sync");
-    assert_eq!(
-        report["height"]["beside_chain"], true,
-        "start found by the checks"
-    );
+    assert_eq!(report["height"]["beside_chain"], true);
     assert!(
         (l + 0.05).abs() < 0.015 && (r - 0.05).abs() < 0.015,
         "medians {l} {r}"

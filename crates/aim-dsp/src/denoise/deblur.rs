@@ -154,11 +154,7 @@ pub fn deblur(
     iters: usize,
 ) -> Vec<f64> {
     let n = rows * cols;
-    let max = mag
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
+    let max = super::finite_peak(mag);
     if n == 0 || mag.len() != n || !(max > 0.0) {
         return mag.to_vec();
     }

@@ -39,11 +39,7 @@ fn trigamma(mut x: f64) -> f64 {
 /// pipeline's normalisation removes).
 pub fn log_tv(mag: &[f64], rows: usize, cols: usize, var: f64, iters: usize) -> Vec<f64> {
     let n = rows * cols;
-    let max = mag
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
+    let max = super::finite_peak(mag);
     if n == 0 || mag.len() != n || !(max > 0.0) || !(var > 0.0) {
         return mag.to_vec();
     }

@@ -94,6 +94,14 @@ pub enum DenoiseMethod {
     DeblurMorph,
 }
 
+/// The largest finite value of `v` (0 when none is above 0): the peak a method scales by.
+pub(crate) fn finite_peak(v: &[f64]) -> f64 {
+    v.iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+}
+
 impl DenoiseMethod {
     /// The name `--denoise` and the report use.
     pub fn name(self) -> &'static str {

@@ -92,6 +92,9 @@ pub fn prepare(
     }
 }
 
+/// A height job's result: the map and the report's `height` entry, or the run's error.
+pub type Outcome = Result<(HeightMap, Value), String>;
+
 /// The job of a map an output asks for, taken out of `inputs` to run beside the chain with the
 /// chain's configuration `cfg` and start `start_s`; None for the viewer's layer (made after the
 /// image) and when there are no inputs.
@@ -134,7 +137,7 @@ pub struct Job {
 
 impl Job {
     /// The map and the report's `height` entry (with its time).
-    pub fn run(&self) -> Result<(HeightMap, Value), String> {
+    pub fn run(&self) -> Outcome {
         let t0 = Instant::now();
         let [c0, c1] = &self.pair;
         let map = compute(c0, c1, self.mics, &self.acq, self.start_s, &self.window)?;

@@ -136,10 +136,7 @@ pub fn compute_with(
     // The height map asked for by an output runs beside the chain whenever its start is known
     // before the chain runs (given, or found by the checks' sync): the chain is mostly serial,
     // so the map takes the other core instead of waiting for the image (docs/height.md).
-    let mut early: Option<(
-        height::Job,
-        Result<(aim_dsp::height::HeightMap, Value), String>,
-    )> = None;
+    let mut early: Option<(height::Job, height::Outcome)> = None;
     let (checks, t_check, out) = if plan.start_given() && side.is_ok() {
         // With the start given the checks cannot change the chain (they only warn, report, or
         // refuse the recording): both run at once, on two cores.

@@ -138,6 +138,9 @@ pub(crate) struct Estimator<'a> {
     ratio: f64,
     /// Each channel's full-band magnitude (the sum of its sub-band images).
     mag: [Vec<f64>; 2],
+    /// The two channels' mean magnitude per pixel (the map's level) and its peak.
+    mean: Vec<f64>,
+    peak: f64,
     /// Per sub-band: window sums of b conj(a), and of each channel's power.
     sub_cross: Vec<Vec<C64>>,
     sub_power: [Vec<Vec<f64>>; 2],
@@ -264,7 +267,9 @@ impl<'a> Estimator<'a> {
         let centroids = || [ycen(&full_power[0]), ycen(&full_power[1])];
         // The window sums are independent: with `std`, on two cores.
         let ((sub_cross, sub_power), ycen) = super::join(|| super::join(cross, power), centroids);
-        let mag = full_power.map(|p| p.into_iter().map(m::sqrt).collect());
+        let mag: [Vec<f64>; 2] = full_power.map(|p| p.into_iter().map(m::sqrt).collect());
+        let mean: Vec<f64> = (0..n).map(|i| 0.5 * (mag[0][i] + mag[1][i])).collect();
+        let peak = mean.iter().cloned().fold(0.0, f64::max).max(1e-300);
         let step = speakers.len().div_ceil(9).max(1);
         let speakers: Vec<[f64; 3]> = speakers.iter().step_by(step).copied().collect();
         let mic_at = speakers
@@ -279,6 +284,8 @@ impl<'a> Estimator<'a> {
             mic_at,
             ratio,
             mag,
+            mean,
+            peak,
             sub_cross,
             sub_power,
             ycen,
@@ -540,12 +547,7 @@ impl<'a> Estimator<'a> {
 
     /// Each channel's full-band magnitude over the peak of the two channels' mean.
     pub(crate) fn channel_magnitudes(&self) -> [Vec<f32>; 2] {
-        let n = self.mag[0].len();
-        let peak = (0..n)
-            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
-            .fold(0.0, f64::max)
-            .max(1e-300);
-        let m = |k: usize| self.mag[k].iter().map(|v| (v / peak) as f32).collect();
+        let m = |k: usize| self.mag[k].iter().map(|v| (v / self.peak) as f32).collect();
         [m(0), m(1)]
     }
 
@@ -789,10 +791,7 @@ impl<'a> Estimator<'a> {
     /// floor: the median pixel power (noise, sidelobes) when the object fills less than half
     /// the window, raised by `min_contrast_db`.
     pub(crate) fn levels(&self) -> Levels {
-        let n = self.mag[0].len();
-        let mag = (0..n).map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]));
-        let peak = mag.clone().fold(0.0, f64::max).max(1e-300);
-        let mut pw: Vec<f64> = mag.map(|v| v * v).collect();
+        let mut pw: Vec<f64> = self.mean.iter().map(|v| v * v).collect();
         let mid = pw.len() / 2;
         let median = if pw.is_empty() {
             0.0
@@ -800,7 +799,10 @@ impl<'a> Estimator<'a> {
             *pw.select_nth_unstable_by(mid, f64::total_cmp).1
         };
         let floor = median * m::exp(self.cfg.min_contrast_db / 10.0 * core::f64::consts::LN_10);
-        Levels { peak, floor }
+        Levels {
+            peak: self.peak,
+            floor,
+        }
     }
 
     /// Every pixel's estimate against `levels` (this image's, or the first pass's when a refit
@@ -809,9 +811,7 @@ impl<'a> Estimator<'a> {
     /// by a refit's does not pay for the inversions.
     pub(crate) fn run(&self, solve: bool, levels: Levels) -> Vec<HeightPixel> {
         let (rows, cols) = (self.window.rows, self.window.cols);
-        let mag: Vec<f64> = (0..rows * cols)
-            .map(|i| 0.5 * (self.mag[0][i] + self.mag[1][i]))
-            .collect();
+        let mag = &self.mean;
         let Levels { peak, floor } = levels;
         let interval = self.path_interval();
         let pixel = |i: usize| {

@@ -219,6 +219,14 @@ fn height_map_in(
         }
         _ => None,
     };
+    // The map's last steps, on whichever pass it comes from: the wraps resolved over regions,
+    // then the wrong wraps left without a height.
+    let finish = |e: &estimate::Estimator, px: &mut [estimate::HeightPixel]| {
+        if cfg.regions {
+            e.unwrap_regions(px);
+        }
+        e.reject_wraps(px);
+    };
     // The output's magnitudes are the first pass's (the whole grid, the plane's common band).
     let channel_magnitude = est.channel_magnitudes();
     let est = match &refit {
@@ -242,10 +250,7 @@ fn height_map_in(
                 ..e.levels()
             };
             let mut inner = e.run(true, inner_levels);
-            if cfg.regions {
-                e.unwrap_regions(&mut inner);
-            }
-            e.reject_wraps(&mut inner);
+            finish(&e, &mut inner);
             // Outside the part every pixel was too dim for a height in the first pass.
             for p in px.iter_mut() {
                 (p.z_m, p.beyond) = (None, false);
@@ -259,10 +264,7 @@ fn height_map_in(
         }
         None => {
             est.solve(&mut px);
-            if cfg.regions {
-                est.unwrap_regions(&mut px);
-            }
-            est.reject_wraps(&mut px);
+            finish(&est, &mut px);
             est
         }
     };

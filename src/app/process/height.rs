@@ -95,11 +95,26 @@ pub fn prepare(
 /// A height job's result: the map and the report's `height` entry, or the run's error.
 pub type Outcome = Result<(HeightMap, Value), String>;
 
-/// The job of a map an output asks for, taken out of `inputs` to run beside the chain with the
-/// chain's configuration `cfg` and start `start_s`; None for the viewer's layer (made after the
-/// image) and when there are no inputs.
+/// Runs `chain` and, beside it on the other core, the map an output asks for: its job taken out
+/// of `inputs` with the chain's configuration `cfg` and start `start_s` (the map and the job it
+/// was made by, to check against the chain's image). Only `chain` for the viewer's layer (made
+/// after the image), without inputs, or with no start yet.
 #[allow(clippy::type_complexity)]
-pub fn early_job(
+pub fn beside<R: Send>(
+    inputs: &mut Option<Result<([Vec<f64>; 2], [[f64; 3]; 2]), String>>,
+    want: Want,
+    cfg: &aim_dsp::pipeline::Config,
+    start_s: Option<f64>,
+    chain: impl FnOnce() -> R + Send,
+) -> (R, Option<(Job, Outcome)>) {
+    let job = start_s.and_then(|s| early_job(inputs, want, cfg, s));
+    let (out, map) = rayon::join(chain, || job.as_ref().map(Job::run));
+    (out, job.zip(map))
+}
+
+/// [`beside`]'s job: None for the viewer's layer and when there are no inputs.
+#[allow(clippy::type_complexity)]
+fn early_job(
     inputs: &mut Option<Result<([Vec<f64>; 2], [[f64; 3]; 2]), String>>,
     want: Want,
     cfg: &aim_dsp::pipeline::Config,

@@ -141,19 +141,15 @@ pub fn compute_with(
         // With the start given the checks cannot change the chain (they only warn, report, or
         // refuse the recording): both run at once, on two cores.
         let t_check = t_all.elapsed().as_secs_f64() * 1e3 - t_read;
-        let start = plan.config_ahead().acq.start_s;
-        let job =
-            start.and_then(|s| height::early_job(&mut height_in, want, plan.config_ahead(), s));
-        let ((measured, out), map) = rayon::join(
-            || {
+        let cfg = plan.config_ahead();
+        let ((measured, out), map) =
+            height::beside(&mut height_in, want, cfg, cfg.acq.start_s, || {
                 rayon::join(
                     || plan.measure(&samples, 0, &decoded.info),
-                    || ctx.run(&samples, plan.config_ahead()),
+                    || ctx.run(&samples, cfg),
                 )
-            },
-            || job.as_ref().map(height::Job::run),
-        );
-        early = job.zip(map);
+            });
+        early = map;
         let checks = plan.apply(measured)?;
         debug_assert!(!checks.reimage);
         (checks, t_check, out)
@@ -167,12 +163,10 @@ pub fn compute_with(
         // same acquisition (no start given, no clock correction), its result stands for the chain's.
         let out = match &checks.sync {
             Some(s) if cfg.acq == acq => {
-                let job = height::early_job(&mut height_in, want, cfg, s.start_s);
-                let (out, map) = rayon::join(
-                    || ctx.run_synced(&samples, cfg, s),
-                    || job.as_ref().map(height::Job::run),
-                );
-                early = job.zip(map);
+                let (out, map) = height::beside(&mut height_in, want, cfg, Some(s.start_s), || {
+                    ctx.run_synced(&samples, cfg, s)
+                });
+                early = map;
                 out
             }
             _ => ctx.run(&samples, cfg),

@@ -327,24 +327,9 @@ pub fn denoise_focused(
     cfg: &DenoiseConfig,
 ) -> DenoiseReport {
     let (rows, cols) = (image.window.rows, image.window.cols);
-    let cuts = matches!(
-        cfg.method,
-        DenoiseMethod::Cut
-            | DenoiseMethod::LogTv
-            | DenoiseMethod::Elee
-            | DenoiseMethod::Sva
-            | DenoiseMethod::Deblur
-            | DenoiseMethod::Morph
-            | DenoiseMethod::DeblurMorph
-    );
-    let despeckles = matches!(
-        cfg.method,
-        DenoiseMethod::Elee
-            | DenoiseMethod::Sva
-            | DenoiseMethod::Deblur
-            | DenoiseMethod::Morph
-            | DenoiseMethod::DeblurMorph
-    );
+    // Every method that apodizes runs elee's despeckler (then its own step) and the cut.
+    let despeckles = cfg.method == DenoiseMethod::Elee || cfg.method.apodizes();
+    let cuts = despeckles || matches!(cfg.method, DenoiseMethod::Cut | DenoiseMethod::LogTv);
     let skip = focused && despeckles;
     let pfa = if cuts {
         cfg.cut_false_alarms / (rows * cols).max(1) as f64

@@ -1,11 +1,12 @@
 //! Denoise timings at the default grid (161 x 101): the floor, the capped cut, the guarded floor, Lee and TV on a
-//! rough rectangle's image as the pipeline forms it (simulated, 3 x 3 looks, no denoise); the
-//! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (`--looks 1`), and
-//! `sva` whole: the apodization of the complex single look along range, its magnitudes, then elee.
+//! rough rectangle's image as the pipeline forms it at 3 x 3 looks (simulated, no denoise); the
+//! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (the default
+//! `--looks 1`), and `sva`, `morph` (the default) and `deblur-morph` whole: the apodization of the
+//! complex single look along range, its magnitudes, then the method.
 //!
-//! `cargo bench --bench denoise` (the issue's bar: the default at most 10 ms, median).
+//! `cargo bench --bench denoise` (issue 25's bar: the default at most 10 ms, median).
 use aim_dsp::denoise::{denoise, sva, DenoiseConfig, DenoiseMethod};
-use aim_dsp::pipeline::{resolution_cell, run, Config};
+use aim_dsp::pipeline::{resolution_cell, run, Config, LooksConfig};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -15,10 +16,10 @@ fn bench(c: &mut Criterion) {
     let sim = aim_sim::simulate(&scene).expect("simulate");
     let mut cfg = Config::new(scene.acquisition());
     cfg.denoise = DenoiseConfig::with(DenoiseMethod::None);
+    cfg.looks = LooksConfig::new(3, 3);
     let image = run(&sim.samples, &cfg).expect("pipeline").image;
-    let looks = cfg.looks.sub_bands * cfg.looks.sub_apertures;
-    cfg.looks.sub_bands = 1;
-    cfg.looks.sub_apertures = 1;
+    let looks = 9;
+    cfg.looks = LooksConfig::new(1, 1);
     cfg.complex = true;
     let out = run(&sim.samples, &cfg).expect("pipeline");
     let (single, complex) = (out.image, out.complex.expect("complex image"));
@@ -49,21 +50,27 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    let d = DenoiseConfig::with(DenoiseMethod::Sva);
     let (rows, cols) = (complex.window.rows, complex.window.cols);
-    c.bench_function("denoise sva 161x101", |b| {
-        b.iter(|| {
-            let data = sva(&complex.data, rows, cols, (cell.rows, 0.0))
-                .iter()
-                .map(|v| v.norm())
-                .collect();
-            let mut im = aim_dsp::Image {
-                window: complex.window,
-                data,
-            };
-            black_box(denoise(&mut im, cell, 1, &d))
-        })
-    });
+    for m in [
+        DenoiseMethod::Sva,
+        DenoiseMethod::Morph,
+        DenoiseMethod::DeblurMorph,
+    ] {
+        let d = DenoiseConfig::with(m);
+        c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {
+            b.iter(|| {
+                let data = sva(&complex.data, rows, cols, (cell.rows, 0.0))
+                    .iter()
+                    .map(|v| v.norm())
+                    .collect();
+                let mut im = aim_dsp::Image {
+                    window: complex.window,
+                    data,
+                };
+                black_box(denoise(&mut im, cell, 1, &d))
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -14,12 +14,16 @@ use std::fmt::Write;
 pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
         (
-            "default (rma, 3x3, mpga+strips, exact, focus auto, denoise cut)",
+            "default (rma, looks 1, mpga+strips, exact, focus auto, denoise morph)",
             vec![],
         ),
+        (
+            "the default before issue 25 (looks 3x3, denoise cut)",
+            vec!["--looks", "3x3", "--denoise", "cut"],
+        ),
         ("former bp", vec!["--former", "bp"]),
-        ("looks 1", vec!["--looks", "1"]),
         ("looks 3", vec!["--looks", "3"]),
+        ("looks 3x3", vec!["--looks", "3x3"]),
         ("autofocus none", vec!["--no-autofocus"]),
         ("autofocus pga", vec!["--autofocus", "pga"]),
         (
@@ -34,18 +38,19 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("denoise floor", vec!["--denoise", "floor"]),
         ("denoise none", vec!["--denoise", "none"]),
         ("denoise guard", vec!["--denoise", "guard"]),
+        ("denoise cut", vec!["--denoise", "cut"]),
+        ("denoise sva", vec!["--denoise", "sva"]),
+        ("denoise deblur-morph", vec!["--denoise", "deblur-morph"]),
         ("denoise tv", vec!["--denoise", "tv"]),
         ("denoise lasso", vec!["--denoise", "lasso"]),
-        (
-            "looks 1, denoise elee",
-            vec!["--looks", "1", "--denoise", "elee"],
-        ),
-        (
-            "looks 1, denoise logtv",
-            vec!["--looks", "1", "--denoise", "logtv"],
-        ),
+        ("denoise elee", vec!["--denoise", "elee"]),
+        ("denoise logtv", vec!["--denoise", "logtv"]),
         ("dechirp paper", vec!["--dechirp", "paper"]),
         ("grid 321x201", vec!["--grid", "321x201"]),
+        (
+            "lean (no autofocus, no focus, denoise cut)",
+            vec!["--no-autofocus", "--no-focus", "--denoise", "cut"],
+        ),
         (
             "lean (looks 3, no autofocus, no focus)",
             vec!["--looks", "3", "--no-autofocus", "--no-focus"],
@@ -54,6 +59,7 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
 }
 
 /// One configuration's figures.
+#[derive(Clone)]
 struct Point {
     name: String,
     total_ms: f64,
@@ -78,12 +84,22 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64)
 }
 
+/// What "as accurate" compares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Accuracy {
+    /// The mean similarity over the shape traces alone.
+    Similarity,
+    /// The similarity and the point traces' -3 dB widths and ISLR: a configuration that matches
+    /// the shapes but blurs the point (`--focus equalise` against auto's CLEAN) is not as accurate.
+    EveryColumn,
+}
+
 /// Indices of the Pareto front: no other point is at least as fast and at least as accurate with
-/// one of the two strictly better. A configuration that failed on any trace is never on it (its
+/// one of them strictly better. A configuration that failed on any trace is never on it (its
 /// time and accuracy leave the failed traces out) and dominates nothing.
-fn front(p: &[Point]) -> Vec<usize> {
+fn front(p: &[Point], by: Accuracy) -> Vec<usize> {
     (0..p.len())
-        .filter(|&i| p[i].failed == 0 && dominating(p, i).is_empty())
+        .filter(|&i| p[i].failed == 0 && dominating(p, i, by).is_empty())
         .collect()
 }
 
@@ -183,7 +199,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     if !a.keep_traces {
         super::remove_traces(&traces);
     }
-    let f = front(&points);
+    let f = front(&points, Accuracy::Similarity);
     let md = markdown(&points, &f, runs, seeds.len(), traces.len());
     write_atomic(&a.out.join("pareto.md"), md.as_bytes())?;
     write_atomic(
@@ -213,7 +229,9 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
          least of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
          correlation of the autofocus motion estimate with the true received-signal motion. Front: no other \
-         configuration is both as fast and as accurate. The focus knob acts on the response scenes only.\n"
+         configuration is both as fast and as accurate in mean similarity, one strictly better; front over every \
+         column: nor both as fast and as good in the similarity and the points' widths and ISLR. The focus \
+         knob acts on the response scenes only.\n"
     );
     let mut stages: Vec<&String> = Vec::new();
     for q in p {
@@ -223,12 +241,13 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
             }
         }
     }
-    let _ = write!(o, "| configuration | front | total ms | mean s | width x cm | width y cm | ISLR dB | motion corr. | failed |");
+    let every = front(p, Accuracy::EveryColumn);
+    let _ = write!(o, "| configuration | front | front, every column | total ms | mean s | width x cm | width y cm | ISLR dB | motion corr. | failed |");
     for st in &stages {
         let _ = write!(o, " {st} ms |");
     }
     let _ = writeln!(o);
-    let _ = writeln!(o, "|{}", "---|".repeat(9 + stages.len()));
+    let _ = writeln!(o, "|{}", "---|".repeat(10 + stages.len()));
     let o2 = |v: Option<f64>, prec: usize| v.map_or(String::new(), |x| format!("{x:.prec$}"));
     let mut order: Vec<usize> = (0..p.len()).collect();
     order.sort_by(|&a, &b| p[a].total_ms.total_cmp(&p[b].total_ms));
@@ -236,9 +255,10 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         let q = &p[i];
         let _ = write!(
             o,
-            "| {} | {} | {:.1} | {:.3} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.1} | {:.3} | {} | {} | {} | {} | {} |",
             q.name,
             if f.contains(&i) { "yes" } else { "" },
+            if every.contains(&i) { "yes" } else { "" },
             q.total_ms,
             q.similarity,
             o2(q.width_x_cm, 2),
@@ -252,29 +272,59 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         }
         let _ = writeln!(o);
     }
-    let on = f.contains(&0);
-    let _ = writeln!(
-        o,
-        "\nThe default is {} the front.",
-        if on { "on" } else { "NOT on" }
-    );
-    let by = dominating(p, 0);
-    if !by.is_empty() {
-        let names: Vec<&str> = by.iter().map(|&j| p[j].name.as_str()).collect();
-        let _ = writeln!(o, "It is dominated by: {}.", names.join("; "));
+    for (label, front, by) in [
+        ("front (time, mean s)", f, Accuracy::Similarity),
+        (
+            "front over every column (time, mean s, the points' widths and ISLR)",
+            &every[..],
+            Accuracy::EveryColumn,
+        ),
+    ] {
+        let on = front.contains(&0);
+        let _ = write!(
+            o,
+            "\nThe default is {} the {label}.",
+            if on { "on" } else { "NOT on" }
+        );
+        let by = dominating(p, 0, by);
+        if !by.is_empty() {
+            let names: Vec<&str> = by.iter().map(|&j| p[j].name.as_str()).collect();
+            let _ = write!(o, " It is dominated by: {}.", names.join("; "));
+        }
+        let _ = writeln!(o);
     }
     o
 }
 
 /// Indices of the points that dominate point `i` (as fast and as accurate, one strictly better).
-fn dominating(p: &[Point], i: usize) -> Vec<usize> {
+fn dominating(p: &[Point], i: usize, by: Accuracy) -> Vec<usize> {
+    // Each accuracy column as (j's, i's), oriented so that higher is better; a column i lacks
+    // cannot count against j, one j lacks and i has is not "as good".
+    let columns = |j: usize| {
+        let (a, b) = (&p[j], &p[i]);
+        let mut c = vec![(Some(a.similarity), Some(b.similarity))];
+        if by == Accuracy::EveryColumn {
+            let neg = |v: Option<f64>| v.map(|x| -x);
+            c.push((neg(a.width_x_cm), neg(b.width_x_cm)));
+            c.push((neg(a.width_y_cm), neg(b.width_y_cm)));
+            c.push((neg(a.islr_db), neg(b.islr_db)));
+        }
+        c
+    };
+    let as_good = |(x, y): (Option<f64>, Option<f64>)| match (x, y) {
+        (_, None) => true,
+        (None, Some(_)) => false,
+        (Some(x), Some(y)) => x >= y,
+    };
+    let better = |(x, y): (Option<f64>, Option<f64>)| matches!((x, y), (Some(x), Some(y)) if x > y);
     (0..p.len())
         .filter(|&j| {
+            let c = columns(j);
             j != i
                 && p[j].failed == 0
                 && p[j].total_ms <= p[i].total_ms
-                && p[j].similarity >= p[i].similarity
-                && (p[j].total_ms < p[i].total_ms || p[j].similarity > p[i].similarity)
+                && c.iter().all(|&v| as_good(v))
+                && (p[j].total_ms < p[i].total_ms || c.iter().any(|&v| better(v)))
         })
         .collect()
 }
@@ -396,9 +446,29 @@ mod tests {
             pt(1.0, 0.5),
             pt(5.0, 0.85),
         ];
-        assert_eq!(front(&p), vec![1, 2, 3, 4]);
-        assert_eq!(dominating(&p, 0), vec![1, 4]);
-        assert!(dominating(&p, 2).is_empty());
+        assert_eq!(front(&p, Accuracy::Similarity), vec![1, 2, 3, 4]);
+        assert_eq!(dominating(&p, 0, Accuracy::Similarity), vec![1, 4]);
+        assert!(dominating(&p, 2, Accuracy::Similarity).is_empty());
+    }
+
+    /// Over every column, a configuration as fast with the same similarity but a wider point or
+    /// a higher ISLR does not dominate (on the similarity alone it does); one missing the point
+    /// figures dominates nothing that has them.
+    #[test]
+    fn every_column_counts_the_points() {
+        let mut sharp = pt(10.0, 0.9);
+        (sharp.width_y_cm, sharp.islr_db) = (Some(1.31), Some(-26.8));
+        let mut blurred = pt(9.0, 0.9);
+        (blurred.width_y_cm, blurred.islr_db) = (Some(1.35), Some(-19.5));
+        let blind = pt(8.0, 0.95);
+        let p = [sharp.clone(), blurred, blind];
+        assert_eq!(dominating(&p, 0, Accuracy::Similarity), vec![1, 2]);
+        assert!(dominating(&p, 0, Accuracy::EveryColumn).is_empty());
+        assert_eq!(front(&p, Accuracy::EveryColumn), vec![0, 1, 2]);
+        let mut sharper = sharp.clone();
+        sharper.islr_db = Some(-30.0);
+        let q = [sharp, sharper];
+        assert_eq!(dominating(&q, 0, Accuracy::EveryColumn), vec![1]);
     }
 
     /// Item 4 of issue 33: a configuration with a failed trace (its failed trace adds 0 ms, so
@@ -408,7 +478,9 @@ mod tests {
         let mut fast = pt(1.0, 0.95);
         fast.failed = 1;
         let p = [pt(10.0, 0.9), fast];
-        assert_eq!(front(&p), vec![0]);
-        assert!(dominating(&p, 0).is_empty());
+        for by in [Accuracy::Similarity, Accuracy::EveryColumn] {
+            assert_eq!(front(&p, by), vec![0]);
+            assert!(dominating(&p, 0, by).is_empty());
+        }
     }
 }

@@ -16,7 +16,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "out/bench")]
     pub dir: PathBuf,
     /// Speckle looks for the whole-process runs, as for `aim process`.
-    #[arg(long, default_value = "3x3")]
+    #[arg(long, default_value_t = crate::cli::process::default_looks())]
     pub looks: String,
     /// Also run the numpy peers (scripts/peers/*.py) in alternation with aim and print the ratios.
     #[arg(long)]

@@ -11,6 +11,6 @@ pub struct DemoArgs {
     #[arg(long)]
     pub scene: Option<PathBuf>,
     /// Speckle looks, as for `aim process`.
-    #[arg(long, default_value = "3x3")]
+    #[arg(long, default_value_t = crate::cli::process::default_looks())]
     pub looks: String,
 }

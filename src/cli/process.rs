@@ -186,7 +186,8 @@ pub struct ProcessArgs {
     /// Image former.
     #[arg(long, value_enum, default_value_t = default_former())]
     pub former: FormerArg,
-    /// Speckle looks: sub-bands x sub-apertures, e.g. "3x3" (default), "3", or "1" for full resolution.
+    /// Speckle looks: sub-bands x sub-apertures, e.g. "1" (default: full resolution, the
+    /// denoise stage despeckles), "3", or "3x3".
     #[arg(long, default_value_t = default_looks())]
     pub looks: String,
     /// Image window as x0,x1,y0,y1 in m [default: x -0.20..0.20, y range +- 0.125].
@@ -249,7 +250,7 @@ pub struct ProcessArgs {
     /// side lobes, then elee), deblur (sva, then the intensity deconvolved by the look's point
     /// response with a TV prior, then cut), morph (sva, then a grey opening and closing by half
     /// a resolution cell, then cut), deblur-morph (both, in that order; issue 25's true size,
-    /// docs/focus.md). Default: Config's.
+    /// docs/focus.md). Default: morph (Config's).
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.
@@ -358,7 +359,7 @@ pub(crate) fn defaults() -> Config {
     Config::new(Acquisition::default())
 }
 
-/// `--looks` default: `Config`'s sub-bands x sub-apertures ("3x3").
+/// `--looks` default: `Config`'s sub-bands x sub-apertures ("1x1").
 pub fn default_looks() -> String {
     let d = defaults();
     format!("{}x{}", d.looks.sub_bands, d.looks.sub_apertures)

@@ -62,10 +62,7 @@ pub enum DenoiseMethod {
     /// `guard`'s hard cut alone: zero under the floor (at [`DenoiseConfig::cut_false_alarms`])
     /// capped at [`DenoiseConfig::guard`] of the peak, everything else as it was, so the 0.3
     /// outline (similarity, extents) cannot move.
-    /// The default: the one method that cost no scene any similarity, on the tuning and the
-    /// held-out seeds alike (the others cost hand jitter and loud noise up to 0.2; docs/focus.md
-    /// section 6).
-    #[default]
+    /// The default at 3 x 3 looks until issue 25 (it cost no scene any similarity there).
     Cut,
     /// The floor, guarded ([`guarded`]): a hard cut at the floor capped at
     /// [`DenoiseConfig::guard`] of the peak, the garrote fading out as the floor rises from
@@ -88,6 +85,10 @@ pub enum DenoiseMethod {
     /// [`DenoiseConfig::morph_cells`] resolution cells ([`open_close`]: the outline's bumps and
     /// dents narrower than it removed, straight edges kept where they are), then `cut` (issue
     /// 25, bar 3: true size).
+    /// The default (with one look): on held-out seeds, shapes and positions it matched or beat
+    /// 3 x 3 looks with `cut` in every group, at 1.6 x 1.3 cm points instead of 2.4 x 2.0
+    /// (docs/focus.md section 6).
+    #[default]
     Morph,
     /// `deblur`, then `morph`'s opening and closing, then `cut`: the blur undone, then the
     /// outline's raggedness (chosen on seeds 1 to 3 of paper_looks1.toml).
@@ -224,8 +225,8 @@ pub struct DenoiseConfig {
 }
 
 impl Default for DenoiseConfig {
-    /// `cut` (the floor at one expected false alarm in the image, capped at 0.25 of the peak);
-    /// for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
+    /// `morph` (`sva`'s chain, the opening and closing over half a cell, then `cut`: the floor at
+    /// one expected false alarm in the image, capped at 0.25 of the peak); for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
     /// over 60 iterations, Lee over half a cell each side, `guard`'s garrote fading from a floor
     /// of 0.15 to 0.25 of the peak: chosen on seeds 1 to 3 of the paper suite (docs/focus.md).
     /// `logtv` runs 40 iterations; `elee` a window of one cell each side, damping 0.5 (the best

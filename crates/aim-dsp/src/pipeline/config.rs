@@ -54,11 +54,14 @@ pub struct LooksConfig {
 }
 
 impl Default for LooksConfig {
-    /// 3 x 3 looks at 50 % overlap.
+    /// One look (the full band and the whole aperture): the denoise stage's despeckler takes the
+    /// speckle out instead, at no cost in resolution (issue 25: 3 x 3 looks widened a point 1.5 to
+    /// 2x; `--looks 1 --denoise morph` scored at or above them on every held-out group,
+    /// docs/focus.md section 6). The overlap, 50 %, serves `--looks 3x3` and the like.
     fn default() -> Self {
         LooksConfig {
-            sub_bands: 3,
-            sub_apertures: 3,
+            sub_bands: 1,
+            sub_apertures: 1,
             overlap: 0.5,
         }
     }

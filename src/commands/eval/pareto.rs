@@ -224,7 +224,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
     let _ = writeln!(o, "# aim eval --pareto: accuracy against time\n");
     let _ = writeln!(
         o,
-        "Command: `aim eval --pareto --runs {runs}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
+        "Command: `aim eval --pareto --runs {runs} --seeds {seeds}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
          least of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
          similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \

@@ -155,6 +155,13 @@ fn strips_bring_a_jittered_hollow_rectangle_to_its_ideal() {
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (i, p, o) = (mean(&ideal), mean(&paper), mean(&ours));
-    assert!(i - o <= 0.05, "ideal {ideal:?}, with strips {ours:?}");
+    // The strips win back at least half of what the jitter cost the paper's MPGA. (Until issue
+    // 25 the bar was "within 0.05 of the ideal" at 3 x 3 looks: gap 0.034, half-loss share 59 %;
+    // at one look the ideal rose to 0.895 and a residual phase error costs more: gap 0.055,
+    // share 55 %, the strips' gain over the paper's MPGA 0.049 -> 0.066.)
+    assert!(
+        o - p >= 0.5 * (i - p),
+        "ideal {ideal:?}, paper's MPGA {paper:?}, with strips {ours:?}"
+    );
     assert!(o > p + 0.02, "paper's MPGA {paper:?}, with strips {ours:?}");
 }

@@ -35,7 +35,13 @@ pub fn ellipse(radii: (f64, f64)) -> Vec<(isize, isize)> {
 /// are left out (the grid's edge is no object: the window's own edge does not erode it). An `se`
 /// made of whole rows centred on the pixel (an ellipse, a rectangle) takes [`rank_by_rows`];
 /// any other, the definition ([`rank_naive`]).
-fn rank(f: &[f64], rows: usize, cols: usize, se: &[(isize, isize)], erode: bool) -> Vec<f64> {
+pub(super) fn rank(
+    f: &[f64],
+    rows: usize,
+    cols: usize,
+    se: &[(isize, isize)],
+    erode: bool,
+) -> Vec<f64> {
     if rows * cols == 0 || f.len() != rows * cols {
         return f.to_vec();
     }

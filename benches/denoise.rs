@@ -55,6 +55,7 @@ fn bench(c: &mut Criterion) {
         DenoiseMethod::Sva,
         DenoiseMethod::Morph,
         DenoiseMethod::DeblurMorph,
+        DenoiseMethod::Contrast,
     ] {
         let d = DenoiseConfig::with(m);
         c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {

@@ -250,7 +250,8 @@ pub struct ProcessArgs {
     /// side lobes, then elee), deblur (sva, then the intensity deconvolved by the look's point
     /// response with a TV prior, then cut), morph (sva, then a grey opening and closing by half
     /// a resolution cell, then cut), deblur-morph (both, in that order; issue 25's true size,
-    /// docs/focus.md). Default: morph (Config's).
+    /// docs/focus.md), contrast (morph, then each edge placed at 0.8 of the object's local
+    /// interior level instead of 0.3 of the global peak, then cut). Default: morph (Config's).
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

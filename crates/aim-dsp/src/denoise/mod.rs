@@ -18,6 +18,7 @@
 //! single look's range side lobes nulled by spatially variant apodization, [`sva`], before its
 //! magnitudes are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
+mod contrast;
 mod deblur;
 mod elee;
 mod floor;
@@ -30,6 +31,7 @@ mod sva;
 mod tests;
 mod tv;
 
+pub use contrast::{place_edges, OUTLINE};
 pub use deblur::{convolve_separable, deblur, intensity_kernel, tv_deconvolve};
 pub use elee::enhanced_lee;
 pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};
@@ -93,6 +95,11 @@ pub enum DenoiseMethod {
     /// `deblur`, then `morph`'s opening and closing, then `cut`: the blur undone, then the
     /// outline's raggedness (chosen on seeds 1 to 3 of paper_looks1.toml).
     DeblurMorph,
+    /// `morph`'s chain, then each edge placed at [`DenoiseConfig::contrast_level`] of the
+    /// object's LOCAL interior magnitude instead of at 0.3 of the global peak ([`place_edges`]:
+    /// an incoherently blurred plateau crosses half its intensity at its true edge, however
+    /// bright it is there), then `cut` (issue 25, bar 3: true size).
+    Contrast,
 }
 
 /// The largest finite value of `v` (0 when none is above 0): the peak a method scales by.
@@ -120,11 +127,12 @@ impl DenoiseMethod {
             DenoiseMethod::Deblur => "deblur",
             DenoiseMethod::Morph => "morph",
             DenoiseMethod::DeblurMorph => "deblur-morph",
+            DenoiseMethod::Contrast => "contrast",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 13] = [
+    pub const ALL: [DenoiseMethod; 14] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
@@ -138,6 +146,7 @@ impl DenoiseMethod {
         DenoiseMethod::Deblur,
         DenoiseMethod::Morph,
         DenoiseMethod::DeblurMorph,
+        DenoiseMethod::Contrast,
     ];
 
     /// Whether the method apodizes the complex single look before its magnitudes ([`sva`]).
@@ -148,6 +157,7 @@ impl DenoiseMethod {
                 | DenoiseMethod::Deblur
                 | DenoiseMethod::Morph
                 | DenoiseMethod::DeblurMorph
+                | DenoiseMethod::Contrast
         )
     }
 }
@@ -222,6 +232,25 @@ pub struct DenoiseConfig {
     pub deblur_raw: bool,
     /// `morph`: the structuring ellipse's semi-axes, in resolution cells along each axis.
     pub morph_cells: f64,
+    /// `contrast`: where an edge lies, as a share of the local interior magnitude. Theory:
+    /// 1 / sqrt(2), the magnitude at half the plateau's intensity, where a symmetric point
+    /// response blurs a straight edge of an incoherent plateau; chosen 0.8 on seeds 1 to 3 of the
+    /// paper suite (five LoS shapes, h_e / w_e at 0.65 / 0.707 / 0.75 / 0.8 / 0.85: 0.063 / 0.055 /
+    /// 0.051 / 0.047 / 0.044 and 0.063 / 0.058 / 0.057 / 0.053 / 0.055, similarity unchanged): the
+    /// extents are the outline's largest excursion, which a level over the mean edge's trims.
+    pub contrast_level: f64,
+    /// `contrast`: the blur's reach, in resolution cells along each axis: the band either side
+    /// of the 0.3 outline where edges are placed again, and the erosion that leaves the interior
+    /// (pixels no edge's blur reaches). Half a cell, chosen on seeds 1 to 3 (0.5 / 0.6 / 0.75 / 1
+    /// / 1.5: LoS similarity -0.000 / -0.006 / -0.010 / -0.015 / -0.040 against `morph`: a wider
+    /// band reclassifies speckle dips inside the object).
+    pub contrast_reach: f64,
+    /// `contrast`: the half-size, in resolution cells along each axis, of the window the local
+    /// interior magnitude is averaged over (wide enough to reach the interior from the band and
+    /// to average the residual speckle; narrow enough to follow the object's brightness). 1.5
+    /// cells, chosen on seeds 1 to 3 (1 / 1.5 / 2: h_e 0.060 / 0.055 / 0.053, w_e 0.063 / 0.058 /
+    /// 0.057 at level 1 / sqrt(2); 1.5 / 2 at 0.8: 0.047 / 0.049, 0.053 / 0.057 at 0.75 ~ 0.8).
+    pub contrast_window: f64,
 }
 
 impl Default for DenoiseConfig {
@@ -255,6 +284,9 @@ impl Default for DenoiseConfig {
             deblur_cells: 1.0,
             deblur_raw: false,
             morph_cells: 0.5,
+            contrast_level: 0.8,
+            contrast_reach: 0.5,
+            contrast_window: 1.5,
         }
     }
 }
@@ -387,7 +419,8 @@ pub fn denoise_focused(
         | DenoiseMethod::Sva
         | DenoiseMethod::Deblur
         | DenoiseMethod::Morph
-        | DenoiseMethod::DeblurMorph => {
+        | DenoiseMethod::DeblurMorph
+        | DenoiseMethod::Contrast => {
             let h = (
                 half(cell.rows, cfg.elee_cells),
                 half(cell.cols, cfg.elee_cells),
@@ -418,7 +451,10 @@ pub fn denoise_focused(
                 let fl = floor_of(&out, pfa);
                 out = deblur_of(&out, (rows, cols), cell, looks, &fl, cfg);
             }
-            if cfg.method == DenoiseMethod::Morph || cfg.method == DenoiseMethod::DeblurMorph {
+            if matches!(
+                cfg.method,
+                DenoiseMethod::Morph | DenoiseMethod::DeblurMorph | DenoiseMethod::Contrast
+            ) {
                 let r = (cell.rows * cfg.morph_cells, cell.cols * cfg.morph_cells);
                 let before = out.clone();
                 out = open_close(&out, rows, cols, r);
@@ -429,6 +465,18 @@ pub fn denoise_focused(
                         *o = o.max(b);
                     }
                 }
+            }
+            if cfg.method == DenoiseMethod::Contrast {
+                let (rc, wc) = (cfg.contrast_reach, cfg.contrast_window);
+                out = place_edges(
+                    &out,
+                    rows,
+                    cols,
+                    (cell.rows * rc, cell.cols * rc),
+                    (cell.rows * wc, cell.cols * wc),
+                    cfg.contrast_level,
+                    &keep,
+                );
             }
             Some(out)
         }

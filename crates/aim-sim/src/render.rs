@@ -390,6 +390,10 @@ mod tests {
             // default zeroes each image's background at its own floor).
             cfg.denoise =
                 aim_dsp::denoise::DenoiseConfig::with(aim_dsp::denoise::DenoiseMethod::None);
+            // And at 3 x 3 looks, as when the test was written: a single look's speckle moves
+            // with the sweep's direction (up against updown: correlation 0.81 at one look, the
+            // cancellation within 1 dB all the same), which is the waveform's doing, not stage 1's.
+            cfg.looks = aim_dsp::pipeline::LooksConfig::new(3, 3);
 
             let out = run(&sim.samples, &cfg).unwrap();
             let c = out.report.cancel.unwrap();

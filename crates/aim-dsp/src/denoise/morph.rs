@@ -51,17 +51,22 @@ pub(super) fn rank(
     }
 }
 
+/// The value min (`erode`) or max leaves unchanged: where no offset stays on the grid.
+fn neutral(erode: bool) -> f64 {
+    if erode {
+        f64::INFINITY
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 /// The rank filter by its definition: each pixel's min or max over the offsets that stay on the
 /// grid (infinite where none does).
 fn rank_naive(f: &[f64], rows: usize, cols: usize, se: &[(isize, isize)], erode: bool) -> Vec<f64> {
     let mut out = vec![0.0; rows * cols];
     for r in 0..rows {
         for c in 0..cols {
-            let mut acc = if erode {
-                f64::INFINITY
-            } else {
-                f64::NEG_INFINITY
-            };
+            let mut acc = neutral(erode);
             for &(dr, dc) in se {
                 let (rr, cc) = (r as isize + dr, c as isize + dc);
                 if rr < 0 || cc < 0 || rr >= rows as isize || cc >= cols as isize {
@@ -124,12 +129,7 @@ fn rank_by_rows(
         }
         grown.push(next);
     }
-    let init = if erode {
-        f64::INFINITY
-    } else {
-        f64::NEG_INFINITY
-    };
-    let mut out = vec![init; rows * cols];
+    let mut out = vec![neutral(erode); rows * cols];
     for &(dr, w) in spans {
         let src = &grown[w];
         for (r, dst) in out.chunks_exact_mut(cols).enumerate() {

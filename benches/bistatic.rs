@@ -16,6 +16,8 @@ fn formers(c: &mut Criterion) {
         let sim = aim_sim::simulate(&scene).expect("default scene");
         let acq = sim.acq.clone();
         let mut cfg = Config::new(acq.clone());
+        // The chain this bench was written for: 3 x 3 looks (the default until issue 25).
+        cfg.looks = aim_dsp::pipeline::LooksConfig::new(3, 3);
         cfg.cancel.method = None;
         cfg.autofocus = None;
         let start = acq.start_s.unwrap_or(0.2);

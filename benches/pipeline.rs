@@ -35,8 +35,10 @@ fn stages(c: &mut Criterion) {
             .unwrap()
         })
     });
+    let mut nine = cfg.clone();
+    nine.looks = aim_dsp::pipeline::LooksConfig::new(3, 3);
     c.bench_function("pipeline 3x3 looks", |b| {
-        b.iter(|| run(&sim.samples, &cfg).unwrap())
+        b.iter(|| run(&sim.samples, &nine).unwrap())
     });
     let mut one = cfg.clone();
     one.looks = aim_dsp::pipeline::LooksConfig::new(1, 1);

@@ -249,7 +249,8 @@ pub struct ProcessArgs {
     /// kept as formed, then cut), sva (spatially variant apodization of the complex look's range
     /// side lobes, then elee), deblur (sva, then the intensity deconvolved by the look's point
     /// response with a TV prior, then cut), morph (sva, then a grey opening and closing by half
-    /// a resolution cell, then cut), deblur-morph (both, in that order; issue 25's true size,
+    /// a resolution cell, then cut; with more than one look the apodization is skipped: no
+    /// single complex look to apodize), deblur-morph (both, in that order; issue 25's true size,
     /// docs/focus.md), contrast (morph, then each edge placed at 0.8 of the object's local
     /// interior level instead of 0.3 of the global peak, then cut). Default: morph (Config's).
     #[arg(long, value_parser = parse_denoise)]

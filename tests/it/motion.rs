@@ -160,7 +160,7 @@ fn strips_bring_a_jittered_hollow_rectangle_to_its_ideal() {
     // at one look the ideal rose to 0.895 and a residual phase error costs more: gap 0.055,
     // share 55 %, the strips' gain over the paper's MPGA 0.049 -> 0.066.)
     assert!(
-        o - p >= 0.5 * (i - p),
+        o - p >= 0.5 * (i - p) && i - o <= 0.06,
         "ideal {ideal:?}, paper's MPGA {paper:?}, with strips {ours:?}"
     );
     assert!(o > p + 0.02, "paper's MPGA {paper:?}, with strips {ours:?}");

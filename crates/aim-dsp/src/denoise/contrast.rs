@@ -94,7 +94,9 @@ pub fn place_edges(
         for c in 0..cols {
             let i = r * cols + c;
             let Some(g) = contrast[i] else { continue };
-            if keep.get(i).copied().unwrap_or(false) {
+            // The point guard's pixels, and the peak itself (a bright rim facing the device: the
+            // outline is read against it, so lowering it would move every edge again).
+            if keep.get(i).copied().unwrap_or(false) || f[i] >= peak {
                 continue;
             }
             // The value whose 0.3 crossing is the contrast's crossing of `level`.
@@ -119,7 +121,7 @@ pub fn place_edges(
 mod tests {
     use super::*;
 
-    /// A plateau of magnitude `amp(r, c)` over `mask`, blurred incoherently: its intensity
+    /// An object of magnitude `obj(r, c)` (0 outside it), blurred incoherently: its intensity
     /// convolved with a Gaussian point response of `sigma` pixels, then the magnitude.
     fn blurred(
         rows: usize,
@@ -168,8 +170,7 @@ mod tests {
         out
     }
 
-    /// The 0.3 outline's row and column extents (the metric's bounding box), in pixels, with
-    /// the crossings interpolated linearly along the middle row and column.
+    /// The 0.3 outline's row and column extents (the metric's bounding box), in whole pixels.
     fn extents(f: &[f64], rows: usize, cols: usize) -> (usize, usize) {
         let p = finite_peak(f);
         let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
@@ -288,6 +289,28 @@ mod tests {
             }
         }
         assert_eq!(finite_peak(&out), finite_peak(&f));
+    }
+
+    /// The peak stays the peak with no point guard: a bright rim on the object's near edge (the
+    /// brightest pixels sit in the band, where edges are placed again) keeps its value.
+    #[test]
+    fn a_bright_rim_keeps_the_peak() {
+        // Barely blurred, so the rim's row is itself the located boundary.
+        let (rows, cols, sigma) = (60, 80, 0.3);
+        let f = blurred(rows, cols, sigma, |r, c| {
+            if (15..45).contains(&r) && (20..60).contains(&c) {
+                if r < 16 {
+                    1.0
+                } else {
+                    0.5
+                }
+            } else {
+                0.0
+            }
+        });
+        let out = place_edges(&f, rows, cols, (2.0, 2.0), (4.0, 4.0), K, &[]);
+        let (p, q) = (finite_peak(&f), finite_peak(&out));
+        assert_eq!(p, q, "peak {p} -> {q}");
     }
 
     /// Nothing far from the outline changes and no background is lifted to it: a faint blob

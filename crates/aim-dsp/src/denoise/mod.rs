@@ -18,6 +18,10 @@
 //! single look's range side lobes nulled by spatially variant apodization, [`sva`], before its
 //! magnitudes are taken: the pipeline's part; then `elee`). After a refined focus (CLEAN, the Lasso) the image
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
+//! For true size (issue 25, bar 3), each after `sva`'s chain: `deblur` (the look's own point
+//! response deconvolved with a TV prior, [`deblur`]), `morph` (a grey opening and closing by half
+//! a cell, [`open_close`]; **the default**, with one look), `deblur-morph` (both) and `contrast`
+//! (`morph`, then each edge placed at a share of the local interior level, [`place_edges`]).
 mod contrast;
 mod deblur;
 mod elee;

@@ -85,6 +85,7 @@ fn the_complex_image_only_when_asked_and_it_is_the_single_look() {
     cfg.complex = true;
     // The image before the denoise stage (whose default cut zeroes the background under its floor).
     cfg.denoise = crate::denoise::DenoiseConfig::with(crate::denoise::DenoiseMethod::None);
+    cfg.looks = LooksConfig::new(3, 3);
     let multi = run(&rec, &cfg).unwrap();
     cfg.looks = LooksConfig::new(1, 1);
     let single = run(&rec, &cfg).unwrap();

@@ -137,7 +137,9 @@ fn image_on(
     former: Former,
 ) -> Image {
     let acq = &sim.acq;
-    let cfg = Config::new(acq.clone());
+    // 3 x 3 looks, as the module says (the library's default until issue 25).
+    let mut cfg = Config::new(acq.clone());
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(3, 3);
     let mut fft = Fft::new();
     let mut ifm = dechirped(sim, positions, &cfg.window, &mut fft);
     if let Some(r) = pre {

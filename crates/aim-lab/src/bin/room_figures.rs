@@ -33,7 +33,10 @@ fn score(scene: &Scene, sync: bool) -> f64 {
     if sync {
         acq.start_s = None;
     }
-    let cfg = Config::new(acq);
+    // The chain docs/room.md's figures were made with (issue 18): 3 x 3 looks, no denoise.
+    let mut cfg = Config::new(acq);
+    cfg.looks = aim_dsp::pipeline::LooksConfig::new(3, 3);
+    cfg.denoise = aim_dsp::denoise::DenoiseConfig::with(aim_dsp::denoise::DenoiseMethod::None);
     let out = run(&sim.samples, &cfg).unwrap_or_else(|e| panic!("{e}"));
     shape_score(
         &out.image,

@@ -18,7 +18,7 @@ fn bench(c: &mut Criterion) {
     cfg.denoise = DenoiseConfig::with(DenoiseMethod::None);
     cfg.looks = LooksConfig::new(3, 3);
     let image = run(&sim.samples, &cfg).expect("pipeline").image;
-    let looks = 9;
+    let looks = cfg.looks.sub_bands * cfg.looks.sub_apertures;
     cfg.looks = LooksConfig::new(1, 1);
     cfg.complex = true;
     let out = run(&sim.samples, &cfg).expect("pipeline");

@@ -7,6 +7,10 @@ use crate::image::Image;
 use crate::{m, C64};
 use alloc::vec::Vec;
 
+/// The outline's level, relative to the image's maximum: a pixel at or over it is object (the
+/// paper's section 8.2). The shape scores read the image there, and so does a user.
+pub const OUTLINE: f64 = 0.3;
+
 /// The paper's metric grid: 160 x 120 pixels over x in [-0.2, 0.2], y in r0 +- 0.125.
 pub fn metric_window(range_m: f64) -> Window {
     Window {

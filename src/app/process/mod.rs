@@ -7,7 +7,7 @@ use crate::app::picture::write_png;
 use crate::cli::process::ProcessArgs;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::read_audio;
-use aim_dsp::metrics::{metric_window, point_score, shape_score};
+use aim_dsp::metrics::{metric_window, point_score, shape_score, OUTLINE};
 use aim_dsp::pipeline::Context;
 use serde_json::{json, Value};
 use std::path::Path;
@@ -302,7 +302,7 @@ pub fn score_truth(
                 let mw = tr.window.unwrap_or_else(|| metric_window(acq.range_m));
                 match read_npy_f32(&mp) {
                     Ok((r, c, mask)) if r == mw.rows && c == mw.cols => {
-                        let s = shape_score(image, &mask, &mw, 0.3);
+                        let s = shape_score(image, &mask, &mw, OUTLINE);
                         truth = json!({"similarity": s.similarity, "height_error": s.height_error,
                             "width_error": s.width_error, "ratio_error": s.ratio_error});
                         truth_mask = Some((mw, mask));

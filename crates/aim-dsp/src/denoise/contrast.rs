@@ -18,12 +18,9 @@
 use super::finite_peak;
 use super::lee::{boxsum, summed};
 use super::morph::{ellipse, rank};
+use crate::metrics::OUTLINE;
 use alloc::vec;
 use alloc::vec::Vec;
-
-/// The outline's level, relative to the peak: the level the image is read at (the paper's
-/// section 8.2 metrics), which the rendering places at the located boundary.
-pub const OUTLINE: f64 = 0.3;
 
 /// Places the edges of `f` (magnitudes, rows x cols) at `level` of the local interior level, as
 /// the module says: `reach` the band's half-width (and the interior's erosion) and `window` the
@@ -43,6 +40,7 @@ pub fn place_edges(
     if n == 0 || f.len() != n || !(peak > 0.0) || !(level > 0.0) {
         return f.to_vec();
     }
+    // The level the image is read at, which the rendering places at the located boundary.
     let cut = OUTLINE * peak;
     let outline: Vec<f64> = f
         .iter()
@@ -141,33 +139,9 @@ mod tests {
             .collect();
         let s: f64 = k.iter().sum();
         let k: Vec<f64> = k.iter().map(|v| v / s).collect();
-        let mut tmp = vec![0.0; rows * cols];
-        for r in 0..rows {
-            for c in 0..cols {
-                let mut acc = 0.0;
-                for (j, w) in k.iter().enumerate() {
-                    let cc = c as isize + j as isize - h;
-                    if cc >= 0 && (cc as usize) < cols {
-                        acc += w * int[r * cols + cc as usize];
-                    }
-                }
-                tmp[r * cols + c] = acc;
-            }
-        }
         let mut out = vec![0.0; rows * cols];
-        for r in 0..rows {
-            for c in 0..cols {
-                let mut acc = 0.0;
-                for (j, w) in k.iter().enumerate() {
-                    let rr = r as isize + j as isize - h;
-                    if rr >= 0 && (rr as usize) < rows {
-                        acc += w * tmp[rr as usize * cols + c];
-                    }
-                }
-                out[r * cols + c] = crate::m::sqrt(acc);
-            }
-        }
-        out
+        super::super::convolve_separable(&int, rows, cols, &k, &k, &mut out);
+        out.iter().map(|&v| crate::m::sqrt(v)).collect()
     }
 
     /// The 0.3 outline's row and column extents (the metric's bounding box), in whole pixels.

@@ -35,7 +35,7 @@ mod sva;
 mod tests;
 mod tv;
 
-pub use contrast::{place_edges, OUTLINE};
+pub use contrast::place_edges;
 pub use deblur::{convolve_separable, deblur, intensity_kernel, tv_deconvolve};
 pub use elee::enhanced_lee;
 pub use floor::{floor_of, shrink, soft_threshold, Floor, Shrink};

@@ -41,6 +41,7 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("denoise cut", vec!["--denoise", "cut"]),
         ("denoise sva", vec!["--denoise", "sva"]),
         ("denoise deblur-morph", vec!["--denoise", "deblur-morph"]),
+        ("denoise contrast", vec!["--denoise", "contrast"]),
         ("denoise tv", vec!["--denoise", "tv"]),
         ("denoise lasso", vec!["--denoise", "lasso"]),
         ("denoise elee", vec!["--denoise", "elee"]),
@@ -65,6 +66,11 @@ struct Point {
     total_ms: f64,
     stages: BTreeMap<String, f64>,
     similarity: f64,
+    /// The shape traces' mean height and width errors and artefact share (%), the paper's
+    /// Table 2 and Figure 24 columns beside similarity.
+    height_error: Option<f64>,
+    width_error: Option<f64>,
+    artefact_pct: Option<f64>,
     width_x_cm: Option<f64>,
     width_y_cm: Option<f64>,
     islr_db: Option<f64>,
@@ -89,8 +95,9 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 enum Accuracy {
     /// The mean similarity over the shape traces alone.
     Similarity,
-    /// The similarity and the point traces' -3 dB widths and ISLR: a configuration that matches
-    /// the shapes but blurs the point (`--focus equalise` against auto's CLEAN) is not as accurate.
+    /// The similarity, the shapes' size errors and artefact share, and the point traces' -3 dB
+    /// widths and ISLR: a configuration that matches the shapes but blurs the point
+    /// (`--focus equalise` against auto's CLEAN), or lights the background, is not as accurate.
     EveryColumn,
 }
 
@@ -186,6 +193,9 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             name: name.to_string(),
             total_ms: stages.get("total").copied().unwrap_or(0.0),
             similarity: mean(ok.iter().filter_map(|r| r.similarity)).unwrap_or(0.0),
+            height_error: mean(ok.iter().filter_map(|r| r.height_error)),
+            width_error: mean(ok.iter().filter_map(|r| r.width_error)),
+            artefact_pct: mean(ok.iter().filter_map(|r| r.artifact_pct)),
             width_x_cm: mean(ok.iter().filter_map(|r| r.width_x_m.map(|v| 100.0 * v))),
             width_y_cm: mean(ok.iter().filter_map(|r| r.width_y_m.map(|v| 100.0 * v))),
             islr_db: mean(ok.iter().filter_map(|r| r.islr_y_db)),
@@ -227,10 +237,10 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         "Command: `aim eval --pareto --runs {runs} --seeds {seeds}`. The suite ({traces} traces, {seeds} seed(s)) imaged under each \
          configuration (`aim process` defaults plus the flags named). Time: in-process `timings_ms`, the \
          least of {runs} runs of each trace (after one untimed pass; run r of every configuration before run r + 1 of any), averaged over the traces, one trace at a time. Accuracy: mean \
-         similarity over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
+         similarity, height and width errors and artefact share over the shape traces; the point traces' -3 dB widths and ISLR; the jitter trace's \
          correlation of the autofocus motion estimate with the true received-signal motion. Front: no other \
          configuration is both as fast and as accurate in mean similarity, one strictly better; front over every \
-         column: nor both as fast and as good in the similarity and the points' widths and ISLR. The focus \
+         column: nor both as fast and as good in the similarity, the shapes' h_e, w_e and artefact share (pixels at 0.1 of the peak outside the object, %) and the points' widths and ISLR. The focus \
          knob acts on the response scenes only.\n"
     );
     let mut stages: Vec<&String> = Vec::new();
@@ -242,12 +252,12 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         }
     }
     let every = front(p, Accuracy::EveryColumn);
-    let _ = write!(o, "| configuration | front | front, every column | total ms | mean s | width x cm | width y cm | ISLR dB | motion corr. | failed |");
+    let _ = write!(o, "| configuration | front | front, every column | total ms | mean s | h_e | w_e | artefacts % | width x cm | width y cm | ISLR dB | motion corr. | failed |");
     for st in &stages {
         let _ = write!(o, " {st} ms |");
     }
     let _ = writeln!(o);
-    let _ = writeln!(o, "|{}", "---|".repeat(10 + stages.len()));
+    let _ = writeln!(o, "|{}", "---|".repeat(13 + stages.len()));
     let o2 = |v: Option<f64>, prec: usize| v.map_or(String::new(), |x| format!("{x:.prec$}"));
     let mut order: Vec<usize> = (0..p.len()).collect();
     order.sort_by(|&a, &b| p[a].total_ms.total_cmp(&p[b].total_ms));
@@ -255,12 +265,15 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
         let q = &p[i];
         let _ = write!(
             o,
-            "| {} | {} | {} | {:.1} | {:.3} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.1} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} |",
             q.name,
             if f.contains(&i) { "yes" } else { "" },
             if every.contains(&i) { "yes" } else { "" },
             q.total_ms,
             q.similarity,
+            o2(q.height_error, 3),
+            o2(q.width_error, 3),
+            o2(q.artefact_pct, 1),
             o2(q.width_x_cm, 2),
             o2(q.width_y_cm, 2),
             o2(q.islr_db, 1),
@@ -275,7 +288,7 @@ fn markdown(p: &[Point], f: &[usize], runs: usize, seeds: usize, traces: usize) 
     for (label, front, by) in [
         ("front (time, mean s)", f, Accuracy::Similarity),
         (
-            "front over every column (time, mean s, the points' widths and ISLR)",
+            "front over every column (time, mean s, h_e, w_e, artefacts, the points' widths and ISLR)",
             &every[..],
             Accuracy::EveryColumn,
         ),
@@ -305,6 +318,9 @@ fn dominating(p: &[Point], i: usize, by: Accuracy) -> Vec<usize> {
         let mut c = vec![(Some(a.similarity), Some(b.similarity))];
         if by == Accuracy::EveryColumn {
             let neg = |v: Option<f64>| v.map(|x| -x);
+            c.push((neg(a.height_error), neg(b.height_error)));
+            c.push((neg(a.width_error), neg(b.width_error)));
+            c.push((neg(a.artefact_pct), neg(b.artefact_pct)));
             c.push((neg(a.width_x_cm), neg(b.width_x_cm)));
             c.push((neg(a.width_y_cm), neg(b.width_y_cm)));
             c.push((neg(a.islr_db), neg(b.islr_db)));
@@ -428,6 +444,9 @@ mod tests {
             total_ms: t,
             stages: BTreeMap::new(),
             similarity: s,
+            height_error: None,
+            width_error: None,
+            artefact_pct: None,
             width_x_cm: None,
             width_y_cm: None,
             islr_db: None,
@@ -469,6 +488,30 @@ mod tests {
         sharper.islr_db = Some(-30.0);
         let q = [sharp, sharper];
         assert_eq!(dominating(&q, 0, Accuracy::EveryColumn), vec![1]);
+    }
+
+    /// Sizes and the background count over every column: a lit background or a wrong width
+    /// keeps a configuration off that front that similarity alone puts on it.
+    #[test]
+    fn every_column_counts_the_sizes_and_the_background() {
+        let mut quiet = pt(10.0, 0.9);
+        (quiet.height_error, quiet.width_error, quiet.artefact_pct) =
+            (Some(0.05), Some(0.05), Some(4.0));
+        let mut lit = pt(9.0, 0.9);
+        (lit.height_error, lit.width_error, lit.artefact_pct) =
+            (Some(0.05), Some(0.05), Some(30.0));
+        let mut wide = pt(9.0, 0.9);
+        (wide.height_error, wide.width_error, wide.artefact_pct) =
+            (Some(0.05), Some(0.09), Some(4.0));
+        let p = [quiet.clone(), lit, wide];
+        assert_eq!(dominating(&p, 0, Accuracy::Similarity), vec![1, 2]);
+        assert!(dominating(&p, 0, Accuracy::EveryColumn).is_empty());
+        let mut truer = quiet.clone();
+        truer.height_error = Some(0.04);
+        assert_eq!(
+            dominating(&[quiet, truer], 0, Accuracy::EveryColumn),
+            vec![1]
+        );
     }
 
     /// Item 4 of issue 33: a configuration with a failed trace (its failed trace adds 0 ms, so

@@ -158,7 +158,9 @@ fn strips_bring_a_jittered_hollow_rectangle_to_its_ideal() {
     // The strips win back at least half of what the jitter cost the paper's MPGA. (Until issue
     // 25 the bar was "within 0.05 of the ideal" at 3 x 3 looks: gap 0.034, half-loss share 59 %;
     // at one look the ideal rose to 0.895 and a residual phase error costs more: gap 0.055,
-    // share 55 %, the strips' gain over the paper's MPGA 0.049 -> 0.066.)
+    // share 55 %, the strips' gain over the paper's MPGA 0.049 -> 0.066; with `contrast`, the
+    // default since issue 25's sixth session: ideal 0.898, paper's MPGA 0.769, strips 0.846,
+    // share 60 %, gap 0.052.)
     assert!(
         o - p >= 0.5 * (i - p) && i - o <= 0.06,
         "ideal {ideal:?}, paper's MPGA {paper:?}, with strips {ours:?}"

@@ -20,8 +20,8 @@
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
 //! For true size (issue 25, bar 3), each after `sva`'s chain: `deblur` (the look's own point
 //! response deconvolved with a TV prior, [`deblur`]), `morph` (a grey opening and closing by half
-//! a cell, [`open_close`]; **the default**, with one look), `deblur-morph` (both) and `contrast`
-//! (`morph`, then each edge placed at a share of the local interior level, [`place_edges`]).
+//! a cell, [`open_close`]), `deblur-morph` (both) and `contrast` (`morph`, then each edge placed
+//! at a share of the local interior level, [`place_edges`]; **the default**, with one look).
 mod contrast;
 mod deblur;
 mod elee;
@@ -91,10 +91,9 @@ pub enum DenoiseMethod {
     /// [`DenoiseConfig::morph_cells`] resolution cells ([`open_close`]: the outline's bumps and
     /// dents narrower than it removed, straight edges kept where they are), then `cut` (issue
     /// 25, bar 3: true size).
-    /// The default (with one look): on held-out seeds, shapes and positions it matched or beat
-    /// 3 x 3 looks with `cut` in every group, at 1.6 x 1.3 cm points instead of 2.4 x 2.0
-    /// (docs/focus.md section 6).
-    #[default]
+    /// The default from issue 25's fourth session to its sixth: on held-out seeds, shapes and
+    /// positions it matched or beat 3 x 3 looks with `cut` in every group, at 1.6 x 1.3 cm
+    /// points instead of 2.4 x 2.0 (docs/focus.md section 6).
     Morph,
     /// `deblur`, then `morph`'s opening and closing, then `cut`: the blur undone, then the
     /// outline's raggedness (chosen on seeds 1 to 3 of paper_looks1.toml).
@@ -103,6 +102,10 @@ pub enum DenoiseMethod {
     /// object's LOCAL interior magnitude instead of at 0.3 of the global peak ([`place_edges`]:
     /// an incoherently blurred plateau crosses half its intensity at its true edge, however
     /// bright it is there), then `cut` (issue 25, bar 3: true size).
+    /// The default (with one look): on the paper suite and on held-out seeds, shapes and
+    /// positions it matched or beat `morph` in every group and column but two similarities
+    /// within 0.003, with truer sizes and a quieter background (docs/focus.md section 6).
+    #[default]
     Contrast,
 }
 

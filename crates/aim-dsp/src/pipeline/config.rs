@@ -145,9 +145,10 @@ pub struct Config {
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
     /// Denoise the final image: its floor measured from the image, what lies under it suppressed
-    /// (default `morph`: on the single look SVA, enhanced Lee, an opening and closing by half a
-    /// cell, then `cut`: zero under the floor at one false alarm per image, capped under the 0.3
-    /// outline; docs/focus.md section 6).
+    /// (default `contrast`: on the single look SVA, enhanced Lee, an opening and closing by half
+    /// a cell, each edge placed at 0.8 of the object's local interior magnitude, then `cut`: zero
+    /// under the floor at one false alarm per image, capped under the 0.3 outline; docs/focus.md
+    /// section 6).
     pub denoise: DenoiseConfig,
     /// Keep the full-band single-look complex image in `Output::complex` (off by default: with
     /// several looks it is an extra image formation that only analysis uses).
@@ -172,7 +173,7 @@ impl Default for Config {
 impl Config {
     /// Defaults for an acquisition: the paper's window, S1 + S2 cancellation, exact dechirp, MPGA,
     /// RMA (back-projection for a bistatic pair: [`FormerConfig::for_acquisition`]), one look
-    /// ([`LooksConfig::default`]), range gain, no focus, denoise `morph`
+    /// ([`LooksConfig::default`]), range gain, no focus, denoise `contrast`
     /// ([`DenoiseConfig::default`]).
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);

@@ -103,8 +103,8 @@ pub enum DenoiseMethod {
     /// an incoherently blurred plateau crosses half its intensity at its true edge, however
     /// bright it is there), then `cut` (issue 25, bar 3: true size).
     /// The default (with one look): on the paper suite and on held-out seeds, shapes and
-    /// positions it matched or beat `morph` in every group and column but two similarities
-    /// within 0.003, with truer sizes and a quieter background (docs/focus.md section 6).
+    /// positions no group's similarity fell by more than 0.003 against `morph`, and h_e, w_e and
+    /// the background fell in every group (docs/focus.md section 6).
     #[default]
     Contrast,
 }
@@ -261,8 +261,9 @@ pub struct DenoiseConfig {
 }
 
 impl Default for DenoiseConfig {
-    /// `morph` (`sva`'s chain, the opening and closing over half a cell, then `cut`: the floor at
-    /// one expected false alarm in the image, capped at 0.25 of the peak); for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
+    /// `contrast` (`sva`'s chain, the opening and closing over half a cell, each edge at 0.8 of
+    /// the local interior, then `cut`: the floor at one expected false alarm in the image, capped
+    /// at 0.25 of the peak); for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
     /// over 60 iterations, Lee over half a cell each side, `guard`'s garrote fading from a floor
     /// of 0.15 to 0.25 of the peak: chosen on seeds 1 to 3 of the paper suite (docs/focus.md).
     /// `logtv` runs 40 iterations; `elee` a window of one cell each side, damping 0.5 (the best

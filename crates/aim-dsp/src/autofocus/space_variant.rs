@@ -18,9 +18,7 @@
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
 use super::shared::remove_poly;
-use super::subband::{
-    band_sums, buffers, columns_of, inverse_wavenumbers, pairs_of, split, Dims, Partition,
-};
+use super::subband::{columns_of, inverse_wavenumbers, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::{m, C64};
@@ -81,19 +79,19 @@ pub(super) fn space_variant(
     // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
     // impulse responses are short (measured: the same images as padding to twice the chirps).
     let na = (nc + nc / 4 + 1).next_power_of_two();
-    let (mut cols, mut subs) = buffers((nb, nf, nc, na));
-    // Which bands share each (column, azimuth bin), and its range rate, fixed for the stage.
-    let pairs = pairs_of(part, &kr, na);
+    let dims = (nb, nf, nc, na);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    for _ in 0..rounds {
-        let moment = split(&x, (nb, nf, nc, na), &pairs, &mut cols, &mut subs, fft);
-        let (num, den) = band_sums(&subs, (nb, nf, nc, na), &inv_kr);
+    let mut bands = Bands::new(part, &kr, &inv_kr, dims);
+    bands.split(&x, fft);
+    for round in 0..rounds {
+        let (num, den) = (&bands.num, &bands.den);
         let top = den.iter().cloned().fold(0.0, f64::max);
         if !(top > 0.0) || !top.is_finite() {
             break;
         }
         let floor = top * 1e-12;
-        let centroid: Vec<f64> = moment
+        let centroid: Vec<f64> = bands
+            .moment
             .iter()
             .enumerate()
             .map(|(b, &(e, er))| if e > 0.0 { er / e } else { part.centre(b) })
@@ -142,10 +140,7 @@ pub(super) fn space_variant(
         for b in 0..nb {
             r[b * nc..(b + 1) * nc].copy_from_slice(&remove_poly(&e[b * nc..(b + 1) * nc], 2));
         }
-        // Turn every band by its own correction and sum the bands back.
         let sum: f64 = energy.iter().sum();
-        let dkr = 4.0 * PI * s.df / sound_speed;
-        turn_and_sum(&subs, (nb, nf, nc, na), &r, &kr, dkr, &mut x);
         let mut change = 0.0;
         for b in 0..nb {
             let w0 = part.weight(b, 0.0);
@@ -157,7 +152,12 @@ pub(super) fn space_variant(
             }
         }
         out.rounds += 1;
-        if m::sqrt(change / nc as f64) < tolerance_m {
+        // Turn every band by its own correction and sum the bands back; split the sum again
+        // only when another round will read it.
+        let last = round + 1 == rounds || m::sqrt(change / nc as f64) < tolerance_m;
+        let dkr = 4.0 * PI * s.df / sound_speed;
+        bands.turn_and_sum(&r, dkr, &mut x, if last { None } else { Some(fft) });
+        if last {
             break;
         }
     }
@@ -169,37 +169,187 @@ pub(super) fn space_variant(
     out
 }
 
-/// x = sum over bands of band b turned by e^{+j kr_k r_b(n)} (`r` band-major). K_R^k is linear in
-/// k (step `dkr`), so each (band, chirp) phasor steps by a fixed rotation, renewed every 64
-/// columns.
-fn turn_and_sum(
-    subs: &[C64],
-    (nb, nf, nc, na): Dims,
-    r: &[f64],
-    kr: &[f64],
-    dkr: f64,
-    x: &mut [C64],
-) {
-    let step: Vec<C64> = r
-        .iter()
-        .map(|v| C64::new(m::cos(dkr * v), m::sin(dkr * v)))
-        .collect();
-    let mut rot = vec![C64::new(1.0, 0.0); nb * nc];
-    for k in 0..nf {
-        if k % 64 == 0 {
-            for (w, v) in rot.iter_mut().zip(r) {
-                let ph = kr[k] * v;
-                *w = C64::new(m::cos(ph), m::sin(ph));
+/// Columns split and turned per block: a block's padded transforms stay in cache, and only the
+/// first `nc` samples of each band are kept (perf on the jittered trace: allocating and clearing
+/// the whole-matrix buffers took 19 % of the autofocus, the pair table 10 %).
+const BLOCK: usize = 16;
+
+/// The stage's bands of the current data, frequency-major and unpadded (band b's column k at
+/// (b nf + k) nc), with Theorem 1's sums over them, and the split's fixed tables and scratch.
+struct Bands {
+    dims: Dims,
+    /// Every (column, azimuth bin)'s lower band and the upper band's share ([`Partition::pair`]).
+    lower: Vec<u32>,
+    share: Vec<f64>,
+    /// 2 pi nu_j per azimuth bin and K_R^k per column: the bin's range rate is their ratio.
+    two_pi_nu: Vec<f64>,
+    kr: Vec<f64>,
+    inv_kr: Vec<f64>,
+    /// One block's padded columns (BLOCK na) and padded bands (nb BLOCK na).
+    pad: Vec<C64>,
+    work: Vec<C64>,
+    subs: Vec<C64>,
+    /// Theorem 1's numerator and energy per band and chirp pair (band-major), as
+    /// [`super::subband::band_sums`].
+    num: Vec<f64>,
+    den: Vec<f64>,
+    /// Each band's energy and energy x range rate.
+    moment: Vec<(f64, f64)>,
+}
+
+impl Bands {
+    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims) -> Self {
+        let (nb, nf, nc, na) = dims;
+        let two_pi_nu: Vec<f64> = (0..na)
+            .map(|j| {
+                let nu = if j < na / 2 {
+                    j as f64 / na as f64
+                } else {
+                    (j as f64 - na as f64) / na as f64
+                };
+                2.0 * PI * nu
+            })
+            .collect();
+        let (mut lower, mut share) = (Vec::with_capacity(nf * na), Vec::with_capacity(nf * na));
+        for &kr in kr {
+            for &c in &two_pi_nu {
+                let (b, t) = if kr > 0.0 {
+                    part.pair(c / kr)
+                } else {
+                    (0, 0.0)
+                };
+                lower.push(b as u32);
+                share.push(t);
             }
         }
-        let xc = &mut x[k * nc..(k + 1) * nc];
-        xc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-        for b in 0..nb {
-            let yc = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
-            let (wb, sb) = (&mut rot[b * nc..(b + 1) * nc], &step[b * nc..(b + 1) * nc]);
-            for n in 0..nc {
-                xc[n] += yc[n] * wb[n];
-                wb[n] *= sb[n];
+        Bands {
+            dims,
+            lower,
+            share,
+            two_pi_nu,
+            kr: kr.to_vec(),
+            inv_kr: inv_kr.to_vec(),
+            pad: vec![C64::new(0.0, 0.0); BLOCK * na],
+            work: vec![C64::new(0.0, 0.0); nb * BLOCK * na],
+            subs: vec![C64::new(0.0, 0.0); nb * nf * nc],
+            num: vec![0.0; nb * nc],
+            den: vec![0.0; nb * nc],
+            moment: vec![(0.0, 0.0); nb],
+        }
+    }
+
+    /// Splits the frequency-major data `x` into the bands (they sum to `x`) and sums them.
+    fn split(&mut self, x: &[C64], fft: &mut Fft) {
+        self.clear_sums();
+        let nf = self.dims.1;
+        for k0 in (0..nf).step_by(BLOCK) {
+            self.split_block(x, k0, (k0 + BLOCK).min(nf), fft);
+        }
+    }
+
+    fn clear_sums(&mut self) {
+        self.num.iter_mut().for_each(|v| *v = 0.0);
+        self.den.iter_mut().for_each(|v| *v = 0.0);
+        self.moment.iter_mut().for_each(|v| *v = (0.0, 0.0));
+    }
+
+    /// Columns k0..k1 of `x`: zero-padded, transformed, every azimuth bin shared between its two
+    /// bands, transformed back, kept, and added to Theorem 1's sums and the bands' moments.
+    fn split_block(&mut self, x: &[C64], k0: usize, k1: usize, fft: &mut Fft) {
+        let (nb, nf, nc, na) = self.dims;
+        let bk = k1 - k0;
+        let scale = 1.0 / na as f64;
+        let pad = &mut self.pad[..bk * na];
+        for (i, c) in pad.chunks_exact_mut(na).enumerate() {
+            let k = k0 + i;
+            c[..nc].copy_from_slice(&x[k * nc..(k + 1) * nc]);
+            c[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        }
+        fft.forward_chunks(pad, na);
+        let work = &mut self.work[..nb * bk * na];
+        work.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        for i in 0..bk {
+            let k = k0 + i;
+            let kr = self.kr[k];
+            for j in 0..na {
+                let (v, b, t) = (
+                    pad[i * na + j],
+                    self.lower[k * na + j] as usize,
+                    self.share[k * na + j],
+                );
+                let rho = if kr > 0.0 {
+                    self.two_pi_nu[j] / kr
+                } else {
+                    0.0
+                };
+                let e = v.norm_sqr();
+                work[(b * bk + i) * na + j] = v * ((1.0 - t) * scale);
+                self.moment[b].0 += (1.0 - t) * (1.0 - t) * e;
+                self.moment[b].1 += (1.0 - t) * (1.0 - t) * e * rho;
+                if t > 0.0 {
+                    work[((b + 1) * bk + i) * na + j] = v * (t * scale);
+                    self.moment[b + 1].0 += t * t * e;
+                    self.moment[b + 1].1 += t * t * e * rho;
+                }
+            }
+        }
+        fft.inverse_chunks(work, na);
+        for i in 0..bk {
+            let k = k0 + i;
+            let inv = self.inv_kr[k];
+            for b in 0..nb {
+                let yc = &work[(b * bk + i) * na..(b * bk + i) * na + nc];
+                self.subs[(b * nf + k) * nc..(b * nf + k + 1) * nc].copy_from_slice(yc);
+                let (nb_, db) = (
+                    &mut self.num[b * nc..(b + 1) * nc],
+                    &mut self.den[b * nc..(b + 1) * nc],
+                );
+                let mut p0 = yc[0].norm_sqr();
+                for n in 0..nc - 1 {
+                    let p1 = yc[n + 1].norm_sqr();
+                    nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
+                    db[n] += 0.5 * (p0 + p1);
+                    p0 = p1;
+                }
+            }
+        }
+    }
+
+    /// x = sum over bands of band b turned by e^{+j kr_k r_b(n)} (`r` band-major), then, with
+    /// `fft`, x split again. K_R^k is linear in k (step `dkr`), so each (band, chirp) phasor
+    /// steps by a fixed rotation, renewed every 64 columns.
+    fn turn_and_sum(&mut self, r: &[f64], dkr: f64, x: &mut [C64], mut fft: Option<&mut Fft>) {
+        let (nb, nf, nc, _) = self.dims;
+        let step: Vec<C64> = r
+            .iter()
+            .map(|v| C64::new(m::cos(dkr * v), m::sin(dkr * v)))
+            .collect();
+        let mut rot = vec![C64::new(1.0, 0.0); nb * nc];
+        if fft.is_some() {
+            self.clear_sums();
+        }
+        for k0 in (0..nf).step_by(BLOCK) {
+            let k1 = (k0 + BLOCK).min(nf);
+            for k in k0..k1 {
+                if k % 64 == 0 {
+                    for (w, v) in rot.iter_mut().zip(r) {
+                        let ph = self.kr[k] * v;
+                        *w = C64::new(m::cos(ph), m::sin(ph));
+                    }
+                }
+                let xc = &mut x[k * nc..(k + 1) * nc];
+                xc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+                for b in 0..nb {
+                    let yc = &self.subs[(b * nf + k) * nc..(b * nf + k + 1) * nc];
+                    let (wb, sb) = (&mut rot[b * nc..(b + 1) * nc], &step[b * nc..(b + 1) * nc]);
+                    for n in 0..nc {
+                        xc[n] += yc[n] * wb[n];
+                        wb[n] *= sb[n];
+                    }
+                }
+            }
+            if let Some(fft) = fft.as_deref_mut() {
+                self.split_block(x, k0, k1, fft);
             }
         }
     }
@@ -209,7 +359,7 @@ fn turn_and_sum(
 mod tests {
     use super::*;
     use crate::autofocus::shared::correct;
-    use crate::autofocus::subband::Pair;
+    use crate::autofocus::subband::{band_sums, buffers, pairs_of, split};
     use crate::autofocus::testdata::{motion, synthetic, uniform, SPAN};
 
     const C: f64 = 343.0;
@@ -276,37 +426,61 @@ mod tests {
         (0..len).map(|_| C64::new(next(), next())).collect()
     }
 
-    /// The stage's own layout for the default geometry: (nb, nf, nc, na), K_R^k, and the pairs.
-    fn layout(nb: usize) -> (Dims, Vec<f64>, Vec<Pair>) {
+    /// The stage's bands over the default geometry's grid (nf 481, nc 50, na 64), K_R^k, 1 / K_R^k.
+    fn layout(nb: usize) -> (Bands, Vec<f64>) {
         let (nf, nc, na) = (481, 50, 64);
         let kr: Vec<f64> = (0..nf)
             .map(|k| 4.0 * PI * (10_000.0 + 25.0 * k as f64) / C)
             .collect();
+        let inv_kr: Vec<f64> = kr.iter().map(|v| 1.0 / v).collect();
+        let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, (nb, nf, nc, na));
+        (bands, kr)
+    }
+
+    #[test]
+    fn the_stages_blocks_are_the_whole_matrix_split_bit_for_bit() {
+        // The reference: the split over all columns at once that mpga::theorem1_bands uses.
+        let (mut bands, kr) = layout(3);
+        let dims @ (nb, nf, nc, na) = bands.dims;
+        let x = noise(nf * nc, 11);
+        let mut fft = Fft::new();
+        let (mut cols, mut subs) = buffers(dims);
         let pairs = pairs_of(&Partition::new(nb, SPAN), &kr, na);
-        ((nb, nf, nc, na), kr, pairs)
+        let moment = split(&x, dims, &pairs, &mut cols, &mut subs, &mut fft);
+        let (num, den) = band_sums(&subs, dims, &bands.inv_kr);
+        bands.split(&x, &mut fft);
+        assert_eq!(bands.moment, moment);
+        assert_eq!(bands.num, num);
+        assert_eq!(bands.den, den);
+        for b in 0..nb {
+            for k in 0..nf {
+                let whole = &subs[(b * nf + k) * na..(b * nf + k) * na + nc];
+                assert_eq!(&bands.subs[(b * nf + k) * nc..(b * nf + k + 1) * nc], whole);
+            }
+        }
+        // Turned by nothing and split again in the same pass: the same bands.
+        let mut back = vec![C64::new(0.0, 0.0); nf * nc];
+        let dkr = 4.0 * PI * 25.0 / C;
+        let before = bands.subs.clone();
+        bands.turn_and_sum(&vec![0.0; nb * nc], dkr, &mut back, Some(&mut fft));
+        let worst = before
+            .iter()
+            .zip(&bands.subs)
+            .fold(0.0f64, |w, (a, b)| w.max((a - b).norm()));
+        assert!(worst < 1e-12, "{worst}");
     }
 
     #[test]
     fn the_stages_split_sums_back_and_turns_like_mpga() {
-        let ((nb, nf, nc, na), kr, pairs) = layout(3);
+        let (mut bands, _) = layout(3);
+        let (nb, nf, nc, _) = bands.dims;
         let x = noise(nf * nc, 7);
-        let (mut cols, mut subs) = (
-            vec![C64::new(0.0, 0.0); nf * na],
-            vec![C64::new(0.0, 0.0); nb * nf * na],
-        );
         let mut fft = Fft::new();
-        split(&x, (nb, nf, nc, na), &pairs, &mut cols, &mut subs, &mut fft);
+        bands.split(&x, &mut fft);
         // No correction: the bands sum to the data.
         let mut back = vec![C64::new(0.0, 0.0); nf * nc];
         let dkr = 4.0 * PI * 25.0 / C;
-        turn_and_sum(
-            &subs,
-            (nb, nf, nc, na),
-            &vec![0.0; nb * nc],
-            &kr,
-            dkr,
-            &mut back,
-        );
+        bands.turn_and_sum(&vec![0.0; nb * nc], dkr, &mut back, None);
         for (a, b) in x.iter().zip(&back) {
             assert!((a - b).norm() < 1e-12, "{a} {b}");
         }
@@ -314,7 +488,7 @@ mod tests {
         // the per-column phasor recurrence against mpga::correct's).
         let r0: Vec<f64> = motion(nc, 0.002);
         let r: Vec<f64> = (0..nb).flat_map(|_| r0.iter().cloned()).collect();
-        turn_and_sum(&subs, (nb, nf, nc, na), &r, &kr, dkr, &mut back);
+        bands.turn_and_sum(&r, dkr, &mut back, None);
         let mut whole = synthetic(&[], &[0.0; 50]);
         for n in 0..nc {
             for k in 0..nf {

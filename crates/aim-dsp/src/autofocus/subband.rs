@@ -1,5 +1,6 @@
-//! The azimuth sub-band split shared by Theorem 1 over bands (`mpga`) and the space-variant stage:
-//! a partition of unity over range rate, and the split of the IF data into its bands.
+//! The azimuth sub-band split of Theorem 1 over bands (`mpga`): a partition of unity over range
+//! rate, and the split of the IF data into its bands (the space-variant stage splits the same
+//! way block by block, and its tests hold it to this one).
 use crate::fft::Fft;
 use crate::spectra::RangeSpectra;
 use crate::{m, C64};

@@ -197,6 +197,39 @@ struct Bands {
     moment: Vec<(f64, f64)>,
 }
 
+/// One band's moments (energy, energy x range rate) while bins are added to them.
+struct Held {
+    band: usize,
+    e: f64,
+    er: f64,
+}
+
+impl Held {
+    const NONE: Held = Held {
+        band: usize::MAX,
+        e: 0.0,
+        er: 0.0,
+    };
+
+    fn take(moment: &[(f64, f64)], band: usize) -> Held {
+        let (e, er) = moment[band];
+        Held { band, e, er }
+    }
+
+    /// Adds a bin of weighted energy `we` at range rate `rho`.
+    fn add(&mut self, we: f64, rho: f64) {
+        self.e += we;
+        self.er += we * rho;
+    }
+
+    /// Writes the moments back.
+    fn put(&self, moment: &mut [(f64, f64)]) {
+        if let Some(m) = moment.get_mut(self.band) {
+            *m = (self.e, self.er);
+        }
+    }
+}
+
 impl Bands {
     fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims) -> Self {
         let (nb, nf, nc, na) = dims;
@@ -268,6 +301,11 @@ impl Bands {
         fft.forward_chunks(pad, na);
         let work = &mut self.work[..nb * bk * na];
         work.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+        // The moments of the bands the bins are going to now, held out of memory (a sum through
+        // memory waits on its last store): the same additions in the same order.
+        let mut lo = Held::NONE;
+        let mut hi = Held::NONE;
+        let moment = &mut self.moment;
         for i in 0..bk {
             let k = k0 + i;
             let kr = self.kr[k];
@@ -284,15 +322,27 @@ impl Bands {
                 };
                 let e = v.norm_sqr();
                 work[(b * bk + i) * na + j] = v * ((1.0 - t) * scale);
-                self.moment[b].0 += (1.0 - t) * (1.0 - t) * e;
-                self.moment[b].1 += (1.0 - t) * (1.0 - t) * e * rho;
+                if lo.band != b {
+                    lo.put(moment);
+                    lo = if hi.band == b {
+                        core::mem::replace(&mut hi, Held::NONE)
+                    } else {
+                        Held::take(moment, b)
+                    };
+                }
+                lo.add((1.0 - t) * (1.0 - t) * e, rho);
                 if t > 0.0 {
                     work[((b + 1) * bk + i) * na + j] = v * (t * scale);
-                    self.moment[b + 1].0 += t * t * e;
-                    self.moment[b + 1].1 += t * t * e * rho;
+                    if hi.band != b + 1 {
+                        hi.put(moment);
+                        hi = Held::take(moment, b + 1);
+                    }
+                    hi.add(t * t * e, rho);
                 }
             }
         }
+        lo.put(moment);
+        hi.put(moment);
         fft.inverse_chunks(work, na);
         for i in 0..bk {
             let k = k0 + i;
@@ -320,11 +370,12 @@ impl Bands {
     /// steps by a fixed rotation, renewed every 64 columns.
     fn turn_and_sum(&mut self, r: &[f64], dkr: f64, x: &mut [C64], mut fft: Option<&mut Fft>) {
         let (nb, nf, nc, _) = self.dims;
-        let step: Vec<C64> = r
-            .iter()
-            .map(|v| C64::new(m::cos(dkr * v), m::sin(dkr * v)))
-            .collect();
-        let mut rot = vec![C64::new(1.0, 0.0); nb * nc];
+        // The phasors as separate real and imaginary parts, so that the loop over chirps
+        // vectorises; the products are num_complex's, term for term (the same bits).
+        let (sr, si): (Vec<f64>, Vec<f64>) =
+            r.iter().map(|v| (m::cos(dkr * v), m::sin(dkr * v))).unzip();
+        let (mut wr, mut wi) = (vec![1.0; nb * nc], vec![0.0; nb * nc]);
+        let (mut ar, mut ai) = (vec![0.0; nc], vec![0.0; nc]);
         if fft.is_some() {
             self.clear_sums();
         }
@@ -332,20 +383,28 @@ impl Bands {
             let k1 = (k0 + BLOCK).min(nf);
             for k in k0..k1 {
                 if k % 64 == 0 {
-                    for (w, v) in rot.iter_mut().zip(r) {
+                    for ((c, d), v) in wr.iter_mut().zip(wi.iter_mut()).zip(r) {
                         let ph = self.kr[k] * v;
-                        *w = C64::new(m::cos(ph), m::sin(ph));
+                        (*c, *d) = (m::cos(ph), m::sin(ph));
                     }
                 }
-                let xc = &mut x[k * nc..(k + 1) * nc];
-                xc.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
+                ar.iter_mut().for_each(|v| *v = 0.0);
+                ai.iter_mut().for_each(|v| *v = 0.0);
                 for b in 0..nb {
                     let yc = &self.subs[(b * nf + k) * nc..(b * nf + k + 1) * nc];
-                    let (wb, sb) = (&mut rot[b * nc..(b + 1) * nc], &step[b * nc..(b + 1) * nc]);
+                    let band = b * nc..(b + 1) * nc;
+                    let (wrb, wib) = (&mut wr[band.clone()], &mut wi[band.clone()]);
+                    let (srb, sib) = (&sr[band.clone()], &si[band]);
                     for n in 0..nc {
-                        xc[n] += yc[n] * wb[n];
-                        wb[n] *= sb[n];
+                        let (y, c, d) = (yc[n], wrb[n], wib[n]);
+                        ar[n] += y.re * c - y.im * d;
+                        ai[n] += y.re * d + y.im * c;
+                        wrb[n] = c * srb[n] - d * sib[n];
+                        wib[n] = d * srb[n] + c * sib[n];
                     }
+                }
+                for ((v, &re), &im) in x[k * nc..(k + 1) * nc].iter_mut().zip(&ar).zip(&ai) {
+                    *v = C64::new(re, im);
                 }
             }
             if let Some(fft) = fft.as_deref_mut() {

@@ -11,6 +11,7 @@ use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::m;
 use alloc::vec;
+use alloc::vec::Vec;
 use core::f64::consts::PI;
 
 /// The statistic's threshold: the largest of 200 still traces (ten scenes x seeds 1 to 20; their
@@ -62,14 +63,26 @@ pub fn motion_test(
     centre_hz: f64,
     fft: &mut Fft,
 ) -> Option<MotionTest> {
+    motion_test_in(ifm, sound_speed, centre_hz, fft, &mut Vec::new())
+}
+
+/// [`motion_test`] with the range profiles in `prof` (memory the caller reuses).
+pub(super) fn motion_test_in(
+    ifm: &IfMatrix,
+    sound_speed: f64,
+    centre_hz: f64,
+    fft: &mut Fft,
+    prof: &mut Vec<crate::C64>,
+) -> Option<MotionTest> {
     let s = &ifm.spectra;
     let (nc, nf) = (s.n_chirps, s.n_freq);
     if nc < 8 || nf < 8 {
         return None;
     }
     let est = remove_poly(&theorem1(ifm, sound_speed)?, ORDER);
-    let mut prof = s.data.clone();
-    fft.forward_chunks(&mut prof, nf);
+    prof.clear();
+    prof.extend_from_slice(&s.data);
+    fft.forward_chunks(prof, nf);
     let (mut mean, mut var) = (vec![0.0; nc - 1], vec![0.0; nc - 1]);
     let (mut coh, mut energy) = (0.0, 0.0);
     for n in 0..nc - 1 {

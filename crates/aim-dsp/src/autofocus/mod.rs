@@ -203,10 +203,13 @@ pub fn autofocus_cached(
         method: alloc::format!("{:?}", opts.method).to_lowercase(),
         ..Default::default()
     };
+    // One buffer for both tests' range profiles and the space-variant bands: fresh memory is
+    // slow to fault in on the development VM (setting up the bands, 277 new pages, took 0.8 ms).
+    let mut scratch = Vec::with_capacity(ifm.spectra.data.len() * opts.space_variant_bands.max(1));
     // The test runs on the exact dechirp (the default); the paper's whole-sample dechirp leaves
     // quantisation errors that MPGA's table must remove whatever the motion.
     if opts.detect && ifm.mode == crate::dechirp::DechirpMode::Exact {
-        let t = motion_test(ifm, c, fc, fft);
+        let t = detect::motion_test_in(ifm, c, fc, fft, &mut scratch);
         rep.motion_test = t;
         if t.is_some_and(|t| !t.motion) {
             rep.motion_m = alloc::vec![0.0; ifm.spectra.n_chirps];
@@ -215,7 +218,7 @@ pub fn autofocus_cached(
     }
     match opts.method {
         AutofocusMethod::Mpga | AutofocusMethod::MpgaEntropy => {
-            let r = mpga_cached(
+            let r = mpga::mpga_in(
                 ifm,
                 c,
                 &MpgaOptions {
@@ -232,6 +235,8 @@ pub fn autofocus_cached(
                     ..MpgaOptions::default()
                 },
                 cache,
+                fft,
+                &mut scratch,
             )?;
             rep.motion_m = r.motion_m;
             rep.quantisation_phase_rad =
@@ -275,7 +280,7 @@ pub fn autofocus_cached(
     // Past what the method recovers (docs/motion.md, "The breaking point"): neighbouring chirps
     // still decorrelated after the correction.
     if rep.motion_test.is_some_and(|t| t.motion) {
-        rep.after_test = motion_test(ifm, c, fc, fft);
+        rep.after_test = detect::motion_test_in(ifm, c, fc, fft, &mut scratch);
         if let Some(t) = rep.after_test.filter(|t| t.coherence < UNEVEN_COHERENCE) {
             rep.warnings.push(alloc::format!(
                 "the swipe was too uneven: neighbouring chirps cohere {:.2} after autofocus, under the {:.2} it recovers; swipe again, slower and steadier",

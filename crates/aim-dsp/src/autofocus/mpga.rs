@@ -282,6 +282,26 @@ pub fn mpga_cached(
     opts: &MpgaOptions,
     cache: &mut QuantisationCache,
 ) -> Result<MpgaResult, DspError> {
+    mpga_in(
+        ifm,
+        sound_speed,
+        opts,
+        cache,
+        &mut Fft::new(),
+        &mut Vec::new(),
+    )
+}
+
+/// [`mpga_cached`] on the caller's FFT plans, its space-variant bands in `scratch` (memory the
+/// caller reuses).
+pub(super) fn mpga_in(
+    ifm: &mut IfMatrix,
+    sound_speed: f64,
+    opts: &MpgaOptions,
+    cache: &mut QuantisationCache,
+    fft: &mut Fft,
+    scratch: &mut Vec<C64>,
+) -> Result<MpgaResult, DspError> {
     if !(sound_speed.is_finite() && sound_speed > 0.0) {
         return Err(DspError::InvalidParameter(
             "the sound speed must be positive".into(),
@@ -311,7 +331,6 @@ pub fn mpga_cached(
         return Ok(out);
     }
     let mut total = vec![0.0; nc];
-    let mut fft = Fft::new();
     for it in 0..opts.max_iterations.max(1) {
         let Some(e) = theorem1_bands(
             ifm,
@@ -319,7 +338,7 @@ pub fn mpga_cached(
             opts.bands,
             opts.rate_span_m,
             opts.fit_slope,
-            &mut fft,
+            fft,
         ) else {
             out.warnings
                 .push("no echo energy: motion error not estimated".into());
@@ -345,7 +364,8 @@ pub fn mpga_cached(
             &part,
             opts.space_variant_rounds,
             opts.tolerance_m,
-            &mut fft,
+            fft,
+            scratch,
         ));
     }
     out.motion_m = remove_poly(&total, 1);

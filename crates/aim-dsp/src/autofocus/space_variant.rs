@@ -18,7 +18,7 @@
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
 use super::shared::remove_poly;
-use super::subband::{columns_of, inverse_wavenumbers, Dims, Partition};
+use super::subband::{inverse_wavenumbers, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::{m, C64};
@@ -47,7 +47,8 @@ pub struct SpaceVariantResult {
 /// Runs `rounds` rounds on `ifm` in place (stops once a round moves the energy-weighted
 /// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps, no
 /// energy, a span that is not positive and finite, or a K_R that overflows leave the data
-/// untouched.
+/// untouched. `scratch` holds the bands (memory the caller reuses: fresh pages are slow to fault
+/// in). The data are turned in place, row-major, without a frequency-major copy.
 pub(super) fn space_variant(
     ifm: &mut IfMatrix,
     sound_speed: f64,
@@ -55,6 +56,7 @@ pub(super) fn space_variant(
     rounds: usize,
     tolerance_m: f64,
     fft: &mut Fft,
+    scratch: &mut Vec<C64>,
 ) -> SpaceVariantResult {
     let s = &mut ifm.spectra;
     let (nc, nf, nb) = (s.n_chirps, s.n_freq, part.bands);
@@ -74,15 +76,13 @@ pub(super) fn space_variant(
     if kr.iter().any(|v| !v.is_finite()) {
         return out;
     }
-    // Work column by column (frequency-major), so that a column is contiguous.
-    let mut x = columns_of(s);
     // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
     // impulse responses are short (measured: the same images as padding to twice the chirps).
     let na = (nc + nc / 4 + 1).next_power_of_two();
     let dims = (nb, nf, nc, na);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    let mut bands = Bands::new(part, &kr, &inv_kr, dims);
-    bands.split(&x, fft);
+    let mut bands = Bands::new(part, &kr, &inv_kr, dims, core::mem::take(scratch));
+    bands.split(&s.data, fft);
     for round in 0..rounds {
         let (num, den) = (&bands.num, &bands.den);
         let top = den.iter().cloned().fold(0.0, f64::max);
@@ -156,16 +156,12 @@ pub(super) fn space_variant(
         // only when another round will read it.
         let last = round + 1 == rounds || m::sqrt(change / nc as f64) < tolerance_m;
         let dkr = 4.0 * PI * s.df / sound_speed;
-        bands.turn_and_sum(&r, dkr, &mut x, if last { None } else { Some(fft) });
+        bands.turn_and_sum(&r, dkr, &mut s.data, if last { None } else { Some(fft) });
         if last {
             break;
         }
     }
-    for n in 0..nc {
-        for k in 0..nf {
-            s.data[n * nf + k] = x[k * nc + n];
-        }
-    }
+    *scratch = bands.subs;
     out
 }
 
@@ -231,7 +227,8 @@ impl Held {
 }
 
 impl Bands {
-    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims) -> Self {
+    /// The tables for `dims`, the bands kept in `subs` (resized).
+    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, mut subs: Vec<C64>) -> Self {
         let (nb, nf, nc, na) = dims;
         let two_pi_nu: Vec<f64> = (0..na)
             .map(|j| {
@@ -255,7 +252,10 @@ impl Bands {
                 share.push(t);
             }
         }
+        subs.clear();
+        subs.resize(nb * nf * nc, C64::new(0.0, 0.0));
         Bands {
+            subs,
             dims,
             lower,
             share,
@@ -264,14 +264,14 @@ impl Bands {
             inv_kr: inv_kr.to_vec(),
             pad: vec![C64::new(0.0, 0.0); BLOCK * na],
             work: vec![C64::new(0.0, 0.0); nb * BLOCK * na],
-            subs: vec![C64::new(0.0, 0.0); nb * nf * nc],
             num: vec![0.0; nb * nc],
             den: vec![0.0; nb * nc],
             moment: vec![(0.0, 0.0); nb],
         }
     }
 
-    /// Splits the frequency-major data `x` into the bands (they sum to `x`) and sums them.
+    /// Splits the data `x` (row-major, chirps x columns) into the bands (they sum to `x`) and
+    /// sums them.
     fn split(&mut self, x: &[C64], fft: &mut Fft) {
         self.clear_sums();
         let nf = self.dims.1;
@@ -294,8 +294,9 @@ impl Bands {
         let scale = 1.0 / na as f64;
         let pad = &mut self.pad[..bk * na];
         for (i, c) in pad.chunks_exact_mut(na).enumerate() {
-            let k = k0 + i;
-            c[..nc].copy_from_slice(&x[k * nc..(k + 1) * nc]);
+            for (n, v) in c[..nc].iter_mut().enumerate() {
+                *v = x[n * nf + k0 + i];
+            }
             c[nc..].iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
         }
         fft.forward_chunks(pad, na);
@@ -365,8 +366,8 @@ impl Bands {
         }
     }
 
-    /// x = sum over bands of band b turned by e^{+j kr_k r_b(n)} (`r` band-major), then, with
-    /// `fft`, x split again. K_R^k is linear in k (step `dkr`), so each (band, chirp) phasor
+    /// x (row-major) = sum over bands of band b turned by e^{+j kr_k r_b(n)} (`r` band-major),
+    /// then, with `fft`, x split again. K_R^k is linear in k (step `dkr`), so each (band, chirp) phasor
     /// steps by a fixed rotation, renewed every 64 columns.
     fn turn_and_sum(&mut self, r: &[f64], dkr: f64, x: &mut [C64], mut fft: Option<&mut Fft>) {
         let (nb, nf, nc, _) = self.dims;
@@ -403,8 +404,8 @@ impl Bands {
                         wib[n] = d * srb[n] + c * sib[n];
                     }
                 }
-                for ((v, &re), &im) in x[k * nc..(k + 1) * nc].iter_mut().zip(&ar).zip(&ai) {
-                    *v = C64::new(re, im);
+                for (n, (&re, &im)) in ar.iter().zip(&ai).enumerate() {
+                    x[n * nf + k] = C64::new(re, im);
                 }
             }
             if let Some(fft) = fft.as_deref_mut() {
@@ -418,7 +419,7 @@ impl Bands {
 mod tests {
     use super::*;
     use crate::autofocus::shared::correct;
-    use crate::autofocus::subband::{band_sums, buffers, pairs_of, split};
+    use crate::autofocus::subband::{band_sums, buffers, columns_of, pairs_of, split};
     use crate::autofocus::testdata::{motion, synthetic, uniform, SPAN};
 
     const C: f64 = 343.0;
@@ -474,7 +475,15 @@ mod tests {
         }
         // A round that corrects nothing gives the data back too.
         let mut still = synthetic(&[], &[0.0; 50]);
-        let r = space_variant(&mut still, C, &Partition::new(3, SPAN), 4, 2e-6, &mut fft);
+        let r = space_variant(
+            &mut still,
+            C,
+            &Partition::new(3, SPAN),
+            4,
+            2e-6,
+            &mut fft,
+            &mut Vec::new(),
+        );
         assert!(still.spectra.data.iter().all(|v| v.norm() == 0.0));
         assert!(r.band_m.iter().chain(&r.centre_m).all(|v| *v == 0.0));
     }
@@ -492,7 +501,8 @@ mod tests {
             .map(|k| 4.0 * PI * (10_000.0 + 25.0 * k as f64) / C)
             .collect();
         let inv_kr: Vec<f64> = kr.iter().map(|v| 1.0 / v).collect();
-        let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, (nb, nf, nc, na));
+        let dims = (nb, nf, nc, na);
+        let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, dims, Vec::new());
         (bands, kr)
     }
 
@@ -501,11 +511,13 @@ mod tests {
         // The reference: the split over all columns at once that mpga::theorem1_bands uses.
         let (mut bands, kr) = layout(3);
         let dims @ (nb, nf, nc, na) = bands.dims;
+        // Row-major (the stage's), and frequency-major for the reference.
         let x = noise(nf * nc, 11);
+        let xt: Vec<C64> = (0..nf * nc).map(|i| x[(i % nc) * nf + i / nc]).collect();
         let mut fft = Fft::new();
         let (mut cols, mut subs) = buffers(dims);
         let pairs = pairs_of(&Partition::new(nb, SPAN), &kr, na);
-        let moment = split(&x, dims, &pairs, &mut cols, &mut subs, &mut fft);
+        let moment = split(&xt, dims, &pairs, &mut cols, &mut subs, &mut fft);
         let (num, den) = band_sums(&subs, dims, &bands.inv_kr);
         bands.split(&x, &mut fft);
         assert_eq!(bands.moment, moment);
@@ -549,15 +561,11 @@ mod tests {
         let r: Vec<f64> = (0..nb).flat_map(|_| r0.iter().cloned()).collect();
         bands.turn_and_sum(&r, dkr, &mut back, None);
         let mut whole = synthetic(&[], &[0.0; 50]);
-        for n in 0..nc {
-            for k in 0..nf {
-                whole.spectra.data[n * nf + k] = x[k * nc + n];
-            }
-        }
+        whole.spectra.data.copy_from_slice(&x);
         correct(&mut whole, &r0, C);
         for n in 0..nc {
             for k in 0..nf {
-                let d = (whole.spectra.data[n * nf + k] - back[k * nc + n]).norm();
+                let d = (whole.spectra.data[n * nf + k] - back[n * nf + k]).norm();
                 assert!(d < 1e-9, "chirp {n} column {k}: {d}");
             }
         }
@@ -569,7 +577,15 @@ mod tests {
         let base = synthetic(&[(0.05, 0.41, 1.0)], &motion(50, 0.002));
         for (span, c) in [(f64::INFINITY, C), (f64::NAN, C), (0.0, C), (SPAN, 1e-310)] {
             let mut d = base.clone();
-            let r = space_variant(&mut d, c, &Partition::new(3, span), 4, 2e-6, &mut fft);
+            let r = space_variant(
+                &mut d,
+                c,
+                &Partition::new(3, span),
+                4,
+                2e-6,
+                &mut fft,
+                &mut Vec::new(),
+            );
             assert_eq!(r.rounds, 0, "{span} {c}");
             assert_eq!(d.spectra.data, base.spectra.data, "{span} {c}");
         }
@@ -580,14 +596,14 @@ mod tests {
         let mut fft = Fft::new();
         let part = Partition::new(3, SPAN);
         let mut z = synthetic(&[], &[0.0; 50]);
-        let r = space_variant(&mut z, C, &part, 4, 2e-6, &mut fft);
+        let r = space_variant(&mut z, C, &part, 4, 2e-6, &mut fft, &mut Vec::new());
         assert_eq!(r.rounds, 0);
         assert!(z.spectra.data.iter().all(|v| *v == C64::new(0.0, 0.0)));
         let mut few = synthetic(&[(0.0, 0.4, 1.0)], &[0.0; 50]);
         few.spectra.n_chirps = 3;
         few.spectra.data.truncate(3 * few.spectra.n_freq);
         let before = few.spectra.data.clone();
-        space_variant(&mut few, C, &part, 4, 2e-6, &mut fft);
+        space_variant(&mut few, C, &part, 4, 2e-6, &mut fft, &mut Vec::new());
         assert_eq!(few.spectra.data, before);
     }
 }

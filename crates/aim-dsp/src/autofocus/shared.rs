@@ -102,23 +102,68 @@ pub fn remove_poly(y: &[f64], order: usize) -> Vec<f64> {
 /// Applies the motion correction e^{+j K_R^k r(n)} to every row.
 pub fn correct(ifm: &mut IfMatrix, r: &[f64], sound_speed: f64) {
     let s = &mut ifm.spectra;
-    let (f0, df) = (s.f_start, s.df);
+    let (f0, df, nf) = (s.f_start, s.df, s.n_freq);
+    // Rotate by a recurrence: a sin/cos for the step and one for the phasor every 64 bins. The
+    // 64-bin runs are independent recurrences, stepped side by side (one chain at a time waits
+    // on each complex product); every bin gets the same products as one run after the other.
+    const RUN: usize = 64;
+    let runs = nf.div_ceil(RUN);
+    let (mut wr, mut wi) = (vec![0.0; runs], vec![0.0; runs]);
     for (n, &rn) in r.iter().enumerate().take(s.n_chirps) {
         if rn == 0.0 {
             continue;
         }
-        // Rotate by a recurrence: one sin/cos per row for the start and one for the step.
         let ph0 = 4.0 * PI * f0 * rn / sound_speed;
         let dph = 4.0 * PI * df * rn / sound_speed;
-        let step = C64::new(m::cos(dph), m::sin(dph));
-        let mut w = C64::new(m::cos(ph0), m::sin(ph0));
-        for (k, v) in s.row_mut(n).iter_mut().enumerate() {
-            if k % 64 == 0 {
-                let ph = ph0 + dph * k as f64;
-                w = C64::new(m::cos(ph), m::sin(ph));
-            }
-            *v *= w;
-            w *= step;
+        let (sr, si) = (m::cos(dph), m::sin(dph));
+        for (q, (c, d)) in wr.iter_mut().zip(wi.iter_mut()).enumerate() {
+            let ph = ph0 + dph * (q * RUN) as f64;
+            (*c, *d) = (m::cos(ph), m::sin(ph));
         }
+        let row = s.row_mut(n);
+        for i in 0..RUN {
+            for q in 0..runs {
+                let Some(v) = row.get_mut(q * RUN + i) else {
+                    continue;
+                };
+                let (c, d) = (wr[q], wi[q]);
+                // num_complex's `*v *= w` and `w *= step`, term for term.
+                *v = C64::new(v.re * c - v.im * d, v.im * c + v.re * d);
+                (wr[q], wi[q]) = (c * sr - d * si, d * sr + c * si);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::autofocus::testdata::{motion, synthetic};
+
+    /// The runs stepped side by side give every bin the bits of the plain recurrence (the
+    /// former loop: one phasor stepped bin after bin, renewed every 64 bins).
+    #[test]
+    fn correct_is_the_plain_recurrence_bit_for_bit() {
+        let mut ifm = synthetic(&[(0.03, 0.41, 1.0), (-0.06, 0.38, 0.5)], &[0.0; 50]);
+        let r = motion(50, 0.002);
+        let mut plain = ifm.clone();
+        let s = &mut plain.spectra;
+        let (f0, df) = (s.f_start, s.df);
+        for (n, &rn) in r.iter().enumerate() {
+            let ph0 = 4.0 * PI * f0 * rn / 343.0;
+            let dph = 4.0 * PI * df * rn / 343.0;
+            let step = C64::new(m::cos(dph), m::sin(dph));
+            let mut w = C64::new(0.0, 0.0);
+            for (k, v) in s.row_mut(n).iter_mut().enumerate() {
+                if k % 64 == 0 {
+                    let ph = ph0 + dph * k as f64;
+                    w = C64::new(m::cos(ph), m::sin(ph));
+                }
+                *v *= w;
+                w *= step;
+            }
+        }
+        correct(&mut ifm, &r, 343.0);
+        assert_eq!(ifm.spectra.data, plain.spectra.data);
     }
 }

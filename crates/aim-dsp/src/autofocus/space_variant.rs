@@ -191,6 +191,9 @@ struct Bands {
     den: Vec<f64>,
     /// Each band's energy and energy x range rate.
     moment: Vec<(f64, f64)>,
+    /// Scratch: one column's bin range rates (na) and one band column's energies (nc).
+    rate: Vec<f64>,
+    power: Vec<f64>,
 }
 
 /// One band's moments (energy, energy x range rate) while bins are added to them.
@@ -267,6 +270,8 @@ impl Bands {
             num: vec![0.0; nb * nc],
             den: vec![0.0; nb * nc],
             moment: vec![(0.0, 0.0); nb],
+            rate: vec![0.0; na],
+            power: vec![0.0; nc],
         }
     }
 
@@ -307,20 +312,21 @@ impl Bands {
         let mut lo = Held::NONE;
         let mut hi = Held::NONE;
         let moment = &mut self.moment;
+        let rate = &mut self.rate;
         for i in 0..bk {
             let k = k0 + i;
             let kr = self.kr[k];
+            // The bins' range rates first: the divisions vectorise apart from the branchy loop.
+            for (r, c) in rate.iter_mut().zip(&self.two_pi_nu) {
+                *r = if kr > 0.0 { c / kr } else { 0.0 };
+            }
             for j in 0..na {
-                let (v, b, t) = (
+                let (v, b, t, rho) = (
                     pad[i * na + j],
                     self.lower[k * na + j] as usize,
                     self.share[k * na + j],
+                    rate[j],
                 );
-                let rho = if kr > 0.0 {
-                    self.two_pi_nu[j] / kr
-                } else {
-                    0.0
-                };
                 let e = v.norm_sqr();
                 work[(b * bk + i) * na + j] = v * ((1.0 - t) * scale);
                 if lo.band != b {
@@ -355,12 +361,14 @@ impl Bands {
                     &mut self.num[b * nc..(b + 1) * nc],
                     &mut self.den[b * nc..(b + 1) * nc],
                 );
-                let mut p0 = yc[0].norm_sqr();
+                // The energies first, so that the loop over chirp pairs carries no value.
+                let p = &mut self.power[..nc];
+                for (p, y) in p.iter_mut().zip(yc) {
+                    *p = y.norm_sqr();
+                }
                 for n in 0..nc - 1 {
-                    let p1 = yc[n + 1].norm_sqr();
                     nb_[n] += (yc[n + 1] * yc[n].conj()).im * inv;
-                    db[n] += 0.5 * (p0 + p1);
-                    p0 = p1;
+                    db[n] += 0.5 * (p[n] + p[n + 1]);
                 }
             }
         }

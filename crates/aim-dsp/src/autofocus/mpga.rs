@@ -25,7 +25,9 @@ pub struct MpgaOptions {
     pub quantisation: bool,
     /// Most estimate-and-correct rounds.
     pub max_iterations: usize,
-    /// Stop once a round changes the motion estimate by less than this (rms), m.
+    /// Stop once a round changes the motion estimate by less than this (rms), m; MPGA's rounds
+    /// also stop once a round's update is under [`super::RELEVANT_PHASE_RAD`] at the centre
+    /// frequency (the space-variant stage only at this).
     pub tolerance_m: f64,
     /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see `theorem1_bands` in mpga.rs.
     pub bands: usize,
@@ -331,6 +333,13 @@ pub(super) fn mpga_in(
         return Ok(out);
     }
     let mut total = vec![0.0; nc];
+    // A round whose update is under the least phase worth correcting (at the band's centre)
+    // cannot change the image by more than that, and the rounds converge geometrically (each
+    // update a fifth to a third of the last on the jittered traces): what further rounds would
+    // add is smaller still.
+    let s = &ifm.spectra;
+    let centre_hz = s.f_start + 0.5 * s.df * s.n_freq.saturating_sub(1) as f64;
+    let relevant_m = super::detect::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz);
     for it in 0..opts.max_iterations.max(1) {
         let Some(e) = theorem1_bands(
             ifm,
@@ -352,7 +361,8 @@ pub(super) fn mpga_in(
             change += v * v;
         }
         out.iterations = it + 1;
-        if m::sqrt(change / nc as f64) < opts.tolerance_m {
+        let rms = m::sqrt(change / nc as f64);
+        if rms < opts.tolerance_m || rms < relevant_m {
             break;
         }
     }
@@ -434,6 +444,23 @@ pub(crate) mod tests {
         );
         // And the scene term of a dense 20 x 6 cm patch stays below 1 mm (0.6 rad at 16 kHz).
         assert!(rms(&without.motion_m) < 1e-3, "{}", rms(&without.motion_m));
+    }
+
+    /// The rounds stop once an update is under the relevant phase, and a round more would then
+    /// move the estimate by less than that too.
+    #[test]
+    fn rounds_stop_once_an_update_no_longer_matters() {
+        let mut ifm = synthetic(&patch(200), &motion(50, 0.002));
+        let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
+        assert!(r.iterations < 6, "{} rounds", r.iterations);
+        let once = MpgaOptions {
+            max_iterations: 1,
+            ..MpgaOptions::default()
+        };
+        let more = mpga(&mut ifm, C, &once).unwrap();
+        let kc = 4.0 * PI * 16_000.0 / C;
+        let phase = kc * rms(&more.motion_m);
+        assert!(phase < crate::autofocus::RELEVANT_PHASE_RAD, "{phase} rad");
     }
 
     #[test]

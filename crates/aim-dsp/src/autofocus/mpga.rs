@@ -27,7 +27,7 @@ pub struct MpgaOptions {
     pub max_iterations: usize,
     /// Stop once a round changes the motion estimate by less than this (rms), m; MPGA's rounds
     /// also stop once a round's update is under [`super::RELEVANT_PHASE_RAD`] at the centre
-    /// frequency (the space-variant stage only at this).
+    /// frequency (the space-variant stage stops on this tolerance alone).
     pub tolerance_m: f64,
     /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see `theorem1_bands` in mpga.rs.
     pub bands: usize,
@@ -334,12 +334,16 @@ pub(super) fn mpga_in(
     }
     let mut total = vec![0.0; nc];
     // A round whose update is under the least phase worth correcting (at the band's centre)
-    // cannot change the image by more than that, and the rounds converge geometrically (each
-    // update a fifth to a third of the last on the jittered traces): what further rounds would
-    // add is smaller still.
+    // changed the image by less than that, and the rounds converge geometrically (each update a
+    // fifth to a third of the last on the jittered traces): what further rounds would add is
+    // smaller still. A band whose centre is not above 0 Hz has no such phase: the tolerance alone.
     let s = &ifm.spectra;
     let centre_hz = s.f_start + 0.5 * s.df * s.n_freq.saturating_sub(1) as f64;
-    let relevant_m = super::detect::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz);
+    let relevant_m = if centre_hz > 0.0 {
+        super::detect::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz)
+    } else {
+        0.0
+    };
     for it in 0..opts.max_iterations.max(1) {
         let Some(e) = theorem1_bands(
             ifm,

@@ -18,7 +18,7 @@
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
 use super::shared::remove_poly;
-use super::subband::{inverse_wavenumbers, Dims, Partition};
+use super::subband::{inverse_wavenumbers, two_pi_nu, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::{m, C64};
@@ -233,16 +233,7 @@ impl Bands {
     /// The tables for `dims`, the bands kept in `subs` (resized).
     fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, mut subs: Vec<C64>) -> Self {
         let (nb, nf, nc, na) = dims;
-        let two_pi_nu: Vec<f64> = (0..na)
-            .map(|j| {
-                let nu = if j < na / 2 {
-                    j as f64 / na as f64
-                } else {
-                    (j as f64 - na as f64) / na as f64
-                };
-                2.0 * PI * nu
-            })
-            .collect();
+        let two_pi_nu: Vec<f64> = (0..na).map(|j| two_pi_nu(j, na)).collect();
         let (mut lower, mut share) = (Vec::with_capacity(nf * na), Vec::with_capacity(nf * na));
         for &kr in kr {
             for &c in &two_pi_nu {

@@ -136,19 +136,25 @@ pub(crate) fn band_sums(
     (num, den)
 }
 
+/// 2 pi nu_j of azimuth bin `j` of `na` (cycles per chirp; bins from na / 2 on are negative, the
+/// middle one included): the range rate of bin j at column k is this over kr_k.
+pub(crate) fn two_pi_nu(j: usize, na: usize) -> f64 {
+    let nu = if j < na / 2 {
+        j as f64 / na as f64
+    } else {
+        (j as f64 - na as f64) / na as f64
+    };
+    2.0 * PI * nu
+}
+
 /// For every (column k, azimuth bin j) of `na` bins: its two bands, the split between them and its
 /// range rate rho = 2 pi nu_j / kr_k (band 0 whole where kr is not positive).
 pub(crate) fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
     kr.iter()
         .flat_map(|&kr| {
             (0..na).map(move |j| {
-                let nu = if j < na / 2 {
-                    j as f64 / na as f64
-                } else {
-                    (j as f64 - na as f64) / na as f64
-                };
                 if kr > 0.0 {
-                    let rho = 2.0 * PI * nu / kr;
+                    let rho = two_pi_nu(j, na) / kr;
                     let (b, t) = part.pair(rho);
                     (b, t, rho)
                 } else {

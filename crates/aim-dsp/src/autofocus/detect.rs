@@ -6,7 +6,7 @@
 //! than two independent halves of a still scene do (a false-alarm rate calibrated by simulation)
 //! and whether what they share is large enough to change the image.
 use super::mpga::theorem1;
-use super::shared::remove_poly;
+use super::shared::{remove_poly, RELEVANT_PHASE_RAD};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::m;
@@ -18,11 +18,6 @@ use core::f64::consts::PI;
 /// 99th percentile is 2.28), a false-alarm rate estimated under 1/201 = 0.5 %, measured by
 /// `cargo run --profile test -p aim-lab --bin motion_detect -- calibrate 1 20` (docs/motion.md).
 pub const STILL_THRESHOLD: f64 = 2.9;
-
-/// The least motion worth correcting, as an rms phase at the centre frequency, rad: an rms
-/// phase error sigma keeps exp(-sigma^2) of the peak (Marechal), 0.999 at 0.0316 rad, the
-/// issue's image-correlation bar.
-pub const RELEVANT_PHASE_RAD: f64 = 0.0316;
 
 /// Polynomial order removed from Theorem 1's estimate before its size is judged: MPGA removes
 /// the quadratic (R_s), the cubic is the geometry of a scatterer off the centre.

@@ -14,14 +14,14 @@ mod subband;
 #[cfg(any(test, feature = "experimental"))]
 pub mod testdata;
 
-pub use detect::{motion_test, MotionTest, RELEVANT_PHASE_RAD, STILL_THRESHOLD};
+pub use detect::{motion_test, MotionTest, STILL_THRESHOLD};
 pub use entropy::{min_entropy, EntropyResult, ENTROPY_ITERATIONS};
 pub use map_drift::{map_drift, MapDriftResult, MAP_DRIFT_APERTURES, MAP_DRIFT_ROUNDS};
 pub use mpga::{
     mpga, mpga_cached, theorem1, MpgaOptions, MpgaResult, QuantisationCache, QuantisationTable,
 };
 pub use pga::{pga, PgaResult};
-pub use shared::{correct, poly_fit, remove_poly};
+pub use shared::{correct, poly_fit, remove_poly, RELEVANT_PHASE_RAD};
 pub use space_variant::SpaceVariantResult;
 pub use subband::Partition;
 

@@ -340,7 +340,7 @@ pub(super) fn mpga_in(
     let s = &ifm.spectra;
     let centre_hz = s.f_start + 0.5 * s.df * s.n_freq.saturating_sub(1) as f64;
     let relevant_m = if centre_hz > 0.0 {
-        super::detect::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz)
+        super::shared::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz)
     } else {
         0.0
     };

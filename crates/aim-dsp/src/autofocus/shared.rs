@@ -1,10 +1,16 @@
 //! What every autofocus shares: polynomial detrending of a motion estimate, the motion correction
-//! of the IF matrix, and the hash that keys per-trajectory caches.
+//! of the IF matrix, the hash that keys per-trajectory caches, and the least phase worth
+//! correcting (the motion test's bar and MPGA's early stop, here so neither imports the other).
 use crate::dechirp::IfMatrix;
 use crate::{m, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
+
+/// The least motion worth correcting, as an rms phase at the centre frequency, rad: an rms
+/// phase error sigma keeps exp(-sigma^2) of the peak (Marechal), 0.999 at 0.0316 rad, the
+/// issue's image-correlation bar.
+pub const RELEVANT_PHASE_RAD: f64 = 0.0316;
 
 /// FNV-1a over 64-bit words: the key of a per-trajectory cache.
 pub(crate) struct Fnv(pub(crate) u64);

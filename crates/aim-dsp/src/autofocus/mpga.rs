@@ -25,10 +25,13 @@ pub struct MpgaOptions {
     pub quantisation: bool,
     /// Most estimate-and-correct rounds.
     pub max_iterations: usize,
-    /// Stop once a round changes the motion estimate by less than this (rms), m; MPGA's rounds
-    /// also stop once a round's update is under [`super::RELEVANT_PHASE_RAD`] at the centre
-    /// frequency (the space-variant stage stops on this tolerance alone).
+    /// Stop once a round changes the motion estimate by less than this (rms), m (the
+    /// space-variant stage stops on this tolerance alone).
     pub tolerance_m: f64,
+    /// Also stop MPGA's rounds once a round's update is under [`super::RELEVANT_PHASE_RAD`] at
+    /// the band's centre frequency (what further rounds add is smaller still); `false` runs them
+    /// until `tolerance_m` or `max_iterations`.
+    pub stop_when_irrelevant: bool,
     /// Azimuth sub-bands of Theorem 1 (1 = the paper's single sum), see `theorem1_bands` in mpga.rs.
     pub bands: usize,
     /// Half-span of the scene's range rates the sub-bands cover, m per chirp (the image
@@ -51,6 +54,7 @@ impl Default for MpgaOptions {
             quantisation: true,
             max_iterations: 6,
             tolerance_m: 2e-6,
+            stop_when_irrelevant: true,
             bands: 1,
             rate_span_m: 0.0,
             fit_slope: false,
@@ -339,7 +343,7 @@ pub(super) fn mpga_in(
     // smaller still. A band whose centre is not above 0 Hz has no such phase: the tolerance alone.
     let s = &ifm.spectra;
     let centre_hz = s.f_start + 0.5 * s.df * s.n_freq.saturating_sub(1) as f64;
-    let relevant_m = if centre_hz > 0.0 {
+    let relevant_m = if centre_hz > 0.0 && opts.stop_when_irrelevant {
         super::shared::RELEVANT_PHASE_RAD * sound_speed / (4.0 * PI * centre_hz)
     } else {
         0.0
@@ -450,19 +454,50 @@ pub(crate) mod tests {
         assert!(rms(&without.motion_m) < 1e-3, "{}", rms(&without.motion_m));
     }
 
-    /// The rounds stop once an update is under the relevant phase, and a round more would then
-    /// move the estimate by less than that too.
+    /// The rounds stop once an update is under the relevant phase; a round more would then
+    /// move the estimate by less than that too, and so do all the rounds the stop saved (the
+    /// estimate and the data within that phase of the ones every round gives).
     #[test]
     fn rounds_stop_once_an_update_no_longer_matters() {
-        let mut ifm = synthetic(&patch(200), &motion(50, 0.002));
+        let base = synthetic(&patch(200), &motion(50, 0.002));
+        let mut ifm = base.clone();
         let r = mpga(&mut ifm, C, &MpgaOptions::default()).unwrap();
         assert!(r.iterations < 6, "{} rounds", r.iterations);
+        let mut all = base.clone();
+        let every = MpgaOptions {
+            tolerance_m: 0.0,
+            stop_when_irrelevant: false,
+            ..MpgaOptions::default()
+        };
+        let full = mpga(&mut all, C, &every).unwrap();
+        assert_eq!(full.iterations, 6, "without the stop every round runs");
+        let kc = 4.0 * PI * 16_000.0 / C;
+        let gap: Vec<f64> = r
+            .motion_m
+            .iter()
+            .zip(&full.motion_m)
+            .map(|(a, b)| a - b)
+            .collect();
+        assert!(
+            kc * rms(&gap) < crate::autofocus::RELEVANT_PHASE_RAD,
+            "{} rad",
+            kc * rms(&gap)
+        );
+        // The corrected data: each chirp's phase within that of every round's (Marechal: the
+        // image keeps exp(-sigma^2) > 0.999 of its peak).
+        let (mut dot, mut ee, mut ff) = (C64::new(0.0, 0.0), 0.0, 0.0);
+        for (a, b) in ifm.spectra.data.iter().zip(&all.spectra.data) {
+            dot += a * b.conj();
+            ee += a.norm_sqr();
+            ff += b.norm_sqr();
+        }
+        let coherence = dot.norm() / m::sqrt(ee * ff);
+        assert!(coherence > 0.999, "{coherence}");
         let once = MpgaOptions {
             max_iterations: 1,
             ..MpgaOptions::default()
         };
         let more = mpga(&mut ifm, C, &once).unwrap();
-        let kc = 4.0 * PI * 16_000.0 / C;
         let phase = kc * rms(&more.motion_m);
         assert!(phase < crate::autofocus::RELEVANT_PHASE_RAD, "{phase} rad");
     }

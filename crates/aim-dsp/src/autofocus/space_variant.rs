@@ -538,6 +538,13 @@ mod tests {
             .zip(&bands.subs)
             .fold(0.0f64, |w, (a, b)| w.max((a - b).norm()));
         assert!(worst < 1e-12, "{worst}");
+        // The fused split's sums are those of a split of the data it wrote, bit for bit.
+        let (mut again, _) = layout(3);
+        again.split(&back, &mut fft);
+        assert_eq!(again.subs, bands.subs);
+        assert_eq!(again.num, bands.num);
+        assert_eq!(again.den, bands.den);
+        assert_eq!(again.moment, bands.moment);
     }
 
     #[test]

@@ -6,12 +6,11 @@
 //! than two independent halves of a still scene do (a false-alarm rate calibrated by simulation)
 //! and whether what they share is large enough to change the image.
 use super::mpga::theorem1;
-use super::shared::{remove_poly, RELEVANT_PHASE_RAD};
+use super::shared::{remove_poly, Scratch, RELEVANT_PHASE_RAD};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::m;
 use alloc::vec;
-use alloc::vec::Vec;
 use core::f64::consts::PI;
 
 /// The statistic's threshold: the largest of 200 still traces (ten scenes x seeds 1 to 20; their
@@ -58,16 +57,22 @@ pub fn motion_test(
     centre_hz: f64,
     fft: &mut Fft,
 ) -> Option<MotionTest> {
-    motion_test_in(ifm, sound_speed, centre_hz, fft, &mut Vec::new())
+    motion_test_in(
+        ifm,
+        sound_speed,
+        centre_hz,
+        fft,
+        &mut Scratch::new(&mut [], 0),
+    )
 }
 
-/// [`motion_test`] with the range profiles in `prof` (memory the caller reuses).
+/// [`motion_test`] with the range profiles in `scratch` (memory the caller reuses).
 pub(super) fn motion_test_in(
     ifm: &IfMatrix,
     sound_speed: f64,
     centre_hz: f64,
     fft: &mut Fft,
-    prof: &mut Vec<crate::C64>,
+    scratch: &mut Scratch,
 ) -> Option<MotionTest> {
     let s = &ifm.spectra;
     let (nc, nf) = (s.n_chirps, s.n_freq);
@@ -75,8 +80,8 @@ pub(super) fn motion_test_in(
         return None;
     }
     let est = remove_poly(&theorem1(ifm, sound_speed)?, ORDER);
-    prof.clear();
-    prof.extend_from_slice(&s.data);
+    let prof = scratch.take(s.data.len());
+    prof.copy_from_slice(&s.data);
     fft.forward_chunks(prof, nf);
     let (mut mean, mut var) = (vec![0.0; nc - 1], vec![0.0; nc - 1]);
     let (mut coh, mut energy) = (0.0, 0.0);

@@ -28,7 +28,7 @@ pub use subband::Partition;
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
-use crate::DspError;
+use crate::{DspError, C64};
 use alloc::string::String;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
@@ -196,6 +196,21 @@ pub fn autofocus_cached(
     fft: &mut Fft,
     cache: &mut QuantisationCache,
 ) -> Result<AutofocusReport, DspError> {
+    autofocus_in(ifm, acq, window, opts, fft, cache, &mut [])
+}
+
+/// [`autofocus_cached`] working in `spare` where it is long enough: memory the caller has
+/// already touched and no longer needs (the pipeline's cleaned samples; their contents are
+/// overwritten). The same results whatever `spare` holds.
+pub(crate) fn autofocus_in(
+    ifm: &mut IfMatrix,
+    acq: &Acquisition,
+    window: &Window,
+    opts: &AutofocusOptions,
+    fft: &mut Fft,
+    cache: &mut QuantisationCache,
+    spare: &mut [C64],
+) -> Result<AutofocusReport, DspError> {
     acq.validate()?;
     let c = acq.sound_speed;
     let fc = acq.chirp.centre();
@@ -205,7 +220,8 @@ pub fn autofocus_cached(
     };
     // One buffer for both tests' range profiles and the space-variant bands: fresh memory is
     // slow to fault in on the development VM (setting up the bands, 277 new pages, took 0.8 ms).
-    let mut scratch = Vec::with_capacity(ifm.spectra.data.len() * opts.space_variant_bands.max(1));
+    let need = ifm.spectra.data.len() * opts.space_variant_bands.max(1);
+    let mut scratch = shared::Scratch::new(spare, need);
     // The test runs on the exact dechirp (the default); the paper's whole-sample dechirp leaves
     // quantisation errors that MPGA's table must remove whatever the motion.
     if opts.detect && ifm.mode == crate::dechirp::DechirpMode::Exact {

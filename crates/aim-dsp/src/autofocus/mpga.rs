@@ -5,7 +5,7 @@
 //!
 //! its second-order part (the secondary phase terms R_s(n)) removed by a quadratic fit, and the
 //! correction e^{+j K_R^k R_e(n)} applied per range index k. Repeated while it still moves.
-use super::shared::{correct, remove_poly, Fnv};
+use super::shared::{correct, remove_poly, Fnv, Scratch};
 use super::space_variant::{space_variant, SpaceVariantResult};
 use super::subband::{
     band_sums as split_sums, buffers, columns_of, inverse_wavenumbers, pairs_of, split, Partition,
@@ -294,7 +294,7 @@ pub fn mpga_cached(
         opts,
         cache,
         &mut Fft::new(),
-        &mut Vec::new(),
+        &mut Scratch::new(&mut [], 0),
     )
 }
 
@@ -306,7 +306,7 @@ pub(super) fn mpga_in(
     opts: &MpgaOptions,
     cache: &mut QuantisationCache,
     fft: &mut Fft,
-    scratch: &mut Vec<C64>,
+    scratch: &mut Scratch,
 ) -> Result<MpgaResult, DspError> {
     if !(sound_speed.is_finite() && sound_speed > 0.0) {
         return Err(DspError::InvalidParameter(

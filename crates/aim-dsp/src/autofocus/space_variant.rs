@@ -17,7 +17,7 @@
 //! drift: a lone point with no error at all (at x = 10 cm) keeps 0.990 / 0.987 / 0.980 / 0.916 of
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
-use super::shared::remove_poly;
+use super::shared::{remove_poly, Scratch};
 use super::subband::{inverse_wavenumbers, two_pi_nu, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
@@ -56,7 +56,7 @@ pub(super) fn space_variant(
     rounds: usize,
     tolerance_m: f64,
     fft: &mut Fft,
-    scratch: &mut Vec<C64>,
+    scratch: &mut Scratch,
 ) -> SpaceVariantResult {
     let s = &mut ifm.spectra;
     let (nc, nf, nb) = (s.n_chirps, s.n_freq, part.bands);
@@ -81,7 +81,7 @@ pub(super) fn space_variant(
     let na = (nc + nc / 4 + 1).next_power_of_two();
     let dims = (nb, nf, nc, na);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    let mut bands = Bands::new(part, &kr, &inv_kr, dims, core::mem::take(scratch));
+    let mut bands = Bands::new(part, &kr, &inv_kr, dims, scratch.take(nb * nf * nc));
     bands.split(&s.data, fft);
     for round in 0..rounds {
         let (num, den) = (&bands.num, &bands.den);
@@ -161,7 +161,6 @@ pub(super) fn space_variant(
             break;
         }
     }
-    *scratch = bands.subs;
     out
 }
 
@@ -172,7 +171,7 @@ const BLOCK: usize = 16;
 
 /// The stage's bands of the current data, frequency-major and unpadded (band b's column k at
 /// (b nf + k) nc), with Theorem 1's sums over them, and the split's fixed tables and scratch.
-struct Bands {
+struct Bands<'s> {
     dims: Dims,
     /// Every (column, azimuth bin)'s lower band and the upper band's share ([`Partition::pair`]).
     lower: Vec<u32>,
@@ -184,7 +183,7 @@ struct Bands {
     /// One block's padded columns (BLOCK na) and padded bands (nb BLOCK na).
     pad: Vec<C64>,
     work: Vec<C64>,
-    subs: Vec<C64>,
+    subs: &'s mut [C64],
     /// Theorem 1's numerator and energy per band and chirp pair (band-major), as
     /// [`super::subband::band_sums`].
     num: Vec<f64>,
@@ -229,9 +228,9 @@ impl Held {
     }
 }
 
-impl Bands {
-    /// The tables for `dims`, the bands kept in `subs` (resized).
-    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, mut subs: Vec<C64>) -> Self {
+impl<'s> Bands<'s> {
+    /// The tables for `dims`, the bands kept in `subs` (nb nf nc values, cleared).
+    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, subs: &'s mut [C64]) -> Self {
         let (nb, nf, nc, na) = dims;
         let two_pi_nu: Vec<f64> = (0..na).map(|j| two_pi_nu(j, na)).collect();
         let (mut lower, mut share) = (Vec::with_capacity(nf * na), Vec::with_capacity(nf * na));
@@ -246,8 +245,7 @@ impl Bands {
                 share.push(t);
             }
         }
-        subs.clear();
-        subs.resize(nb * nf * nc, C64::new(0.0, 0.0));
+        subs.fill(C64::new(0.0, 0.0));
         Bands {
             subs,
             dims,
@@ -481,7 +479,7 @@ mod tests {
             4,
             2e-6,
             &mut fft,
-            &mut Vec::new(),
+            &mut Scratch::new(&mut [], 0),
         );
         assert!(still.spectra.data.iter().all(|v| v.norm() == 0.0));
         assert!(r.band_m.iter().chain(&r.centre_m).all(|v| *v == 0.0));
@@ -494,21 +492,23 @@ mod tests {
     }
 
     /// The stage's bands over the default geometry's grid (nf 481, nc 50, na 64), K_R^k, 1 / K_R^k.
-    fn layout(nb: usize) -> (Bands, Vec<f64>) {
+    fn layout(nb: usize, subs: &mut Vec<C64>) -> (Bands<'_>, Vec<f64>) {
         let (nf, nc, na) = (481, 50, 64);
         let kr: Vec<f64> = (0..nf)
             .map(|k| 4.0 * PI * (10_000.0 + 25.0 * k as f64) / C)
             .collect();
         let inv_kr: Vec<f64> = kr.iter().map(|v| 1.0 / v).collect();
         let dims = (nb, nf, nc, na);
-        let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, dims, Vec::new());
+        subs.resize(nb * nf * nc, C64::new(0.0, 0.0));
+        let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, dims, subs);
         (bands, kr)
     }
 
     #[test]
     fn the_stages_blocks_are_the_whole_matrix_split_bit_for_bit() {
         // The reference: the split over all columns at once that mpga::theorem1_bands uses.
-        let (mut bands, kr) = layout(3);
+        let mut mem = Vec::new();
+        let (mut bands, kr) = layout(3, &mut mem);
         let dims @ (nb, nf, nc, na) = bands.dims;
         // Row-major (the stage's), and frequency-major for the reference.
         let x = noise(nf * nc, 11);
@@ -531,15 +531,16 @@ mod tests {
         // Turned by nothing and split again in the same pass: the same bands.
         let mut back = vec![C64::new(0.0, 0.0); nf * nc];
         let dkr = 4.0 * PI * 25.0 / C;
-        let before = bands.subs.clone();
+        let before = bands.subs.to_vec();
         bands.turn_and_sum(&vec![0.0; nb * nc], dkr, &mut back, Some(&mut fft));
         let worst = before
             .iter()
-            .zip(&bands.subs)
+            .zip(bands.subs.iter())
             .fold(0.0f64, |w, (a, b)| w.max((a - b).norm()));
         assert!(worst < 1e-12, "{worst}");
         // The fused split's sums are those of a split of the data it wrote, bit for bit.
-        let (mut again, _) = layout(3);
+        let mut mem = Vec::new();
+        let (mut again, _) = layout(3, &mut mem);
         again.split(&back, &mut fft);
         assert_eq!(again.subs, bands.subs);
         assert_eq!(again.num, bands.num);
@@ -549,7 +550,8 @@ mod tests {
 
     #[test]
     fn the_stages_split_sums_back_and_turns_like_mpga() {
-        let (mut bands, _) = layout(3);
+        let mut mem = Vec::new();
+        let (mut bands, _) = layout(3, &mut mem);
         let (nb, nf, nc, _) = bands.dims;
         let x = noise(nf * nc, 7);
         let mut fft = Fft::new();
@@ -590,7 +592,7 @@ mod tests {
                 4,
                 2e-6,
                 &mut fft,
-                &mut Vec::new(),
+                &mut Scratch::new(&mut [], 0),
             );
             assert_eq!(r.rounds, 0, "{span} {c}");
             assert_eq!(d.spectra.data, base.spectra.data, "{span} {c}");
@@ -602,14 +604,30 @@ mod tests {
         let mut fft = Fft::new();
         let part = Partition::new(3, SPAN);
         let mut z = synthetic(&[], &[0.0; 50]);
-        let r = space_variant(&mut z, C, &part, 4, 2e-6, &mut fft, &mut Vec::new());
+        let r = space_variant(
+            &mut z,
+            C,
+            &part,
+            4,
+            2e-6,
+            &mut fft,
+            &mut Scratch::new(&mut [], 0),
+        );
         assert_eq!(r.rounds, 0);
         assert!(z.spectra.data.iter().all(|v| *v == C64::new(0.0, 0.0)));
         let mut few = synthetic(&[(0.0, 0.4, 1.0)], &[0.0; 50]);
         few.spectra.n_chirps = 3;
         few.spectra.data.truncate(3 * few.spectra.n_freq);
         let before = few.spectra.data.clone();
-        space_variant(&mut few, C, &part, 4, 2e-6, &mut fft, &mut Vec::new());
+        space_variant(
+            &mut few,
+            C,
+            &part,
+            4,
+            2e-6,
+            &mut fft,
+            &mut Scratch::new(&mut [], 0),
+        );
         assert_eq!(few.spectra.data, before);
     }
 }

@@ -97,6 +97,6 @@ impl Context {
         for &(s, ms) in laps {
             l.charge(s, ms);
         }
-        super::after_if(self, ifm, &train, report, l, cfg)
+        super::after_if(self, ifm, &train, report, l, cfg, Vec::new())
     }
 }

@@ -7,7 +7,7 @@ use crate::fft::Fft;
 use crate::geometry::Acquisition;
 use crate::image::{ComplexImage, Image};
 use crate::multilook::{combine, sub_apertures, sub_bands};
-use crate::rma::{rma, RmaOptions};
+use crate::rma::{rma_in, RmaOptions};
 use crate::spectra::RangeSpectra;
 use crate::{DspError, C64};
 use core::sync::atomic::Ordering;
@@ -34,6 +34,18 @@ impl ImageFormer<'_> {
         n0: usize,
         fft: &mut Fft,
     ) -> Result<ComplexImage, DspError> {
+        self.form_in(s, n0, fft, &mut [])
+    }
+
+    /// [`ImageFormer::form`] with the RMA's azimuth spectra in `spare` where it suffices
+    /// (memory no longer needed whose pages are in: `rma_in`).
+    pub(super) fn form_in(
+        &self,
+        s: &RangeSpectra,
+        n0: usize,
+        fft: &mut Fft,
+        spare: &mut [C64],
+    ) -> Result<ComplexImage, DspError> {
         let (cfg, acq) = (self.cfg, &self.cfg.acq);
         let n = s.n_chirps;
         let sub = Acquisition {
@@ -43,7 +55,7 @@ impl ImageFormer<'_> {
         };
         let x_offset_m = self.positions[n0][0] + 0.5 * sub.aperture_m;
         match cfg.former.method {
-            Former::Rma => rma(
+            Former::Rma => rma_in(
                 s,
                 &sub,
                 &cfg.window,
@@ -53,6 +65,7 @@ impl ImageFormer<'_> {
                     ..RmaOptions::default()
                 },
                 fft,
+                spare,
             ),
             Former::Bp => backproject(
                 s,
@@ -76,17 +89,19 @@ pub(super) struct Looks {
 }
 
 /// Forms the looks of `spectra`; the full-band complex image only when `full` (a single look
-/// needs it anyway). Checks the cancellation flag between looks.
+/// needs it anyway), in `spare`'s memory where it suffices. Checks the cancellation flag between
+/// looks.
 pub(super) fn looks(
     spectra: &RangeSpectra,
     former: &ImageFormer<'_>,
     full: bool,
     ctx: &mut Context,
+    spare: &mut [C64],
 ) -> Result<Looks, DspError> {
     let cfg = former.cfg;
     let multi = cfg.looks.multi();
     let complex = if full || !multi {
-        Some(former.form(spectra, 0, &mut ctx.fft)?)
+        Some(former.form_in(spectra, 0, &mut ctx.fft, spare)?)
     } else {
         None
     };

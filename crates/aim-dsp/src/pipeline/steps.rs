@@ -3,11 +3,11 @@
 //! the [`Cleaned`] samples, and the IF matrix (dechirped, then autofocused).
 use super::report::{Laps, Stage};
 use super::{Config, Context, Report};
-use crate::autofocus::autofocus_cached;
+use crate::autofocus::autofocus_in;
 use crate::cancel::cancel;
 use crate::dechirp::{dechirp_with, IfMatrix};
 use crate::sync::find_start;
-use crate::DspError;
+use crate::{DspError, C64};
 use std::borrow::Cow;
 use std::vec::Vec;
 
@@ -166,22 +166,25 @@ pub(super) fn dechirp(
     Ok(ifm)
 }
 
-/// Autofocus of the IF matrix in place (`cfg.autofocus`; nothing when it is off).
+/// Autofocus of the IF matrix in place (`cfg.autofocus`; nothing when it is off), working in
+/// `spare` (samples no longer needed, whose pages are already faulted in) where it suffices.
 pub(super) fn autofocus(
     mut ifm: IfMatrix,
     cfg: &Config,
     ctx: &mut Context,
     report: &mut Report,
     laps: &mut Laps,
+    spare: &mut [C64],
 ) -> Result<IfMatrix, DspError> {
     if let Some(opts) = &cfg.autofocus {
-        let ar = autofocus_cached(
+        let ar = autofocus_in(
             &mut ifm,
             &cfg.acq,
             &cfg.window,
             opts,
             &mut ctx.fft,
             &mut ctx.quantisation,
+            spare,
         )?;
         report.warnings.extend(ar.warnings.iter().cloned());
         report.autofocus = Some(ar);

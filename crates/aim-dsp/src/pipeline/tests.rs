@@ -205,3 +205,61 @@ fn sva_lowers_a_points_side_lobes_at_the_same_widths() {
         );
     }
 }
+
+/// The spare memory autofocus and the RMA borrow from the cleaned samples is only written before
+/// it is read: filled with NaN (and long enough for both), the motion-corrected data, the
+/// autofocus report and the image are bit for bit those of runs with memory of their own.
+#[test]
+fn the_spare_samples_memory_changes_nothing() {
+    use crate::autofocus::testdata::{motion, synthetic};
+    use crate::autofocus::{autofocus_cached, autofocus_in, AutofocusOptions, QuantisationCache};
+    use crate::fft::Fft;
+    use crate::rma::{rma, rma_in, RmaOptions};
+    let acq = Acquisition::default();
+    let window = crate::geometry::Window::default_for(acq.range_m);
+    let before = synthetic(&[(0.03, 0.41, 1.0), (-0.05, 0.38, 0.6)], &motion(50, 0.002));
+    let opts = AutofocusOptions::new(crate::autofocus::AutofocusMethod::Mpga);
+    let mut fft = Fft::new();
+    let mut own = before.clone();
+    let r0 = autofocus_cached(
+        &mut own,
+        &acq,
+        &window,
+        &opts,
+        &mut fft,
+        &mut QuantisationCache::default(),
+    )
+    .unwrap();
+    let mut spare =
+        vec![crate::C64::new(f64::NAN, f64::NAN); 4 * before.spectra.data.len() + 200_000];
+    let mut used = before.clone();
+    let r1 = autofocus_in(
+        &mut used,
+        &acq,
+        &window,
+        &opts,
+        &mut fft,
+        &mut QuantisationCache::default(),
+        &mut spare,
+    )
+    .unwrap();
+    assert!(r0.motion_test.is_some_and(|t| t.motion), "the scene moves");
+    assert_eq!(r0, r1);
+    assert_eq!(own.spectra.data, used.spectra.data);
+    let s = own.to_spectra();
+    let a = rma(&s, &acq, &window, &RmaOptions::default(), &mut fft).unwrap();
+    spare
+        .iter_mut()
+        .for_each(|v| *v = crate::C64::new(f64::NAN, f64::NAN));
+    let b = rma_in(
+        &s,
+        &acq,
+        &window,
+        &RmaOptions::default(),
+        &mut fft,
+        &mut spare,
+    )
+    .unwrap();
+    assert!(a.data.iter().all(|v| v.re.is_finite()));
+    assert_eq!(a.data, b.data);
+}

@@ -10,10 +10,35 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
+/// The azimuth spectra's memory: a caller's spare slice (pages already faulted in) or its own.
+pub(crate) enum Buf<'a> {
+    Own(Vec<C64>),
+    Spare(&'a mut [C64]),
+}
+
+impl core::ops::Deref for Buf<'_> {
+    type Target = [C64];
+    fn deref(&self) -> &[C64] {
+        match self {
+            Buf::Own(v) => v,
+            Buf::Spare(s) => s,
+        }
+    }
+}
+
+impl core::ops::DerefMut for Buf<'_> {
+    fn deref_mut(&mut self) -> &mut [C64] {
+        match self {
+            Buf::Own(v) => v,
+            Buf::Spare(s) => s,
+        }
+    }
+}
+
 /// The azimuth spectra of every frequency column, referenced to the first chirp's x.
-pub(crate) struct Azimuth {
+pub(crate) struct Azimuth<'a> {
     /// a[p * n_freq + k].
-    pub a: Vec<C64>,
+    pub a: Buf<'a>,
     /// Azimuth wavenumber of bin p, rad/m.
     pub kx: Vec<f64>,
     /// Azimuth FFT length.
@@ -43,14 +68,15 @@ impl Line {
 }
 
 /// Step 1 of the RMA: zero-padded azimuth FFT of each frequency column, phase-referenced to
-/// the line's first x.
-pub(crate) fn azimuth_spectra(
+/// the line's first x; written into `spare` when it is long enough (every value is written).
+pub(crate) fn azimuth_spectra<'a>(
     s: &RangeSpectra,
     line: Line,
     window: &Window,
     opts: &RmaOptions,
     fft: &mut Fft,
-) -> Azimuth {
+    spare: &'a mut [C64],
+) -> Azimuth<'a> {
     let (dxa, x_first) = (line.spacing_m, line.x_first);
     let aperture = dxa * (s.n_chirps.max(2) - 1) as f64;
     let extent =
@@ -62,7 +88,11 @@ pub(crate) fn azimuth_spectra(
         .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
         .collect();
     let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
-    let mut a = vec![C64::new(0.0, 0.0); nx * s.n_freq]; // a[p * n_freq + k]
+    let mut a = if spare.len() >= nx * s.n_freq {
+        Buf::Spare(&mut spare[..nx * s.n_freq])
+    } else {
+        Buf::Own(vec![C64::new(0.0, 0.0); nx * s.n_freq])
+    }; // a[p * n_freq + k]
     let mut col = vec![C64::new(0.0, 0.0); nx];
     for k in 0..s.n_freq {
         col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));

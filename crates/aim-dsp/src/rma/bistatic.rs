@@ -293,7 +293,8 @@ pub fn rma_bistatic(
     }
     let c = acq.sound_speed;
     let x_first = acq.nominal_x(0) + opts.x_offset_m;
-    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft);
+    let Azimuth { a, kx, nx, dxa } =
+        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, &mut []);
     let kof = |f: f64| 2.0 * PI * f / c;
     let (k0, dk) = (kof(s.freq(0)), kof(s.df));
     let k_hi = kof(s.freq(s.n_freq - 1));

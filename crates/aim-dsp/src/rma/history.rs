@@ -149,7 +149,7 @@ pub fn rma_history(ph: &PhaseHistory, grid: &Grid, fft: &mut Fft) -> Result<Volu
         x_first: line.x_first,
         spacing_m: line.spacing_m,
     };
-    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(&s, az, &w, &opts, fft);
+    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(&s, az, &w, &opts, fft, &mut []);
     // Each pixel row's distance from the line, per plane.
     let rho = |r: usize, z: f64| {
         let (dy, dz) = (w.y(r) - line.y_m, z - line.z_m);

@@ -106,6 +106,19 @@ pub fn rma(
     opts: &RmaOptions,
     fft: &mut Fft,
 ) -> Result<ComplexImage, DspError> {
+    rma_in(s, acq, window, opts, fft, &mut [])
+}
+
+/// [`rma`] with its azimuth spectra in `spare` where it is long enough (memory the caller has
+/// already touched and no longer needs; its contents are overwritten): the same image.
+pub(crate) fn rma_in(
+    s: &RangeSpectra,
+    acq: &Acquisition,
+    window: &Window,
+    opts: &RmaOptions,
+    fft: &mut Fft,
+    spare: &mut [C64],
+) -> Result<ComplexImage, DspError> {
     window.validate()?;
     acq.validate()?;
     if s.n_chirps < 2 || s.n_freq < 2 || s.n_chirps != acq.n_chirps {
@@ -119,7 +132,8 @@ pub fn rma(
     let c = acq.sound_speed;
     // Monostatic (or the midpoint approximation): the phase centre halfway between speaker and mic.
     let x_first = acq.nominal_x(0) + 0.5 * acq.mic_offset_m[0] + opts.x_offset_m;
-    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft);
+    let Azimuth { a, kx, nx, dxa } =
+        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, spare);
     // 2 + 3. Matched filter and Stolt interpolation onto a uniform ky grid.
     let kk = |f: f64| 4.0 * PI * f / c;
     let f_lo = s.freq(0);

@@ -81,7 +81,7 @@ pub(super) fn space_variant(
     let na = (nc + nc / 4 + 1).next_power_of_two();
     let dims = (nb, nf, nc, na);
     let inv_kr = inverse_wavenumbers(s, sound_speed);
-    let mut bands = Bands::new(part, &kr, &inv_kr, dims, scratch.take(nb * nf * nc));
+    let mut bands = Bands::new(part, &kr, &inv_kr, dims, scratch.take(Bands::words(dims)));
     bands.split(&s.data, fft);
     for round in 0..rounds {
         let (num, den) = (&bands.num, &bands.den);
@@ -173,11 +173,12 @@ const BLOCK: usize = 16;
 /// (b nf + k) nc), with Theorem 1's sums over them, and the split's fixed tables and scratch.
 struct Bands<'s> {
     dims: Dims,
-    /// Every (column, azimuth bin)'s lower band and the upper band's share ([`Partition::pair`]).
-    lower: Vec<u32>,
-    share: Vec<f64>,
-    /// 2 pi nu_j per azimuth bin and K_R^k per column: the bin's range rate is their ratio.
-    two_pi_nu: Vec<f64>,
+    /// Every (column, azimuth bin)'s lower band, the upper band's share ([`Partition::pair`])
+    /// and range rate (column k's bin j at k na + j).
+    lower: &'s mut [u32],
+    share: &'s mut [f64],
+    rate: &'s mut [f64],
+    /// K_R^k per column and its inverse.
     kr: Vec<f64>,
     inv_kr: Vec<f64>,
     /// One block's padded columns (BLOCK na) and padded bands (nb BLOCK na).
@@ -190,8 +191,7 @@ struct Bands<'s> {
     den: Vec<f64>,
     /// Each band's energy and energy x range rate.
     moment: Vec<(f64, f64)>,
-    /// Scratch: one column's bin range rates (na) and one band column's energies (nc).
-    rate: Vec<f64>,
+    /// Scratch: one band column's energies (nc).
     power: Vec<f64>,
 }
 
@@ -229,20 +229,39 @@ impl Held {
 }
 
 impl<'s> Bands<'s> {
-    /// The tables for `dims`, the bands kept in `subs` (nb nf nc values, cleared).
-    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, subs: &'s mut [C64]) -> Self {
+    /// The complex values [`Bands::new`] takes for `dims`: the bands (nb nf nc) and the tables
+    /// (a share and a range rate per bin, f64, and a lower band, u32).
+    fn words(dims: Dims) -> usize {
         let (nb, nf, nc, na) = dims;
+        let bins = nf * na;
+        nb * nf * nc + (2 * bins + bins.div_ceil(2)).div_ceil(2)
+    }
+
+    /// The tables for `dims` and the bands, in `mem` ([`Bands::words`] values, contents
+    /// overwritten: the caller's spare memory, whose pages are already in).
+    fn new(part: &Partition, kr: &[f64], inv_kr: &[f64], dims: Dims, mem: &'s mut [C64]) -> Self {
+        let (nb, nf, nc, na) = dims;
+        let bins = nf * na;
+        let (subs, rest) = mem.split_at_mut(nb * nf * nc);
+        // Views of the rest as f64 and u32 (smaller sizes and alignments: these casts cannot fail).
+        let rest: &mut [f64] = bytemuck::cast_slice_mut(rest);
+        let (share, rest) = rest.split_at_mut(bins);
+        let (rate, rest) = rest.split_at_mut(bins);
+        let lower: &mut [u32] = bytemuck::cast_slice_mut(rest);
+        let lower = &mut lower[..bins];
         let two_pi_nu: Vec<f64> = (0..na).map(|j| two_pi_nu(j, na)).collect();
-        let (mut lower, mut share) = (Vec::with_capacity(nf * na), Vec::with_capacity(nf * na));
-        for &kr in kr {
-            for &c in &two_pi_nu {
+        for (k, &kr) in kr.iter().enumerate() {
+            for (j, &c) in two_pi_nu.iter().enumerate() {
+                // The bins' range rates, as the split's moments read them.
+                let rho = if kr > 0.0 { c / kr } else { 0.0 };
                 let (b, t) = if kr > 0.0 {
                     part.pair(c / kr)
                 } else {
                     (0, 0.0)
                 };
-                lower.push(b as u32);
-                share.push(t);
+                lower[k * na + j] = b as u32;
+                share[k * na + j] = t;
+                rate[k * na + j] = rho;
             }
         }
         subs.fill(C64::new(0.0, 0.0));
@@ -251,7 +270,7 @@ impl<'s> Bands<'s> {
             dims,
             lower,
             share,
-            two_pi_nu,
+            rate,
             kr: kr.to_vec(),
             inv_kr: inv_kr.to_vec(),
             pad: vec![C64::new(0.0, 0.0); BLOCK * na],
@@ -259,7 +278,6 @@ impl<'s> Bands<'s> {
             num: vec![0.0; nb * nc],
             den: vec![0.0; nb * nc],
             moment: vec![(0.0, 0.0); nb],
-            rate: vec![0.0; na],
             power: vec![0.0; nc],
         }
     }
@@ -301,20 +319,14 @@ impl<'s> Bands<'s> {
         let mut lo = Held::NONE;
         let mut hi = Held::NONE;
         let moment = &mut self.moment;
-        let rate = &mut self.rate;
         for i in 0..bk {
             let k = k0 + i;
-            let kr = self.kr[k];
-            // The bins' range rates first: the divisions vectorise apart from the branchy loop.
-            for (r, c) in rate.iter_mut().zip(&self.two_pi_nu) {
-                *r = if kr > 0.0 { c / kr } else { 0.0 };
-            }
             for j in 0..na {
                 let (v, b, t, rho) = (
                     pad[i * na + j],
                     self.lower[k * na + j] as usize,
                     self.share[k * na + j],
-                    rate[j],
+                    self.rate[k * na + j],
                 );
                 let e = v.norm_sqr();
                 work[(b * bk + i) * na + j] = v * ((1.0 - t) * scale);
@@ -499,7 +511,7 @@ mod tests {
             .collect();
         let inv_kr: Vec<f64> = kr.iter().map(|v| 1.0 / v).collect();
         let dims = (nb, nf, nc, na);
-        subs.resize(nb * nf * nc, C64::new(0.0, 0.0));
+        subs.resize(Bands::words(dims), C64::new(0.0, 0.0));
         let bands = Bands::new(&Partition::new(nb, SPAN), &kr, &inv_kr, dims, subs);
         (bands, kr)
     }

@@ -140,6 +140,7 @@ pub(super) fn motion_test_in(
 mod tests {
     use super::*;
     use crate::autofocus::testdata::{motion, synthetic, uniform};
+    use alloc::vec::Vec;
 
     const C: f64 = 343.0;
 

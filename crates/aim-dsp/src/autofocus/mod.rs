@@ -218,9 +218,15 @@ pub(crate) fn autofocus_in(
         method: alloc::format!("{:?}", opts.method).to_lowercase(),
         ..Default::default()
     };
-    // One buffer for both tests' range profiles and the space-variant bands: fresh memory is
-    // slow to fault in on the development VM (setting up the bands, 277 new pages, took 0.8 ms).
-    let need = ifm.spectra.data.len() * opts.space_variant_bands.max(1);
+    // One buffer for both tests' range profiles and the space-variant bands and tables: fresh
+    // memory is slow to fault in on the development VM (setting up the bands, 277 new pages,
+    // took 0.8 ms).
+    let s = &ifm.spectra;
+    let need = s.data.len().max(space_variant::words(
+        opts.space_variant_bands,
+        s.n_freq,
+        s.n_chirps,
+    ));
     let mut scratch = shared::Scratch::new(spare, need);
     // The test runs on the exact dechirp (the default); the paper's whole-sample dechirp leaves
     // quantisation errors that MPGA's table must remove whatever the motion.

@@ -13,9 +13,9 @@ use core::f64::consts::PI;
 pub const RELEVANT_PHASE_RAD: f64 = 0.0316;
 
 /// Working memory the autofocus steps borrow in turn (the motion tests' range profiles, the
-/// strips' bands): the caller's spare slice when it is long enough (memory an earlier stage has
-/// already faulted in: fresh pages are slow, 0.8 ms for the bands on the development VM), else a
-/// buffer of its own reserved once.
+/// strips' bands and tables): the caller's spare slice when it is long enough (memory an earlier
+/// stage has already faulted in: fresh pages are slow, 0.8 ms for the bands on the development
+/// VM), else a buffer of its own, reserved once for the largest `need`.
 pub(crate) struct Scratch<'a> {
     spare: &'a mut [C64],
     own: Vec<C64>,

@@ -47,8 +47,9 @@ pub struct SpaceVariantResult {
 /// Runs `rounds` rounds on `ifm` in place (stops once a round moves the energy-weighted
 /// correction by less than `tolerance_m` rms). `part` gives the bands; fewer than 4 chirps, no
 /// energy, a span that is not positive and finite, or a K_R that overflows leave the data
-/// untouched. `scratch` holds the bands (memory the caller reuses: fresh pages are slow to fault
-/// in). The data are turned in place, row-major, without a frequency-major copy.
+/// untouched. `scratch` holds the bands and the split's tables ([`words`] values; memory the
+/// caller reuses: fresh pages are slow to fault in). The data are turned in place, row-major,
+/// without a frequency-major copy.
 pub(super) fn space_variant(
     ifm: &mut IfMatrix,
     sound_speed: f64,
@@ -76,10 +77,7 @@ pub(super) fn space_variant(
     if kr.iter().any(|v| !v.is_finite()) {
         return out;
     }
-    // Zero-padded by a quarter: the band filters are smooth in azimuth frequency, so their
-    // impulse responses are short (measured: the same images as padding to twice the chirps).
-    let na = (nc + nc / 4 + 1).next_power_of_two();
-    let dims = (nb, nf, nc, na);
+    let dims = (nb, nf, nc, padded(nc));
     let inv_kr = inverse_wavenumbers(s, sound_speed);
     let mut bands = Bands::new(part, &kr, &inv_kr, dims, scratch.take(Bands::words(dims)));
     bands.split(&s.data, fft);
@@ -162,6 +160,19 @@ pub(super) fn space_variant(
         }
     }
     out
+}
+
+/// The azimuth length the bands are split at: zero-padded by a quarter (the band filters are
+/// smooth in azimuth frequency, so their impulse responses are short; measured: the same images
+/// as padding to twice the chirps).
+fn padded(nc: usize) -> usize {
+    (nc + nc / 4 + 1).next_power_of_two()
+}
+
+/// The working memory (complex values) [`space_variant`] takes from its scratch for `bands`
+/// bands over `n_freq` columns and `n_chirps` chirps.
+pub(super) fn words(bands: usize, n_freq: usize, n_chirps: usize) -> usize {
+    Bands::words((bands, n_freq, n_chirps, padded(n_chirps)))
 }
 
 /// Columns split and turned per block: a block's padded transforms stay in cache, and only the

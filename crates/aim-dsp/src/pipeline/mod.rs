@@ -135,6 +135,10 @@ fn after_if(
     mut spare: Vec<f64>,
 ) -> Result<Output, DspError> {
     ctx.check()?;
+    // Only autofocus and the RMA's full-band look borrow it: otherwise it is freed now.
+    if cfg.autofocus.is_none() && cfg.former.method != Former::Rma {
+        spare = Vec::new();
+    }
     let mut ifm = ifm;
     gaps::drop_lost(&mut ifm, train, cfg, &mut report)?;
     let even = spare.len() & !1;

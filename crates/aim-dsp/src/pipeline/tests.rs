@@ -244,6 +244,11 @@ fn the_spare_samples_memory_changes_nothing() {
     )
     .unwrap();
     assert!(r0.motion_test.is_some_and(|t| t.motion), "the scene moves");
+    let written = |s: &[crate::C64]| s.iter().filter(|v| !v.re.is_nan()).count();
+    assert!(
+        written(&spare) > 2 * before.spectra.data.len(),
+        "the strips' bands went into the spare"
+    );
     assert_eq!(r0, r1);
     assert_eq!(own.spectra.data, used.spectra.data);
     let s = own.to_spectra();
@@ -260,6 +265,10 @@ fn the_spare_samples_memory_changes_nothing() {
         &mut spare,
     )
     .unwrap();
+    assert!(
+        written(&spare) >= s.data.len(),
+        "the azimuth spectra went into the spare"
+    );
     assert!(a.data.iter().all(|v| v.re.is_finite()));
     assert_eq!(a.data, b.data);
 }

@@ -18,7 +18,7 @@
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
 use super::shared::{remove_poly, Scratch};
-use super::subband::{inverse_wavenumbers, two_pi_nu, Dims, Partition};
+use super::subband::{bin_pair, inverse_wavenumbers, two_pi_nu, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::{m, C64};
@@ -263,13 +263,7 @@ impl<'s> Bands<'s> {
         let two_pi_nu: Vec<f64> = (0..na).map(|j| two_pi_nu(j, na)).collect();
         for (k, &kr) in kr.iter().enumerate() {
             for (j, &c) in two_pi_nu.iter().enumerate() {
-                // The bins' range rates, as the split's moments read them.
-                let rho = if kr > 0.0 { c / kr } else { 0.0 };
-                let (b, t) = if kr > 0.0 {
-                    part.pair(c / kr)
-                } else {
-                    (0, 0.0)
-                };
+                let (b, t, rho) = bin_pair(part, kr, c);
                 lower[k * na + j] = b as u32;
                 share[k * na + j] = t;
                 rate[k * na + j] = rho;

@@ -147,21 +147,23 @@ pub(crate) fn two_pi_nu(j: usize, na: usize) -> f64 {
     2.0 * PI * nu
 }
 
-/// For every (column k, azimuth bin j) of `na` bins: its two bands, the split between them and its
-/// range rate rho = 2 pi nu_j / kr_k (band 0 whole where kr is not positive).
+/// The bin whose 2 pi nu is `two_pi_nu` at a column of wavenumber `kr`: its two bands, the
+/// split between them and its range rate rho = 2 pi nu / kr (band 0 whole where kr is not
+/// positive).
+pub(crate) fn bin_pair(part: &Partition, kr: f64, two_pi_nu: f64) -> Pair {
+    if kr > 0.0 {
+        let rho = two_pi_nu / kr;
+        let (b, t) = part.pair(rho);
+        (b, t, rho)
+    } else {
+        (0, 0.0, 0.0)
+    }
+}
+
+/// [`bin_pair`] for every (column k, azimuth bin j) of `na` bins.
 pub(crate) fn pairs_of(part: &Partition, kr: &[f64], na: usize) -> Vec<Pair> {
     kr.iter()
-        .flat_map(|&kr| {
-            (0..na).map(move |j| {
-                if kr > 0.0 {
-                    let rho = two_pi_nu(j, na) / kr;
-                    let (b, t) = part.pair(rho);
-                    (b, t, rho)
-                } else {
-                    (0, 0.0, 0.0)
-                }
-            })
-        })
+        .flat_map(|&kr| (0..na).map(move |j| bin_pair(part, kr, two_pi_nu(j, na))))
         .collect()
 }
 

@@ -37,6 +37,7 @@ pub mod pipeline;
 pub mod quality;
 pub mod response;
 pub mod rma;
+mod scratch;
 mod spectra;
 #[cfg(feature = "std")]
 pub mod stream;

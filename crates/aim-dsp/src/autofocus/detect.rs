@@ -6,10 +6,11 @@
 //! than two independent halves of a still scene do (a false-alarm rate calibrated by simulation)
 //! and whether what they share is large enough to change the image.
 use super::mpga::theorem1;
-use super::shared::{remove_poly, Scratch, RELEVANT_PHASE_RAD};
+use super::shared::{remove_poly, RELEVANT_PHASE_RAD};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
 use crate::m;
+use crate::scratch::Scratch;
 use alloc::vec;
 use core::f64::consts::PI;
 

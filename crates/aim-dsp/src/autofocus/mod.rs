@@ -227,7 +227,7 @@ pub(crate) fn autofocus_in(
         s.n_freq,
         s.n_chirps,
     ));
-    let mut scratch = shared::Scratch::new(spare, need);
+    let mut scratch = crate::scratch::Scratch::new(spare, need);
     // The test runs on the exact dechirp (the default); the paper's whole-sample dechirp leaves
     // quantisation errors that MPGA's table must remove whatever the motion.
     if opts.detect && ifm.mode == crate::dechirp::DechirpMode::Exact {

@@ -5,13 +5,14 @@
 //!
 //! its second-order part (the secondary phase terms R_s(n)) removed by a quadratic fit, and the
 //! correction e^{+j K_R^k R_e(n)} applied per range index k. Repeated while it still moves.
-use super::shared::{correct, remove_poly, Fnv, Scratch};
+use super::shared::{correct, remove_poly, Fnv};
 use super::space_variant::{space_variant, SpaceVariantResult};
 use super::subband::{
     band_sums as split_sums, buffers, columns_of, inverse_wavenumbers, pairs_of, split, Partition,
 };
 use crate::dechirp::{DechirpMode, IfMatrix};
 use crate::fft::Fft;
+use crate::scratch::Scratch;
 use crate::{m, DspError, C64};
 use alloc::string::String;
 use alloc::vec;

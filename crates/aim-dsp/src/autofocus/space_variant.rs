@@ -17,10 +17,11 @@
 //! drift: a lone point with no error at all (at x = 10 cm) keeps 0.990 / 0.987 / 0.980 / 0.916 of
 //! its focus after 2 / 4 / 8 / 20 rounds, while the shapes and the three points gain over 2 to 8
 //! rounds (docs/motion.md). The default is 4.
-use super::shared::{remove_poly, Scratch};
+use super::shared::remove_poly;
 use super::subband::{bin_pair, inverse_wavenumbers, two_pi_nu, Dims, Partition};
 use crate::dechirp::IfMatrix;
 use crate::fft::Fft;
+use crate::scratch::Scratch;
 use crate::{m, C64};
 use alloc::vec;
 use alloc::vec::Vec;

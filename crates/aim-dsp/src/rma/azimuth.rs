@@ -4,41 +4,17 @@ use super::RmaOptions;
 use crate::czt::Czt;
 use crate::fft::{signed_bin, Fft};
 use crate::geometry::{Acquisition, Window};
+use crate::scratch::Scratch;
 use crate::spectra::RangeSpectra;
 use crate::{cis, m, C64};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::PI;
 
-/// The azimuth spectra's memory: a caller's spare slice (pages already faulted in) or its own.
-pub(crate) enum Buf<'a> {
-    Own(Vec<C64>),
-    Spare(&'a mut [C64]),
-}
-
-impl core::ops::Deref for Buf<'_> {
-    type Target = [C64];
-    fn deref(&self) -> &[C64] {
-        match self {
-            Buf::Own(v) => v,
-            Buf::Spare(s) => s,
-        }
-    }
-}
-
-impl core::ops::DerefMut for Buf<'_> {
-    fn deref_mut(&mut self) -> &mut [C64] {
-        match self {
-            Buf::Own(v) => v,
-            Buf::Spare(s) => s,
-        }
-    }
-}
-
 /// The azimuth spectra of every frequency column, referenced to the first chirp's x.
 pub(crate) struct Azimuth<'a> {
     /// a[p * n_freq + k].
-    pub a: Buf<'a>,
+    pub a: &'a mut [C64],
     /// Azimuth wavenumber of bin p, rad/m.
     pub kx: Vec<f64>,
     /// Azimuth FFT length.
@@ -68,14 +44,14 @@ impl Line {
 }
 
 /// Step 1 of the RMA: zero-padded azimuth FFT of each frequency column, phase-referenced to
-/// the line's first x; written into `spare` when it is long enough (every value is written).
+/// the line's first x; in `scratch`'s memory (every value is written).
 pub(crate) fn azimuth_spectra<'a>(
     s: &RangeSpectra,
     line: Line,
     window: &Window,
     opts: &RmaOptions,
     fft: &mut Fft,
-    spare: &'a mut [C64],
+    scratch: &'a mut Scratch,
 ) -> Azimuth<'a> {
     let (dxa, x_first) = (line.spacing_m, line.x_first);
     let aperture = dxa * (s.n_chirps.max(2) - 1) as f64;
@@ -88,11 +64,7 @@ pub(crate) fn azimuth_spectra<'a>(
         .map(|p| 2.0 * PI * signed_bin(p, nx) / (nx as f64 * dxa))
         .collect();
     let shift_x: Vec<C64> = kx.iter().map(|&k| cis(-k * x_first)).collect();
-    let mut a = if spare.len() >= nx * s.n_freq {
-        Buf::Spare(&mut spare[..nx * s.n_freq])
-    } else {
-        Buf::Own(vec![C64::new(0.0, 0.0); nx * s.n_freq])
-    }; // a[p * n_freq + k]
+    let a = scratch.take(nx * s.n_freq); // a[p * n_freq + k]
     let mut col = vec![C64::new(0.0, 0.0); nx];
     for k in 0..s.n_freq {
         col.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));

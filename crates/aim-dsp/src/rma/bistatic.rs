@@ -13,6 +13,7 @@ use super::options::RmaOptions;
 use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
+use crate::scratch::Scratch;
 use crate::spectra::RangeSpectra;
 use crate::{cis, m, DspError, C64};
 use alloc::vec;
@@ -293,8 +294,9 @@ pub fn rma_bistatic(
     }
     let c = acq.sound_speed;
     let x_first = acq.nominal_x(0) + opts.x_offset_m;
+    let mut scratch = Scratch::new(&mut [], 0);
     let Azimuth { a, kx, nx, dxa } =
-        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, &mut []);
+        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, &mut scratch);
     let kof = |f: f64| 2.0 * PI * f / c;
     let (k0, dk) = (kof(s.freq(0)), kof(s.df));
     let k_hi = kof(s.freq(s.n_freq - 1));

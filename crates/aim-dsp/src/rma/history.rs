@@ -9,6 +9,7 @@ use super::azimuth::{azimuth_spectra, inverse_x, Azimuth, Line};
 use super::{inverse_y, KyGrid, RangeRows, RmaOptions};
 use crate::backprojection::{Grid, PhaseHistory, PhaseSign, Volume};
 use crate::fft::{fast_len, Fft};
+use crate::scratch::Scratch;
 use crate::spectra::RangeSpectra;
 use crate::{cis, m, DspError, C64};
 use alloc::format;
@@ -149,7 +150,8 @@ pub fn rma_history(ph: &PhaseHistory, grid: &Grid, fft: &mut Fft) -> Result<Volu
         x_first: line.x_first,
         spacing_m: line.spacing_m,
     };
-    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(&s, az, &w, &opts, fft, &mut []);
+    let mut scratch = Scratch::new(&mut [], 0);
+    let Azimuth { a, kx, nx, dxa } = azimuth_spectra(&s, az, &w, &opts, fft, &mut scratch);
     // Each pixel row's distance from the line, per plane.
     let rho = |r: usize, z: f64| {
         let (dy, dz) = (w.y(r) - line.y_m, z - line.z_m);
@@ -178,7 +180,7 @@ pub fn rma_history(ph: &PhaseHistory, grid: &Grid, fft: &mut Fft) -> Result<Volu
         step: (kk_last - ky_lo) / (nky - 1) as f64,
         n: nky,
     };
-    let st = stolt(&a, &kx, nf, (kk0, dkk), r0, ky, fft);
+    let st = stolt(a, &kx, nf, (kk0, dkk), r0, ky, fft);
     let mut out = Vec::with_capacity(grid.z_m.len() * w.rows * w.cols);
     for &z in &grid.z_m {
         let dys: Vec<f64> = (0..w.rows).map(|r| w.y(r) - line.y_m).collect();

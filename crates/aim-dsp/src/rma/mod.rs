@@ -17,6 +17,7 @@ use crate::fft::Fft;
 use crate::geometry::{Acquisition, Window};
 use crate::image::ComplexImage;
 use crate::interp::linear_c;
+use crate::scratch::Scratch;
 use crate::spectra::RangeSpectra;
 use crate::{cis, m, DspError, C64};
 use alloc::vec;
@@ -132,8 +133,9 @@ pub(crate) fn rma_in(
     let c = acq.sound_speed;
     // Monostatic (or the midpoint approximation): the phase centre halfway between speaker and mic.
     let x_first = acq.nominal_x(0) + 0.5 * acq.mic_offset_m[0] + opts.x_offset_m;
+    let mut scratch = Scratch::new(spare, 0);
     let Azimuth { a, kx, nx, dxa } =
-        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, spare);
+        azimuth_spectra(s, Line::of(acq, x_first), window, opts, fft, &mut scratch);
     // 2 + 3. Matched filter and Stolt interpolation onto a uniform ky grid.
     let kk = |f: f64| 4.0 * PI * f / c;
     let f_lo = s.freq(0);

@@ -1,6 +1,6 @@
 //! `aim demo`: simulate the built-in scene (the paper's rectangle at 0.40 m), image it, write a PNG,
 //! print the similarity and each stage's time. Nothing to set up.
-use crate::app::process::process;
+use crate::app::process::{outline_line, process};
 use crate::app::trace::{load_scene, write_trace_from};
 use crate::cli::demo::DemoArgs;
 use crate::cli::process::ProcessArgs;
@@ -33,6 +33,9 @@ pub fn run(a: &DemoArgs) -> Result<(), String> {
             p.report["truth"]["width_error"].as_f64().unwrap_or(0.0),
             p.report["truth"]["ratio_error"].as_f64().unwrap_or(0.0)
         );
+    }
+    if let Some(line) = outline_line(&p.report["outline"]) {
+        println!("{line}");
     }
     if let Some(t) = p.report["timings_ms"].as_object() {
         let parts: Vec<String> = t

@@ -93,6 +93,11 @@ fn demo_writes_a_picture() {
     let so = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(so.contains("similarity"), "{so}");
+    // The object's size as a user reads it off the picture, in cm.
+    assert!(
+        so.contains("object outline") && so.contains(" cm along the swipe"),
+        "{so}"
+    );
     assert!(d.join("aim-demo.png").exists());
 }
 

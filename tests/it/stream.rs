@@ -47,12 +47,34 @@ fn process_stream_equals_offline_short_and_after_a_long_lead_in() {
     let st = d.join("st.npy");
     for scene in ["point", "rectangle"] {
         let t = simulate(&d, scene);
-        process(&t, &off, &[]);
+        let ro = process(&t, &off, &[]);
         let r = process(&t, &st, &["--stream"]);
         assert_eq!(r["streamed"], true);
         // The sidecar gives the start: the same rows and chain, equal to float32 rounding.
         let c = corr(&npy(&off), &npy(&st));
         assert!(c >= 0.99999, "{scene}: streamed vs offline correlation {c}");
+        // Both report the object's outline, the same box; the rectangle's (25 x 18 cm at
+        // 0.40 m) within 3 cm of its truth each way.
+        let (oo, os) = (&ro["outline"], &r["outline"]);
+        for k in ["width_m", "depth_m"] {
+            let (a, b) = (oo[k].as_f64().unwrap(), os[k].as_f64().unwrap());
+            assert!(
+                (a - b).abs() < 0.003,
+                "{scene} {k}: offline {a}, streamed {b}"
+            );
+        }
+        if scene == "rectangle" {
+            let (w, h) = (
+                oo["width_m"].as_f64().unwrap(),
+                oo["depth_m"].as_f64().unwrap(),
+            );
+            assert!(
+                (w - 0.25).abs() < 0.03 && (h - 0.18).abs() < 0.03,
+                "{w} x {h}"
+            );
+            let y = oo["y_m"][0].as_f64().unwrap() + h / 2.0;
+            assert!((y - 0.40).abs() < 0.02, "centre in range {y}");
+        }
         // The same swipe after 20 s of noise, start given: the chunked reader and the flat buffer.
         let (lp, start) = after_lead_in(&d, &t);
         let s = start.unwrap().to_string();

@@ -58,7 +58,7 @@ pub use fft::Fft;
 pub use focus::{FocusConfig, FocusMethod};
 pub use geometry::{Acquisition, Window};
 pub use image::Image;
-pub use metrics::{PointScore, ShapeScore};
+pub use metrics::{Outline, PointScore, ShapeScore};
 #[cfg(feature = "std")]
 pub use pipeline::{run, Config, Former, Output, Report};
 pub use response::{Parametric, Response};

@@ -83,6 +83,71 @@ pub fn shape_score(image: &Image, mask: &[f32], window: &Window, threshold: f64)
     }
 }
 
+/// The object as a user reads it off an image: the box around every pixel at or over a level of
+/// the peak ([`OUTLINE`] by default), from pixel edge to pixel edge, as the shape scores count
+/// an extent (the last pixel minus the first plus one), on the image's own grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outline {
+    /// [left, right] edges along the swipe (x), m.
+    pub x_m: [f64; 2],
+    /// [near, far] edges in range (y), m.
+    pub y_m: [f64; 2],
+    /// Pixels at or over the level.
+    pub pixels: usize,
+}
+
+impl Outline {
+    /// Extent along the swipe, m.
+    pub fn width_m(&self) -> f64 {
+        self.x_m[1] - self.x_m[0]
+    }
+
+    /// Extent in range, m.
+    pub fn depth_m(&self) -> f64 {
+        self.y_m[1] - self.y_m[0]
+    }
+}
+
+/// The [`Outline`] of `image` at `level` (0 < level <= 1) of its largest finite value. None when
+/// nothing is there to outline: no positive finite value (silence), a bad level, or data that
+/// do not fill a grid of at least 2 x 2. Values that are not finite are never object.
+pub fn outline(image: &Image, level: f64) -> Option<Outline> {
+    let w = &image.window;
+    let (rows, cols) = (w.rows, w.cols);
+    if rows < 2 || cols < 2 || image.data.len() != rows * cols || !(level > 0.0 && level <= 1.0) {
+        return None;
+    }
+    let peak = image
+        .data
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, &v| a.max(v));
+    if !(peak > 0.0) {
+        return None;
+    }
+    let cut = level * peak;
+    let set: Vec<bool> = image
+        .data
+        .iter()
+        .map(|&v| v.is_finite() && v >= cut)
+        .collect();
+    let pixels = set.iter().filter(|&&b| b).count();
+    let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
+    for (i, _) in set.iter().enumerate().filter(|(_, &b)| b) {
+        let (r, c) = (i / cols, i % cols);
+        r0 = r0.min(r);
+        r1 = r1.max(r);
+        c0 = c0.min(c);
+        c1 = c1.max(c);
+    }
+    let (hx, hy) = (w.dx() / 2.0, w.dy() / 2.0);
+    Some(Outline {
+        x_m: [w.x(c0) - hx, w.x(c1) + hx],
+        y_m: [w.y(r0) - hy, w.y(r1) + hy],
+        pixels,
+    })
+}
+
 /// Share of pixels at or above `level` outside the mask (the paper's artefact measure, Figure 24).
 pub fn outside_fraction(image: &Image, mask: &[f32], window: &Window, level: f64) -> f64 {
     let mut im = image.resample(window);
@@ -217,4 +282,65 @@ pub fn islr_cell_db(profile: &[f64], peak: usize, cell_px: f64) -> f64 {
 pub fn kernel_islr_db(kernel: &[C64], centre: usize, band_hz: f64, c: f64, dy: f64) -> f64 {
     let mag: Vec<f64> = kernel.iter().map(|v| v.norm()).collect();
     islr_cell_db(&mag, centre, c / (2.0 * band_hz.max(1.0)) / dy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    fn image(rows: usize, cols: usize, data: Vec<f64>) -> Image {
+        Image {
+            window: Window {
+                x_m: [-0.2, 0.2],
+                y_m: [0.275, 0.525],
+                cols,
+                rows,
+            },
+            data,
+        }
+    }
+
+    /// A block of 8 x 5 pixels (2.5 mm apart) at rows 20-24, columns 70-77, on a background
+    /// under the level: 2 cm by 1.25 cm between pixel edges, where its pixels lie.
+    #[test]
+    fn a_block_is_outlined_from_pixel_edge_to_pixel_edge() {
+        let (rows, cols) = (101, 161);
+        let mut d = vec![0.1; rows * cols];
+        for r in 20..25 {
+            for c in 70..78 {
+                d[r * cols + c] = if (r, c) == (22, 73) { 2.0 } else { 0.8 };
+            }
+        }
+        let o = outline(&image(rows, cols, d.clone()), OUTLINE).unwrap();
+        assert_eq!(o.pixels, 40);
+        assert!((o.width_m() - 0.020).abs() < 1e-12, "{}", o.width_m());
+        assert!((o.depth_m() - 0.0125).abs() < 1e-12, "{}", o.depth_m());
+        assert!((o.x_m[0] - (-0.2 + 69.5 * 0.0025)).abs() < 1e-12);
+        assert!((o.y_m[0] - (0.275 + 19.5 * 0.0025)).abs() < 1e-12);
+        // Read at half the peak only the bright pixel is left: one pixel's extent.
+        let one = outline(&image(rows, cols, d), 0.5).unwrap();
+        assert_eq!(one.pixels, 1);
+        assert!((one.width_m() - 0.0025).abs() < 1e-12);
+    }
+
+    /// Silence, bad levels, a wrong length and values that are not finite give no outline or
+    /// are left out of it; nothing panics.
+    #[test]
+    fn nothing_to_outline_is_none_and_non_finite_values_are_not_object() {
+        assert_eq!(outline(&image(4, 5, vec![0.0; 20]), OUTLINE), None);
+        assert_eq!(outline(&image(4, 5, vec![f64::NAN; 20]), OUTLINE), None);
+        assert_eq!(outline(&image(4, 5, vec![1.0; 19]), OUTLINE), None);
+        assert_eq!(outline(&image(1, 20, vec![1.0; 20]), OUTLINE), None);
+        for bad in [0.0, -0.3, 1.5, f64::NAN] {
+            assert_eq!(outline(&image(4, 5, vec![1.0; 20]), bad), None, "{bad}");
+        }
+        let mut d = vec![0.0; 20];
+        d[7] = 1.0;
+        d[0] = f64::INFINITY;
+        d[19] = f64::NAN;
+        let o = outline(&image(4, 5, d), OUTLINE).unwrap();
+        assert_eq!(o.pixels, 1);
+        assert!((o.width_m() - 0.1).abs() < 1e-12, "{}", o.width_m());
+    }
 }

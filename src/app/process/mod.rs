@@ -7,7 +7,7 @@ use crate::app::picture::write_png;
 use crate::cli::process::ProcessArgs;
 use aim_audio::npy::{read_npy_f32, write_npy_f32};
 use aim_audio::read_audio;
-use aim_dsp::metrics::{metric_window, point_score, shape_score, OUTLINE};
+use aim_dsp::metrics::{metric_window, outline, point_score, shape_score, OUTLINE};
 use aim_dsp::pipeline::Context;
 use serde_json::{json, Value};
 use std::path::Path;
@@ -266,6 +266,7 @@ pub fn compute_with(
         "focus": focus,
         "denoise": take("denoise"),
         "truth": truth,
+        "outline": outline_report(&out.image),
         "height": height_report,
         "timings_ms": timings,
         "peak_rss_mib": crate::app::memory::peak_rss_mib(),
@@ -280,6 +281,39 @@ pub fn compute_with(
         height,
         height_job,
     })
+}
+
+/// The object's outline as a user reads the image (the box around the pixels at or over
+/// [`OUTLINE`] of the peak, edge to edge; null for an image with nothing in it). Shared by
+/// `aim process` and `--stream`.
+pub fn outline_report(image: &aim_dsp::Image) -> Value {
+    match outline(image, OUTLINE) {
+        Some(o) => json!({
+            "level": OUTLINE,
+            "x_m": o.x_m,
+            "y_m": o.y_m,
+            "width_m": o.width_m(),
+            "depth_m": o.depth_m(),
+            "pixels": o.pixels,
+        }),
+        None => Value::Null,
+    }
+}
+
+/// The outline's line for the terminal: what a user measures off the picture, in cm.
+pub fn outline_line(o: &Value) -> Option<String> {
+    let cm = |k: &str, i: usize| o[k][i].as_f64().map(|v| v * 100.0);
+    Some(format!(
+        "object outline (at {:.0} % of the peak): {:.1} cm along the swipe (x {:.1} to {:.1} cm) by \
+         {:.1} cm in range ({:.1} to {:.1} cm from the device)",
+        o["level"].as_f64()? * 100.0,
+        o["width_m"].as_f64()? * 100.0,
+        cm("x_m", 0)?,
+        cm("x_m", 1)?,
+        o["depth_m"].as_f64()? * 100.0,
+        cm("y_m", 0)?,
+        cm("y_m", 1)?,
+    ))
 }
 
 /// Scores an image against the ground truth of a simulated trace (its sidecar's truth: a shape
@@ -411,6 +445,9 @@ pub fn process_in(a: &ProcessArgs, ctx: &mut Context) -> Result<Processed, Strin
             t_all.elapsed().as_secs_f64() * 1e3,
             names.join(", ")
         );
+        if let Some(line) = outline_line(&report["outline"]) {
+            eprintln!("{line}");
+        }
     }
     Ok(done)
 }

@@ -225,6 +225,7 @@ pub fn compute(a: &ProcessArgs) -> Result<Processed, String> {
         "autofocus": serde_json::to_value(&rep.autofocus).unwrap_or(Value::Null),
         "stream_error": stream_error,
         "truth": truth,
+        "outline": crate::app::process::outline_report(&out.image),
         "timings_ms": timings,
         "peak_rss_mib": crate::app::memory::peak_rss_mib(),
         "warnings": warnings,

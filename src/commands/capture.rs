@@ -141,6 +141,9 @@ fn run_process(a: &CaptureArgs) -> Result<(), String> {
         s.room_wait_ms,
         names.join(", ")
     );
+    if let Some(line) = &s.outline {
+        eprintln!("{line}");
+    }
     r.map(|_| ())
 }
 

@@ -56,11 +56,11 @@ fn process_stream_equals_offline_short_and_after_a_long_lead_in() {
         // Both report the object's outline, the same box; the rectangle's (25 x 18 cm at
         // 0.40 m) within 3 cm of its truth each way.
         let (oo, os) = (&ro["outline"], &r["outline"]);
-        for k in ["width_m", "depth_m"] {
-            let (a, b) = (oo[k].as_f64().unwrap(), os[k].as_f64().unwrap());
+        for (k, i) in [("x_m", 0), ("x_m", 1), ("y_m", 0), ("y_m", 1)] {
+            let (a, b) = (oo[k][i].as_f64().unwrap(), os[k][i].as_f64().unwrap());
             assert!(
                 (a - b).abs() < 0.003,
-                "{scene} {k}: offline {a}, streamed {b}"
+                "{scene} {k}[{i}]: offline {a}, streamed {b}"
             );
         }
         if scene == "rectangle" {

@@ -1,7 +1,8 @@
 //! The paper's image metrics (section 8.2) and point-response measures.
 //!
 //! Shape metrics work on the 160 x 120 grid over the 40 x 25 cm window: the image is resampled
-//! (bilinear) onto it, a pixel is object where it is at least 0.3 of the maximum.
+//! (bilinear) onto it, a pixel is object where it is at least 0.3 of the maximum. [`outline`], the
+//! box a user reads, takes the image's own grid instead.
 use crate::geometry::Window;
 use crate::image::Image;
 use crate::{m, C64};
@@ -34,23 +35,30 @@ pub struct ShapeScore {
     pub ratio_error: f64,
 }
 
-/// Extent (max - min + one pixel) along rows and cols of the set pixels, in pixels.
-fn extents(set: &[bool], rows: usize, cols: usize) -> (f64, f64) {
-    let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
-    for r in 0..rows {
-        for c in 0..cols {
-            if set[r * cols + c] {
-                r0 = r0.min(r);
-                r1 = r1.max(r);
-                c0 = c0.min(c);
-                c1 = c1.max(c);
-            }
-        }
+/// The first and last row and column of the set pixels (row-major, `cols` wide) and how many are
+/// set; None when none is.
+fn bounds(
+    set: impl IntoIterator<Item = bool>,
+    cols: usize,
+) -> Option<([usize; 2], [usize; 2], usize)> {
+    if cols == 0 {
+        return None;
     }
-    if r0 == usize::MAX {
-        (0.0, 0.0)
-    } else {
-        ((r1 - r0 + 1) as f64, (c1 - c0 + 1) as f64)
+    let (mut r, mut c, mut n) = ([usize::MAX, 0], [usize::MAX, 0], 0);
+    for (i, _) in set.into_iter().enumerate().filter(|&(_, b)| b) {
+        let (ri, ci) = (i / cols, i % cols);
+        r = [r[0].min(ri), r[1].max(ri)];
+        c = [c[0].min(ci), c[1].max(ci)];
+        n += 1;
+    }
+    (n > 0).then_some((r, c, n))
+}
+
+/// Extent (max - min + one pixel) along rows and cols of the set pixels, in pixels.
+fn extents(set: &[bool], cols: usize) -> (f64, f64) {
+    match bounds(set.iter().copied(), cols) {
+        Some((r, c, _)) => ((r[1] - r[0] + 1) as f64, (c[1] - c[0] + 1) as f64),
+        None => (0.0, 0.0),
     }
 }
 
@@ -68,8 +76,8 @@ pub fn shape_score(image: &Image, mask: &[f32], window: &Window, threshold: f64)
     } else {
         0.0
     };
-    let (hi, wi) = extents(&obj, window.rows, window.cols);
-    let (hg, wg) = extents(&gt, window.rows, window.cols);
+    let (hi, wi) = extents(&obj, window.cols);
+    let (hg, wg) = extents(&gt, window.cols);
     let rel = |a: f64, b: f64| if b > 0.0 { m::fabs(a - b) / b } else { 0.0 };
     let (ri, rg) = (
         if wi > 0.0 { hi / wi } else { 0.0 },
@@ -84,8 +92,9 @@ pub fn shape_score(image: &Image, mask: &[f32], window: &Window, threshold: f64)
 }
 
 /// The object as a user reads it off an image: the box around every pixel at or over a level of
-/// the peak ([`OUTLINE`] by default), from pixel edge to pixel edge, as the shape scores count
-/// an extent (the last pixel minus the first plus one), on the image's own grid.
+/// the peak (callers use [`OUTLINE`]), from pixel edge to pixel edge, an extent counted as the
+/// shape scores count one (the last pixel minus the first plus one), but on the image's own grid
+/// and peak (the scores resample onto the metric grid first: the two can differ by a pixel).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outline {
     /// [left, right] edges along the swipe (x), m.
@@ -114,9 +123,14 @@ impl Outline {
 pub fn outline(image: &Image, level: f64) -> Option<Outline> {
     let w = &image.window;
     let (rows, cols) = (w.rows, w.cols);
-    if rows < 2 || cols < 2 || image.data.len() != rows * cols || !(level > 0.0 && level <= 1.0) {
+    if rows < 2
+        || cols < 2
+        || rows.checked_mul(cols) != Some(image.data.len())
+        || !(level > 0.0 && level <= 1.0)
+    {
         return None;
     }
+    // The largest finite value (as denoise's peak, which imports this module: not shared).
     let peak = image
         .data
         .iter()
@@ -126,24 +140,12 @@ pub fn outline(image: &Image, level: f64) -> Option<Outline> {
         return None;
     }
     let cut = level * peak;
-    let set: Vec<bool> = image
-        .data
-        .iter()
-        .map(|&v| v.is_finite() && v >= cut)
-        .collect();
-    let pixels = set.iter().filter(|&&b| b).count();
-    let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
-    for (i, _) in set.iter().enumerate().filter(|(_, &b)| b) {
-        let (r, c) = (i / cols, i % cols);
-        r0 = r0.min(r);
-        r1 = r1.max(r);
-        c0 = c0.min(c);
-        c1 = c1.max(c);
-    }
+    let set = image.data.iter().map(|&v| v.is_finite() && v >= cut);
+    let (r, c, pixels) = bounds(set, cols)?;
     let (hx, hy) = (w.dx() / 2.0, w.dy() / 2.0);
     Some(Outline {
-        x_m: [w.x(c0) - hx, w.x(c1) + hx],
-        y_m: [w.y(r0) - hy, w.y(r1) + hy],
+        x_m: [w.x(c[0]) - hx, w.x(c[1]) + hx],
+        y_m: [w.y(r[0]) - hy, w.y(r[1]) + hy],
         pixels,
     })
 }
@@ -318,10 +320,14 @@ mod tests {
         assert!((o.depth_m() - 0.0125).abs() < 1e-12, "{}", o.depth_m());
         assert!((o.x_m[0] - (-0.2 + 69.5 * 0.0025)).abs() < 1e-12);
         assert!((o.y_m[0] - (0.275 + 19.5 * 0.0025)).abs() < 1e-12);
-        // Read at half the peak only the bright pixel is left: one pixel's extent.
-        let one = outline(&image(rows, cols, d), 0.5).unwrap();
-        assert_eq!(one.pixels, 1);
-        assert!((one.width_m() - 0.0025).abs() < 1e-12);
+        // Read at half the peak, or at the peak itself (the level is inclusive), only the bright
+        // pixel is left: one pixel's extent, centred on it.
+        for level in [0.5, 1.0] {
+            let one = outline(&image(rows, cols, d.clone()), level).unwrap();
+            assert_eq!(one.pixels, 1, "{level}");
+            assert!((one.width_m() - 0.0025).abs() < 1e-12);
+            assert!((one.x_m[0] + one.x_m[1] - 2.0 * (-0.2 + 73.0 * 0.0025)).abs() < 1e-12);
+        }
     }
 
     /// Silence, bad levels, a wrong length and values that are not finite give no outline or

@@ -41,6 +41,8 @@ pub struct Streamed {
     /// The chain's warnings (also in the report), for the command to say on stderr as
     /// `aim process` does.
     pub warnings: Vec<String>,
+    /// The object's outline in cm, as `aim process` prints it (None for an empty image).
+    pub outline: Option<String>,
 }
 
 /// The streamed result with its files written to temporaries (crate::app::outputs), to be committed
@@ -244,9 +246,11 @@ fn run(
         "acquisition": plan.acq,
         "recording": checks.recording,
         "clock": checks.clock,
+        "outline": crate::app::process::outline_report(&out.image),
         "timings_ms": timings,
         "warnings": warnings,
     });
+    let outline = crate::app::process::outline_line(&report["outline"]);
     outs.write_bytes(
         rep,
         serde_json::to_string_pretty(&report)
@@ -261,6 +265,7 @@ fn run(
         formed_after_train_end_ms,
         room_wait_ms,
         warnings,
+        outline,
     };
     Ok((s, outs))
 }

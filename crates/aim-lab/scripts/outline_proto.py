@@ -75,7 +75,6 @@ def artifact(img, iw, mask, mw):
     mdy = (mw['y_m'][1] - mw['y_m'][0]) / (mw['rows'] - 1)
     c = np.round((xs - mw['x_m'][0]) / mdx); r = np.round((ys - mw['y_m'][0]) / mdy)
     okc = (c >= 0) & (c < mw['cols']); okr = (r >= 0) & (r < mw['rows'])
-    m = np.zeros((ir, ic), bool)
     cc = np.clip(c, 0, mw['cols'] - 1).astype(int); rr = np.clip(r, 0, mw['rows'] - 1).astype(int)
     m = (mask[rr][:, cc] > 0.5) & okr[:, None] & okc[None, :]
     return 100.0 * ((img > 0.1 * peak) & ~m).sum() / (ir * ic)
@@ -101,7 +100,10 @@ def local_mean(f, interior, wr, wc):
     n = ndimage.convolve(interior.astype(float), k, mode='constant')
     return s, n
 
-def place_edges(f, cell, reach=0.5, window=1.5, level=0.8):
+def edge_band(f, cell, reach, window):
+    """contrast.rs's band: the 0.3 outline, the band of `reach` cells either side of it with an
+    interior within `window` cells, and each band pixel's contrast g = f / local interior mean.
+    Returns (peak, cut, outline, band, g)."""
     peak = f.max(); cut = OUT * peak
     outline = f >= cut
     se = ellipse(cell[0] * reach, cell[1] * reach)
@@ -112,9 +114,14 @@ def place_edges(f, cell, reach=0.5, window=1.5, level=0.8):
     local = np.where(n >= 0.5, s / np.maximum(n, 1e-300), 0)
     band &= local > 0
     g = np.where(band, f / np.where(local > 0, local, 1), 0)
-    inside = np.where(band, g >= level, outline)
+    return peak, cut, outline, band, g
+
+def render_edges(f, band, inside, g, lev, cut, peak):
+    """contrast.rs's rendering: the boundary pixels of `inside` at cut * g / lev, the band's object
+    pixels lifted to it, the rest capped under it; the peak and everything off the band unchanged
+    (`lev` a level or one per pixel)."""
     out = f.copy()
-    t = np.minimum(cut * g / level, peak)
+    t = np.minimum(cut * g / lev, peak)
     p = np.pad(inside, 1, mode='edge')
     bnd = (p[:-2, 1:-1] != inside) | (p[2:, 1:-1] != inside) | (p[1:-1, :-2] != inside) | (p[1:-1, 2:] != inside)
     mod = band & (f < peak)
@@ -122,6 +129,11 @@ def place_edges(f, cell, reach=0.5, window=1.5, level=0.8):
     m2 = mod & ~bnd & inside; out[m2] = np.maximum(f[m2], t[m2])
     m3 = mod & ~bnd & ~inside; out[m3] = np.minimum(f[m3], t[m3])
     return out
+
+def place_edges(f, cell, reach=0.5, window=1.5, level=0.8):
+    peak, cut, outline, band, g = edge_band(f, cell, reach, window)
+    inside = np.where(band, g >= level, outline)
+    return render_edges(f, band, inside, g, level, cut, peak)
 
 def kernel1(cell, reach):
     half = int(np.floor(max(cell, 1e-3) * reach))
@@ -249,9 +261,6 @@ def main():
             nc = v; continue
         P[k] = v if k == 'render' else (int(v) if k == 'sweeps' else float(v))
     rows = list(csv.DictReader(open(os.path.join(dirp, 'eval.csv'))))
-    stems = {}
-    for p in glob.glob(os.path.join(dirp, 'images', '*_denoise_morph.npy')):
-        stems[os.path.basename(p)[:-len('_denoise_morph.npy')]] = p
     # map (condition, seed) -> stem by matching the default row's similarity to the npy's score
     by = {}
     for r in rows:
@@ -351,17 +360,8 @@ def corner_edges(f, cell, P):
     share a of a box (P['box'] cells) inside the located object, taken at the band pixel's
     NEAREST boundary pixel (1/2 on a straight edge, theta / 2 pi at a corner of angle theta), the
     level level * sqrt(2 a) (clamped to P['lo'] of it); P['passes'] passes from contrast's mask."""
-    reach, window, level = P['reach'], P['window'], P['level']
-    peak = f.max(); cut = OUT * peak
-    outline = f >= cut
-    se = ellipse(cell[0] * reach, cell[1] * reach)
-    interior = erode(outline, se); near = dilate(outline, se)
-    wr, wc = int(np.ceil(cell[0] * window)), int(np.ceil(cell[1] * window))
-    s, n = local_mean(f, interior, wr, wc)
-    band = near & ~interior & (n >= 0.5)
-    local = np.where(n >= 0.5, s / np.maximum(n, 1e-300), 0)
-    band &= local > 0
-    g = np.where(band, f / np.where(local > 0, local, 1), 0)
+    level = P['level']
+    peak, cut, outline, band, g = edge_band(f, cell, P['reach'], P['window'])
     lev = np.full(f.shape, level)
     inside = np.where(band, g >= lev, outline)
     br, bc = max(1, int(round(cell[0] * P['box']))), max(1, int(round(cell[1] * P['box'])))
@@ -386,15 +386,7 @@ def corner_edges(f, cell, P):
             continue
         lev = level * np.clip(np.sqrt(2 * a), P['lo'], 1.0)
         inside = np.where(band, g >= lev, outline)
-    out = f.copy()
-    t = np.minimum(cut * g / lev, peak)
-    p = np.pad(inside, 1, mode='edge')
-    bnd = (p[:-2, 1:-1] != inside) | (p[2:, 1:-1] != inside) | (p[1:-1, :-2] != inside) | (p[1:-1, 2:] != inside)
-    mod = band & (f < peak)
-    out[mod & bnd] = t[mod & bnd]
-    m2 = mod & ~bnd & inside; out[m2] = np.maximum(f[m2], t[m2])
-    m3 = mod & ~bnd & ~inside; out[m3] = np.minimum(f[m3], t[m3])
-    return out
+    return render_edges(f, band, inside, g, lev, cut, peak)
 
 if __name__ == '__main__':
     dirp, res, P, check, nc = main()

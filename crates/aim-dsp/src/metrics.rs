@@ -91,6 +91,15 @@ pub fn shape_score(image: &Image, mask: &[f32], window: &Window, threshold: f64)
     }
 }
 
+/// The largest finite value of `v` (0 when none is above 0): the peak the outline is read
+/// against, and the one the denoise methods scale by.
+pub(crate) fn finite_peak(v: &[f64]) -> f64 {
+    v.iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+}
+
 /// The object as a user reads it off an image: the box around every pixel at or over a level of
 /// the peak (callers use [`OUTLINE`]), from pixel edge to pixel edge, an extent counted as the
 /// shape scores count one (the last pixel minus the first plus one), but on the image's own grid
@@ -130,12 +139,7 @@ pub fn outline(image: &Image, level: f64) -> Option<Outline> {
     {
         return None;
     }
-    // The largest finite value (as denoise's peak, which imports this module: not shared).
-    let peak = image
-        .data
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, |a, &v| a.max(v));
+    let peak = finite_peak(&image.data);
     if !(peak > 0.0) {
         return None;
     }

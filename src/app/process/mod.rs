@@ -285,7 +285,7 @@ pub fn compute_with(
 
 /// The object's outline as a user reads the image (the box around the pixels at or over
 /// [`OUTLINE`] of the peak, edge to edge; null for an image with nothing in it). Shared by
-/// `aim process` and `--stream`.
+/// `aim process`, `--stream` and `aim capture --process`.
 pub fn outline_report(image: &aim_dsp::Image) -> Value {
     match outline(image, OUTLINE) {
         Some(o) => json!({

@@ -109,13 +109,8 @@ pub enum DenoiseMethod {
     Contrast,
 }
 
-/// The largest finite value of `v` (0 when none is above 0): the peak a method scales by.
-pub(crate) fn finite_peak(v: &[f64]) -> f64 {
-    v.iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max)
-}
+/// The peak a method scales by (metrics' own: the outline reads the same peak).
+pub(crate) use crate::metrics::finite_peak;
 
 impl DenoiseMethod {
     /// The name `--denoise` and the report use.

@@ -1,7 +1,7 @@
 //! Denoise timings at the default grid (161 x 101): the floor, the capped cut, the guarded floor, Lee and TV on a
 //! rough rectangle's image as the pipeline forms it at 3 x 3 looks (simulated, no denoise); the
 //! full-resolution despecklers (log-TV, enhanced Lee) on its single-look image (the default
-//! `--looks 1`), and `sva`, `morph`, `deblur-morph` and `contrast` (the default) whole: the apodization of the
+//! `--looks 1`), and `sva`, `morph`, `deblur-morph`, `contrast` and `sides` whole: the apodization of the
 //! complex single look along range, its magnitudes, then the method.
 //!
 //! `cargo bench --bench denoise` (issue 25's bar: the default at most 10 ms, median).
@@ -56,6 +56,7 @@ fn bench(c: &mut Criterion) {
         DenoiseMethod::Morph,
         DenoiseMethod::DeblurMorph,
         DenoiseMethod::Contrast,
+        DenoiseMethod::Sides,
     ] {
         let d = DenoiseConfig::with(m);
         c.bench_function(&format!("denoise {} 161x101", m.name()), |b| {

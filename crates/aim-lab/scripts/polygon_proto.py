@@ -53,6 +53,16 @@ def runs(s, gap):
     return ss[starts[k]], ss[ends[k]], sel
 
 
+def fit_line(x, y, n):
+    """The total least squares line through (x, y): unit normal on n's side, and tangent."""
+    X = np.c_[x, y]; mu = X.mean(0)
+    _, _, vt = np.linalg.svd(X - mu)
+    t2 = vt[0]; n2 = np.array([-t2[1], t2[0]])
+    if n2 @ n < 0:
+        n2 = -n2
+    return n2, np.array([-n2[1], n2[0]])
+
+
 def find_sides(M, cell, P):
     B = boundary(M)
     r, c = np.nonzero(B)
@@ -105,13 +115,17 @@ def find_sides(M, cell, P):
             if length < lmin and len(sides) > 0 and best[0] < lmin * P['dens']:
                 break
             continue
-        # refine the direction by a total least squares line through the inliers
-        X = np.c_[x[idx], y[idx]]; mu = X.mean(0)
-        _, _, vt = np.linalg.svd(X - mu)
-        t2 = vt[0]; n2 = np.array([-t2[1], t2[0]])
-        if n2 @ n < 0:
-            n2 = -n2
-        t2 = np.array([-n2[1], n2[0]])
+        # refit the line (total least squares) through the run, take the run again about it and
+        # refit once more: the vote's window ties directions a few degrees apart
+        n1, t1 = fit_line(x[idx], y[idx], n)
+        mid1 = np.median(x[idx] * n1[0] + y[idx] * n1[1])
+        again = alive & (np.cos(phi - np.arctan2(n1[1], n1[0])) >= cosang) & (np.abs(x * n1[0] + y * n1[1] - mid1) <= tol)
+        if again.sum() >= 2:
+            _, _, sel2 = runs(x[again] * t1[0] + y[again] * t1[1], gap)
+            idx2 = np.nonzero(again)[0][sel2]
+            if len(idx2) >= len(idx):
+                idx = idx2
+        n2, t2 = fit_line(x[idx], y[idx], n)
         rho2 = x * n2[0] + y * n2[1]; s2 = x * t2[0] + y * t2[1]
         s0, s1 = (s2[idx].min(), s2[idx].max())
         near = ok & (np.cos(phi - np.arctan2(n2[1], n2[0])) >= cosang) & (s2 >= s0) & (s2 <= s1) & (np.abs(rho2 - np.median(rho2[idx])) <= reach)

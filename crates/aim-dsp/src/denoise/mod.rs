@@ -30,6 +30,7 @@ mod lee;
 mod logtv;
 mod morph;
 mod points;
+mod sides;
 mod sva;
 #[cfg(test)]
 mod tests;
@@ -43,6 +44,7 @@ pub use lee::lee;
 pub use logtv::{log_amplitude_variance, log_tv};
 pub use morph::{closing, ellipse, open_close, opening};
 pub use points::point_guard;
+pub use sides::{straight_sides, Sides};
 pub use sva::{apodize, sva, sva_component};
 pub use tv::tv;
 
@@ -107,6 +109,11 @@ pub enum DenoiseMethod {
     /// the background fell in every group (docs/focus.md section 6).
     #[default]
     Contrast,
+    /// `contrast`, then the outline's long straight sides found and each put at the median of
+    /// its boundary, adjacent sides carried to the corner where they meet ([`straight_sides`]:
+    /// the bounding box no longer takes a side's largest speckle bump, nor misses a pointed
+    /// tip), then `cut` (issue 25, bar 3: true size).
+    Sides,
 }
 
 /// The peak a method scales by (metrics' own: the outline reads the same peak).
@@ -130,11 +137,12 @@ impl DenoiseMethod {
             DenoiseMethod::Morph => "morph",
             DenoiseMethod::DeblurMorph => "deblur-morph",
             DenoiseMethod::Contrast => "contrast",
+            DenoiseMethod::Sides => "sides",
         }
     }
 
     /// Every method, in the order the report lists them.
-    pub const ALL: [DenoiseMethod; 14] = [
+    pub const ALL: [DenoiseMethod; 15] = [
         DenoiseMethod::None,
         DenoiseMethod::Floor,
         DenoiseMethod::Lee,
@@ -149,6 +157,7 @@ impl DenoiseMethod {
         DenoiseMethod::Morph,
         DenoiseMethod::DeblurMorph,
         DenoiseMethod::Contrast,
+        DenoiseMethod::Sides,
     ];
 
     /// Whether the method apodizes the complex single look before its magnitudes ([`sva`]).
@@ -160,6 +169,7 @@ impl DenoiseMethod {
                 | DenoiseMethod::Morph
                 | DenoiseMethod::DeblurMorph
                 | DenoiseMethod::Contrast
+                | DenoiseMethod::Sides
         )
     }
 }
@@ -253,6 +263,8 @@ pub struct DenoiseConfig {
     /// cells, chosen on seeds 1 to 3 (1 / 1.5 / 2: h_e 0.060 / 0.055 / 0.053, w_e 0.063 / 0.058 /
     /// 0.057 at level 1 / sqrt(2); 1.5 / 2 at 0.8: 0.047 / 0.049, 0.053 / 0.057 at 0.75 ~ 0.8).
     pub contrast_window: f64,
+    /// `sides`: the straight sides' knobs, lengths in range resolution cells ([`Sides`]).
+    pub sides: Sides,
 }
 
 impl Default for DenoiseConfig {
@@ -290,6 +302,19 @@ impl Default for DenoiseConfig {
             contrast_level: 0.8,
             contrast_reach: 0.5,
             contrast_window: 1.5,
+            // Chosen on seeds 1 to 10 of fixtures/suites/los.toml with the numpy prototype
+            // (crates/aim-lab/scripts/polygon_proto.py); at 10-22 kHz a range cell is 1.43 cm:
+            // sides of 10 cm or more, voted within 1.25 cm, moved at most 2.5 cm, runs broken by
+            // gaps over 2.5 cm, corners up to 2 cm past a run, no sides on an outline a conic
+            // fits within 0.7 cm.
+            sides: Sides {
+                min_length: 7.0,
+                tolerance: 0.875,
+                reach: 1.75,
+                gap: 1.75,
+                corner: 1.4,
+                smooth: 0.5,
+            },
         }
     }
 }
@@ -423,7 +448,8 @@ pub fn denoise_focused(
         | DenoiseMethod::Deblur
         | DenoiseMethod::Morph
         | DenoiseMethod::DeblurMorph
-        | DenoiseMethod::Contrast => {
+        | DenoiseMethod::Contrast
+        | DenoiseMethod::Sides => {
             let h = (
                 half(cell.rows, cfg.elee_cells),
                 half(cell.cols, cfg.elee_cells),
@@ -456,7 +482,10 @@ pub fn denoise_focused(
             }
             if matches!(
                 cfg.method,
-                DenoiseMethod::Morph | DenoiseMethod::DeblurMorph | DenoiseMethod::Contrast
+                DenoiseMethod::Morph
+                    | DenoiseMethod::DeblurMorph
+                    | DenoiseMethod::Contrast
+                    | DenoiseMethod::Sides
             ) {
                 let r = (cell.rows * cfg.morph_cells, cell.cols * cfg.morph_cells);
                 let before = out.clone();
@@ -469,7 +498,7 @@ pub fn denoise_focused(
                     }
                 }
             }
-            if cfg.method == DenoiseMethod::Contrast {
+            if matches!(cfg.method, DenoiseMethod::Contrast | DenoiseMethod::Sides) {
                 let (rc, wc) = (cfg.contrast_reach, cfg.contrast_window);
                 out = place_edges(
                     &out,
@@ -479,6 +508,22 @@ pub fn denoise_focused(
                     (cell.rows * wc, cell.cols * wc),
                     cfg.contrast_level,
                     &keep,
+                );
+            }
+            if cfg.method == DenoiseMethod::Sides {
+                let w = &image.window;
+                let pitch = (
+                    (w.y_m[1] - w.y_m[0]).abs() / (rows.max(2) - 1) as f64,
+                    (w.x_m[1] - w.x_m[0]).abs() / (cols.max(2) - 1) as f64,
+                );
+                out = straight_sides(
+                    &out,
+                    rows,
+                    cols,
+                    (cell.rows, cell.cols),
+                    pitch,
+                    &keep,
+                    &cfg.sides,
                 );
             }
             Some(out)

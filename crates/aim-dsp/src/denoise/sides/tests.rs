@@ -1,0 +1,282 @@
+//! Straight sides on drawn outlines: what each case should come back as is known by
+//! construction (the shape before its bumps, dents and cut tips).
+use super::*;
+use proptest::prelude::*;
+
+/// A range cell of 5 pixels each way: sides of 35 px or more, voted within 4.4 px, moved at most
+/// 8.75 px, corners up to 7 px past a run, no sides within a conic's 2.5 px.
+const CELL: (f64, f64) = (5.0, 5.0);
+
+fn knobs() -> Sides {
+    crate::denoise::DenoiseConfig::default().sides
+}
+
+/// An image of `rows` x `cols` with magnitude 1 where `inside` holds, 0.05 elsewhere, and the
+/// peak (2) at `peak`, so no pixel but the peak is at the peak.
+fn drawn(
+    rows: usize,
+    cols: usize,
+    peak: (usize, usize),
+    inside: impl Fn(i64, i64) -> bool,
+) -> Vec<f64> {
+    let mut f: Vec<f64> = (0..rows * cols)
+        .map(|i| {
+            if inside((i / cols) as i64, (i % cols) as i64) {
+                1.0
+            } else {
+                0.05
+            }
+        })
+        .collect();
+    f[peak.0 * cols + peak.1] = 2.0;
+    f
+}
+
+fn run(f: &[f64], rows: usize, cols: usize) -> Vec<f64> {
+    straight_sides(f, rows, cols, CELL, (1.0, 1.0), &[], &knobs())
+}
+
+/// The 0.3 outline's mask and its bounding box (first row, last row, first col, last col).
+fn outline(f: &[f64], cols: usize) -> (Vec<bool>, (usize, usize, usize, usize)) {
+    let p = finite_peak(f);
+    let m: Vec<bool> = f.iter().map(|&v| v >= OUTLINE * p).collect();
+    let mut b = (usize::MAX, 0, usize::MAX, 0);
+    for (i, _) in m.iter().enumerate().filter(|v| *v.1) {
+        let (r, c) = (i / cols, i % cols);
+        b = (b.0.min(r), b.1.max(r), b.2.min(c), b.3.max(c));
+    }
+    (m, b)
+}
+
+/// A rectangle whose long edges carry bumps 3 px out and dents 3 px in (a quarter of each edge
+/// each, none at a corner: a bump at a side's very end lies past its run and is kept unless
+/// the corner is found): its box comes back at the rectangle's own, where the bumps made it 6 px
+/// too tall.
+#[test]
+fn a_bumpy_rectangle_comes_back_at_its_size() {
+    let (rows, cols) = (100, 140);
+    let (r0, r1, c0, c1) = (20i64, 79i64, 20i64, 119i64); // 60 x 100 px
+    let f = drawn(rows, cols, (50, 70), |r, c| {
+        let base = (r0..=r1).contains(&r) && (c0..=c1).contains(&c);
+        let k = (c - c0).rem_euclid(40);
+        let inner = (c0 + 10..=c1 - 10).contains(&c);
+        let bump = inner
+            && (10..20).contains(&k)
+            && ((r0 - 3..r0).contains(&r) || (r1 + 1..=r1 + 3).contains(&r));
+        let dent = inner
+            && (30..40).contains(&k)
+            && ((r0..r0 + 3).contains(&r) || (r1 - 2..=r1).contains(&r));
+        (base || bump) && !dent
+    });
+    let (_, before) = outline(&f, cols);
+    assert_eq!((before.0, before.1), (17, 82), "the drawing");
+    let (_, b) = outline(&run(&f, rows, cols), cols);
+    assert!(b.0.abs_diff(20) <= 1 && b.1.abs_diff(79) <= 1, "rows {b:?}");
+    assert!(
+        b.2.abs_diff(20) <= 1 && b.3.abs_diff(119) <= 1,
+        "cols {b:?}"
+    );
+}
+
+/// A rhombus with its four tips cut 3 px short (5 px along its sides, within the corner's
+/// reach): the sides' lines meet at the tips again.
+#[test]
+fn a_diamond_gets_its_tips_back() {
+    let (rows, cols) = (100, 130);
+    let (cr, cc, hr, hc) = (50.0, 65.0, 35.0, 50.0);
+    let f = drawn(rows, cols, (50, 65), |r, c| {
+        let (y, x) = ((r as f64 - cr).abs(), (c as f64 - cc).abs());
+        y / hr + x / hc <= 1.0 && y <= hr - 3.0 && x <= hc - 3.0
+    });
+    let (_, before) = outline(&f, cols);
+    let (_, b) = outline(&run(&f, rows, cols), cols);
+    let want = (15usize, 85usize, 15usize, 115usize);
+    assert!(before.0 >= 18 && before.2 >= 18, "the drawing {before:?}");
+    for (got, w) in [(b.0, want.0), (b.1, want.1), (b.2, want.2), (b.3, want.3)] {
+        assert!(
+            got.abs_diff(w) <= 2,
+            "box {b:?}, the tips at {want:?} (cut: {before:?})"
+        );
+    }
+}
+
+/// A disc has no straight side: the image is left as it is, pixel for pixel.
+#[test]
+fn a_disc_is_left_alone() {
+    let (rows, cols) = (90, 90);
+    let f = drawn(rows, cols, (45, 45), |r, c| {
+        let (y, x) = (r as f64 - 44.5, c as f64 - 44.5);
+        y * y + x * x <= 30.0 * 30.0
+    });
+    assert_eq!(run(&f, rows, cols), f);
+}
+
+/// An L keeps its notch (a concave corner is no tip to fill) and a hollow rectangle its hole.
+#[test]
+fn concave_corners_and_holes_stay_open() {
+    let (rows, cols) = (110, 110);
+    // The L: a 80 x 80 square without its upper right 45 x 45.
+    let f = drawn(rows, cols, (80, 30), |r, c| {
+        (15..95).contains(&r) && (15..95).contains(&c) && !(r < 60 && c >= 50)
+    });
+    let (m, b) = outline(&run(&f, rows, cols), cols);
+    assert!(!m[40 * cols + 70] && !m[55 * cols + 55], "the notch filled");
+    assert!(m[70 * cols + 70] && m[30 * cols + 30], "the L's arms");
+    assert_eq!(b, (15, 94, 15, 94));
+    let f = drawn(rows, cols, (20, 55), |r, c| {
+        let outer = (10..100).contains(&r) && (10..100).contains(&c);
+        let hole = (35..75).contains(&r) && (35..75).contains(&c);
+        outer && !hole
+    });
+    let (m, b) = outline(&run(&f, rows, cols), cols);
+    assert!(!m[55 * cols + 55] && !m[37 * cols + 37], "the hole filled");
+    assert_eq!(b, (10, 99, 10, 99));
+}
+
+/// Nothing but the outline's neighbourhood changes; the peak, the kept pixels and non-finite
+/// pixels stay; degenerate input passes through.
+#[test]
+fn only_the_outline_moves() {
+    let (rows, cols) = (100, 140);
+    let mut f = drawn(rows, cols, (50, 70), |r, c| {
+        (20..80).contains(&r) && (20..120).contains(&c) && !((17..20).contains(&r) && c < 40)
+            || ((17..20).contains(&r) && (60..70).contains(&c))
+    });
+    f[5 * cols + 5] = f64::NAN;
+    let keep: Vec<bool> = (0..rows * cols)
+        .map(|i| i / cols == 18 && i % cols == 65)
+        .collect();
+    let out = straight_sides(&f, rows, cols, CELL, (1.0, 1.0), &keep, &knobs());
+    assert!(out[5 * cols + 5].is_nan());
+    assert_eq!(out[18 * cols + 65], f[18 * cols + 65], "a kept pixel moved");
+    assert_eq!(out[50 * cols + 70], 2.0, "the peak moved");
+    let reach = (knobs().reach + knobs().corner) * CELL.0;
+    for (i, (&o, &v)) in out.iter().zip(&f).enumerate() {
+        let (r, c) = ((i / cols) as f64, (i % cols) as f64);
+        let far = r < 17.0 - reach || r > 80.0 + reach || c < 20.0 - reach || c > 120.0 + reach;
+        if far || (r > 30.0 && r < 70.0 && c > 30.0 && c < 110.0) {
+            assert!(
+                o == v || (o.is_nan() && v.is_nan()),
+                "pixel {r}, {c} changed"
+            );
+        }
+    }
+    for bad in [
+        straight_sides(&[], 0, 0, CELL, (1.0, 1.0), &[], &knobs()),
+        straight_sides(&[0.0; 6], 2, 3, CELL, (1.0, 1.0), &[], &knobs()),
+        straight_sides(&[1.0; 5], 1, 5, CELL, (1.0, 1.0), &[], &knobs()),
+        straight_sides(&[f64::NAN; 6], 2, 3, CELL, (1.0, 1.0), &[], &knobs()),
+    ] {
+        assert!(bad.iter().all(|v| !(*v > 1.0)));
+    }
+    let same = |a: &[f64]| {
+        a.iter()
+            .zip(&f)
+            .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    };
+    assert!(same(&straight_sides(
+        &f,
+        rows,
+        cols,
+        CELL,
+        (0.0, 1.0),
+        &[],
+        &knobs()
+    )));
+    assert!(same(&straight_sides(
+        &f,
+        rows,
+        cols,
+        (f64::NAN, 4.0),
+        (1.0, 1.0),
+        &[],
+        &knobs()
+    )));
+}
+
+/// Non-square pixels: the same rectangle drawn at twice the pitch along rows (half the rows)
+/// comes back at its size too.
+#[test]
+fn pixels_need_not_be_square() {
+    let (rows, cols) = (50, 140);
+    let f = drawn(rows, cols, (25, 70), |r, c| {
+        let base = (10..40).contains(&r) && (20..120).contains(&c);
+        let bump = r == 9
+            && (c - 20).rem_euclid(40) >= 10
+            && (c - 20).rem_euclid(40) < 20
+            && (30..110).contains(&c);
+        base || bump
+    });
+    let out = straight_sides(&f, rows, cols, (2.0, 4.0), (2.0, 1.0), &[], &knobs());
+    let (_, b) = outline(&out, cols);
+    assert_eq!((b.0, b.1), (10, 39), "{b:?}");
+}
+
+/// The conic fit's eigenvector solver against a known spectrum.
+#[test]
+fn the_smallest_eigenvector() {
+    let mut a = [[0.0; 6]; 6];
+    for (i, row) in a.iter_mut().enumerate() {
+        row[i] = [5.0, 3.0, 0.5, 4.0, 2.0, 6.0][i];
+    }
+    // Rotate by a Givens pair so the matrix is not diagonal: the eigenvector mixes axes 2 and 4.
+    let (c, s) = (0.6, 0.8);
+    let mut r = [[0.0; 6]; 6];
+    for (i, row) in r.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    r[2][2] = c;
+    r[2][4] = -s;
+    r[4][2] = s;
+    r[4][4] = c;
+    let mut m = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..6 {
+            m[i][j] = (0..6).map(|k| r[i][k] * a[k][k] * r[j][k]).sum();
+        }
+    }
+    let v = smallest_eigenvector(m);
+    let want = [0.0, 0.0, c, 0.0, s, 0.0];
+    let d: f64 = v.iter().zip(&want).map(|(x, y)| x * y).sum();
+    assert!((d.abs() - 1.0).abs() < 1e-12, "{v:?}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Rectangles anywhere, of any size the sides can see, with bumps and dents on every edge
+    /// (under a third of each edge, at most 4 px): the box comes back within a pixel.
+    #[test]
+    fn bumpy_rectangles_anywhere(
+        r0 in 8i64..30, c0 in 8i64..30, h in 40i64..70, w in 40i64..90,
+        bumps in proptest::collection::vec((0i64..4, 0.0f64..1.0, 1i64..5, any::<bool>()), 1..5),
+    ) {
+        let (rows, cols) = ((r0 + h + 12) as usize, (c0 + w + 12) as usize);
+        let (r1, c1) = (r0 + h - 1, c0 + w - 1);
+        let bumped = |r: i64, c: i64| -> Option<bool> {
+            for &(edge, at, height, out) in &bumps {
+                let (len, pos, depth) = match edge {
+                    0 => (w, c - c0, r0 - r),       // top: depth > 0 above the edge
+                    1 => (w, c - c0, r - r1),       // bottom
+                    2 => (h, r - r0, c0 - c),       // left
+                    _ => (h, r - r0, c - c1),       // right
+                };
+                let start = (at * (len as f64) * 0.75) as i64;
+                let along = (start..start + len / 12).contains(&pos);
+                if along && out && (1..=height).contains(&depth) {
+                    return Some(true);
+                }
+                if along && !out && (0..height).contains(&-depth) && depth <= 0 {
+                    return Some(false);
+                }
+            }
+            None
+        };
+        let f = drawn(rows, cols, ((r0 + h / 2) as usize, (c0 + w / 2) as usize), |r, c| {
+            bumped(r, c).unwrap_or((r0..=r1).contains(&r) && (c0..=c1).contains(&c))
+        });
+        let (_, b) = outline(&run(&f, rows, cols), cols);
+        prop_assert!(b.0.abs_diff(r0 as usize) <= 1 && b.1.abs_diff(r1 as usize) <= 1, "rows {:?} want {}..{}", b, r0, r1);
+        prop_assert!(b.2.abs_diff(c0 as usize) <= 1 && b.3.abs_diff(c1 as usize) <= 1, "cols {:?} want {}..{}", b, c0, c1);
+    }
+}

@@ -6,7 +6,8 @@ pointed corner's tip falls under 0.3. This finds the outline's long straight sid
 of its boundary pixels, each voting with its outward normal), puts each side at the MEDIAN
 position of the boundary along it, and carries adjacent sides on to the point where their lines
 meet (a convex corner's tip, a concave corner's notch). Where no long side is found (a disc, a
-small blob) the outline is left alone.
+small blob), or a line fits a side's boundary no better than the outline's least-squares conic
+does (an arc), the outline is left alone.
 
 Input: an `aim eval --keep-traces --out DIR` folder (the default's images). The scores are
 outline_proto.py's numpy port of the eval metric (checked there against eval.csv to 1e-9).
@@ -63,7 +64,7 @@ def fit_line(x, y, n):
     return n2, np.array([-n2[1], n2[0]])
 
 
-def find_sides(M, cell, P):
+def find_sides(M, cell, P, conic=None):
     B = boundary(M)
     r, c = np.nonzero(B)
     if len(r) < 8:
@@ -132,10 +133,17 @@ def find_sides(M, cell, P):
         # the median of the outermost boundary pixel at each position along the side
         sb = np.round(s2[near]).astype(int); rb = rho2[near]
         outer = {}
-        for a, b in zip(sb, rb):
-            outer[a] = max(outer.get(a, -1e9), b)
-        ks = np.array(sorted(outer)); vs = np.array([outer[k] for k in ks])
+        for a, b, i in zip(sb, rb, np.nonzero(near)[0]):
+            if b > outer.get(a, (-1e9, -1))[0]:
+                outer[a] = (b, i)
+        ks = np.array(sorted(outer)); vs = np.array([outer[k][0] for k in ks])
         rmed = float(np.quantile(vs, P['q']))
+        # a side only where a line explains its boundary better than the outline's conic
+        if conic is not None:
+            oi = np.array([outer[k][1] for k in ks])
+            if np.mean(conic(x[oi], y[oi]) ** 2) <= np.mean((vs - rmed) ** 2):
+                alive[near] = False
+                continue
         sides.append(dict(n=n2, t=t2, rho=rmed, s0=s0, s1=s1, e0=s0, e1=s1, corners=[]))
         alive[near] = False
     return sides
@@ -186,21 +194,35 @@ def apply_sides(M, sides, cell, P):
     return N
 
 
-def ellipse_rms(comp):
-    """RMS Sampson distance (pixels) of the component's boundary pixels to their best-fit conic."""
+def conic_fit(comp):
+    """The least-squares conic through the component's boundary pixels, as a function giving
+    each point's Sampson distance (pixels) to it; None for fewer than 6 pixels."""
     r, c = np.nonzero(boundary(comp))
     if len(r) < 6:
-        return 0.0
+        return None
     x, y = c.astype(float), r.astype(float)
     mx, my = x.mean(), y.mean(); sc = max(x.std(), y.std(), 1.0)
-    u, v = (x - mx) / sc, (y - my) / sc
-    D = np.c_[u * u, u * v, v * v, u, v, np.ones_like(u)]
+    def design(x, y):
+        u, v = (x - mx) / sc, (y - my) / sc
+        return u, v, np.c_[u * u, u * v, v * v, u, v, np.ones_like(u)]
+    _, _, D = design(x, y)
     _, _, vt = np.linalg.svd(D, full_matrices=False)
     a, b, cc, d, e, f = vt[-1]
-    q = D @ vt[-1]
-    gx = 2 * a * u + b * v + d; gy = b * u + 2 * cc * v + e
-    dist = np.abs(q) / np.maximum(np.hypot(gx, gy), 1e-12) * sc
-    return float(np.sqrt(np.mean(dist ** 2)))
+    def dist(x, y):
+        u, v, D = design(np.asarray(x, float), np.asarray(y, float))
+        q = D @ vt[-1]
+        gx = 2 * a * u + b * v + d; gy = b * u + 2 * cc * v + e
+        return np.abs(q) / np.maximum(np.hypot(gx, gy), 1e-12) * sc
+    return dist
+
+
+def ellipse_rms(comp):
+    """RMS Sampson distance (pixels) of the component's boundary pixels to their best-fit conic."""
+    dist = conic_fit(comp)
+    if dist is None:
+        return 0.0
+    r, c = np.nonzero(boundary(comp))
+    return float(np.sqrt(np.mean(dist(c, r) ** 2)))
 
 
 def straighten(f, cell, P):
@@ -214,9 +236,10 @@ def straighten(f, cell, P):
     for k in range(1, n + 1):
         comp = lab == k
         # an outline a conic fits to within `smooth` range cells (a disc, an ellipse) has no sides
-        if ellipse_rms(ndimage.binary_fill_holes(comp)) < P['smooth'] * cell[0]:
+        filled = ndimage.binary_fill_holes(comp)
+        if ellipse_rms(filled) < P['smooth'] * cell[0]:
             continue
-        sides = find_sides(comp, cell, P)
+        sides = find_sides(comp, cell, P, conic_fit(filled))
         if sides:
             Nk = apply_sides(comp, sides, cell, P)
             N = (N & ~comp) | Nk

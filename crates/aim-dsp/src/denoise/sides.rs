@@ -107,11 +107,15 @@ pub fn straight_sides(
         let comp: Vec<bool> = (0..g.rows * g.cols)
             .map(|i| label[g.global(i)] == k + 1)
             .collect();
-        if conic_rms(&fill_holes(&comp, g.rows, g.cols), &g) < knobs.smooth * range_cell {
+        let filled = fill_holes(&comp, g.rows, g.cols);
+        let Some(conic) = Conic::fit(&filled, &g) else {
+            continue;
+        };
+        if conic.rms(&filled, &g) < knobs.smooth * range_cell {
             continue;
         }
         let normals = normals(&comp, &g, sigma);
-        let mut sides = find_sides(&comp, &g, &normals, knobs);
+        let mut sides = find_sides(&comp, &g, &normals, &conic, knobs);
         if sides.is_empty() {
             continue;
         }
@@ -327,49 +331,72 @@ fn boundary(mask: &[bool], rows: usize, cols: usize) -> Vec<usize> {
         .collect()
 }
 
-/// The RMS Sampson distance of the mask's boundary pixels to their least-squares conic.
-fn conic_rms(mask: &[bool], g: &Geom) -> f64 {
-    let b = boundary(mask, g.rows, g.cols);
-    if b.len() < 6 {
-        return 0.0;
-    }
-    let pts: Vec<(f64, f64)> = b.iter().map(|&i| g.xy(i)).collect();
-    let len = pts.len() as f64;
-    let (mx, my) = (
-        pts.iter().map(|p| p.0).sum::<f64>() / len,
-        pts.iter().map(|p| p.1).sum::<f64>() / len,
-    );
-    let sd = |f: &dyn Fn(&(f64, f64)) -> f64, m: f64| {
-        crate::m::sqrt(pts.iter().map(|p| (f(p) - m) * (f(p) - m)).sum::<f64>() / len)
-    };
-    let sc = sd(&|p| p.0, mx).max(sd(&|p| p.1, my)).max(1.0);
-    let row = |p: &(f64, f64)| {
-        let (u, v) = ((p.0 - mx) / sc, (p.1 - my) / sc);
-        [u * u, u * v, v * v, u, v, 1.0]
-    };
-    let mut a = [[0.0; 6]; 6];
-    for p in &pts {
-        let d = row(p);
-        for i in 0..6 {
-            for j in 0..6 {
-                a[i][j] += d[i] * d[j];
+/// A least-squares conic through a boundary, in coordinates centred on its mean and scaled by
+/// its larger spread (the fit is then well conditioned).
+struct Conic {
+    q: [f64; 6],
+    mx: f64,
+    my: f64,
+    sc: f64,
+}
+
+impl Conic {
+    /// The conic through the mask's boundary pixels (None for fewer than 6).
+    fn fit(mask: &[bool], g: &Geom) -> Option<Self> {
+        let b = boundary(mask, g.rows, g.cols);
+        if b.len() < 6 {
+            return None;
+        }
+        let pts: Vec<(f64, f64)> = b.iter().map(|&i| g.xy(i)).collect();
+        let len = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / len,
+            pts.iter().map(|p| p.1).sum::<f64>() / len,
+        );
+        let sd = |f: &dyn Fn(&(f64, f64)) -> f64, m: f64| {
+            crate::m::sqrt(pts.iter().map(|p| (f(p) - m) * (f(p) - m)).sum::<f64>() / len)
+        };
+        let sc = sd(&|p| p.0, mx).max(sd(&|p| p.1, my)).max(1.0);
+        let mut c = Conic {
+            q: [0.0; 6],
+            mx,
+            my,
+            sc,
+        };
+        let mut a = [[0.0; 6]; 6];
+        for p in &pts {
+            let d = c.row(*p);
+            for i in 0..6 {
+                for j in 0..6 {
+                    a[i][j] += d[i] * d[j];
+                }
             }
         }
+        c.q = smallest_eigenvector(a);
+        Some(c)
     }
-    let q = smallest_eigenvector(a);
-    let ss: f64 = pts
-        .iter()
-        .map(|p| {
-            let d = row(p);
-            let val: f64 = d.iter().zip(&q).map(|(x, y)| x * y).sum();
-            let (u, v) = (d[3], d[4]);
-            let gx = 2.0 * q[0] * u + q[1] * v + q[3];
-            let gy = q[1] * u + 2.0 * q[2] * v + q[4];
-            let dist = val.abs() / crate::m::sqrt(gx * gx + gy * gy).max(1e-12) * sc;
-            dist * dist
-        })
-        .sum();
-    crate::m::sqrt(ss / len)
+
+    fn row(&self, p: (f64, f64)) -> [f64; 6] {
+        let (u, v) = ((p.0 - self.mx) / self.sc, (p.1 - self.my) / self.sc);
+        [u * u, u * v, v * v, u, v, 1.0]
+    }
+
+    /// The Sampson distance of `p` to the conic (its value over its gradient's length).
+    fn distance(&self, p: (f64, f64)) -> f64 {
+        let (d, q) = (self.row(p), &self.q);
+        let val: f64 = d.iter().zip(q).map(|(x, y)| x * y).sum();
+        let (u, v) = (d[3], d[4]);
+        let gx = 2.0 * q[0] * u + q[1] * v + q[3];
+        let gy = q[1] * u + 2.0 * q[2] * v + q[4];
+        val.abs() / crate::m::sqrt(gx * gx + gy * gy).max(1e-12) * self.sc
+    }
+
+    /// The RMS distance of the mask's boundary pixels to it.
+    fn rms(&self, mask: &[bool], g: &Geom) -> f64 {
+        let b = boundary(mask, g.rows, g.cols);
+        let ss: f64 = b.iter().map(|&i| self.distance(g.xy(i)).powi(2)).sum();
+        crate::m::sqrt(ss / b.len().max(1) as f64)
+    }
 }
 
 /// The unit eigenvector of the symmetric `a`'s least eigenvalue (cyclic Jacobi rotations).
@@ -450,7 +477,13 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// The component's straight sides, one Hough vote at a time (at most [`VOTES`]).
-fn find_sides(comp: &[bool], g: &Geom, normals: &[Option<(f64, f64)>], k: &Sides) -> Vec<Side> {
+fn find_sides(
+    comp: &[bool],
+    g: &Geom,
+    normals: &[Option<(f64, f64)>],
+    conic: &Conic,
+    k: &Sides,
+) -> Vec<Side> {
     let b = boundary(comp, g.rows, g.cols);
     if b.len() < 8 {
         return Vec::new();
@@ -546,9 +579,9 @@ fn find_sides(comp: &[bool], g: &Geom, normals: &[Option<(f64, f64)>], k: &Sides
             .collect();
         // The side's offset: the median over its run of the outermost boundary pixel at each
         // position along it.
-        let mut outer: Vec<(i64, f64)> = near
+        let mut outer: Vec<(i64, f64, usize)> = near
             .iter()
-            .map(|&i| (crate::m::round(s(i)) as i64, dot(p[i], n2)))
+            .map(|&i| (crate::m::round(s(i)) as i64, dot(p[i], n2), i))
             .collect();
         outer.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
         outer.dedup_by_key(|v| v.0);
@@ -557,6 +590,18 @@ fn find_sides(comp: &[bool], g: &Geom, normals: &[Option<(f64, f64)>], k: &Sides
             continue;
         }
         let rho = median(&mut offs);
+        // A side only where a line explains its boundary better than the outline's own conic
+        // does: an arc of a disc (or a speckled ellipse the conic test let through) is curved
+        // along its run, and the conic follows it where the line cannot.
+        let len = outer.len() as f64;
+        let line_ss: f64 = outer.iter().map(|v| (v.1 - rho) * (v.1 - rho)).sum();
+        let conic_ss: f64 = outer.iter().map(|v| conic.distance(p[v.2]).powi(2)).sum();
+        if conic_ss / len <= line_ss / len {
+            for &i in &near {
+                kill(i, &mut alive, &mut acc);
+            }
+            continue;
+        }
         sides.push(Side {
             n: n2,
             t: t2,

@@ -252,7 +252,9 @@ pub struct ProcessArgs {
     /// a resolution cell, then cut; with more than one look the apodization is skipped: no
     /// single complex look to apodize), deblur-morph (both, in that order; issue 25's true size,
     /// docs/focus.md), contrast (morph, then each edge placed at 0.8 of the object's local
-    /// interior level instead of 0.3 of the global peak, then cut). Default: contrast (Config's).
+    /// interior level instead of 0.3 of the global peak, then cut), sides (contrast, then the
+    /// outline's long straight sides put at their median and carried to the corners where they
+    /// meet, then cut). Default: sides (Config's).
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

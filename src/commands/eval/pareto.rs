@@ -14,7 +14,7 @@ use std::fmt::Write;
 pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
         (
-            "default (rma, looks 1, mpga+strips, exact, focus auto, denoise contrast)",
+            "default (rma, looks 1, mpga+strips, exact, focus auto, denoise sides)",
             vec![],
         ),
         (
@@ -41,6 +41,10 @@ pub fn configs() -> Vec<(&'static str, Vec<&'static str>)> {
         ("denoise cut", vec!["--denoise", "cut"]),
         ("denoise sva", vec!["--denoise", "sva"]),
         ("denoise deblur-morph", vec!["--denoise", "deblur-morph"]),
+        (
+            "the default before issue 25's ninth session (denoise contrast)",
+            vec!["--denoise", "contrast"],
+        ),
         (
             "the default before issue 25's sixth session (denoise morph)",
             vec!["--denoise", "morph"],

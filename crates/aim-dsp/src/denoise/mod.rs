@@ -20,8 +20,10 @@
 //! is a deconvolution, not speckle: `elee` and `sva` run their cut alone ([`denoise_focused`]).
 //! For true size (issue 25, bar 3), each after `sva`'s chain: `deblur` (the look's own point
 //! response deconvolved with a TV prior, [`deblur`]), `morph` (a grey opening and closing by half
-//! a cell, [`open_close`]), `deblur-morph` (both) and `contrast` (`morph`, then each edge placed
-//! at a share of the local interior level, [`place_edges`]; **the default**, with one look).
+//! a cell, [`open_close`]), `deblur-morph` (both), `contrast` (`morph`, then each edge placed
+//! at a share of the local interior level, [`place_edges`]) and `sides` (`contrast`, then the
+//! outline's long straight sides put at their median and carried to their corners,
+//! [`straight_sides`]; **the default**, with one look).
 mod contrast;
 mod deblur;
 mod elee;
@@ -104,15 +106,17 @@ pub enum DenoiseMethod {
     /// object's LOCAL interior magnitude instead of at 0.3 of the global peak ([`place_edges`]:
     /// an incoherently blurred plateau crosses half its intensity at its true edge, however
     /// bright it is there), then `cut` (issue 25, bar 3: true size).
-    /// The default (with one look): on the paper suite and on held-out seeds, shapes and
-    /// positions no group's similarity fell by more than 0.003 against `morph`, and h_e, w_e and
-    /// the background fell in every group (docs/focus.md section 6).
-    #[default]
+    /// The default from issue 25's sixth session to its ninth (docs/focus.md section 6).
     Contrast,
     /// `contrast`, then the outline's long straight sides found and each put at the median of
     /// its boundary, adjacent sides carried to the corner where they meet ([`straight_sides`]:
     /// the bounding box no longer takes a side's largest speckle bump, nor misses a pointed
     /// tip), then `cut` (issue 25, bar 3: true size).
+    /// The default (with one look): on los.toml's seeds 11 to 20 (its knobs were chosen on 1 to
+    /// 10), the paper suite and heldout.toml, similarity rose and h_e and w_e fell in every group
+    /// against `contrast` but the held-out shapes' h_e (+0.003 +- 0.006), at a background 0.02 to
+    /// 0.4 points higher (docs/focus.md section 6, "Straight sides").
+    #[default]
     Sides,
 }
 
@@ -268,9 +272,9 @@ pub struct DenoiseConfig {
 }
 
 impl Default for DenoiseConfig {
-    /// `contrast` (`sva`'s chain, the opening and closing over half a cell, each edge at 0.8 of
-    /// the local interior, then `cut`: the floor at one expected false alarm in the image, capped
-    /// at 0.25 of the peak); for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
+    /// `sides` (`sva`'s chain, the opening and closing over half a cell, each edge at 0.8 of
+    /// the local interior, the long straight sides at their median, then `cut`: the floor at one
+    /// expected false alarm in the image, capped at 0.25 of the peak); for the others: the floor at 20 % false alarm, the garrote under it, TV weight 2 sigma
     /// over 60 iterations, Lee over half a cell each side, `guard`'s garrote fading from a floor
     /// of 0.15 to 0.25 of the peak: chosen on seeds 1 to 3 of the paper suite (docs/focus.md).
     /// `logtv` runs 40 iterations; `elee` a window of one cell each side, damping 0.5 (the best

@@ -145,8 +145,9 @@ pub struct Config {
     /// Focus and denoise with a measured response (None = off; see `focus`).
     pub focus: Option<FocusConfig>,
     /// Denoise the final image: its floor measured from the image, what lies under it suppressed
-    /// (default `contrast`: on the single look SVA, enhanced Lee, an opening and closing by half
-    /// a cell, each edge placed at 0.8 of the object's local interior magnitude, then `cut`: zero
+    /// (default `sides`: on the single look SVA, enhanced Lee, an opening and closing by half
+    /// a cell, each edge placed at 0.8 of the object's local interior magnitude, the outline's
+    /// long straight sides put at their median and carried to their corners, then `cut`: zero
     /// under the floor at one false alarm per image, capped under the 0.3 outline; docs/focus.md
     /// section 6).
     pub denoise: DenoiseConfig,
@@ -173,7 +174,7 @@ impl Default for Config {
 impl Config {
     /// Defaults for an acquisition: the paper's window, S1 + S2 cancellation, exact dechirp, MPGA,
     /// RMA (back-projection for a bistatic pair: [`FormerConfig::for_acquisition`]), one look
-    /// ([`LooksConfig::default`]), range gain, no focus, denoise `contrast`
+    /// ([`LooksConfig::default`]), range gain, no focus, denoise `sides`
     /// ([`DenoiseConfig::default`]).
     pub fn new(acq: Acquisition) -> Self {
         let window = Window::default_for(acq.range_m);

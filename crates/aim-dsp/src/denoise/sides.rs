@@ -4,8 +4,8 @@
 //! wide (residual speckle), and its bounding box, the size a user reads, takes the largest bump
 //! along each edge: straight edges come out too long by most of a cell. Pointed corners fall
 //! short instead (little area, little energy after the blur). Here each long straight side of
-//! the 0.3 outline is found (a Hough vote of its boundary pixels, each voting along its own
-//! outward normal), put at the MEDIAN of its outer boundary (the largest bump no longer sets
+//! the 0.3 outline is found (a Hough vote of its boundary pixels, each voting for the directions
+//! within 45 degrees of its own outward normal), put at the MEDIAN of its outer boundary (the largest bump no longer sets
 //! it), and two sides whose lines meet near both runs' ends are carried on to that point (a
 //! convex corner's tip, a concave corner's notch). An outline that a conic fits closely (a disc,
 //! an ellipse: no straight sides to find) and short runs are left alone; so are the point
@@ -50,9 +50,11 @@ const NORMAL_CELLS: f64 = 0.5;
 const PARALLEL_COS: f64 = 0.95;
 
 /// Straightens the 0.3 outline of `f` (magnitudes, rows x cols) as the module says. `cell` is
-/// the resolution cell in pixels (rows, cols), `pitch` the pixel's size along (rows, cols) in
-/// any one unit (its ratio makes distances isotropic), `keep` the pixels left as they are (an
-/// empty slice keeps none).
+/// the resolution cell in pixels (rows, cols): the range cell (rows) is the unit of every knob,
+/// both set the normals' smoothing; `pitch` the pixel's size along (rows, cols) in any one unit
+/// (its ratio makes distances isotropic; pixels more than twice as long one way are left alone);
+/// `keep` the pixels left as they are (an empty slice keeps none). Input it cannot work on (see
+/// `usable`) comes back unchanged.
 pub fn straight_sides(
     f: &[f64],
     rows: usize,
@@ -62,16 +64,15 @@ pub fn straight_sides(
     keep: &[bool],
     knobs: &Sides,
 ) -> Vec<f64> {
-    let n = rows * cols;
-    let peak = finite_peak(f);
+    let Some(n) = rows.checked_mul(cols) else {
+        return f.to_vec();
+    };
     let (py, px) = pitch;
-    if n == 0 || f.len() != n || rows < 2 || cols < 2 || !(peak > 0.0) {
+    if n == 0 || f.len() != n || rows < 2 || cols < 2 {
         return f.to_vec();
     }
-    if !(py > 0.0 && px > 0.0 && py.is_finite() && px.is_finite()) {
-        return f.to_vec();
-    }
-    if !(cell.0 > 0.0 && cell.1 > 0.0 && cell.0.is_finite() && cell.1.is_finite()) {
+    let peak = finite_peak(f);
+    if !(peak > 0.0) || !usable(pitch, cell, rows, cols, knobs) {
         return f.to_vec();
     }
     let unit = py.min(px);
@@ -141,6 +142,38 @@ pub fn straight_sides(
     }
     out
 }
+
+/// Whether the grid and knobs are ones the method works on: positive finite pitch and cell, pixels
+/// at most [`MAX_ASPECT`] times longer one way than the other (lengths are counted in the smaller
+/// side, so a side along the coarser axis would have too few pixels per unit to be dense), a
+/// resolution cell no larger than the grid (no outline to straighten, and a smoothing kernel
+/// longer than the image), and finite, non-negative knobs no longer than the grid's diagonal.
+fn usable(pitch: (f64, f64), cell: (f64, f64), rows: usize, cols: usize, k: &Sides) -> bool {
+    let pos = |v: f64| v > 0.0 && v.is_finite();
+    if !(pos(pitch.0) && pos(pitch.1) && pos(cell.0) && pos(cell.1)) {
+        return false;
+    }
+    let aspect = pitch.0.max(pitch.1) / pitch.0.min(pitch.1);
+    if !(aspect <= MAX_ASPECT) || cell.0 > rows as f64 || cell.1 > cols as f64 {
+        return false;
+    }
+    // The grid's diagonal in range cells bounds every length knob.
+    let (h, w) = (rows as f64 * pitch.0, cols as f64 * pitch.1);
+    let diag = crate::m::sqrt(h * h + w * w) / (cell.0 * pitch.0);
+    [
+        k.min_length,
+        k.tolerance,
+        k.reach,
+        k.gap,
+        k.corner,
+        k.smooth,
+    ]
+    .iter()
+    .all(|&v| v >= 0.0 && v <= diag.max(1.0))
+}
+
+/// Pixels longer than this many times their width are left alone ([`usable`]).
+const MAX_ASPECT: f64 = 2.0;
 
 /// A component's part of the grid (rows x cols from (r0, c0) of a grid `full_cols` wide), in
 /// isotropic units (the smaller pixel side is 1).
@@ -731,7 +764,7 @@ fn vote(
         }
         let mut top = (f64::NEG_INFINITY, a);
         for k in a..=z {
-            let (from, to) = (k.saturating_sub(w).max(a), (k + w).min(z));
+            let (from, to) = (k.saturating_sub(w).max(a), k.saturating_add(w).min(z));
             let votes = sums[to + 1] - sums[from];
             if votes > top.0 {
                 top = (votes, k);
@@ -818,7 +851,7 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
             let (sa, sb) = (dot(q, a.t), dot(q, b.t));
             let da = (sa - a.s0).abs().min((sa - a.s1).abs());
             let db = (sb - b.s0).abs().min((sb - b.s1).abs());
-            if da > cmax || db > cmax {
+            if !(da <= cmax && db <= cmax) {
                 continue;
             }
             let mid_b = (

@@ -139,15 +139,16 @@ fn concave_corners_and_holes_stay_open() {
 fn only_the_outline_moves() {
     let (rows, cols) = (100, 140);
     let mut f = drawn(rows, cols, (50, 70), |r, c| {
-        (20..80).contains(&r) && (20..120).contains(&c) && !((17..20).contains(&r) && c < 40)
+        (20..80).contains(&r) && (20..120).contains(&c)
             || ((17..20).contains(&r) && (60..70).contains(&c))
     });
     f[5 * cols + 5] = f64::NAN;
+    f[18 * cols + 67] = f64::NAN; // inside the bump, so inside the top side's strip
     let keep: Vec<bool> = (0..rows * cols)
         .map(|i| i / cols == 18 && i % cols == 65)
         .collect();
     let out = straight_sides(&f, rows, cols, CELL, (1.0, 1.0), &keep, &knobs());
-    assert!(out[5 * cols + 5].is_nan());
+    assert!(out[5 * cols + 5].is_nan() && out[18 * cols + 67].is_nan());
     assert_eq!(out[18 * cols + 65], f[18 * cols + 65], "a kept pixel moved");
     assert_eq!(out[50 * cols + 70], 2.0, "the peak moved");
     let reach = (knobs().reach + knobs().corner) * CELL.0;
@@ -161,37 +162,92 @@ fn only_the_outline_moves() {
             );
         }
     }
-    for bad in [
-        straight_sides(&[], 0, 0, CELL, (1.0, 1.0), &[], &knobs()),
-        straight_sides(&[0.0; 6], 2, 3, CELL, (1.0, 1.0), &[], &knobs()),
-        straight_sides(&[1.0; 5], 1, 5, CELL, (1.0, 1.0), &[], &knobs()),
-        straight_sides(&[f64::NAN; 6], 2, 3, CELL, (1.0, 1.0), &[], &knobs()),
-    ] {
-        assert!(bad.iter().all(|v| !(*v > 1.0)));
-    }
-    let same = |a: &[f64]| {
-        a.iter()
-            .zip(&f)
-            .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    // The bump above the top edge is straightened away but for its kept pixel and its NaN.
+    let p = finite_peak(&out);
+    assert!(
+        f[18 * cols + 62] >= OUTLINE * p && out[18 * cols + 62] < OUTLINE * p,
+        "bump kept"
+    );
+    assert!(out[18 * cols + 65] >= OUTLINE * p && out[18 * cols + 67].is_nan());
+    // Input it cannot work on comes back as it was.
+    let same = |a: &[f64], b: &[f64]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
     };
-    assert!(same(&straight_sides(
-        &f,
-        rows,
-        cols,
-        CELL,
-        (0.0, 1.0),
-        &[],
-        &knobs()
-    )));
-    assert!(same(&straight_sides(
-        &f,
-        rows,
-        cols,
-        (f64::NAN, 4.0),
-        (1.0, 1.0),
-        &[],
-        &knobs()
-    )));
+    let k = knobs();
+    for (v, rows_, cols_) in [
+        (vec![], 0, 0),
+        (vec![0.0; 6], 2, 3),
+        (vec![1.0; 5], 1, 5),
+        (vec![f64::NAN; 6], 2, 3),
+        (vec![f64::INFINITY; 6], 2, 3),
+        (vec![1.0; 7], 2, 3),
+        (vec![1.0; 6], usize::MAX, 2),
+    ] {
+        let o = straight_sides(&v, rows_, cols_, CELL, (1.0, 1.0), &[], &k);
+        assert!(same(&o, &v), "{rows_} x {cols_}");
+    }
+    // An image all at its peak: nothing to move.
+    let flat = vec![1.0; rows * cols];
+    assert!(same(&run(&flat, rows, cols), &flat));
+    // Bad pitch and cell, pixels three times longer one way, a cell larger than the grid, knobs
+    // that are not finite or longer than the grid: unchanged, and no panic.
+    for (cell, pitch) in [
+        (CELL, (0.0, 1.0)),
+        (CELL, (1.0, f64::NAN)),
+        ((f64::NAN, 4.0), (1.0, 1.0)),
+        (CELL, (3.0, 1.0)),
+        ((1e300, 5.0), (1.0, 1.0)),
+        ((5.0, 1e6), (1.0, 1.0)),
+    ] {
+        let o = straight_sides(&f, rows, cols, cell, pitch, &[], &k);
+        assert!(same(&o, &f), "cell {cell:?}, pitch {pitch:?}");
+    }
+    for bad in [
+        Sides {
+            reach: f64::INFINITY,
+            ..k
+        },
+        Sides {
+            corner: f64::NAN,
+            ..k
+        },
+        Sides {
+            tolerance: 1e300,
+            ..k
+        },
+        Sides {
+            min_length: -1.0,
+            ..k
+        },
+    ] {
+        let o = straight_sides(&f, rows, cols, CELL, (1.0, 1.0), &[], &bad);
+        assert!(same(&o, &f), "{bad:?}");
+    }
+    // The same call with the default knobs does change it (the checks above can fail).
+    assert!(!same(&out, &f));
+}
+
+/// With the conic RMS test off (`smooth` 0), a disc still gets no sides: along any chord long
+/// enough to be a side (the arc within the vote's tolerance of a tangent spans about 50 px here)
+/// its own conic explains the boundary better than the line does.
+#[test]
+fn a_disc_gets_no_sides_from_the_line_against_conic_rule() {
+    let (rows, cols) = (100, 100);
+    let f = drawn(rows, cols, (50, 50), |r, c| {
+        let (y, x) = (r as f64 - 49.5, c as f64 - 49.5);
+        y * y + x * x <= 36.0 * 36.0
+    });
+    let k = Sides {
+        smooth: 0.0,
+        ..knobs()
+    };
+    let out = straight_sides(&f, rows, cols, CELL, (1.0, 1.0), &[], &k);
+    // (Without the rule, tangent sides cut the disc: 333 pixels moved.)
+    let moved = out.iter().zip(&f).filter(|(a, b)| a != b).count();
+    assert_eq!(moved, 0, "{moved} pixels moved");
 }
 
 /// Non-square pixels: the same rectangle drawn at twice the pitch along rows (half the rows)
@@ -209,7 +265,7 @@ fn pixels_need_not_be_square() {
     });
     let out = straight_sides(&f, rows, cols, (2.0, 4.0), (2.0, 1.0), &[], &knobs());
     let (_, b) = outline(&out, cols);
-    assert_eq!((b.0, b.1), (10, 39), "{b:?}");
+    assert_eq!(b, (10, 39, 20, 119), "{b:?}");
 }
 
 /// The conic fit's eigenvector solver against a known spectrum.

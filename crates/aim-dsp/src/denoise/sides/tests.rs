@@ -301,7 +301,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
     /// Rectangles anywhere, of any size the sides can see, with bumps and dents on every edge
-    /// (under a third of each edge, at most 4 px): the box comes back within a pixel.
+    /// (each a twelfth of the edge, at most 4 px, off the edge's ends): the box comes back within
+    /// a pixel.
     #[test]
     fn bumpy_rectangles_anywhere(
         r0 in 8i64..30, c0 in 8i64..30, h in 40i64..70, w in 40i64..90,
@@ -309,24 +310,35 @@ proptest! {
     ) {
         let (rows, cols) = ((r0 + h + 12) as usize, (c0 + w + 12) as usize);
         let (r1, c1) = (r0 + h - 1, c0 + w - 1);
+        // Bumps along an edge but off its ends; dents in its middle half and never under a bump of the
+        // same edge (a dent under a bump would cut it off: a speckle blob of its own, which the
+        // sides rightly leave alone, as the first version of this generator found).
+        let place = |edge: i64, r: i64, c: i64| match edge {
+            0 => (w, c - c0, r0 - r), // top: depth > 0 above the edge
+            1 => (w, c - c0, r - r1), // bottom
+            2 => (h, r - r0, c0 - c), // left
+            _ => (h, r - r0, c - c1), // right
+        };
+        // (A bump at a side's very end lies past the side's run, and stays unless the corner is
+        // found: the bumps start at least 15 % of the edge in.)
+        let bump_at = |len: i64, at: f64| ((0.15 + 0.6 * at) * len as f64) as i64;
+        let dent_at = |len: i64, at: f64| ((0.25 + 0.5 * at) * len as f64) as i64 - len / 24;
         let bumped = |r: i64, c: i64| -> Option<bool> {
+            let mut dent = false;
             for &(edge, at, height, out) in &bumps {
-                let (len, pos, depth) = match edge {
-                    0 => (w, c - c0, r0 - r),       // top: depth > 0 above the edge
-                    1 => (w, c - c0, r - r1),       // bottom
-                    2 => (h, r - r0, c0 - c),       // left
-                    _ => (h, r - r0, c - c1),       // right
-                };
-                let start = (at * (len as f64) * 0.75) as i64;
-                let along = (start..start + len / 12).contains(&pos);
-                if along && out && (1..=height).contains(&depth) {
+                let (len, pos, depth) = place(edge, r, c);
+                let along = |start: i64| (start..start + len / 12).contains(&pos);
+                if out && along(bump_at(len, at)) && (1..=height).contains(&depth) {
                     return Some(true);
                 }
-                if along && !out && (0..height).contains(&-depth) && depth <= 0 {
-                    return Some(false);
+                let under_bump = bumps
+                    .iter()
+                    .any(|&(e, a, _, o)| o && e == edge && along(bump_at(len, a)));
+                if !out && !under_bump && along(dent_at(len, at)) && depth <= 0 && -depth < height {
+                    dent = true;
                 }
             }
-            None
+            dent.then_some(false)
         };
         let f = drawn(rows, cols, ((r0 + h / 2) as usize, (c0 + w / 2) as usize), |r, c| {
             bumped(r, c).unwrap_or((r0..=r1).contains(&r) && (c0..=c1).contains(&c))

@@ -421,13 +421,19 @@ impl Conic {
         let (u, v) = (d[3], d[4]);
         let gx = 2.0 * q[0] * u + q[1] * v + q[3];
         let gy = q[1] * u + 2.0 * q[2] * v + q[4];
-        val.abs() / crate::m::sqrt(gx * gx + gy * gy).max(1e-12) * self.sc
+        crate::m::fabs(val) / crate::m::sqrt(gx * gx + gy * gy).max(1e-12) * self.sc
     }
 
     /// The RMS distance of the mask's boundary pixels to it.
     fn rms(&self, mask: &[bool], g: &Geom) -> f64 {
         let b = boundary(mask, g.rows, g.cols);
-        let ss: f64 = b.iter().map(|&i| self.distance(g.xy(i)).powi(2)).sum();
+        let ss: f64 = b
+            .iter()
+            .map(|&i| {
+                let d = self.distance(g.xy(i));
+                d * d
+            })
+            .sum();
         crate::m::sqrt(ss / b.len().max(1) as f64)
     }
 }
@@ -453,7 +459,8 @@ fn smallest_eigenvector(mut a: [[f64; 6]; 6]) -> [f64; 6] {
                     continue;
                 }
                 let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + crate::m::sqrt(theta * theta + 1.0));
+                let sign = if theta < 0.0 { -1.0 } else { 1.0 };
+                let t = sign / (crate::m::fabs(theta) + crate::m::sqrt(theta * theta + 1.0));
                 let c = 1.0 / crate::m::sqrt(t * t + 1.0);
                 let s = t * c;
                 for row in a.iter_mut() {
@@ -561,7 +568,7 @@ fn find_sides(
         }
         let t = (-d.1, d.0);
         let inl: Vec<usize> = (0..p.len())
-            .filter(|&i| alive[i] && agrees(i, d) && (dot(p[i], d) - rho0).abs() <= tol)
+            .filter(|&i| alive[i] && agrees(i, d) && crate::m::fabs(dot(p[i], d) - rho0) <= tol)
             .collect();
         if inl.len() < 2 {
             break;
@@ -585,7 +592,7 @@ fn find_sides(
         let mid1 = median(&mut run.iter().map(|&i| dot(p[i], n1)).collect::<Vec<_>>());
         let t1 = (-n1.1, n1.0);
         let again: Vec<usize> = (0..p.len())
-            .filter(|&i| alive[i] && agrees(i, n1) && (dot(p[i], n1) - mid1).abs() <= tol)
+            .filter(|&i| alive[i] && agrees(i, n1) && crate::m::fabs(dot(p[i], n1) - mid1) <= tol)
             .collect();
         let run = if again.len() >= 2 {
             let r2 = longest_run(&again, |i| dot(p[i], t1), gap);
@@ -607,7 +614,10 @@ fn find_sides(
         let mid = median(&mut run.iter().map(|&i| dot(p[i], n2)).collect::<Vec<_>>());
         let near: Vec<usize> = (0..p.len())
             .filter(|&i| {
-                agrees(i, n2) && s(i) >= s0 && s(i) <= s1 && (dot(p[i], n2) - mid).abs() <= reach
+                agrees(i, n2)
+                    && s(i) >= s0
+                    && s(i) <= s1
+                    && crate::m::fabs(dot(p[i], n2) - mid) <= reach
             })
             .collect();
         // The side's offset: the median over its run of the outermost boundary pixel at each
@@ -628,7 +638,13 @@ fn find_sides(
         // along its run, and the conic follows it where the line cannot.
         let len = outer.len() as f64;
         let line_ss: f64 = outer.iter().map(|v| (v.1 - rho) * (v.1 - rho)).sum();
-        let conic_ss: f64 = outer.iter().map(|v| conic.distance(p[v.2]).powi(2)).sum();
+        let conic_ss: f64 = outer
+            .iter()
+            .map(|v| {
+                let d = conic.distance(p[v.2]);
+                d * d
+            })
+            .sum();
         if conic_ss / len <= line_ss / len {
             for &i in &near {
                 kill(i, &mut alive, &mut acc);
@@ -841,7 +857,7 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
         for j in i + 1..sides.len() {
             let (a, b) = (&sides[i], &sides[j]);
             let det = a.n.0 * b.n.1 - a.n.1 * b.n.0;
-            if dot(a.n, b.n).abs() > PARALLEL_COS || det == 0.0 {
+            if crate::m::fabs(dot(a.n, b.n)) > PARALLEL_COS || det == 0.0 {
                 continue;
             }
             let q = (
@@ -849,8 +865,8 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
                 (a.n.0 * b.rho - a.rho * b.n.0) / det,
             );
             let (sa, sb) = (dot(q, a.t), dot(q, b.t));
-            let da = (sa - a.s0).abs().min((sa - a.s1).abs());
-            let db = (sb - b.s0).abs().min((sb - b.s1).abs());
+            let da = crate::m::fabs(sa - a.s0).min(crate::m::fabs(sa - a.s1));
+            let db = crate::m::fabs(sb - b.s0).min(crate::m::fabs(sb - b.s1));
             if !(da <= cmax && db <= cmax) {
                 continue;
             }
@@ -874,7 +890,7 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
     let inside = |s: &Side, pt: (f64, f64)| dot(pt, s.n) <= s.rho + 1e-9;
     let strip = |s: &Side, pt: (f64, f64)| {
         let (rho, t) = (dot(pt, s.n), dot(pt, s.t));
-        (rho - s.rho).abs() <= reach && t >= s.e0 - 0.5 && t <= s.e1 + 0.5
+        crate::m::fabs(rho - s.rho) <= reach && t >= s.e0 - 0.5 && t <= s.e1 + 0.5
     };
     let past = |s: &Side, pt: (f64, f64)| {
         let t = dot(pt, s.t);

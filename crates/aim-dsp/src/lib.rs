@@ -104,4 +104,19 @@ pub(crate) mod m {
     }
     #[cfg(feature = "std")]
     pub(crate) use fast::*;
+
+    /// Median (sorts in place; the mean of the middle two for an even count); None for an empty
+    /// slice.
+    pub(crate) fn median(v: &mut [f64]) -> Option<f64> {
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_unstable_by(f64::total_cmp);
+        let n = v.len();
+        Some(if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        })
+    }
 }

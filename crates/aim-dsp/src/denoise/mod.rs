@@ -515,11 +515,7 @@ pub fn denoise_focused(
                 );
             }
             if cfg.method == DenoiseMethod::Sides {
-                let w = &image.window;
-                let pitch = (
-                    (w.y_m[1] - w.y_m[0]).abs() / (rows.max(2) - 1) as f64,
-                    (w.x_m[1] - w.x_m[0]).abs() / (cols.max(2) - 1) as f64,
-                );
+                let pitch = (image.window.dy(), image.window.dx());
                 out = straight_sides(
                     &out,
                     rows,

@@ -5,8 +5,9 @@
 //! along each edge: straight edges come out too long by most of a cell. Pointed corners fall
 //! short instead (little area, little energy after the blur). Here each long straight side of
 //! the 0.3 outline is found (a Hough vote of its boundary pixels, each voting for the directions
-//! within 45 degrees of its own outward normal), put at the MEDIAN of its outer boundary (the largest bump no longer sets
-//! it), and two sides whose lines meet near both runs' ends are carried on to that point (a
+//! within 45 degrees of its own outward normal), put at the MEDIAN of its outer boundary (the
+//! largest bump no longer sets it), and two sides whose lines meet near both runs' ends are
+//! carried on to that point (a
 //! convex corner's tip, a concave corner's notch). An outline that a conic fits closely (a disc,
 //! an ellipse: no straight sides to find) and short runs are left alone; so are the point
 //! guard's pixels, the peak and non-finite pixels. The image is rendered so its 0.3 outline is
@@ -81,8 +82,9 @@ pub fn straight_sides(
     let outline: Vec<bool> = f.iter().map(|&v| v >= cut).collect();
     let sigma = (cell.0 * NORMAL_CELLS, cell.1 * NORMAL_CELLS);
     let lmin = knobs.min_length * range_cell;
-    // How far a component's sides can move the outline past its bounding box.
-    let spread = knobs.reach.max(0.0) + knobs.corner.max(0.0);
+    // How far a component's sides can move the outline past its bounding box (`usable` has made
+    // every knob finite and non-negative).
+    let spread = knobs.reach + knobs.corner;
     let (label, boxes) = components(&outline, rows, cols);
     let mut out_mask = outline.clone();
     for (k, &(r0, r1, c0, c1)) in boxes.iter().enumerate() {
@@ -109,10 +111,14 @@ pub fn straight_sides(
             .map(|i| label[g.global(i)] == k + 1)
             .collect();
         let filled = fill_holes(&comp, g.rows, g.cols);
-        let Some(conic) = Conic::fit(&filled, &g) else {
+        let outer: Vec<(f64, f64)> = boundary(&filled, g.rows, g.cols)
+            .iter()
+            .map(|&i| g.xy(i))
+            .collect();
+        let Some(conic) = Conic::fit(&outer) else {
             continue;
         };
-        if conic.rms(&filled, &g) < knobs.smooth * range_cell {
+        if conic.rms(&outer) < knobs.smooth * range_cell {
             continue;
         }
         let normals = normals(&comp, &g, sigma);
@@ -374,13 +380,11 @@ struct Conic {
 }
 
 impl Conic {
-    /// The conic through the mask's boundary pixels (None for fewer than 6).
-    fn fit(mask: &[bool], g: &Geom) -> Option<Self> {
-        let b = boundary(mask, g.rows, g.cols);
-        if b.len() < 6 {
+    /// The conic through the points (None for fewer than 6).
+    fn fit(pts: &[(f64, f64)]) -> Option<Self> {
+        if pts.len() < 6 {
             return None;
         }
-        let pts: Vec<(f64, f64)> = b.iter().map(|&i| g.xy(i)).collect();
         let len = pts.len() as f64;
         let (mx, my) = (
             pts.iter().map(|p| p.0).sum::<f64>() / len,
@@ -397,7 +401,7 @@ impl Conic {
             sc,
         };
         let mut a = [[0.0; 6]; 6];
-        for p in &pts {
+        for p in pts {
             let d = c.row(*p);
             for i in 0..6 {
                 for j in 0..6 {
@@ -424,17 +428,16 @@ impl Conic {
         crate::m::fabs(val) / crate::m::sqrt(gx * gx + gy * gy).max(1e-12) * self.sc
     }
 
-    /// The RMS distance of the mask's boundary pixels to it.
-    fn rms(&self, mask: &[bool], g: &Geom) -> f64 {
-        let b = boundary(mask, g.rows, g.cols);
-        let ss: f64 = b
+    /// The RMS distance of the points to it.
+    fn rms(&self, pts: &[(f64, f64)]) -> f64 {
+        let ss: f64 = pts
             .iter()
-            .map(|&i| {
-                let d = self.distance(g.xy(i));
+            .map(|&p| {
+                let d = self.distance(p);
                 d * d
             })
             .sum();
-        crate::m::sqrt(ss / b.len().max(1) as f64)
+        crate::m::sqrt(ss / pts.len().max(1) as f64)
     }
 }
 
@@ -505,17 +508,6 @@ fn dot(a: (f64, f64), b: (f64, f64)) -> f64 {
     a.0 * b.0 + a.1 * b.1
 }
 
-/// The median of `v` (the mean of the middle two for an even count); `v` not empty.
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
-
 /// The component's straight sides, one Hough vote at a time (at most [`VOTES`]).
 fn find_sides(
     comp: &[bool],
@@ -541,6 +533,10 @@ fn find_sides(
         })
         .collect();
     let agrees = |i: usize, d: (f64, f64)| nrm[i].is_some_and(|v| dot(v, d) >= AGREE_COS);
+    // The median offset along `n` of the pixels of a run.
+    let median_along = |run: &[usize], n: (f64, f64)| {
+        crate::m::median(&mut run.iter().map(|&i| dot(p[i], n)).collect::<Vec<_>>())
+    };
     let w = crate::m::round(tol).max(0.0) as usize;
     let mut sides = Vec::new();
     let mut acc = Accumulator::new(g, &dirs, &p, &nrm);
@@ -580,16 +576,15 @@ fn find_sides(
             for &i in &run {
                 kill(i, &mut alive, &mut acc);
             }
-            if length < lmin && !sides.is_empty() && votes < least {
-                break;
-            }
             continue;
         }
         // The line refitted (total least squares) through the run, then the run taken again
         // about the refitted line and refitted once more: the vote's window ties directions a
         // few degrees apart, and a tilted winner cuts a straight side's run short.
         let (n1, _) = fit_line(&p, &run, d);
-        let mid1 = median(&mut run.iter().map(|&i| dot(p[i], n1)).collect::<Vec<_>>());
+        let Some(mid1) = median_along(&run, n1) else {
+            continue;
+        };
         let t1 = (-n1.1, n1.0);
         let again: Vec<usize> = (0..p.len())
             .filter(|&i| alive[i] && agrees(i, n1) && crate::m::fabs(dot(p[i], n1) - mid1) <= tol)
@@ -611,7 +606,9 @@ fn find_sides(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), &i| {
                 (a.min(s(i)), z.max(s(i)))
             });
-        let mid = median(&mut run.iter().map(|&i| dot(p[i], n2)).collect::<Vec<_>>());
+        let Some(mid) = median_along(&run, n2) else {
+            continue;
+        };
         let near: Vec<usize> = (0..p.len())
             .filter(|&i| {
                 agrees(i, n2)
@@ -629,10 +626,9 @@ fn find_sides(
         outer.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
         outer.dedup_by_key(|v| v.0);
         let mut offs: Vec<f64> = outer.iter().map(|v| v.1).collect();
-        if offs.is_empty() {
+        let Some(rho) = crate::m::median(&mut offs) else {
             continue;
-        }
-        let rho = median(&mut offs);
+        };
         // A side only where a line explains its boundary better than the outline's own conic
         // does: an arc of a disc (or a speckled ellipse the conic test let through) is curved
         // along its run, and the conic follows it where the line cannot.

@@ -1,6 +1,5 @@
 //! Measuring a response: [`estimate_played_recorded`] (a device recording its own periodic sweep)
 //! and [`estimate_with_without`] (the paper's plate procedure).
-use super::model::median;
 use super::Response;
 use crate::chirp::Chirp;
 use crate::fft::Fft;
@@ -90,7 +89,7 @@ fn smooth_ratio(
             .filter(|&k| den[k].norm() > 1e-3 * peak && num[k].norm() > 0.0)
             .map(|k| 20.0 * m::log10(num[k].norm() / den[k].norm()))
             .collect();
-        if let Some(med) = median(&mut v) {
+        if let Some(med) = m::median(&mut v) {
             f.push(lo + 0.5 * o.band_hz);
             g.push(med);
         }

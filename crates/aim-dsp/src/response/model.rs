@@ -95,7 +95,7 @@ impl Response {
     /// Median gain in dB over the points within [lo, hi] (None when no point lies there).
     pub fn median_db(&self, lo: f64, hi: f64) -> Option<f64> {
         let mut v: Vec<f64> = self.in_band(lo, hi).map(|i| self.gain_db[i]).collect();
-        median(&mut v)
+        m::median(&mut v)
     }
 
     /// Shifts the gain so that its median over [lo, hi] is 0 dB.
@@ -146,20 +146,6 @@ pub(super) fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     let i = xs.partition_point(|&v| v <= x);
     let (x0, x1) = (xs[i - 1], xs[i]);
     ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
-}
-
-/// Median (sorts in place); None for an empty slice.
-pub(super) fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 /// A parametric response: a Gaussian dip (in dB) plus a linear tilt (zero phase).

@@ -307,16 +307,17 @@ impl Default for DenoiseConfig {
             contrast_reach: 0.5,
             contrast_window: 1.5,
             // Chosen on seeds 1 to 10 of fixtures/suites/los.toml with the numpy prototype
-            // (crates/aim-lab/scripts/polygon_proto.py); at 10-22 kHz a range cell is 1.43 cm:
-            // sides of 10 cm or more, voted within 1.25 cm, moved at most 2.5 cm, runs broken by
-            // gaps over 2.5 cm, corners up to 2 cm past a run, no sides on an outline a conic
-            // fits within 0.7 cm.
+            // (crates/aim-lab/scripts/polygon_proto.py), the corner's reach later on seeds 1 to
+            // 20 (seeds 21 to 40 held out); at 10-22 kHz a range cell is 1.43 cm: sides of 10 cm
+            // or more, voted within 1.25 cm, moved at most 2.5 cm, runs broken by gaps over
+            // 2.5 cm, corners up to 2.6 cm past a run, no sides on an outline a conic fits
+            // within 0.7 cm.
             sides: Sides {
                 min_length: 7.0,
                 tolerance: 0.875,
                 reach: 1.75,
                 gap: 1.75,
-                corner: 1.4,
+                corner: 1.8,
                 smooth: 0.5,
             },
         }

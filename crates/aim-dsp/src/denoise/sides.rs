@@ -122,7 +122,8 @@ pub fn straight_sides(
             continue;
         }
         let normals = normals(&comp, &g, sigma);
-        let mut sides = find_sides(&comp, &g, &normals, &conic, knobs);
+        let faces = facing(&comp, &g);
+        let mut sides = find_sides(&comp, &g, &normals, &conic, &faces, knobs);
         if sides.is_empty() {
             continue;
         }
@@ -335,6 +336,51 @@ fn neighbours(i: usize, rows: usize, cols: usize) -> [Option<usize>; 4] {
     ]
 }
 
+/// Per pixel of the component's grid, the background it belongs to: 0 the outside (every
+/// stretch of background 4-connected to the grid's border, which the component can split where
+/// it reaches the image's edge), k for the k-th hole, `usize::MAX` the component itself.
+fn facing(comp: &[bool], g: &Geom) -> Vec<usize> {
+    let (rows, cols) = (g.rows, g.cols);
+    let gaps: Vec<bool> = comp.iter().map(|&c| !c).collect();
+    let (mut label, _) = components(&gaps, rows, cols);
+    let mut outside = vec![false; rows * cols + 1];
+    for (i, &l) in label.iter().enumerate() {
+        let (r, c) = (i / cols, i % cols);
+        if r == 0 || c == 0 || r + 1 == rows || c + 1 == cols {
+            outside[l] = true;
+        }
+    }
+    for (l, &c) in label.iter_mut().zip(comp) {
+        *l = if c {
+            usize::MAX
+        } else if outside[*l] {
+            0
+        } else {
+            *l
+        };
+    }
+    label
+}
+
+/// The boundary loop a side lies on: the background most of its pixels' 4-neighbours outside
+/// the component belong to ([`facing`]).
+fn loop_of(near: &[usize], b: &[usize], faces: &[usize], g: &Geom) -> usize {
+    let mut seen: Vec<(usize, usize)> = Vec::new();
+    for &i in near {
+        for j in neighbours(b[i], g.rows, g.cols).into_iter().flatten() {
+            let f = faces[j];
+            if f == usize::MAX {
+                continue;
+            }
+            match seen.iter_mut().find(|v| v.0 == f) {
+                Some(v) => v.1 += 1,
+                None => seen.push((f, 1)),
+            }
+        }
+    }
+    seen.iter().max_by_key(|v| v.1).map_or(0, |v| v.0)
+}
+
 /// `mask` with its holes filled: background not 4-connected to the grid's border.
 fn fill_holes(mask: &[bool], rows: usize, cols: usize) -> Vec<bool> {
     let mut outside = vec![false; rows * cols];
@@ -492,7 +538,7 @@ fn smallest_eigenvector(mut a: [[f64; 6]; 6]) -> [f64; 6] {
 
 /// One straight side: the line n . p = rho (n the outward unit normal, t along it), the run
 /// [s0, s1] along t its boundary covers, [e0, e1] that run carried on to its corners, and the
-/// sides it meets at a corner (whether convex).
+/// sides it meets at a corner (whether convex), and the boundary loop it lies on.
 struct Side {
     n: (f64, f64),
     t: (f64, f64),
@@ -502,6 +548,8 @@ struct Side {
     e0: f64,
     e1: f64,
     corners: Vec<(usize, bool)>,
+    /// The background its pixels face: 0 the outside, else one hole's label.
+    loop_id: usize,
 }
 
 fn dot(a: (f64, f64), b: (f64, f64)) -> f64 {
@@ -514,6 +562,7 @@ fn find_sides(
     g: &Geom,
     normals: &[Option<(f64, f64)>],
     conic: &Conic,
+    faces: &[usize],
     k: &Sides,
 ) -> Vec<Side> {
     let b = boundary(comp, g.rows, g.cols);
@@ -656,6 +705,7 @@ fn find_sides(
             e0: s0,
             e1: s1,
             corners: Vec::new(),
+            loop_id: loop_of(&near, &b, faces, g),
         });
         for &i in &near {
             kill(i, &mut alive, &mut acc);
@@ -852,6 +902,11 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
     for i in 0..sides.len() {
         for j in i + 1..sides.len() {
             let (a, b) = (&sides[i], &sides[j]);
+            // Corners join sides of one boundary loop only: the outside's side and a hole's
+            // meet nowhere on the object, however near their lines come.
+            if a.loop_id != b.loop_id {
+                continue;
+            }
             let det = a.n.0 * b.n.1 - a.n.1 * b.n.0;
             if crate::m::fabs(dot(a.n, b.n)) > PARALLEL_COS || det == 0.0 {
                 continue;

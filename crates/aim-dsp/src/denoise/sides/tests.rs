@@ -133,6 +133,59 @@ fn concave_corners_and_holes_stay_open() {
     assert_eq!(b, (10, 99, 10, 99));
 }
 
+/// A frame with walls thinner than a corner's reach: each hole side's line meets an outer side
+/// within the reach of both runs' ends, yet the two lie on different boundary loops (the
+/// outside, the hole) and form no corner, so the frame, already straight, comes back as it
+/// went in. (With corners across loops, 7 of its pixels move.)
+#[test]
+fn a_thin_frame_is_left_alone() {
+    let (rows, cols) = (100, 140);
+    let f = drawn(rows, cols, (24, 70), |r, c| {
+        let outer = (20..80).contains(&r) && (20..120).contains(&c);
+        let hole = (28..72).contains(&r) && (28..112).contains(&c);
+        outer && !hole
+    });
+    let out = run(&f, rows, cols);
+    let moved = out.iter().zip(&f).filter(|(a, b)| a != b).count();
+    assert_eq!(moved, 0, "{moved} pixels moved");
+}
+
+/// The background a boundary faces: the outside, even where the component splits it at the
+/// grid's edge, one label per hole, none for the component's own pixels.
+#[test]
+fn backgrounds_are_told_apart() {
+    let (rows, cols) = (12, 14);
+    // A bar across the whole width (it splits the outside in two) with two holes in it.
+    let comp: Vec<bool> = (0..rows * cols)
+        .map(|i| {
+            let (r, c) = (i / cols, i % cols);
+            (3..9).contains(&r)
+                && !((5..7).contains(&r) && ((2..4).contains(&c) || (8..11).contains(&c)))
+        })
+        .collect();
+    let g = Geom {
+        r0: 0,
+        c0: 0,
+        rows,
+        cols,
+        full_cols: cols,
+        sy: 1.0,
+        sx: 1.0,
+        range_cell: 1.0,
+    };
+    let faces = facing(&comp, &g);
+    let at = |r: usize, c: usize| faces[r * cols + c];
+    assert_eq!(
+        (at(0, 0), at(11, 13)),
+        (0, 0),
+        "the outside, above and below the bar"
+    );
+    assert_eq!(at(4, 4), usize::MAX);
+    let (h1, h2) = (at(5, 2), at(6, 9));
+    assert!(h1 != 0 && h2 != 0 && h1 != usize::MAX && h2 != usize::MAX && h1 != h2);
+    assert_eq!((at(6, 3), at(5, 10)), (h1, h2));
+}
+
 /// Nothing but the outline's neighbourhood changes; the peak, the kept pixels and non-finite
 /// pixels stay; degenerate input passes through.
 #[test]

@@ -109,13 +109,16 @@ pub enum DenoiseMethod {
     /// The default from issue 25's sixth session to its ninth (docs/focus.md section 6).
     Contrast,
     /// `contrast`, then the outline's long straight sides found and each put at the median of
-    /// its boundary, adjacent sides carried to the corner where they meet ([`straight_sides`]:
+    /// its boundary, adjacent sides of one boundary loop carried to the corner where they meet
+    /// ([`straight_sides`]:
     /// the bounding box no longer takes a side's largest speckle bump, nor misses a pointed
     /// tip), then `cut` (issue 25, bar 3: true size).
     /// The default (with one look): on los.toml's seeds 11 to 20 (its knobs were chosen on 1 to
     /// 10), the paper suite and heldout.toml, similarity rose and h_e and w_e fell in every group
     /// against `contrast` but the held-out shapes' h_e (+0.003 +- 0.006), at a background 0.02 to
-    /// 0.4 points higher (docs/focus.md section 6, "Straight sides").
+    /// 0.4 points higher (docs/focus.md section 6, "Straight sides"); its corner reach was
+    /// chosen again on seeds 1 to 20 with the one-loop rule (seeds 21 to 40 held out: h_e
+    /// 0.040 -> 0.037; "Corners on one loop, a longer reach").
     #[default]
     Sides,
 }

@@ -6,9 +6,9 @@
 //! short instead (little area, little energy after the blur). Here each long straight side of
 //! the 0.3 outline is found (a Hough vote of its boundary pixels, each voting for the directions
 //! within 45 degrees of its own outward normal), put at the MEDIAN of its outer boundary (the
-//! largest bump no longer sets it), and two sides whose lines meet near both runs' ends are
-//! carried on to that point (a
-//! convex corner's tip, a concave corner's notch). An outline that a conic fits closely (a disc,
+//! largest bump no longer sets it), and two sides of one boundary loop (the outside, or one
+//! hole) whose lines meet near both runs' ends are carried on to that point (a convex corner's
+//! tip, a concave corner's notch). An outline that a conic fits closely (a disc,
 //! an ellipse: no straight sides to find) and short runs are left alone; so are the point
 //! guard's pixels, the peak and non-finite pixels. The image is rendered so its 0.3 outline is
 //! the new one: pixels taken in set just over 0.3 of the peak, pixels left out capped under it.

@@ -127,7 +127,7 @@ pub fn straight_sides(
         if sides.is_empty() {
             continue;
         }
-        let placed = apply_sides(&comp, &mut sides, &g, knobs);
+        let placed = apply_sides(&comp, &mut sides, &g, &faces, knobs);
         for (i, (&c, &p)) in comp.iter().zip(&placed).enumerate() {
             let j = g.global(i);
             out_mask[j] = (out_mask[j] && !c) || p;
@@ -897,7 +897,13 @@ fn longest_run(items: &[usize], key: impl Fn(usize) -> f64, gap: f64) -> Vec<usi
 }
 
 /// The component's mask with each side put in place and corners carried out.
-fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bool> {
+fn apply_sides(
+    comp: &[bool],
+    sides: &mut [Side],
+    g: &Geom,
+    faces: &[usize],
+    k: &Sides,
+) -> Vec<bool> {
     let (reach, cmax) = (k.reach * g.range_cell, k.corner * g.range_cell);
     for i in 0..sides.len() {
         for j in i + 1..sides.len() {
@@ -947,8 +953,25 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
         let t = dot(pt, s.t);
         t < s.s0 || t > s.s1
     };
+    // The backgrounds no side may fill but its own loop's: the outside, and every hole with a
+    // side of its own or at least a strip's disc of pixels (pi reach^2); smaller holes without
+    // sides are speckle gaps in the object, filled like any dent.
+    let labels = || faces.iter().copied().filter(|&l| l != usize::MAX);
+    let mut area = vec![0usize; labels().max().unwrap_or(0) + 1];
+    for l in labels() {
+        area[l] += 1;
+    }
+    let disc = core::f64::consts::PI * reach * reach / (g.sy * g.sx);
+    let real = |l: usize| l == 0 || area[l] as f64 >= disc || sides.iter().any(|s| s.loop_id == l);
+    let real: Vec<bool> = (0..area.len()).map(real).collect();
     for (i, o) in out.iter_mut().enumerate().take(n) {
         let pt = g.xy(i);
+        // A side fills background of its own loop, or a speckle gap, not another loop's: a
+        // strip reaching across a wall thinner than the reach would otherwise fill the frame's
+        // hole (or the outside) beyond it.
+        let fills = |s: &Side| {
+            comp[i] || faces[i] == s.loop_id || !real.get(faces[i]).copied().unwrap_or(true)
+        };
         // The sides whose strips hold the pixel (VOTES <= 16 sides: a bit each).
         let cover: u16 = (0..sides.len())
             .filter(|&k| strip(&sides[k], pt))
@@ -966,7 +989,7 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
                     v = if convex { v && w } else { v || w };
                 }
             }
-            *o = v;
+            *o = v && fills(s);
             continue;
         }
         // Where two sides that meet at a corner overlap: both half-planes (convex) or either
@@ -975,7 +998,7 @@ fn apply_sides(comp: &[bool], sides: &mut [Side], g: &Geom, k: &Sides) -> Vec<bo
             for &(b, convex) in &sides[a].corners {
                 if cover & 1 << b != 0 {
                     let (va, vb) = (inside(&sides[a], pt), inside(&sides[b], pt));
-                    *o = if convex { va && vb } else { va || vb };
+                    *o = (if convex { va && vb } else { va || vb }) && fills(&sides[a]);
                 }
             }
         }

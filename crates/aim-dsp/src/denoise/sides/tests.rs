@@ -405,4 +405,41 @@ proptest! {
         prop_assert!(b.0.abs_diff(r0 as usize) <= 2 && b.1.abs_diff(r1 as usize) <= 2, "rows {:?} want {}..{}", b, r0, r1);
         prop_assert!(b.2.abs_diff(c0 as usize) <= 2 && b.3.abs_diff(c1 as usize) <= 2, "cols {:?} want {}..{}", b, c0, c1);
     }
+
+    /// Frames anywhere, walls 5 to 14 px thick each (a range cell and up: under and over a corner's reach of 9 px
+    /// and a strip's of 8.75), the hole at least 12 px each way: already straight, they come
+    /// back with nothing moved farther than a pixel from their edges (a side's line through the
+    /// median of its pixels can land a fraction of a pixel in and drop its outermost row). The
+    /// hole's sides form no corner with the outside's, and no strip fills the hole or the
+    /// outside across a wall thinner than its reach: without the one-loop rules, 224 pixels of
+    /// a 48 px frame with 5 px walls were filled.
+    #[test]
+    fn frames_anywhere_keep_their_walls_and_hole(
+        r0 in 8i64..30, c0 in 8i64..30, h in 48i64..70, w in 48i64..90,
+        walls in (5i64..15, 5i64..15, 5i64..15, 5i64..15),
+    ) {
+        let (rows, cols) = ((r0 + h + 12) as usize, (c0 + w + 12) as usize);
+        let (top, bottom, left, right) = walls;
+        prop_assume!(h - top - bottom >= 12 && w - left - right >= 12);
+        let object = |r: i64, c: i64| {
+            let outer = (r0..r0 + h).contains(&r) && (c0..c0 + w).contains(&c);
+            let hole = (r0 + top..r0 + h - bottom).contains(&r)
+                && (c0 + left..c0 + w - right).contains(&c);
+            outer && !hole
+        };
+        let f = drawn(rows, cols, ((r0 + top / 2) as usize, (c0 + w / 2) as usize), object);
+        let (before, _) = outline(&f, cols);
+        let (after, _) = outline(&run(&f, rows, cols), cols);
+        // Within a pixel of an edge: some pixel in the 3 x 3 around it differs from it.
+        let near_edge = |r: i64, c: i64| {
+            (-1..=1).any(|dr| (-1..=1).any(|dc| object(r + dr, c + dc) != object(r, c)))
+        };
+        for i in 0..rows * cols {
+            let (r, c) = ((i / cols) as i64, (i % cols) as i64);
+            prop_assert!(
+                before[i] == after[i] || near_edge(r, c),
+                "walls {:?}: pixel ({}, {}) moved, {} from any edge", walls, r, c, "farther than 1 px"
+            );
+        }
+    }
 }

@@ -406,13 +406,14 @@ proptest! {
         prop_assert!(b.2.abs_diff(c0 as usize) <= 2 && b.3.abs_diff(c1 as usize) <= 2, "cols {:?} want {}..{}", b, c0, c1);
     }
 
-    /// Frames anywhere, walls 5 to 14 px thick each (a range cell and up: under and over a corner's reach of 9 px
-    /// and a strip's of 8.75), the hole at least 12 px each way: already straight, they come
-    /// back with nothing moved farther than a pixel from their edges (a side's line through the
-    /// median of its pixels can land a fraction of a pixel in and drop its outermost row). The
-    /// hole's sides form no corner with the outside's, and no strip fills the hole or the
-    /// outside across a wall thinner than its reach: without the one-loop rules, 224 pixels of
-    /// a 48 px frame with 5 px walls were filled.
+    /// Frames anywhere, walls 5 to 14 px thick each (a range cell and up; under and over a
+    /// corner's reach of 9 px and a strip's of 8.75), the hole at least 12 px each way: already
+    /// straight, they come back with nothing moved farther than a pixel from their edges (a
+    /// side's line through the median of its pixels can land a fraction of a pixel in and drop
+    /// its outermost row). The hole's sides form no corner with the outside's, and no strip
+    /// fills the hole or the outside across a wall thinner than its reach: without the one-loop
+    /// rules, 224 pixels of a 48 px frame with 5 px walls were filled. At 3 px walls (under a
+    /// cell, no image resolves them) a hole's corner can still fill 2 px deep.
     #[test]
     fn frames_anywhere_keep_their_walls_and_hole(
         r0 in 8i64..30, c0 in 8i64..30, h in 48i64..70, w in 48i64..90,

@@ -110,7 +110,10 @@ pub fn straight_sides(
         let comp: Vec<bool> = (0..g.rows * g.cols)
             .map(|i| label[g.global(i)] == k + 1)
             .collect();
-        let filled = fill_holes(&comp, g.rows, g.cols);
+        // The background each pixel faces (the outside or one hole); the component with its
+        // holes filled is everything but the outside.
+        let faces = facing(&comp, &g);
+        let filled: Vec<bool> = faces.iter().map(|&l| l != 0).collect();
         let outer: Vec<(f64, f64)> = boundary(&filled, g.rows, g.cols)
             .iter()
             .map(|&i| g.xy(i))
@@ -122,7 +125,6 @@ pub fn straight_sides(
             continue;
         }
         let normals = normals(&comp, &g, sigma);
-        let faces = facing(&comp, &g);
         let mut sides = find_sides(&comp, &g, &normals, &conic, &faces, knobs);
         if sides.is_empty() {
             continue;
@@ -342,8 +344,8 @@ fn neighbours(i: usize, rows: usize, cols: usize) -> [Option<usize>; 4] {
 fn facing(comp: &[bool], g: &Geom) -> Vec<usize> {
     let (rows, cols) = (g.rows, g.cols);
     let gaps: Vec<bool> = comp.iter().map(|&c| !c).collect();
-    let (mut label, _) = components(&gaps, rows, cols);
-    let mut outside = vec![false; rows * cols + 1];
+    let (mut label, boxes) = components(&gaps, rows, cols);
+    let mut outside = vec![false; boxes.len() + 1];
     for (i, &l) in label.iter().enumerate() {
         let (r, c) = (i / cols, i % cols);
         if r == 0 || c == 0 || r + 1 == rows || c + 1 == cols {
@@ -379,29 +381,6 @@ fn loop_of(near: &[usize], b: &[usize], faces: &[usize], g: &Geom) -> usize {
         }
     }
     seen.iter().max_by_key(|v| v.1).map_or(0, |v| v.0)
-}
-
-/// `mask` with its holes filled: background not 4-connected to the grid's border.
-fn fill_holes(mask: &[bool], rows: usize, cols: usize) -> Vec<bool> {
-    let mut outside = vec![false; rows * cols];
-    let mut stack: Vec<usize> = (0..rows * cols)
-        .filter(|&i| {
-            let (r, c) = (i / cols, i % cols);
-            (r == 0 || c == 0 || r + 1 == rows || c + 1 == cols) && !mask[i]
-        })
-        .collect();
-    for &i in &stack {
-        outside[i] = true;
-    }
-    while let Some(i) = stack.pop() {
-        for j in neighbours(i, rows, cols).into_iter().flatten() {
-            if !mask[j] && !outside[j] {
-                outside[j] = true;
-                stack.push(j);
-            }
-        }
-    }
-    outside.iter().map(|&o| !o).collect()
 }
 
 /// The mask's boundary pixels: set, with a 4-neighbour unset or off the grid.

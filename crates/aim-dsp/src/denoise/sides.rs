@@ -124,8 +124,9 @@ pub fn straight_sides(
         if conic.rms(&outer) < knobs.smooth * range_cell {
             continue;
         }
-        let normals = normals(&comp, &g, sigma);
-        let mut sides = find_sides(&comp, &g, &normals, &conic, &faces, knobs);
+        let b = boundary(&comp, g.rows, g.cols);
+        let nrm = normals(&comp, &g, sigma, &b);
+        let mut sides = find_sides(&b, &nrm, &g, &conic, &faces, knobs);
         if sides.is_empty() {
             continue;
         }
@@ -213,18 +214,18 @@ impl Geom {
     }
 }
 
-/// The outline's outward unit normals in `g`'s isotropic units: minus the gradient of the mask
-/// smoothed by a Gaussian of `sigma` pixels (None where the gradient vanishes).
-fn normals(mask: &[bool], g: &Geom, sigma: (f64, f64)) -> Vec<Option<(f64, f64)>> {
+/// The outline's outward unit normals at its pixels `at` (indices into `mask`), in `g`'s
+/// isotropic units: minus the gradient of the mask smoothed by a Gaussian of `sigma` pixels
+/// (None where the gradient vanishes). Only the boundary's normals are read, so the smoothing's
+/// second pass runs only where a gradient needs it.
+fn normals(mask: &[bool], g: &Geom, sigma: (f64, f64), at: &[usize]) -> Vec<Option<(f64, f64)>> {
     let (rows, cols) = (g.rows, g.cols);
-    let m: Vec<f64> = mask.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
-    let s = gaussian(&m, rows, cols, sigma);
-    let at = |r: usize, c: usize| s[r * cols + c];
-    (0..rows * cols)
-        .map(|i| {
+    let s = Smoothed::new(mask, rows, cols, sigma);
+    at.iter()
+        .map(|&i| {
             let (r, c) = (i / cols, i % cols);
-            let gr = grad(r, rows, |k| at(k, c));
-            let gc = grad(c, cols, |k| at(r, k));
+            let gr = grad(r, rows, |k| s.at(k, c));
+            let gc = grad(c, cols, |k| s.at(r, k));
             let (nx, ny) = (-gc / g.sx, -gr / g.sy);
             let h = crate::m::sqrt(nx * nx + ny * ny);
             (h > 1e-9).then(|| (nx / h, ny / h))
@@ -248,51 +249,82 @@ fn grad(k: usize, len: usize, v: impl Fn(usize) -> f64) -> f64 {
     }
 }
 
-/// A separable Gaussian of `sigma` pixels (rows, cols), out to 4 sigma, mirrored at the edges
-/// (the edge pixel repeated, as scipy's `reflect`).
-fn gaussian(m: &[f64], rows: usize, cols: usize, sigma: (f64, f64)) -> Vec<f64> {
-    let kernel = |s: f64| -> Vec<f64> {
-        let h = gauss_half(s);
-        let k: Vec<f64> = (0..=2 * h)
-            .map(|i| {
-                let d = i as f64 - h as f64;
-                crate::m::exp(-0.5 * d * d / (s * s))
-            })
-            .collect();
-        let t: f64 = k.iter().sum();
-        k.iter().map(|v| v / t).collect()
-    };
-    let mirror = |j: isize, len: usize| -> usize {
-        let p = 2 * len as isize;
-        let j = j.rem_euclid(p);
-        (if j < len as isize { j } else { p - 1 - j }) as usize
-    };
-    // One line at a time, padded by its mirror image, then a plain dot with the kernel.
-    let pass = |src: &[f64],
-                len: usize,
-                stride: usize,
-                lines: usize,
-                line_step: usize,
-                k: &[f64],
-                dst: &mut [f64]| {
-        let h = k.len() / 2;
-        let mut pad = vec![0.0; len + 2 * h];
-        for l in 0..lines {
+/// A separable Gaussian of `sigma` pixels (rows, cols) of a mask, out to 4 sigma, mirrored at
+/// the edges (the edge pixel repeated, as scipy's `reflect`): the pass along each row over the
+/// whole grid, the pass along the columns only at the pixels asked for ([`Smoothed::at`]).
+struct Smoothed {
+    /// The mask smoothed along its rows.
+    along_rows: Vec<f64>,
+    kr: Vec<f64>,
+    rows: usize,
+    cols: usize,
+}
+
+/// `j` reflected into 0..len (the edge pixel repeated).
+fn mirror(j: isize, len: usize) -> usize {
+    let p = 2 * len as isize;
+    let j = j.rem_euclid(p);
+    (if j < len as isize { j } else { p - 1 - j }) as usize
+}
+
+impl Smoothed {
+    fn new(mask: &[bool], rows: usize, cols: usize, sigma: (f64, f64)) -> Self {
+        let kernel = |s: f64| -> Vec<f64> {
+            let h = gauss_half(s);
+            let k: Vec<f64> = (0..=2 * h)
+                .map(|i| {
+                    let d = i as f64 - h as f64;
+                    crate::m::exp(-0.5 * d * d / (s * s))
+                })
+                .collect();
+            let t: f64 = k.iter().sum();
+            k.iter().map(|v| v / t).collect()
+        };
+        let (kr, kc) = (kernel(sigma.0), kernel(sigma.1));
+        let h = kc.len() / 2;
+        let mut along_rows = vec![0.0; rows * cols];
+        // The dot of the kernel with a window of set pixels only, summed as any window is.
+        let full: f64 = kc.iter().map(|b| 1.0 * b).sum();
+        // One row at a time, padded by its mirror image, then a plain dot with the kernel where
+        // the window holds both set and unset pixels (counted by running sums): a window of
+        // unset pixels sums to zero, one of set pixels to `full`.
+        let (mut pad, mut ones) = (vec![0.0; cols + 2 * h], vec![0usize; cols + 2 * h + 1]);
+        for r in 0..rows {
             for (j, v) in pad.iter_mut().enumerate() {
-                *v = src[l * line_step + mirror(j as isize - h as isize, len) * stride];
+                let set = mask[r * cols + mirror(j as isize - h as isize, cols)];
+                *v = if set { 1.0 } else { 0.0 };
+                ones[j + 1] = ones[j] + usize::from(set);
             }
-            for j in 0..len {
-                dst[l * line_step + j * stride] =
-                    pad[j..j + k.len()].iter().zip(k).map(|(a, b)| a * b).sum();
+            for j in 0..cols {
+                along_rows[r * cols + j] = match ones[j + kc.len()] - ones[j] {
+                    0 => 0.0,
+                    n if n == kc.len() => full,
+                    _ => pad[j..j + kc.len()]
+                        .iter()
+                        .zip(&kc)
+                        .map(|(a, b)| a * b)
+                        .sum(),
+                };
             }
         }
-    };
-    let (kr, kc) = (kernel(sigma.0), kernel(sigma.1));
-    let mut tmp = vec![0.0; rows * cols];
-    pass(m, cols, 1, rows, cols, &kc, &mut tmp);
-    let mut out = vec![0.0; rows * cols];
-    pass(&tmp, rows, cols, cols, 1, &kr, &mut out);
-    out
+        Smoothed {
+            along_rows,
+            kr,
+            rows,
+            cols,
+        }
+    }
+
+    /// The smoothed mask at row `r`, column `c`.
+    fn at(&self, r: usize, c: usize) -> f64 {
+        let h = self.kr.len() / 2;
+        (0..self.kr.len())
+            .map(|i| {
+                let row = mirror(r as isize + i as isize - h as isize, self.rows);
+                self.along_rows[row * self.cols + c] * self.kr[i]
+            })
+            .sum()
+    }
 }
 
 /// A bounding box: first row, last row, first col, last col.
@@ -537,19 +569,17 @@ fn dot(a: (f64, f64), b: (f64, f64)) -> f64 {
 
 /// The component's straight sides, one Hough vote at a time (at most [`VOTES`]).
 fn find_sides(
-    comp: &[bool],
+    b: &[usize],
+    nrm: &[Option<(f64, f64)>],
     g: &Geom,
-    normals: &[Option<(f64, f64)>],
     conic: &Conic,
     faces: &[usize],
     k: &Sides,
 ) -> Vec<Side> {
-    let b = boundary(comp, g.rows, g.cols);
     if b.len() < 8 {
         return Vec::new();
     }
     let p: Vec<(f64, f64)> = b.iter().map(|&i| g.xy(i)).collect();
-    let nrm: Vec<Option<(f64, f64)>> = b.iter().map(|&i| normals[i]).collect();
     let mut alive: Vec<bool> = nrm.iter().map(|v| v.is_some()).collect();
     let u = g.range_cell;
     let (tol, reach, gap, lmin) = (k.tolerance * u, k.reach * u, k.gap * u, k.min_length * u);
@@ -567,7 +597,7 @@ fn find_sides(
     };
     let w = crate::m::round(tol).max(0.0) as usize;
     let mut sides = Vec::new();
-    let mut acc = Accumulator::new(g, &dirs, &p, &nrm);
+    let mut acc = Accumulator::new(g, &dirs, &p, nrm);
     // A pixel dies once: uncounted as it does.
     let kill = |i: usize, alive: &mut [bool], acc: &mut Accumulator| {
         if alive[i] {
@@ -581,7 +611,7 @@ fn find_sides(
         if (alive.iter().filter(|&&a| a).count() as f64) < least {
             break;
         }
-        let Some((votes, d, rho0)) = vote(&dirs, least, w, &acc) else {
+        let Some((votes, d, rho0)) = vote(&dirs, least, w, &mut acc) else {
             break;
         };
         // The window (w = round(tol) bins each side) holds every inlier of its line, so a run
@@ -684,7 +714,7 @@ fn find_sides(
             e0: s0,
             e1: s1,
             corners: Vec::new(),
-            loop_id: loop_of(&near, &b, faces, g),
+            loop_id: loop_of(&near, b, faces, g),
         });
         for &i in &near {
             kill(i, &mut alive, &mut acc);
@@ -705,6 +735,11 @@ struct Accumulator {
     agree: Vec<usize>,
     /// Per direction, the bins ever counted (first, last).
     span: Vec<(usize, usize)>,
+    /// Per direction, its best window as last read, until a pixel of it is counted or dies
+    /// (a vote's kills touch a quarter of the directions; the rest keep their windows).
+    best: Vec<Option<(f64, usize)>>,
+    /// The running sums of one direction's bins (scratch).
+    sums: Vec<f64>,
 }
 
 impl Accumulator {
@@ -730,6 +765,8 @@ impl Accumulator {
             count: vec![0; dirs.len() * width],
             agree: vec![0; dirs.len()],
             span: vec![(usize::MAX, 0); dirs.len()],
+            best: vec![None; dirs.len()],
+            sums: vec![0.0; width + 1],
         };
         for (pt, nv) in p.iter().zip(nrm) {
             if let Some(nv) = nv {
@@ -765,6 +802,7 @@ impl Accumulator {
                 continue;
             }
             let c = &mut self.count[di * self.width + bin];
+            self.best[di] = None;
             if add {
                 *c += 1;
                 self.agree[di] += 1;
@@ -777,22 +815,16 @@ impl Accumulator {
     }
 }
 
-/// One vote: for each direction, its counted pixels summed over `w` bins either side of each
-/// bin; the most votes, the direction and the offset (the bin's centre). Directions with fewer
-/// than `least` agreeing pixels do not vote; ties go to the first direction, then the least
-/// offset, each direction's bins read from its first counted one to its last (the prototype's).
-fn vote(
-    dirs: &[(f64, f64)],
-    least: f64,
-    w: usize,
-    acc: &Accumulator,
-) -> Option<(f64, (f64, f64), f64)> {
-    let nd = dirs.len();
-    // The best window of one direction (the first, lowest offset, on a tie).
-    let mut sums = vec![0.0; acc.width + 1];
-    let mut window = |di: usize| -> (f64, usize) {
-        let row = &acc.count[di * acc.width..(di + 1) * acc.width];
-        let (mut a, mut z) = acc.span[di];
+impl Accumulator {
+    /// Direction `di`'s best window of `w` bins either side of a bin: its votes and the bin
+    /// (the first, lowest offset, on a tie), its bins read from its first counted one to its last.
+    fn window(&mut self, di: usize, w: usize) -> (f64, usize) {
+        if let Some(v) = self.best[di] {
+            return v;
+        }
+        let row = &self.count[di * self.width..(di + 1) * self.width];
+        let sums = &mut self.sums;
+        let (mut a, mut z) = self.span[di];
         while a < z && row[a] == 0 {
             a += 1;
         }
@@ -811,20 +843,38 @@ fn vote(
                 top = (votes, k);
             }
         }
+        self.best[di] = Some(top);
         top
-    };
-    let voting = |di: usize| (acc.agree[di] as f64) >= least && acc.agree[di] > 0;
+    }
+}
+
+/// One vote: for each direction, its counted pixels summed over `w` bins either side of each
+/// bin; the most votes, the direction and the offset (the bin's centre). Directions with fewer
+/// than `least` agreeing pixels do not vote; ties go to the first direction, then the least
+/// offset, each direction's bins read from its first counted one to its last (the prototype's).
+fn vote(
+    dirs: &[(f64, f64)],
+    least: f64,
+    w: usize,
+    acc: &mut Accumulator,
+) -> Option<(f64, (f64, f64), f64)> {
+    let nd = dirs.len();
+    let voting =
+        |acc: &Accumulator, di: usize| (acc.agree[di] as f64) >= least && acc.agree[di] > 0;
     // A bound first, from the direction most pixels agree with: a direction with fewer agreeing
     // pixels than it cannot win or tie, so it is skipped (the result is the full search's).
     let first = (0..nd)
-        .filter(|&di| voting(di))
+        .filter(|&di| voting(acc, di))
         .max_by_key(|&di| acc.agree[di]);
-    let bound = first.map_or(f64::INFINITY, |di| window(di).0);
+    let bound = first.map_or(f64::INFINITY, |di| acc.window(di, w).0);
     let mut best: Option<(f64, (f64, f64), f64)> = None;
-    for di in (0..nd).filter(|&di| voting(di) && acc.agree[di] as f64 >= bound) {
-        let (votes, k) = window(di);
+    for (di, &d) in dirs.iter().enumerate() {
+        if !(voting(acc, di) && acc.agree[di] as f64 >= bound) {
+            continue;
+        }
+        let (votes, k) = acc.window(di, w);
         if best.is_none_or(|bv| votes > bv.0) {
-            best = Some((votes, dirs[di], (acc.lo[di] + k as i64) as f64 + 0.5));
+            best = Some((votes, d, (acc.lo[di] + k as i64) as f64 + 0.5));
         }
     }
     best

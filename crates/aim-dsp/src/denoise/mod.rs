@@ -23,7 +23,8 @@
 //! a cell, [`open_close`]), `deblur-morph` (both), `contrast` (`morph`, then each edge placed
 //! at a share of the local interior level, [`place_edges`]) and `sides` (`contrast`, then the
 //! outline's long straight sides put at their median and carried to their corners,
-//! [`straight_sides`]; **the default**, with one look).
+//! [`straight_sides`], and the edges' blur within a cell outside the outline zeroed,
+//! [`clear_skirt`]; **the default**, with one look).
 mod contrast;
 mod deblur;
 mod elee;
@@ -33,6 +34,7 @@ mod logtv;
 mod morph;
 mod points;
 mod sides;
+mod skirt;
 mod sva;
 #[cfg(test)]
 mod tests;
@@ -47,6 +49,7 @@ pub use logtv::{log_amplitude_variance, log_tv};
 pub use morph::{closing, ellipse, open_close, opening};
 pub use points::point_guard;
 pub use sides::{straight_sides, Sides};
+pub use skirt::clear_skirt;
 pub use sva::{apodize, sva, sva_component};
 pub use tv::tv;
 
@@ -272,6 +275,10 @@ pub struct DenoiseConfig {
     pub contrast_window: f64,
     /// `sides`: the straight sides' knobs, lengths in range resolution cells ([`Sides`]).
     pub sides: Sides,
+    /// `sides`: how far outside the final 0.3 outline, in resolution cells along each axis, the
+    /// pixels under it are zeroed ([`clear_skirt`]: the edges' blur, which a cell cannot tell
+    /// from anything else there); one cell, the Rayleigh criterion, not tuned; 0 = off.
+    pub skirt_cells: f64,
 }
 
 impl Default for DenoiseConfig {
@@ -323,6 +330,7 @@ impl Default for DenoiseConfig {
                 corner: 1.8,
                 smooth: 0.5,
             },
+            skirt_cells: 1.0,
         }
     }
 }
@@ -359,6 +367,9 @@ pub struct DenoiseReport {
     pub garrote_rel: f64,
     /// `elee`: pixels the point-target guard kept as formed.
     pub points: usize,
+    /// `sides`: pixels of the edges' blur zeroed within [`DenoiseConfig::skirt_cells`] of the
+    /// outline.
+    pub skirt: usize,
     /// `sva`: the complex single look was apodized (false with more looks, or after a refined
     /// focus: neither image is that look's).
     pub apodized: bool,
@@ -417,12 +428,15 @@ pub fn denoise_focused(
         capped: false,
         garrote_rel: 0.0,
         points: 0,
+        skirt: 0,
         apodized: false,
         focused: skip,
     };
     if image.data.len() != rows * cols || !(fl.max > 0.0) {
         return report;
     }
+    // `sides`: the point guard's pixels, which the skirt's clearing after the cut keeps.
+    let mut skirt_keep: Option<Vec<bool>> = None;
     let smoothed: Option<Vec<f64>> = match cfg.method {
         DenoiseMethod::None | DenoiseMethod::Lasso => return report,
         DenoiseMethod::Floor | DenoiseMethod::Cut | DenoiseMethod::Guard => None,
@@ -529,6 +543,7 @@ pub fn denoise_focused(
                     &keep,
                     &cfg.sides,
                 );
+                skirt_keep = Some(keep);
             }
             Some(out)
         }
@@ -563,6 +578,18 @@ pub fn denoise_focused(
         shrink(&mut image.data, fl.level, cfg.shrink);
         fl.level
     };
+    // After the cut, so the floor is measured without the skirt's zeros (they are no background
+    // statistics: measured with them, the floor fell and let more noise through).
+    if let Some(keep) = skirt_keep {
+        let a = cfg.skirt_cells;
+        report.skirt = clear_skirt(
+            &mut image.data,
+            rows,
+            cols,
+            (cell.rows * a, cell.cols * a),
+            &keep,
+        );
+    }
     report.floor_rel = level / fl.max;
     report.kept_share =
         image.data.iter().filter(|&&v| v > 0.0).count() as f64 / image.data.len().max(1) as f64;

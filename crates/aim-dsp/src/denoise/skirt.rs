@@ -1,0 +1,107 @@
+//! The blur's skirt outside a located outline (issue 25, bar 1: a quiet background).
+//!
+//! Why: once `contrast` and `sides` have put the 0.3 outline at the object's edge, what lies just
+//! outside it under that level is the edge's own blur (an incoherently blurred plateau still holds
+//! 0.3 to 0.7 of its level a fraction of a cell past its edge), and it lit the ring around every
+//! object that made most of the background share on clean scenes. Within one resolution cell of
+//! the outline nothing can be told from that blur (the Rayleigh criterion: two reflectors closer
+//! than a cell are one), so those pixels are set to zero; beyond the cell the image is untouched,
+//! so a separate reflector a cell or more away stays as formed. The outline itself, the point
+//! guard's pixels and non-finite pixels never change.
+use super::finite_peak;
+use super::morph::{ellipse, rank};
+use crate::metrics::OUTLINE;
+use alloc::vec::Vec;
+
+/// Zeroes the pixels of `f` (magnitudes, rows x cols) under [`OUTLINE`] of its peak that lie
+/// within the ellipse of `radii` pixels (rows, cols) of a pixel at or over it, except where
+/// `keep` is set (an empty `keep` keeps none); returns how many it zeroed. Radii under one
+/// pixel along both axes reach nothing and change nothing.
+pub fn clear_skirt(
+    f: &mut [f64],
+    rows: usize,
+    cols: usize,
+    radii: (f64, f64),
+    keep: &[bool],
+) -> usize {
+    let n = rows.saturating_mul(cols);
+    let peak = finite_peak(f);
+    if n == 0 || f.len() != n || !(peak > 0.0) || !(radii.0 >= 1.0 || radii.1 >= 1.0) {
+        return 0;
+    }
+    let cut = OUTLINE * peak;
+    let outline: Vec<f64> = f
+        .iter()
+        .map(|&v| if v >= cut { 1.0 } else { 0.0 })
+        .collect();
+    let near = rank(&outline, rows, cols, &ellipse(radii), false);
+    let mut cleared = 0;
+    for (i, (v, &r)) in f.iter_mut().zip(&near).enumerate() {
+        if r > 0.5 && *v < cut && *v != 0.0 && !keep.get(i).copied().unwrap_or(false) {
+            *v = 0.0;
+            cleared += 1;
+        }
+    }
+    cleared
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    /// A 9 x 9 plateau at 1 in a 41 x 41 grid, its blur's tail 0.25 on the two pixels outside
+    /// each edge, and a separate reflector at 0.2 eight pixels clear of it.
+    fn scene() -> (Vec<f64>, usize, usize) {
+        let (rows, cols) = (41, 41);
+        let mut f = vec![0.01; rows * cols];
+        for r in 14..27 {
+            for c in 14..27 {
+                let inside = (16..25).contains(&r) && (16..25).contains(&c);
+                f[r * cols + c] = if inside { 1.0 } else { 0.25 };
+            }
+        }
+        f[20 * cols + 35] = 0.2;
+        (f, rows, cols)
+    }
+
+    #[test]
+    fn the_ring_goes_and_a_reflector_past_the_reach_stays() {
+        let (mut f, rows, cols) = scene();
+        let before = f.clone();
+        let n = clear_skirt(&mut f, rows, cols, (3.0, 3.0), &[]);
+        for r in 0..rows {
+            for c in 0..cols {
+                let i = r * cols + c;
+                let inside = (16..25).contains(&r) && (16..25).contains(&c);
+                if inside {
+                    assert_eq!(f[i], 1.0, "the outline changed at {r},{c}");
+                } else if (14..27).contains(&r) && (14..27).contains(&c) {
+                    assert_eq!(f[i], 0.0, "the ring kept {r},{c}");
+                }
+            }
+        }
+        assert_eq!(f[20 * cols + 35], 0.2, "the reflector 8 px off was eaten");
+        // Every zeroed pixel was under the outline and within reach; the count is theirs.
+        let zeroed = f.iter().zip(&before).filter(|(a, b)| a != b).count();
+        assert_eq!(n, zeroed);
+        assert!(zeroed >= 13 * 13 - 9 * 9, "{zeroed}");
+    }
+
+    #[test]
+    fn kept_pixels_a_short_reach_and_empty_input_are_left_alone() {
+        let (mut f, rows, cols) = scene();
+        let before = f.clone();
+        let keep: Vec<bool> = (0..rows * cols).map(|i| i == 15 * cols + 20).collect();
+        clear_skirt(&mut f, rows, cols, (3.0, 3.0), &keep);
+        assert_eq!(f[15 * cols + 20], 0.25, "the point guard's pixel moved");
+        let mut g = before.clone();
+        assert_eq!(clear_skirt(&mut g, rows, cols, (0.5, 0.5), &[]), 0);
+        assert_eq!(g, before);
+        let mut z = vec![0.0; 16];
+        assert_eq!(clear_skirt(&mut z, 4, 4, (3.0, 3.0), &[]), 0);
+        let mut nan = vec![f64::NAN; 16];
+        assert_eq!(clear_skirt(&mut nan, 4, 4, (3.0, 3.0), &[]), 0);
+        assert_eq!(clear_skirt(&mut [], 0, 0, (3.0, 3.0), &[]), 0);
+    }
+}

@@ -254,7 +254,8 @@ pub struct ProcessArgs {
     /// docs/focus.md), contrast (morph, then each edge placed at 0.8 of the object's local
     /// interior level instead of 0.3 of the global peak, then cut), sides (contrast, then the
     /// outline's long straight sides put at their median and carried to the corners where they
-    /// meet, then cut). Default: sides (Config's).
+    /// meet, then cut, then the edges' blur within a resolution cell outside the outline
+    /// zeroed). Default: sides (Config's).
     #[arg(long, value_parser = parse_denoise)]
     pub denoise: Option<aim_dsp::denoise::DenoiseMethod>,
     /// Print nothing but errors.

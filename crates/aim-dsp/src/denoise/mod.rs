@@ -121,7 +121,9 @@ pub enum DenoiseMethod {
     /// against `contrast` but the held-out shapes' h_e (+0.003 +- 0.006), at a background 0.02 to
     /// 0.4 points higher (docs/focus.md section 6, "Straight sides"); its corner reach was
     /// chosen again on seeds 1 to 20 with the one-loop rule (seeds 21 to 40 held out: h_e
-    /// 0.040 -> 0.037; "Corners on one loop, a longer reach").
+    /// 0.040 -> 0.037; "Corners on one loop, a longer reach"). After the cut, the edges' blur
+    /// within [`DenoiseConfig::skirt_cells`] outside the outline is zeroed ([`clear_skirt`]:
+    /// background 3.6 -> 1.0 % on seeds 21 to 40, similarity -0.005; "The edges' skirt").
     #[default]
     Sides,
 }

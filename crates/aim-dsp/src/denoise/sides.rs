@@ -328,11 +328,11 @@ impl Smoothed {
 }
 
 /// A bounding box: first row, last row, first col, last col.
-type Bounds = (usize, usize, usize, usize);
+pub(super) type Bounds = (usize, usize, usize, usize);
 
 /// 4-connected components of `mask`, labelled 1.. in raster order of their first pixel, and
 /// each one's bounding box.
-fn components(mask: &[bool], rows: usize, cols: usize) -> (Vec<usize>, Vec<Bounds>) {
+pub(super) fn components(mask: &[bool], rows: usize, cols: usize) -> (Vec<usize>, Vec<Bounds>) {
     let mut label = vec![0usize; rows * cols];
     let mut boxes = Vec::new();
     let mut stack = Vec::new();

@@ -123,7 +123,7 @@ pub enum DenoiseMethod {
     /// chosen again on seeds 1 to 20 with the one-loop rule (seeds 21 to 40 held out: h_e
     /// 0.040 -> 0.037; "Corners on one loop, a longer reach"). After the cut, the edges' blur
     /// within [`DenoiseConfig::skirt_cells`] outside the outline is zeroed ([`clear_skirt`]:
-    /// background 3.6 -> 1.0 % on seeds 21 to 40, similarity -0.005; "The edges' skirt").
+    /// background 3.6 -> 1.8 % on seeds 21 to 40, every score the same; "The edges' skirt").
     #[default]
     Sides,
 }

@@ -6,7 +6,7 @@
 //! object that made most of the background share on clean scenes. Within one resolution cell of
 //! the outline nothing can be told from that blur (the Rayleigh criterion: two reflectors closer
 //! than a cell are one), so those pixels are set to zero; beyond the cell the image is untouched,
-//! so a separate reflector a cell or more away stays as formed. The outline itself, its 8
+//! so a separate reflector more than a cell away stays as formed. The outline itself, its 8
 //! neighbours (they place the 0.3 contour between pixels), gaps in it smaller than the reach's
 //! ellipse (the object's own speckle dips), the point guard's pixels and non-finite pixels never
 //! change.
@@ -36,7 +36,7 @@ pub fn clear_skirt(
     let cut = OUTLINE * peak;
     let outline: Vec<f64> = f
         .iter()
-        .map(|&v| if v >= cut { 1.0 } else { 0.0 })
+        .map(|&v| if v.is_finite() && v >= cut { 1.0 } else { 0.0 })
         .collect();
     let near = rank(&outline, rows, cols, &ellipse(radii), false);
     // Gaps under the outline smaller than the reach's ellipse are dips of the object's own
@@ -55,9 +55,8 @@ pub fn clear_skirt(
     let edge = rank(&outline, rows, cols, &ellipse((1.5, 1.5)), false);
     let mut cleared = 0;
     for (i, (v, &r)) in f.iter_mut().zip(&near).enumerate() {
-        let background = (area[label[i]] as f64) >= least && edge[i] < 0.5;
-        if r > 0.5 && background && *v < cut && *v != 0.0 && !keep.get(i).copied().unwrap_or(false)
-        {
+        let clearable = (area[label[i]] as f64) >= least && edge[i] < 0.5 && v.is_finite();
+        if r > 0.5 && clearable && *v < cut && *v != 0.0 && !keep.get(i).copied().unwrap_or(false) {
             *v = 0.0;
             cleared += 1;
         }
@@ -70,7 +69,8 @@ mod tests {
     use super::*;
 
     /// A 9 x 9 plateau at 1 in a 41 x 41 grid (rows and cols 16 to 24), its blur's tail 0.25 on
-    /// the two pixels outside each edge, and a separate reflector at 0.2 eight pixels clear of it.
+    /// the two pixels outside each edge, and a separate reflector at 0.2 eight pixels clear of
+    /// that tail (11 from the plateau).
     fn scene() -> (Vec<f64>, usize, usize) {
         let (rows, cols) = (41, 41);
         let mut f = vec![0.01; rows * cols];
@@ -106,10 +106,39 @@ mod tests {
                 }
             }
         }
-        assert_eq!(f[20 * cols + 35], 0.2, "the reflector 11 px off was eaten");
+        for r in 0..rows {
+            for c in 0..cols {
+                if off(r, c) >= 4 && !(r == 20 && c == 35) {
+                    assert_eq!(f[r * cols + c], 0.01, "past the reach at {r},{c}");
+                }
+            }
+        }
+        assert_eq!(
+            f[20 * cols + 35],
+            0.2,
+            "the reflector 11 px off the plateau was eaten"
+        );
         let zeroed = f.iter().zip(&before).filter(|(a, b)| a != b).count();
         assert_eq!(n, zeroed, "the count is the pixels zeroed");
         assert!(zeroed >= 13 * 13 - 11 * 11, "{zeroed}");
+    }
+
+    #[test]
+    fn the_reach_is_rows_then_cols_and_non_finite_pixels_stay() {
+        let (mut f, rows, cols) = scene();
+        // Above the plateau, two rows out (past a reach of one row); beside it, two columns out
+        // (within four columns).
+        let (above, beside) = (14 * cols + 20, 20 * cols + 14);
+        f[22 * cols + 26] = f64::NEG_INFINITY;
+        f[18 * cols + 26] = f64::INFINITY;
+        clear_skirt(&mut f, rows, cols, (1.0, 4.0), &[]);
+        assert_eq!(f[above], 0.25, "the rows' reach went past one row");
+        assert_eq!(f[beside], 0.0, "the columns' reach stopped short");
+        assert_eq!(f[22 * cols + 26], f64::NEG_INFINITY);
+        assert_eq!(f[18 * cols + 26], f64::INFINITY);
+        // The infinite pixel is no outline: a pixel three columns past it, within its reach but
+        // five past the plateau's, stays.
+        assert_eq!(f[18 * cols + 29], 0.01, "an infinite pixel grew a skirt");
     }
 
     #[test]

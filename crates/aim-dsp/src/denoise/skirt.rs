@@ -72,15 +72,21 @@ mod tests {
     /// the two pixels outside each edge, and a separate reflector at 0.2 eight pixels clear of
     /// that tail (11 from the plateau).
     fn scene() -> (Vec<f64>, usize, usize) {
+        let inside = |v: usize| (16..25).contains(&v);
+        let (mut f, rows, cols) = square(|r, c| if inside(r) && inside(c) { 1.0 } else { 0.25 });
+        f[20 * cols + 35] = 0.2;
+        (f, rows, cols)
+    }
+
+    /// A 41 x 41 grid at 0.01 whose 13 x 13 square of rows and cols 14 to 26 holds `value(r, c)`.
+    fn square(value: impl Fn(usize, usize) -> f64) -> (Vec<f64>, usize, usize) {
         let (rows, cols) = (41, 41);
         let mut f = vec![0.01; rows * cols];
         for r in 14..27 {
             for c in 14..27 {
-                let inside = (16..25).contains(&r) && (16..25).contains(&c);
-                f[r * cols + c] = if inside { 1.0 } else { 0.25 };
+                f[r * cols + c] = value(r, c);
             }
         }
-        f[20 * cols + 35] = 0.2;
         (f, rows, cols)
     }
 
@@ -151,14 +157,8 @@ mod tests {
         assert_eq!(f[14 * cols + 21], 0.0, "its neighbour in the skirt stayed");
         // A 3 x 3 dip inside a 13 x 13 plateau: under the reach's ellipse (pi 3^2 pixels), so
         // the object's own, and its middle (two pixels from the outline) stays.
-        let (rows, cols) = (41, 41);
-        let mut g = vec![0.01; rows * cols];
-        for r in 14..27 {
-            for c in 14..27 {
-                let dip = (19..22).contains(&r) && (19..22).contains(&c);
-                g[r * cols + c] = if dip { 0.2 } else { 1.0 };
-            }
-        }
+        let dip = |v: usize| (19..22).contains(&v);
+        let (mut g, rows, cols) = square(|r, c| if dip(r) && dip(c) { 0.2 } else { 1.0 });
         clear_skirt(&mut g, rows, cols, (3.0, 3.0), &[]);
         assert_eq!(g[20 * cols + 20], 0.2, "the dip was cleared");
         let mut h = before.clone();
